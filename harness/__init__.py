@@ -1,0 +1,1 @@
+"""Co-simulation master, scenarios, campaigns and reports for the arm-controller study."""

@@ -1,0 +1,233 @@
+"""Thin base for this project's pythonfmu slaves: declare once, report errors.
+
+A subclass declares its variables with `declare`, keeps their values as
+plain attributes, and implements `refresh` (recompute outputs from the
+current state and parameters) and `step`. This base supplies what pythonfmu
+leaves out: units, InitialUnknowns, fast value access, and FMI-style error
+reporting.
+
+Errors: pythonfmu turns any Python exception into fmi2Fatal (the instance is
+then unusable, for every FMU of the process) and a False `do_step` into
+fmi2Discard. So no method here raises; a bad value is logged at once, with
+the variable's name and value, at status fmi2Error, the value is not taken,
+and the instance latches into error: every later doStep returns fmi2Discard
+and leaves the outputs at their last finite values.
+"""
+
+import math
+
+from pythonfmu import Fmi2Slave
+from pythonfmu.default_experiment import DefaultExperiment
+from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Status, Fmi2Variability
+from pythonfmu.variables import Boolean, Real, String
+
+__all__ = ["ArmSlave", "DefaultExperiment", "Fmi2Status"]
+
+_CAUSALITY = {
+    "input": Fmi2Causality.input,
+    "output": Fmi2Causality.output,
+    "parameter": Fmi2Causality.parameter,
+}
+_TYPES = {float: Real, bool: Boolean, str: String}
+
+
+class ArmSlave(Fmi2Slave):
+    """Base slave: variables from declarations, values as attributes."""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._units = {}            # name -> unit, written into the XML
+        self._real_names = {}       # value reference -> attribute name
+        self._bool_names = {}
+        self._string_names = {}
+        self._fixed = set()         # value references of fixed parameters
+        self._parameter_vrs = set()
+        self._choices = {}          # String parameter -> allowed values
+        self._error = None          # latched error message
+        self._stepping = False      # True after exitInitializationMode
+        self._warned = set()
+
+    # --- declaration ------------------------------------------------------
+
+    def declare(self, name, causality, start, unit=None, description=None,
+                variability=None, choices=None):
+        """Declare one variable and set its attribute to `start`.
+
+        causality: "input" | "output" | "parameter"; the type follows
+        `start` (float -> Real, bool -> Boolean, str -> String).
+        Parameters default to fixed variability, outputs to continuous
+        (Boolean outputs: discrete).
+        """
+        kind = _TYPES[type(start)]
+        setattr(self, name, start)
+        if causality == "parameter":
+            variability = variability or "fixed"
+        elif kind is Real:
+            variability = variability or "continuous"
+        else:
+            variability = variability or "discrete"
+        initial = Fmi2Initial.calculated if causality == "output" else None
+        var = kind(name, causality=_CAUSALITY[causality], description=description,
+                   variability=Fmi2Variability[variability], initial=initial)
+        self.register_variable(var)
+        vr = var.value_reference
+        {Real: self._real_names, Boolean: self._bool_names,
+         String: self._string_names}[kind][vr] = name
+        if unit is not None:
+            self._units[name] = unit
+        if causality == "parameter":
+            self._parameter_vrs.add(vr)
+            if variability == "fixed":
+                self._fixed.add(vr)
+        if choices is not None:
+            self._choices[name] = tuple(choices)
+        return var
+
+    # --- hooks for subclasses ---------------------------------------------
+
+    def refresh(self):
+        """Recompute outputs from state and parameters; return False if invalid."""
+        return True
+
+    def step(self, t, h):
+        """Advance over [t, t + h]; return False after logging an error."""
+        raise NotImplementedError
+
+    def validate(self):
+        """Return an error message for invalid parameters, or None."""
+        return None
+
+    # --- error reporting --------------------------------------------------
+
+    def fail(self, message):
+        """Log an fmi2Error message and latch the instance into error."""
+        if self._error is None:
+            self._error = message
+        self.log(message, Fmi2Status.error)
+        return False
+
+    def warn_once(self, key, message):
+        """Log a warning the first time `key` is seen in this episode."""
+        if key not in self._warned:
+            self._warned.add(key)
+            self.log(message, Fmi2Status.warning)
+
+    def _parameters_changed(self):
+        message = self.validate()
+        if message is not None:
+            return self.fail(message)
+        return self.refresh()
+
+    # --- FMI life cycle -----------------------------------------------------
+
+    def exit_initialization_mode(self):
+        if self._error is None:
+            self._parameters_changed()
+        self._stepping = True
+
+    def do_step(self, current_time, step_size):
+        if self._error is not None:
+            self.log("%s: not stepping after an earlier error: %s"
+                     % (self.instance_name, self._error), Fmi2Status.error)
+            return False
+        if not (step_size > 0.0 and math.isfinite(step_size)):
+            return self.fail("communication step size %r is not a positive finite number" % step_size)
+        return self.step(current_time, step_size)
+
+    # --- value access (pythonfmu calls these for every fmi2Get/Set) -----------
+
+    def set_real(self, vrs, values):
+        names = self._real_names
+        params = False
+        for vr, value in zip(vrs, values):
+            name = names.get(vr)
+            if name is None:
+                self.fail("value reference %d is not a Real variable" % vr)
+                continue
+            if value - value != 0.0:  # NaN or +-inf, without a call
+                self.fail("%s = %r is not finite; value rejected" % (name, value))
+                continue
+            if vr in self._parameter_vrs:
+                if self._stepping and vr in self._fixed:
+                    self.fail("%s is a fixed parameter: it can only be set before "
+                              "exitInitializationMode (got %r)" % (name, value))
+                    continue
+                params = True
+            setattr(self, name, value)
+        if params:
+            self._parameters_changed()
+
+    def get_real(self, vrs):
+        names = self._real_names
+        return [getattr(self, names[vr]) for vr in vrs]
+
+    def set_boolean(self, vrs, values):
+        for vr, value in zip(vrs, values):
+            name = self._bool_names.get(vr)
+            if name is None:
+                self.fail("value reference %d is not a Boolean variable" % vr)
+                continue
+            setattr(self, name, bool(value))
+
+    def get_boolean(self, vrs):
+        names = self._bool_names
+        return [bool(getattr(self, names[vr])) for vr in vrs]
+
+    def set_string(self, vrs, values):
+        params = False
+        for vr, value in zip(vrs, values):
+            name = self._string_names.get(vr)
+            if name is None:
+                self.fail("value reference %d is not a String variable" % vr)
+                continue
+            allowed = self._choices.get(name)
+            if allowed is not None and value not in allowed:
+                self.fail("%s = %r is not one of %s" % (name, value, ", ".join(map(repr, allowed))))
+                continue
+            if self._stepping and vr in self._fixed:
+                self.fail("%s is a fixed parameter: it can only be set before "
+                          "exitInitializationMode (got %r)" % (name, value))
+                continue
+            params = params or vr in self._parameter_vrs
+            setattr(self, name, value)
+        if params:
+            self._parameters_changed()
+
+    def get_string(self, vrs):
+        names = self._string_names
+        return [str(getattr(self, names[vr])) for vr in vrs]
+
+    def get_integer(self, vrs):
+        for vr in vrs:
+            self.fail("value reference %d is not an Integer variable" % vr)
+        return [0 for _ in vrs]
+
+    def set_integer(self, vrs, values):
+        for vr in vrs:
+            self.fail("value reference %d is not an Integer variable" % vr)
+
+    # --- model description ----------------------------------------------------
+
+    def to_xml(self, model_options=dict()):
+        """pythonfmu's XML plus units, UnitDefinitions and InitialUnknowns."""
+        from xml.etree.ElementTree import Element, SubElement
+
+        root = super().to_xml(model_options)
+        for node in root.iter("ScalarVariable"):
+            unit = self._units.get(node.get("name"))
+            real = node.find("Real")
+            if unit is not None and real is not None:
+                real.set("unit", unit)
+        if self._units:
+            defs = Element("UnitDefinitions")
+            for unit in sorted(set(self._units.values())):
+                SubElement(defs, "Unit", name=unit)
+            position = list(root).index(root.find("CoSimulation")) + 1
+            root.insert(position, defs)
+        structure = root.find("ModelStructure")
+        outputs = structure.find("Outputs")
+        if outputs is not None:
+            initial = SubElement(structure, "InitialUnknowns")
+            for unknown in outputs:
+                SubElement(initial, "Unknown", index=unknown.get("index"))
+        return root
