@@ -25,6 +25,32 @@ def _cmd_validate(args):
     return 0
 
 
+def _cmd_run(args):
+    from . import run, scenario, signals
+    from .fmi import FmuError
+
+    try:
+        prepared = run.Prepared(args.scenario, args.set, args.reference_csv)
+    except (scenario.ScenarioError, run.RunError, signals.SignalError) as exc:
+        raise UsageError(exc) from None
+    try:
+        report = run.execute(prepared, args.out)
+    except run.RunError as exc:
+        raise UsageError(exc) from None
+    except (OSError, FmuError) as exc:  # loading or initializing an FMU failed
+        raise UsageError(exc) from None
+    k = report["kpis"]
+    name = report.get("name") or args.scenario
+    if report["status"] == "ok":
+        print("%s: ok, %d steps in %.2f s; int_avg_error %.4g m.s, max_uinf %.4g N.m, final_error %.3g m -> %s"
+              % (name, report["steps"], report["wall_time_s"], k["int_avg_error"], k["max_uinf"],
+                 k["final_error"], args.out))
+        return 0
+    print("%s: FAILED at t = %s s: %s (partial results in %s)"
+          % (name, report.get("failed_at"), report["reason"], args.out), file=sys.stderr)
+    return 1
+
+
 def make_parser():
     parser = argparse.ArgumentParser(
         prog="python -m harness",
@@ -39,6 +65,18 @@ def make_parser():
     p = sub.add_parser("validate", help="run FMPy's validation on every FMU in fmus/")
     p.add_argument("--dir", default=str(build.FMU_DIR), help="folder of .fmu files (default: fmus/)")
     p.set_defaults(func=_cmd_validate)
+
+    p = sub.add_parser("run", help="run one scenario (a TOML file or a built-in name)",
+                       description="Run one closed-loop scenario and write DIR/timeseries.csv, "
+                                   "DIR/kpis.json and DIR/scenario.toml. Built-in names: "
+                                   "thesis/<regulation|tracking>/<ideal|disturbance|uncertainty|noise|"
+                                   "initial>/<cv_smc|rv_smc|sfc|pid>.")
+    p.add_argument("scenario", help="scenario TOML file or built-in name")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   help="override a scenario value (TOML syntax; a bare word is a string); repeatable")
+    p.add_argument("--reference-csv", metavar="PATH", help="replace the reference by a t,x,y CSV table")
+    p.set_defaults(func=_cmd_run)
     return parser
 
 

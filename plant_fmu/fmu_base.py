@@ -113,16 +113,26 @@ class ArmSlave(Fmi2Slave):
             self.log(message, Fmi2Status.warning)
 
     def _parameters_changed(self):
+        """Values changed: refresh outputs if the parameters are valid.
+
+        Before exitInitializationMode an invalid value may still be
+        corrected by a later set, so it is only reported (and latched)
+        when initialization ends.
+        """
         message = self.validate()
         if message is not None:
-            return self.fail(message)
+            return self.fail(message) if self._stepping else False
         return self.refresh()
 
     # --- FMI life cycle -----------------------------------------------------
 
     def exit_initialization_mode(self):
         if self._error is None:
-            self._parameters_changed()
+            message = self.validate()
+            if message is not None:
+                self.fail(message)
+            else:
+                self.refresh()
         self._stepping = True
 
     def do_step(self, current_time, step_size):
@@ -154,7 +164,7 @@ class ArmSlave(Fmi2Slave):
                     continue
                 params = True
             setattr(self, name, value)
-        if params:
+        if params or not self._stepping:  # in initialization, inputs move the initial outputs too
             self._parameters_changed()
 
     def get_real(self, vrs):

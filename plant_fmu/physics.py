@@ -133,21 +133,86 @@ def rk4_step(p, state, tau1, tau2, tau_d1, tau_d2, h):
 
 
 def integrate(p, state, tau1, tau2, tau_d1, tau_d2, h, max_step):
-    """Integrate over h [s] in ceil(h / max_step) equal RK4 substeps.
+    """Integrate over h [s] in ceil(h / max_step) equal RK4 substeps, inputs held.
 
     Returns (state, failure): failure is None, or (substep index, the
     non-finite state it produced) with state the last finite one.
+
+    Bit for bit the arithmetic of rk4_step on forward_dynamics (a test
+    checks it), inlined with the parameters in locals: this loop is the
+    plant FMU's whole cost, and inlining saves about 15 %.
     """
     # A relative slack of 1e-12 keeps h = n * max_step, rounded up by one ulp, at n substeps.
     n = max(1, math.ceil(h / max_step * (1.0 - 1e-12)))
     dt = h / n
-    isfinite = math.isfinite
+    hh = 0.5 * dt
+    h6 = dt / 6.0
+    a1c, a2c, a3c, hc, g1c, g2c, b1, b2 = p.a1, p.a2, p.a3, p.hc, p.g1c, p.g2c, p.b1, p.b2
+    u1 = tau1 - tau_d1
+    u2 = tau2 - tau_d2
+    sin, cos, isfinite = math.sin, math.cos, math.isfinite
+    q1, q2, w1, w2 = state
     for i in range(n):
-        new = rk4_step(p, state, tau1, tau2, tau_d1, tau_d2, dt)
-        if not (isfinite(new[0]) and isfinite(new[1]) and isfinite(new[2]) and isfinite(new[3])):
-            return state, (i, new)
-        state = new
-    return state, None
+        c2 = cos(q2)  # stage 1: qdd at (q1, q2, w1, w2)
+        hs = hc * sin(q2)
+        g2 = g2c * cos(q1 + q2)
+        r1 = u1 + hs * (2.0 * w1 * w2 + w2 * w2) - b1 * w1 - g1c * cos(q1) - g2
+        r2 = u2 - hs * w1 * w1 - b2 * w2 - g2
+        m11 = a1c + a2c * c2
+        m12 = a3c + 0.5 * a2c * c2
+        det = m11 * a3c - m12 * m12
+        ka1 = (a3c * r1 - m12 * r2) / det
+        kb1 = (m11 * r2 - m12 * r1) / det
+        v1 = w1 + hh * ka1
+        v2 = w2 + hh * kb1
+        p1 = q1 + hh * w1
+        p2 = q2 + hh * w2
+        c2 = cos(p2)  # stage 2: qdd at (p1, p2, v1, v2)
+        hs = hc * sin(p2)
+        g2 = g2c * cos(p1 + p2)
+        r1 = u1 + hs * (2.0 * v1 * v2 + v2 * v2) - b1 * v1 - g1c * cos(p1) - g2
+        r2 = u2 - hs * v1 * v1 - b2 * v2 - g2
+        m11 = a1c + a2c * c2
+        m12 = a3c + 0.5 * a2c * c2
+        det = m11 * a3c - m12 * m12
+        ka2 = (a3c * r1 - m12 * r2) / det
+        kb2 = (m11 * r2 - m12 * r1) / det
+        x1 = w1 + hh * ka2
+        x2 = w2 + hh * kb2
+        p1 = q1 + hh * v1
+        p2 = q2 + hh * v2
+        c2 = cos(p2)  # stage 3: qdd at (p1, p2, x1, x2)
+        hs = hc * sin(p2)
+        g2 = g2c * cos(p1 + p2)
+        r1 = u1 + hs * (2.0 * x1 * x2 + x2 * x2) - b1 * x1 - g1c * cos(p1) - g2
+        r2 = u2 - hs * x1 * x1 - b2 * x2 - g2
+        m11 = a1c + a2c * c2
+        m12 = a3c + 0.5 * a2c * c2
+        det = m11 * a3c - m12 * m12
+        ka3 = (a3c * r1 - m12 * r2) / det
+        kb3 = (m11 * r2 - m12 * r1) / det
+        y1 = w1 + dt * ka3
+        y2 = w2 + dt * kb3
+        p1 = q1 + dt * x1
+        p2 = q2 + dt * x2
+        c2 = cos(p2)  # stage 4: qdd at (p1, p2, y1, y2)
+        hs = hc * sin(p2)
+        g2 = g2c * cos(p1 + p2)
+        r1 = u1 + hs * (2.0 * y1 * y2 + y2 * y2) - b1 * y1 - g1c * cos(p1) - g2
+        r2 = u2 - hs * y1 * y1 - b2 * y2 - g2
+        m11 = a1c + a2c * c2
+        m12 = a3c + 0.5 * a2c * c2
+        det = m11 * a3c - m12 * m12
+        ka4 = (a3c * r1 - m12 * r2) / det
+        kb4 = (m11 * r2 - m12 * r1) / det
+        n1 = q1 + h6 * (w1 + 2.0 * v1 + 2.0 * x1 + y1)
+        n2 = q2 + h6 * (w2 + 2.0 * v2 + 2.0 * x2 + y2)
+        n3 = w1 + h6 * (ka1 + 2.0 * ka2 + 2.0 * ka3 + ka4)
+        n4 = w2 + h6 * (kb1 + 2.0 * kb2 + 2.0 * kb3 + kb4)
+        if not (isfinite(n1) and isfinite(n2) and isfinite(n3) and isfinite(n4)):
+            return (q1, q2, w1, w2), (i, (n1, n2, n3, n4))
+        q1, q2, w1, w2 = n1, n2, n3, n4
+    return (q1, q2, w1, w2), None
 
 
 # --- kinematics -------------------------------------------------------------

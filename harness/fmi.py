@@ -1,0 +1,200 @@
+"""FMI 2.0 co-simulation instances, through fmpy, with a fast call path.
+
+fmpy loads and instantiates the FMU; the master's hot loop then calls the
+same shared library's fmi2SetReal / fmi2DoStep / fmi2GetReal through
+`ctypes.PyDLL` handles, which keep the GIL across the call. pythonfmu FMUs
+re-acquire the GIL on every call, so a `CDLL` call (GIL released, then
+taken back inside the FMU) costs a thread hand-off that PyDLL avoids; for
+FMUs written in C it makes no difference.
+"""
+
+import ctypes
+import hashlib
+import os
+import shutil
+import tempfile
+from ctypes import POINTER, byref, c_double, c_int, c_uint, c_void_p, c_size_t
+from pathlib import Path
+
+STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
+_EXTRACTED = {}
+
+
+class FmuError(Exception):
+    """An FMU call failed; carries the instance name, time and log messages."""
+
+    def __init__(self, instance, what, status, time=None, messages=()):
+        self.instance, self.what, self.status, self.time = instance, what, status, time
+        self.messages = list(messages)
+        detail = "; ".join(self.messages[-3:]) or "no log message"
+        at = "" if time is None else " at t = %.6g s" % time
+        super().__init__("%s: %s returned %s%s: %s" % (instance, what, STATUS[status] if 0 <= status < 6
+                                                      else status, at, detail))
+
+
+def _extract(path):
+    """Extract an FMU once per process (keyed by path and content hash)."""
+    from fmpy import extract
+
+    path = Path(path).resolve()
+    key = (str(path), path.stat().st_mtime_ns, path.stat().st_size)
+    if key not in _EXTRACTED:
+        digest = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+        target = Path(tempfile.gettempdir()) / ("armcosim-%d" % os.getpid()) / (path.stem + "-" + digest)
+        if not target.is_dir():
+            partial = Path(tempfile.mkdtemp(prefix=".part-", dir=target.parent if target.parent.is_dir()
+                                            else _mkdir(target.parent)))
+            extract(str(path), str(partial))
+            try:
+                partial.rename(target)
+            except OSError:
+                shutil.rmtree(partial, ignore_errors=True)
+        _EXTRACTED[key] = str(target)
+    return _EXTRACTED[key]
+
+
+def _mkdir(path):
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+class Instance:
+    """One FMU instance: variables by name, captured log, raw FMI calls."""
+
+    def __init__(self, path, name):
+        from fmpy import read_model_description
+        from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+
+        self.path, self.name = Path(path), name
+        if not self.path.is_file():
+            raise FileNotFoundError("FMU file not found: %s" % self.path)
+        self.md = read_model_description(str(self.path))
+        if self.md.coSimulation is None:
+            raise ValueError("%s is not a co-simulation FMU" % self.path)
+        self.variables = {v.name: v for v in self.md.modelVariables}
+        self.messages = []
+        self._live = False
+        unzip = _extract(self.path)
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=unzip,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier,
+                             instanceName=name)
+
+        def logger(env, instance, status, category, message):
+            text = message.decode("utf-8", "replace") if message else ""
+            self.messages.append((status, text))
+
+        self._logger = fmi2CallbackLoggerTYPE(logger)
+        self._callbacks = fmi2CallbackFunctions()
+        self._callbacks.logger = self._logger
+        from fmpy.fmi2 import calloc, free, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
+        self._alloc = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self._free = fmi2CallbackFreeMemoryTYPE(free)
+        self._callbacks.allocateMemory = self._alloc
+        self._callbacks.freeMemory = self._free
+        try:
+            from fmpy.logging import addLoggerProxy
+            addLoggerProxy(byref(self._callbacks))
+        except Exception:  # the proxy only formats printf varargs; messages still arrive
+            pass
+        self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
+        self._live = True
+        lib = ctypes.PyDLL(self.fmu.dll._name)
+        self.component = self.fmu.component
+        # Value arrays go as plain addresses (c_void_p), so the master can point
+        # straight into its record array without building ctypes objects.
+        self.set_real_raw = self._fn(lib, "fmi2SetReal", [c_void_p, POINTER(c_uint), c_size_t, c_void_p])
+        self.get_real_raw = self._fn(lib, "fmi2GetReal", [c_void_p, POINTER(c_uint), c_size_t, c_void_p])
+        self.get_bool_raw = self._fn(lib, "fmi2GetBoolean", [c_void_p, POINTER(c_uint), c_size_t, c_void_p])
+        self.do_step_raw = self._fn(lib, "fmi2DoStep", [c_void_p, c_double, c_double, c_int])
+        self._lib = lib
+
+    @staticmethod
+    def _fn(lib, name, argtypes):
+        f = getattr(lib, name)
+        f.argtypes = argtypes
+        f.restype = c_int
+        return f
+
+    # --- variables --------------------------------------------------------
+
+    def var(self, name):
+        try:
+            return self.variables[name]
+        except KeyError:
+            raise KeyError("%s (%s) has no variable %r" % (self.name, self.path.name, name)) from None
+
+    def vr(self, name):
+        return self.var(name).valueReference
+
+    def names(self, causality):
+        return [v.name for v in self.md.modelVariables if v.causality == causality]
+
+    def start(self, name):
+        v = self.var(name)
+        return v.start
+
+    # --- calls with status checks (set-up path, not the hot loop) ----------
+
+    def check(self, status, what, time=None):
+        if status > 1:  # warning is fine; discard, error, fatal are not
+            raise FmuError(self.name, what, status, time, [m for s, m in self.messages if s > 0])
+        return status
+
+    def set_values(self, values):
+        """Set variables by name, each with the setter of its type."""
+        for name, value in values.items():
+            v = self.var(name)
+            vr = (c_uint * 1)(v.valueReference)
+            if v.type == "Real":
+                if isinstance(value, (bool, str)):
+                    raise TypeError("%s.%s is Real, got %r" % (self.name, name, value))
+                st = self.fmu.fmi2SetReal(self.component, vr, 1, (c_double * 1)(float(value)))
+            elif v.type in ("Integer", "Enumeration"):
+                st = self.fmu.fmi2SetInteger(self.component, vr, 1, (ctypes.c_int * 1)(int(value)))
+            elif v.type == "Boolean":
+                st = self.fmu.fmi2SetBoolean(self.component, vr, 1, (ctypes.c_int * 1)(bool(value)))
+            elif v.type == "String":
+                st = self.fmu.fmi2SetString(self.component, vr, 1,
+                                            (ctypes.c_char_p * 1)(str(value).encode("utf-8")))
+            else:
+                raise TypeError("%s.%s has unsupported type %s" % (self.name, name, v.type))
+            self.check(st, "setting %s = %r" % (name, value))
+
+    def initialize(self, start_time):
+        f = self.fmu
+        self.check(f.fmi2SetupExperiment(self.component, 0, 0.0, start_time, 0, 0.0), "fmi2SetupExperiment")
+        self.check(f.fmi2EnterInitializationMode(self.component), "fmi2EnterInitializationMode")
+
+    def exit_initialization(self):
+        self.check(self.fmu.fmi2ExitInitializationMode(self.component), "fmi2ExitInitializationMode")
+
+    def get_reals(self, names):
+        vrs = (c_uint * len(names))(*[self.vr(n) for n in names])
+        out = (c_double * len(names))()
+        self.check(self.get_real_raw(self.component, vrs, len(names), out), "fmi2GetReal")
+        return list(out)
+
+    def close(self):
+        """Terminate and free; safe to call more than once, never raises."""
+        if not self._live:
+            return
+        self._live = False
+        try:
+            self.fmu.fmi2Terminate(self.component)
+        except Exception:
+            pass
+        try:
+            self.fmu.fmi2FreeInstance(self.component)
+        except Exception:
+            pass
+        try:
+            self.fmu.freeLibrary()
+        except Exception:
+            pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+

@@ -1,0 +1,421 @@
+"""A generic fixed-step FMI 2.0 co-simulation master.
+
+Components (FMU instances) are wired output -> input by variable name;
+other inputs are driven by precomputed external signals. Two orderings:
+
+* "gauss-seidel" (default, the sampled-data loop): at t_k each component,
+  in list order, takes its inputs, steps over [t_k, t_k + h] and publishes
+  its outputs before the next one runs. A controller listed before the
+  plant thus computes tau_k from y(t_k) and the plant integrates with
+  tau_k held.
+* "jacobi": at t_k every component takes the outputs all published at t_k,
+  then all step.
+
+All signals of one communication point live in one row of a record array
+(time along rows). Inputs read their source's column directly whenever
+the layout lets a component's inputs be one contiguous run of the row
+(the usual case, arranged below), so the hot loop does no copying:
+fmi2GetReal writes into the row and fmi2SetReal reads from it.
+
+Row k holds, for each component, the outputs valid over [t_k, t_k+1):
+for a component that feeds a later one in the same step (a sampled
+controller) that is what it published after stepping from t_k; for the
+others (a plant) what it published at t_k, i.e. after the previous step.
+"""
+
+import ctypes
+import dataclasses
+from ctypes import byref, c_double, c_uint, c_int
+
+import numpy as np
+
+from .fmi import STATUS, FmuError, Instance
+
+ORDERINGS = ("gauss-seidel", "jacobi")
+_CHECK_EVERY = 1000  # steps between finiteness checks of the record
+
+
+@dataclasses.dataclass
+class Component:
+    """An FMU instance of the diagram: name, FMU file, start values, recorded outputs."""
+
+    name: str
+    path: object
+    parameters: dict = dataclasses.field(default_factory=dict)
+    outputs: list = None        # Real outputs to record; default: all Real outputs
+    bool_outputs: list = None   # Boolean outputs, read at stored rows; default: all
+
+
+@dataclasses.dataclass
+class Connection:
+    """src "comp.var" -> dst "comp.var"; optional additive noise, one value per row."""
+
+    src: str
+    dst: str
+    noise: object = None
+
+
+@dataclasses.dataclass
+class Result:
+    columns: list           # "comp.var" per record column
+    record: np.ndarray      # (rows, columns) at every communication point, rows completed
+    bool_columns: list
+    bool_record: np.ndarray  # (rows, bool columns); -1 where not read
+    time: np.ndarray
+    status: str = "ok"
+    reason: str = ""
+    failed_at: float = None
+
+
+class ConfigError(ValueError):
+    """The diagram is wired wrongly (unknown component or variable, bad signal)."""
+
+
+def _split(ref):
+    comp, dot, var = ref.partition(".")
+    if not dot:
+        raise ConfigError("%r is not of the form component.variable" % ref)
+    return comp, var
+
+
+class Master:
+    """Load, wire and step FMU components; see the module docstring."""
+
+    def __init__(self, components, connections=(), external=None, ordering="gauss-seidel"):
+        if ordering not in ORDERINGS:
+            raise ConfigError("ordering %r is not one of %s" % (ordering, ", ".join(ORDERINGS)))
+        self.components = list(components)
+        self.connections = list(connections)
+        self.external = dict(external or {})
+        self.ordering = ordering
+        self.instances = {}
+
+    # --- life cycle ---------------------------------------------------------
+
+    def load(self):
+        """Instantiate every component (idempotent)."""
+        names = [c.name for c in self.components]
+        if len(set(names)) != len(names):
+            raise ConfigError("component names must be unique: %s" % names)
+        for c in self.components:
+            if c.name not in self.instances:
+                self.instances[c.name] = Instance(c.path, c.name)
+        self._check_wiring()
+
+    def close(self):
+        for inst in self.instances.values():
+            inst.close()
+        self.instances.clear()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def _lookup(self, ref, causality):
+        comp, var = _split(ref)
+        if comp not in self.instances:
+            raise ConfigError("unknown component %r in %r (have %s)" % (comp, ref, ", ".join(self.instances)))
+        inst = self.instances[comp]
+        v = inst.variables.get(var)
+        if v is None:
+            raise ConfigError("%s (%s) has no variable %r" % (comp, inst.path.name, var))
+        if v.causality != causality:
+            raise ConfigError("%s is a %s, not an %s" % (ref, v.causality, causality))
+        if v.type != "Real":
+            raise ConfigError("%s is %s; only Real signals can be wired" % (ref, v.type))
+        return comp, var
+
+    def _check_wiring(self):
+        driven = {}
+        for con in self.connections:
+            self._lookup(con.src, "output")
+            self._lookup(con.dst, "input")
+            if con.dst in driven:
+                raise ConfigError("input %s is driven twice" % con.dst)
+            driven[con.dst] = con
+        for ref in self.external:
+            self._lookup(ref, "input")
+            if ref in driven:
+                raise ConfigError("input %s is both connected and driven by a signal" % ref)
+        for c in self.components:
+            inst = self.instances[c.name]
+            for name, value in c.parameters.items():
+                v = inst.variables.get(name)
+                if v is None:
+                    raise ConfigError("%s (%s) has no variable %r" % (c.name, inst.path.name, name))
+                if v.causality not in ("parameter", "input"):
+                    raise ConfigError("%s.%s is an %s; only parameters and inputs take start values"
+                                      % (c.name, name, v.causality))
+
+    # --- layout -----------------------------------------------------------------
+
+    def _layout(self):
+        """Columns of the record row and, per component, how its inputs are read."""
+        comps = self.components
+        order = {c.name: i for i, c in enumerate(comps)}
+        outputs = {}
+        for c in comps:
+            inst = self.instances[c.name]
+            reals = [v.name for v in inst.md.modelVariables if v.causality == "output" and v.type == "Real"]
+            outputs[c.name] = list(c.outputs) if c.outputs is not None else reals
+        feeds_later = {c.name: False for c in comps}
+        into = {c.name: [] for c in comps}  # dst comp -> [(dst var, kind, payload)]
+        for con in self.connections:
+            s, sv = _split(con.src)
+            d, dv = _split(con.dst)
+            if sv not in outputs[s]:
+                outputs[s].append(sv)
+            if self.ordering == "gauss-seidel" and order[s] < order[d]:
+                feeds_later[s] = True
+            into[d].append((dv, "noisy" if con.noise is not None else "alias", con))
+        for ref in self.external:
+            d, dv = _split(ref)
+            into[d].append((dv, "ext", ref))
+        shift = {n: (0 if feeds_later[n] else 1) for n in feeds_later}
+        if self.ordering == "jacobi":
+            shift = {n: 1 for n in shift}
+
+        columns, col = [], {}
+
+        def place(name):
+            col[name] = len(columns)
+            columns.append(name)
+
+        plans = {}
+        for c in comps:
+            entries = into[c.name]
+            own = [(v, k, p) for v, k, p in entries if k != "alias"]
+            alias = [(v, k, p) for v, k, p in entries if k == "alias"]
+            sources = {_split(p.src)[0] for _, _, p in alias}
+            s = next(iter(sources)) if len(sources) == 1 else None
+            if s is not None and not any(("%s.%s" % (s, o)) in col for o in outputs[s]):
+                fed = [_split(p.src)[1] for _, _, p in alias]
+                outputs[s] = [o for o in outputs[s] if o not in fed] + fed
+                for o in outputs[s]:        # the source's block ends with what feeds c ...
+                    place("%s.%s" % (s, o))
+                order_in = [v for v, _, _ in alias] + [v for v, _, _ in own]
+            else:
+                order_in = [v for v, _, _ in own] + [v for v, _, _ in alias]
+            for v, k, p in own:             # ... and c's own inputs follow it
+                place("%s.%s" % (c.name, v) if k == "ext" else "%s.%s~noisy" % (c.name, v))
+            plans[c.name] = {"inputs": order_in, "entries": {v: (k, p) for v, k, p in entries}}
+        for c in comps:
+            if outputs[c.name] and "%s.%s" % (c.name, outputs[c.name][0]) not in col:
+                for o in outputs[c.name]:
+                    place("%s.%s" % (c.name, o))
+        for c in comps:
+            plan = plans[c.name]
+            srcs = []  # per input: (column, row offset)
+            for v in plan["inputs"]:
+                k, p = plan["entries"][v]
+                if k == "ext":
+                    srcs.append((col["%s.%s" % (c.name, v)], 0))
+                elif k == "noisy":
+                    srcs.append((col["%s.%s~noisy" % (c.name, v)], 0))
+                else:
+                    s = _split(p.src)[0]
+                    offset = 0 if (order[s] < order[c.name] or shift[s] == 1 or
+                                   self.ordering == "jacobi") else -1
+                    srcs.append((col[p.src], offset))
+            direct = (bool(srcs) and all(off == 0 for _, off in srcs) and
+                      [s for s, _ in srcs] == list(range(srcs[0][0], srcs[0][0] + len(srcs))))
+            plan["srcs"] = srcs
+            plan["direct"] = direct
+            noisy = []
+            for v in plan["inputs"]:
+                k, p = plan["entries"][v]
+                if k == "noisy":
+                    s = _split(p.src)[0]
+                    offset = 0 if (order[s] < order[c.name] or shift[s] == 1 or
+                                   self.ordering == "jacobi") else -1
+                    noisy.append((col["%s.%s~noisy" % (c.name, v)], col[p.src], offset,
+                                  np.asarray(p.noise, dtype=float)))
+            plan["noisy"] = noisy
+            plan["outputs"] = outputs[c.name]
+            plan["out_col"] = col["%s.%s" % (c.name, outputs[c.name][0])] if outputs[c.name] else None
+            plan["shift"] = shift[c.name]
+        return columns, col, plans
+
+    # --- run ----------------------------------------------------------------------
+
+    def run(self, start, step, n_steps, decimation=1, on_progress=None):
+        """Initialize and step n_steps times; returns a Result (never raises on FMU failure)."""
+        if not step > 0:
+            raise ConfigError("step must be positive, got %r" % step)
+        self.load()
+        columns, col, plans = self._layout()
+        rows = n_steps + 1
+        ncol = len(columns)
+        rec = np.zeros((rows, ncol))
+        time = start + step * np.arange(rows)
+        for ref, values in self.external.items():
+            values = np.asarray(values, dtype=float)
+            if values.shape != (rows,):
+                raise ConfigError("signal for %s has shape %s, expected (%d,)" % (ref, values.shape, rows))
+            if not np.isfinite(values).all():
+                raise ConfigError("signal for %s is not finite everywhere" % ref)
+            rec[:, col[ref]] = values
+        for con in self.connections:
+            if con.noise is not None and np.shape(con.noise) != (rows,):
+                raise ConfigError("noise for %s has shape %s, expected (%d,)" % (con.dst, np.shape(con.noise), rows))
+        bool_cols = []
+        for c in self.components:
+            inst = self.instances[c.name]
+            names = c.bool_outputs if c.bool_outputs is not None else [
+                v.name for v in inst.md.modelVariables if v.causality == "output" and v.type == "Boolean"]
+            bool_cols += [(c.name, n) for n in names]
+        brec = np.full((rows, len(bool_cols)), -1, dtype=np.int8)
+        result = Result(columns, rec, ["%s.%s" % bc for bc in bool_cols], brec, time)
+        try:
+            self._initialize(start, plans, rec, col)
+            done = self._loop(start, step, n_steps, decimation, plans, rec, brec, bool_cols, on_progress)
+        except FmuError as exc:
+            done = getattr(exc, "rows_done", 0)
+            result.status, result.reason = "failed", str(exc)
+            result.failed_at = exc.time
+        if result.status == "ok":
+            bad = ~np.isfinite(rec)
+            if bad.any():
+                first = int(np.argmax(bad.any(axis=1)))
+                done = min(done, first)
+                cname = columns[int(np.argmax(bad[first]))]
+                result.status = "failed"
+                result.reason = "%s is not finite at t = %.6g s" % (cname, time[first])
+                result.failed_at = float(time[first])
+        result.record = rec[:done]
+        result.bool_record = brec[:done]
+        result.time = time[:done]
+        return result
+
+    def _initialize(self, start, plans, rec, col):
+        for c in self.components:
+            inst = self.instances[c.name]
+            inst.initialize(start)
+            inst.set_values(c.parameters)
+        for c in self.components:  # external signals at t_0
+            plan = plans[c.name]
+            self.instances[c.name].set_values(
+                {v: float(rec[0, src]) for v, (src, _) in zip(plan["inputs"], plan["srcs"])
+                 if plan["entries"][v][0] == "ext"})
+        # Connected inputs at t_0, in two passes (enough for a plant -> controller loop),
+        # so outputs read before the first step are consistent (Jacobi reads them).
+        for _ in range(2):
+            for con in self.connections:
+                s, sv = _split(con.src)
+                d, dv = _split(con.dst)
+                value = self.instances[s].get_reals([sv])[0]
+                if con.noise is not None:
+                    value += float(con.noise[0])
+                self.instances[d].set_values({dv: value})
+        for c in self.components:
+            self.instances[c.name].exit_initialization()
+        for c in self.components:
+            plan = plans[c.name]
+            if plan["outputs"]:
+                vals = self.instances[c.name].get_reals(plan["outputs"])
+                if plan["shift"] == 1:
+                    rec[0, plan["out_col"]:plan["out_col"] + len(vals)] = vals
+
+    def _loop(self, t0, h, n_steps, decimation, plans, rec, brec, bool_cols, on_progress):
+        ncol = rec.shape[1]
+        flat = rec.reshape(-1)
+        addr = flat.ctypes.data  # rec is C-contiguous and outlives the loop
+        mv = memoryview(flat)
+        row_bytes = ncol * 8
+        comps = []
+        for c in self.components:
+            inst = self.instances[c.name]
+            plan = plans[c.name]
+            n_in = len(plan["inputs"])
+            in_vrs = (c_uint * max(n_in, 1))(*[inst.vr(v) for v in plan["inputs"]])
+            scratch = (c_double * max(n_in, 1))()
+            gather = []
+            if not plan["direct"]:
+                for i, (src_col, off) in enumerate(plan["srcs"]):
+                    gather.append((i, src_col + off * ncol))
+            n_out = len(plan["outputs"])
+            out_vrs = (c_uint * max(n_out, 1))(*[inst.vr(v) for v in plan["outputs"]])
+            in_off = plan["srcs"][0][0] * 8 if plan["direct"] else None
+            out_off = (plan["out_col"] + plan["shift"] * ncol) * 8 if n_out else None
+            noisy = [(dst, src + off * ncol, list(map(float, noise))) for dst, src, off, noise in plan["noisy"]]
+            comps.append((inst, inst.component, inst.set_real_raw, inst.do_step_raw, inst.get_real_raw,
+                          in_vrs, n_in, in_off, scratch, gather, out_vrs, n_out, out_off, noisy, plan["shift"]))
+        bool_reads = []
+        for j, (cname, name) in enumerate(bool_cols):
+            inst = self.instances[cname]
+            bool_reads.append((inst.get_bool_raw, inst.component, (c_uint * 1)(inst.vr(name)), j,
+                               plans[cname]["shift"]))
+        bval = c_int()
+        jacobi = self.ordering == "jacobi"
+
+        def fail(inst, what, status, k, t):
+            exc = FmuError(inst.name, what, status, t, [m for s, m in inst.messages if s > 1] or
+                           [m for s, m in inst.messages])
+            exc.rows_done = k  # rows 0 .. k-1 are complete
+            raise exc
+
+        def set_inputs(entry, k, base, t):
+            inst, comp, set_real, _, _, in_vrs, n_in, in_off, scratch, gather, _, _, _, noisy, _ = entry
+            if not n_in:
+                return
+            for dst, src, noise in noisy:
+                mv[base + dst] = mv[base + src] + noise[k]
+            if in_off is not None:
+                st = set_real(comp, in_vrs, n_in, addr + base * 8 + in_off)
+            else:
+                for i, src in gather:
+                    scratch[i] = mv[base + src]
+                st = set_real(comp, in_vrs, n_in, scratch)
+            if st > 1:
+                fail(inst, "fmi2SetReal", st, k, t)
+
+        def read_bools(k):
+            for get_bool, comp, vr, j, shift in bool_reads:
+                if k + shift <= n_steps and get_bool(comp, vr, 1, byref(bval)) < 2:
+                    brec[k + shift, j] = 1 if bval.value else 0
+
+        for k in range(n_steps + 1):
+            t = t0 + k * h
+            base = k * ncol
+            last = k == n_steps
+            if jacobi:
+                if last:
+                    break
+                for entry in comps:
+                    set_inputs(entry, k, base, t)
+                for entry in comps:
+                    st = entry[3](entry[1], t, h, 1)
+                    if st > 1:
+                        fail(entry[0], "fmi2DoStep", st, k, t)
+                for entry in comps:
+                    inst, comp, _, _, get_real, _, _, _, _, _, out_vrs, n_out, out_off, _, _ = entry
+                    if n_out:
+                        st = get_real(comp, out_vrs, n_out, addr + base * 8 + out_off)
+                        if st > 1:
+                            fail(inst, "fmi2GetReal", st, k, t)
+                if bool_reads and (k % decimation == 0 or k == n_steps - 1):
+                    read_bools(k)
+            else:
+                for entry in comps:
+                    if last and entry[14] == 1:
+                        continue  # a plant's state at t_N is already in the last row
+                    set_inputs(entry, k, base, t)
+                    inst, comp, _, do_step, get_real, _, _, _, _, _, out_vrs, n_out, out_off, _, _ = entry
+                    st = do_step(comp, t, h, 1)
+                    if st > 1:
+                        fail(inst, "fmi2DoStep", st, k, t)
+                    if n_out:
+                        st = get_real(comp, out_vrs, n_out, addr + base * 8 + out_off)
+                        if st > 1:
+                            fail(inst, "fmi2GetReal", st, k, t)
+                if bool_reads and (k % decimation == 0 or last):
+                    read_bools(k)
+            if k % _CHECK_EVERY == 0 and k:
+                if on_progress is not None:
+                    on_progress(k, n_steps)
+                block = rec[k - _CHECK_EVERY:k + 1]
+                if not np.isfinite(block).all():
+                    return k + 1  # the caller pinpoints the first bad row
+        return n_steps + 1

@@ -1,0 +1,182 @@
+"""One closed-loop run: scenario -> master -> timeseries.csv, kpis.json, scenario.toml."""
+
+import json
+import os
+import shutil
+import time as _time
+from pathlib import Path
+
+import numpy as np
+
+from . import kpis, scenario as scn, signals
+from .master import Component, ConfigError, Connection, Master
+
+MEASURED = ("theta1", "theta2", "omega1", "omega2")
+REFERENCE = ("x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref")
+BASE_COLUMNS = ("time", "theta1", "theta2", "omega1", "omega2", "x", "y", "x_ref", "y_ref", "tau1", "tau2")
+
+
+class RunError(ValueError):
+    """The scenario cannot be run (bad input); nothing was simulated."""
+
+
+def _fmu_defaults(path):
+    """Start values of an FMU's parameters, by name, typed."""
+    from fmpy import read_model_description
+
+    out = {}
+    for v in read_model_description(str(path)).modelVariables:
+        if v.causality == "parameter" and v.start is not None:
+            if v.type == "Real":
+                out[v.name] = float(v.start)
+            elif v.type == "Boolean":
+                out[v.name] = v.start in (True, "true", "1")
+            elif v.type in ("Integer", "Enumeration"):
+                out[v.name] = int(v.start)
+            else:
+                out[v.name] = str(v.start)
+    return out
+
+
+class Prepared:
+    """A resolved scenario with its signals, ready to simulate."""
+
+    def __init__(self, source, sets=(), reference_csv=None):
+        raw, base_dir = scn.load(source) if not isinstance(source, dict) else (source, Path.cwd())
+        raw = scn.apply_sets(raw, sets)
+        if reference_csv is not None:
+            raw["reference"] = {"type": "csv", "path": str(Path(reference_csv).resolve())}
+        self.base_dir = base_dir
+        sc = scn.resolve(raw, base_dir)
+        self.plant_fmu = scn.find_fmu(sc["plant"]["fmu"], base_dir)
+        self.ctrl_fmu = scn.find_fmu(sc["controller"]["fmu"], base_dir)
+        # Fill every parameter from the FMUs' start values, so the file says all.
+        for section, path in (("plant", self.plant_fmu), ("controller", self.ctrl_fmu)):
+            defaults = _fmu_defaults(path)
+            table = sc[section]
+            for key in table:
+                if key not in ("fmu", "type") and key not in defaults:
+                    raise RunError("[%s] %s: %s has no parameter %r (parameters: %s)"
+                                   % (section, key, Path(path).name, key, ", ".join(sorted(defaults))))
+            for key, value in defaults.items():
+                table.setdefault(key, value)
+        sim = sc["simulation"]
+        self.n = scn.n_steps(sim)
+        self.t = sim["start"] + sim["step"] * np.arange(self.n + 1)
+        try:
+            self.ref = signals.reference(sc["reference"], self.t, base_dir)
+            signals.check_reachable(self.ref, sc["plant"]["l1"], sc["plant"]["l2"], self.t)
+            self.tau_d = signals.disturbance(sc["disturbance"], self.t, sc["noise"]["seed"])
+            self.noise = signals.sensor_noise(sc["noise"], self.t, sc["noise"]["seed"])
+        except signals.SignalError as exc:
+            raise RunError(str(exc)) from None
+        self.scenario = sc
+
+    def master(self):
+        sc = self.scenario
+        params = {k: v for k, v in sc["plant"].items() if k != "fmu"}
+        cparams = {k: v for k, v in sc["controller"].items() if k not in ("fmu", "type")}
+        plant = Component("plant", self.plant_fmu, params)
+        ctrl = Component("controller", self.ctrl_fmu, cparams)
+        connections = [Connection("plant.%s" % m, "controller.%s" % m, self.noise.get(m)) for m in MEASURED]
+        connections += [Connection("controller.tau1", "plant.tau1"), Connection("controller.tau2", "plant.tau2")]
+        external = {"controller.%s" % k: v for k, v in self.ref.columns().items()}
+        external["plant.tau_d1"], external["plant.tau_d2"] = self.tau_d
+        # The controller first: the thesis's sampled-data loop (see harness.master).
+        return Master([ctrl, plant], connections, external, sc["simulation"]["ordering"])
+
+
+def simulate(prepared, on_progress=None):
+    """Run the master; returns (Result, table) where table maps CSV column -> array."""
+    sim = prepared.scenario["simulation"]
+    with prepared.master() as master:
+        try:
+            result = master.run(sim["start"], sim["step"], prepared.n, sim["decimation"], on_progress)
+        except (ConfigError, KeyError) as exc:
+            raise RunError(str(exc).strip('"')) from None
+    cols = {name: i for i, name in enumerate(result.columns)}
+    rec = result.record
+    rows = len(result.time)
+    table = {"time": result.time}
+    for name in ("theta1", "theta2", "omega1", "omega2", "x", "y"):
+        table[name] = rec[:, cols["plant." + name]]
+    table["x_ref"] = rec[:, cols["controller.x_ref"]]
+    table["y_ref"] = rec[:, cols["controller.y_ref"]]
+    table["tau1"] = rec[:, cols["controller.tau1"]]
+    table["tau2"] = rec[:, cols["controller.tau2"]]
+    for name in result.columns:
+        comp, _, var = name.partition(".")
+        if comp == "controller" and var not in ("tau1", "tau2") and var not in REFERENCE \
+                and var not in MEASURED and not var.endswith("~noisy"):
+            table[var] = rec[:, cols[name]]
+    for j, name in enumerate(result.bool_columns):
+        table[name.partition(".")[2]] = result.bool_record[:, j]
+    table["tau_d1"] = rec[:, cols["plant.tau_d1"]]
+    table["tau_d2"] = rec[:, cols["plant.tau_d2"]]
+    assert all(len(v) == rows for v in table.values())
+    return result, table
+
+
+def compute_kpis(table):
+    if len(table["time"]) < 2:
+        return {name: None for name in kpis.NAMES}
+    return kpis.compute(table["time"], table["x"], table["y"], table["x_ref"], table["y_ref"],
+                        table["tau1"], table["tau2"])
+
+
+def _atomic_write(path, text):
+    tmp = path.with_name("." + path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def write_csv(path, table, decimation=1):
+    """Rows 0, d, 2d, ... and always the last; floats in shortest round-trip form."""
+    rows = len(table["time"])
+    idx = np.arange(0, rows, decimation)
+    if rows and idx[-1] != rows - 1:
+        idx = np.append(idx, rows - 1)
+    names = list(table)
+    cols = []
+    for name in names:
+        col = table[name][idx]
+        cols.append(col.astype(int).tolist() if col.dtype.kind in "iub" else col.tolist())
+    lines = [",".join(names)]
+    lines += [",".join(map(repr, row)) for row in zip(*cols)]
+    _atomic_write(path, "\n".join(lines) + "\n")
+
+
+def execute(prepared, out_dir, on_progress=None, store_decimation=None):
+    """Simulate and write the run's three files into out_dir; returns the kpis.json dict."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    sc = prepared.scenario
+    resolved = dict(sc)
+    if sc["reference"]["type"] == "csv":  # the run folder carries its own copy of the table
+        src = Path(sc["reference"]["path"])
+        src = src if src.is_absolute() else prepared.base_dir / src
+        if src.resolve() != (out_dir / "reference.csv").resolve():
+            shutil.copyfile(src, out_dir / "reference.csv")
+        resolved = dict(sc, reference={"type": "csv", "path": "reference.csv"})
+    for section in ("plant", "controller"):  # FMUs by name: a run folder moves between machines
+        fmu = Path(sc[section]["fmu"])
+        if not fmu.is_absolute() or fmu.parent == scn.build.FMU_DIR:
+            resolved[section] = dict(sc[section], fmu=fmu.name)
+    _atomic_write(out_dir / "scenario.toml", scn.dump(resolved))
+    wall = _time.perf_counter()
+    result, table = simulate(prepared, on_progress)
+    wall = _time.perf_counter() - wall
+    dec = store_decimation or sc["simulation"]["decimation"]
+    write_csv(out_dir / "timeseries.csv", table, dec)
+    report = {"status": result.status}
+    if result.status != "ok":
+        report["reason"] = result.reason
+        report["failed_at"] = result.failed_at
+    report["name"] = sc.get("name", "")
+    report["steps"] = max(len(table["time"]) - 1, 0)
+    report["kpis"] = compute_kpis(table)
+    report["singular_fraction"] = (float(np.mean(table["singular"][table["singular"] >= 0]))
+                                   if "singular" in table and (table["singular"] >= 0).any() else None)
+    _atomic_write(out_dir / "kpis.json", json.dumps(report, indent=2, allow_nan=False) + "\n")
+    report_wall = wall  # not in kpis.json: the files of two identical runs must be identical
+    return dict(report, wall_time_s=report_wall)
