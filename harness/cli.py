@@ -51,6 +51,18 @@ def _cmd_run(args):
     return 1
 
 
+def _cmd_bench(args):
+    if args.campaign:
+        from . import campaign
+
+        campaign.bench(args.campaign, jobs=args.jobs)
+        return 0
+    from . import bench
+
+    bench.bench_steps(rounds=args.rounds)
+    return 0
+
+
 def make_parser():
     parser = argparse.ArgumentParser(
         prog="python -m harness",
@@ -77,6 +89,16 @@ def make_parser():
                    help="override a scenario value (TOML syntax; a bare word is a string); repeatable")
     p.add_argument("--reference-csv", metavar="PATH", help="replace the reference by a t,x,y CSV table")
     p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("bench", help="measure the co-simulation step against the raw FMI floor, "
+                                     "or a whole campaign (--campaign thesis)")
+    p.add_argument("--campaign", metavar="NAME", help="time a whole campaign instead (e.g. thesis)")
+    p.add_argument("--jobs", type=int, default=None, help="worker processes for --campaign")
+    p.add_argument("--rounds", type=int, default=5, help="alternating rounds of 10 000 steps each")
+    p.set_defaults(func=_cmd_bench)
+
+    from . import campaign_cli  # campaign and report subcommands
+    campaign_cli.add_parsers(sub, UsageError)
     return parser
 
 

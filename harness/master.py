@@ -23,8 +23,8 @@ controller) that is what it published after stepping from t_k; for the
 others (a plant) what it published at t_k, i.e. after the previous step.
 """
 
-import ctypes
 import dataclasses
+import gc
 from ctypes import byref, c_double, c_uint, c_int
 
 import numpy as np
@@ -268,13 +268,18 @@ class Master:
             bool_cols += [(c.name, n) for n in names]
         brec = np.full((rows, len(bool_cols)), -1, dtype=np.int8)
         result = Result(columns, rec, ["%s.%s" % bc for bc in bool_cols], brec, time)
+        gc_was_enabled = gc.isenabled()
         try:
             self._initialize(start, plans, rec, col)
+            gc.disable()  # the loop makes no reference cycles; collections would only cost time
             done = self._loop(start, step, n_steps, decimation, plans, rec, brec, bool_cols, on_progress)
         except FmuError as exc:
             done = getattr(exc, "rows_done", 0)
             result.status, result.reason = "failed", str(exc)
             result.failed_at = exc.time
+        finally:
+            if gc_was_enabled:
+                gc.enable()
         if result.status == "ok":
             bad = ~np.isfinite(rec)
             if bad.any():

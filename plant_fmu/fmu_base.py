@@ -15,6 +15,7 @@ and leaves the outputs at their last finite values.
 """
 
 import math
+import operator
 
 from pythonfmu import Fmi2Slave
 from pythonfmu.default_experiment import DefaultExperiment
@@ -46,6 +47,10 @@ class ArmSlave(Fmi2Slave):
         self._error = None          # latched error message
         self._stepping = False      # True after exitInitializationMode
         self._warned = set()
+        self._fast_set_vrs = None   # see set_real / get_real
+        self._fast_set_names = ()
+        self._fast_get_vrs = None
+        self._fast_get = None
 
     # --- declaration ------------------------------------------------------
 
@@ -147,29 +152,54 @@ class ArmSlave(Fmi2Slave):
     # --- value access (pythonfmu calls these for every fmi2Get/Set) -----------
 
     def set_real(self, vrs, values):
+        # Fast path for the master's per-step call: the same list of input
+        # references as last time, all values finite (one sum catches any
+        # NaN or inf). Everything else takes the checked path below.
+        if vrs == self._fast_set_vrs:
+            total = sum(values)
+            if total - total == 0.0:
+                self.__dict__.update(zip(self._fast_set_names, values))
+                return
         names = self._real_names
         params = False
+        inputs_only = self._stepping
         for vr, value in zip(vrs, values):
             name = names.get(vr)
             if name is None:
                 self.fail("value reference %d is not a Real variable" % vr)
+                inputs_only = False
                 continue
             if value - value != 0.0:  # NaN or +-inf, without a call
                 self.fail("%s = %r is not finite; value rejected" % (name, value))
+                inputs_only = False
                 continue
             if vr in self._parameter_vrs:
+                inputs_only = False
                 if self._stepping and vr in self._fixed:
                     self.fail("%s is a fixed parameter: it can only be set before "
                               "exitInitializationMode (got %r)" % (name, value))
                     continue
                 params = True
             setattr(self, name, value)
+        if inputs_only and self._error is None:
+            self._fast_set_vrs = list(vrs)
+            self._fast_set_names = [names[vr] for vr in vrs]
         if params or not self._stepping:  # in initialization, inputs move the initial outputs too
             self._parameters_changed()
 
     def get_real(self, vrs):
-        names = self._real_names
-        return [getattr(self, names[vr]) for vr in vrs]
+        # The master asks for the same outputs every step: one C-level getter.
+        if vrs != self._fast_get_vrs:
+            names = self._real_names
+            unknown = [vr for vr in vrs if vr not in names]
+            if unknown:
+                self.fail("value reference(s) %s are not Real variables" % unknown)
+                return [0.0] * len(vrs)
+            self._fast_get = operator.attrgetter(*[names[vr] for vr in vrs]) if vrs else None
+            self._fast_get_vrs = list(vrs)
+        if len(vrs) == 1:
+            return [self._fast_get(self)]
+        return list(self._fast_get(self)) if vrs else []
 
     def set_boolean(self, vrs, values):
         for vr, value in zip(vrs, values):
