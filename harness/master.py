@@ -355,10 +355,14 @@ class Master:
         bval = c_int()
         jacobi = self.ordering == "jacobi"
 
+        shifts = {entry[0].name: entry[14] for entry in comps}
+
         def fail(inst, what, status, k, t):
             exc = FmuError(inst.name, what, status, t, [m for s, m in inst.messages if s > 1] or
                            [m for s, m in inst.messages])
-            exc.rows_done = k  # rows 0 .. k-1 are complete
+            # Row k is complete unless a component publishing into it (a sampled
+            # controller, Gauss-Seidel) failed before it did.
+            exc.rows_done = k + 1 if (jacobi or shifts[inst.name] == 1) else k
             raise exc
 
         def set_inputs(entry, k, base, t):

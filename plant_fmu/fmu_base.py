@@ -147,7 +147,11 @@ class ArmSlave(Fmi2Slave):
             return False
         if not (step_size > 0.0 and math.isfinite(step_size)):
             return self.fail("communication step size %r is not a positive finite number" % step_size)
-        return self.step(current_time, step_size)
+        try:
+            return self.step(current_time, step_size)
+        except Exception as exc:  # never let pythonfmu turn it into fmi2Fatal
+            return self.fail("%s: doStep from t = %.9g s failed: %s: %s"
+                             % (self.instance_name, current_time, type(exc).__name__, exc))
 
     # --- value access (pythonfmu calls these for every fmi2Get/Set) -----------
 

@@ -91,8 +91,12 @@ class Manipulator(ArmSlave):
         self.x, self.y = physics.tcp_xy(self.arm, q1, q2)
 
     def step(self, t, h):
-        state, failure = physics.integrate(self.arm, self.state, self.tau1, self.tau2,
-                                           self.tau_d1, self.tau_d2, h, self.max_step)
+        try:
+            state, failure = physics.integrate(self.arm, self.state, self.tau1, self.tau2,
+                                               self.tau_d1, self.tau_d2, h, self.max_step)
+        except (ArithmeticError, ValueError) as exc:  # math.cos(inf) raises instead of giving NaN
+            return self.fail("state became non-finite in the step from t = %.9g s (%s: %s); outputs hold "
+                             "the last finite state, at the start of that step" % (t, type(exc).__name__, exc))
         self.state = state
         self._publish()
         if failure is not None:

@@ -302,3 +302,29 @@ def inverse_kinematics(p, x, y):
     theta2 = math.acos(c)
     theta1 = math.atan2(y, x) - math.atan2(l2 * math.sin(theta2), l1 + l2 * math.cos(theta2))
     return theta1, theta2, clamped
+
+
+# --- fused evaluations for the controllers' sampled laws ------------------------
+# A controller evaluates its nominal model every sample; these return the same
+# quantities as the functions above (same formulas) in one call, sharing the
+# trigonometry, because the co-simulation step budget is a few microseconds.
+
+def model_terms(p, theta1, theta2, omega1, omega2):
+    """(M11, M12, M22, n1, n2): M(q) [kg.m^2] and n = C(q,w) w + G(q) [N.m], no friction.
+
+    # thesis-notes: M, C(q,w) w, G (as mass_matrix, coriolis, gravity)
+    """
+    c2 = math.cos(theta2)
+    h = p.hc * math.sin(theta2)
+    g2 = p.g2c * math.cos(theta1 + theta2)
+    return (p.a1 + p.a2 * c2, p.a3 + 0.5 * p.a2 * c2, p.a3,
+            -h * (2.0 * omega1 * omega2 + omega2 * omega2) + p.g1c * math.cos(theta1) + g2,
+            h * omega1 * omega1 + g2)
+
+
+def xi_zeta(p, theta1, theta2, omega1, omega2):
+    """(xi1, xi2 [m/rad], zeta [m/s^2]) in one pass (as xi and zeta)."""
+    e1 = p.l1 * cmath.exp(1j * theta1)
+    e2 = p.l2 * cmath.exp(1j * (theta1 + theta2))
+    w12 = omega1 + omega2
+    return 1j * (e1 + e2), 1j * e2, -(omega1 * omega1 * e1 + w12 * w12 * e2)

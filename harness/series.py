@@ -1,0 +1,197 @@
+"""Per-window aggregates of a run's full-rate signals, and reading a saved run back.
+
+A campaign stores each run's time series decimated (timeseries.csv), but a
+sampled sliding-mode law chatters from one 0.1 ms step to the next: a
+decimated torque shows one phase of a period-2 cycle and hides the
+chattering. So the campaign also writes envelope.csv, computed from every
+sample: the time axis cut into windows of W steps (about ENVELOPE_ROWS
+windows per run), and per window the min / max / mean of the torques and
+the sliding surfaces, the mean and max of the thesis's error and effort
+measures, and their running integrals (trapezoid rule over every sample,
+so the last value of a running integral is the run's KPI).
+
+Row i of envelope.csv belongs to the window [k_i, k_{i+1}) of sample
+indices; its `time` is t at k_i and its `cum_*` columns the integral from
+the start up to t_{k_i}. The last row is the last sample alone.
+"""
+
+import csv
+import functools
+import json
+from pathlib import Path
+
+import numpy as np
+
+ENVELOPE_ROWS = 1000
+ENVELOPE_FILE = "envelope.csv"
+
+# TCP sliding surface components (x, y) [m] per controller diagnostic naming.
+SIGMA_COLUMNS = (("sigma_re", "sigma_im"), ("sigma1", "sigma2"))
+
+
+def window_steps(n_rows):
+    """Samples per envelope window for a run of n_rows samples."""
+    return max(1, -(-(n_rows - 1) // ENVELOPE_ROWS))
+
+
+def _cumtrapz(y, t):
+    out = np.zeros_like(y)
+    if len(y) > 1:
+        out[1:] = np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(t))
+    return out
+
+
+def envelope(table, window=None):
+    """Window aggregates of a run table (column -> full-rate array); dict of arrays."""
+    t = np.asarray(table["time"], dtype=float)
+    n = len(t)
+    if n == 0:
+        return {}
+    w = window or window_steps(n)
+    idx = np.arange(0, n, w)
+    if idx[-1] != n - 1:
+        idx = np.append(idx, n - 1)
+    counts = np.diff(np.append(idx, n)).astype(float)
+
+    def mn(a):
+        return np.minimum.reduceat(a, idx)
+
+    def mx(a):
+        return np.maximum.reduceat(a, idx)
+
+    def mean(a):
+        return np.add.reduceat(a, idx) / counts
+
+    out = {"time": t[idx]}
+    tau1, tau2 = np.asarray(table["tau1"], float), np.asarray(table["tau2"], float)
+    for name, a in (("tau1", tau1), ("tau2", tau2)):
+        out[name + "_min"], out[name + "_max"], out[name + "_mean"] = mn(a), mx(a), mean(a)
+    uinf = np.maximum(np.abs(tau1), np.abs(tau2))
+    ex = np.asarray(table["x"], float) - np.asarray(table["x_ref"], float)
+    ey = np.asarray(table["y"], float) - np.asarray(table["y_ref"], float)
+    eavg = 0.5 * (np.abs(ex) + np.abs(ey))
+    einf = np.maximum(np.abs(ex), np.abs(ey))
+    e2 = ex * ex + ey * ey
+    out["uinf_max"], out["uinf_mean"] = mx(uinf), mean(uinf)
+    out["eavg_max"], out["eavg_mean"] = mx(eavg), mean(eavg)
+    out["e2_mean"] = mean(e2)
+    out["cum_eavg"] = _cumtrapz(eavg, t)[idx]
+    out["cum_einf"] = _cumtrapz(einf, t)[idx]
+    out["cum_uinf"] = _cumtrapz(uinf, t)[idx]
+    for cx, cy in SIGMA_COLUMNS:
+        if cx in table and cy in table:
+            sx, sy = np.asarray(table[cx], float), np.asarray(table[cy], float)
+            mod = np.hypot(sx, sy)
+            out["sigx_min"], out["sigx_max"], out["sigx_mean"] = mn(sx), mx(sx), mean(sx)
+            out["sigy_min"], out["sigy_max"], out["sigy_mean"] = mn(sy), mx(sy), mean(sy)
+            out["smod_min"], out["smod_max"], out["smod_mean"] = mn(mod), mx(mod), mean(mod)
+            break
+    return out
+
+
+def envelope_csv(env):
+    """The envelope as CSV text (9 significant digits: plotting data, not KPIs)."""
+    names = list(env)
+    lines = [",".join(names)]
+    cols = [env[k] for k in names]
+    for row in zip(*cols):
+        lines.append(",".join("%.9g" % v for v in row))
+    return "\n".join(lines) + "\n"
+
+
+def read_csv_columns(path):
+    """A numeric CSV with a header row -> {column: float array}; None if missing or empty."""
+    path = Path(path)
+    if not path.is_file():
+        return None
+    with open(path, newline="") as f:
+        header = f.readline().strip().split(",")
+        if not header or header == [""]:
+            return None
+        data = np.loadtxt(f, delimiter=",", ndmin=2)
+    if data.size == 0:
+        return {h: np.zeros(0) for h in header}
+    return {h: data[:, i] for i, h in enumerate(header)}
+
+
+class RunData:
+    """One saved run: its axes, kpis.json and (lazily) its time series and envelope.
+
+    Tests may build one directly with `series=` / `envelope=` dicts instead of a path.
+    """
+
+    def __init__(self, run_id, axes, report, path=None, timeseries=None, envelope=None):
+        self.id = run_id
+        self.axes = dict(axes)
+        self.report = report or {}
+        self.path = Path(path) if path is not None else None
+        if timeseries is not None:
+            self.__dict__["timeseries"] = timeseries
+        if envelope is not None:
+            self.__dict__["envelope"] = envelope
+
+    @property
+    def status(self):
+        return self.report.get("status", "missing")
+
+    @property
+    def ok(self):
+        return self.status == "ok"
+
+    @property
+    def reason(self):
+        return self.report.get("reason", "")
+
+    @property
+    def kpis(self):
+        return self.report.get("kpis") or {}
+
+    def __getitem__(self, axis):
+        return self.axes[axis]
+
+    @functools.cached_property
+    def timeseries(self):
+        if self.path is None:
+            return None
+        return read_csv_columns(self.path / "timeseries.csv")
+
+    @functools.cached_property
+    def envelope(self):
+        """The stored envelope; else one computed from the (decimated) time series."""
+        env = read_csv_columns(self.path / ENVELOPE_FILE) if self.path is not None else None
+        if env is None and self.timeseries is not None and len(self.timeseries.get("time", ())) > 1:
+            env = envelope(self.timeseries, window=1)
+        return env
+
+    @functools.cached_property
+    def scenario(self):
+        if self.path is None or not (self.path / "scenario.toml").is_file():
+            return {}
+        import tomllib
+        return tomllib.loads((self.path / "scenario.toml").read_text())
+
+
+def load_run(path, run_id, axes):
+    """RunData of a run folder (kpis.json required)."""
+    path = Path(path)
+    report = json.loads((path / "kpis.json").read_text())
+    return RunData(run_id, axes, report, path)
+
+
+def rows_csv(columns, rows):
+    """CSV text of rows (dicts); None -> empty cell; floats in shortest round-trip form."""
+    import io
+
+    def cell(v):
+        if v is None:
+            return ""
+        if isinstance(v, float):
+            return repr(v)
+        return str(v)
+
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(columns)
+    for r in rows:
+        w.writerow([cell(r.get(c)) for c in columns])
+    return buf.getvalue()
