@@ -1,0 +1,36 @@
+"""harness.fmi: FMU instances can be created and freed many times in one process."""
+
+import pytest
+
+from harness.fmi import FmuError, Instance
+
+FMUS = ["Manipulator", "CvSmc", "RvSmc", "Sfc", "Pid"]
+
+
+def test_instantiate_and_free_repeatedly_in_one_process(fmu_dir):
+    # pythonfmu 0.7.0 crashed on the second instantiation of a class without its
+    # own __init__ (see harness.build.STUB): a campaign worker does this per run.
+    for _ in range(12):
+        instances = [Instance(fmu_dir / (name + ".fmu"), name.lower()) for name in FMUS]
+        for inst in instances:
+            inst.initialize(0.0)
+            inst.exit_initialization()
+        for inst in instances:
+            inst.close()
+            inst.close()  # idempotent
+
+
+def test_set_up_errors_carry_the_fmu_log(fmu_dir):
+    with Instance(fmu_dir / "Manipulator.fmu", "arm") as arm:
+        arm.initialize(0.0)
+        arm.set_values({"m1": -1.0})
+        with pytest.raises(FmuError) as info:
+            arm.exit_initialization()
+            arm.check(arm.do_step_raw(arm.component, 0.0, 1e-3, 1), "fmi2DoStep")
+        assert "m1 = -1.0" in str(info.value)
+
+
+def test_unknown_variable_names_the_fmu(fmu_dir):
+    with Instance(fmu_dir / "Pid.fmu", "pid") as pid:
+        with pytest.raises(KeyError, match="no variable 'lam'"):
+            pid.vr("lam")
