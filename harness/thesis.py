@@ -31,6 +31,7 @@ GAINS = {
 START = {"regulation": (8 * math.pi / 9, math.pi / 12), "tracking": (0.0, math.pi / 2)}
 OTHER_START = (3 * math.pi / 4, math.pi / 6)
 DURATION = {"regulation": 1.0, "tracking": 7.5}
+DECIMATION = {"regulation": 1, "tracking": 10}
 
 
 def _regulation_target():
@@ -49,8 +50,9 @@ def scenario(problem, variant, controller):
     q0 = OTHER_START if variant == "initial" else START[problem]
     sc = {
         "name": "thesis/%s/%s/%s" % (problem, variant, controller),
+        # Stored every 1 ms in tracking (7501 rows; KPIs use every 0.1 ms sample).
         "simulation": {"start": 0.0, "stop": DURATION[problem], "step": 1e-4,
-                       "ordering": "gauss-seidel", "decimation": 1},
+                       "ordering": "gauss-seidel", "decimation": DECIMATION[problem]},
         "plant": {"theta1_0": q0[0], "theta2_0": q0[1], "omega1_0": 0.0, "omega2_0": 0.0},
         "controller": dict({"type": controller}, **GAINS[problem][controller]),
         "reference": ({"type": "point", "x": _regulation_target()[0], "y": _regulation_target()[1]}
