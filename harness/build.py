@@ -123,10 +123,11 @@ def _stage(spec, stage):
     return stub, stage / pkg
 
 
-def build_one(spec, dest_dir=FMU_DIR):
-    """Build one FMU into dest_dir; returns its path."""
+def build_one(spec, dest_dir=None):
+    """Build one FMU into dest_dir (default fmus/); returns its path."""
     from pythonfmu.builder import FmuBuilder
 
+    dest_dir = FMU_DIR if dest_dir is None else Path(dest_dir)
     dest_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="armfmu_") as tmp:
         stub, pkg_dir = _stage(spec, Path(tmp))

@@ -8,9 +8,11 @@ reporting.
 
 Errors: pythonfmu turns any Python exception into fmi2Fatal (the instance is
 then unusable, for every FMU of the process) and a False `do_step` into
-fmi2Discard. So no method here raises; a bad value is logged at once, with
-the variable's name and value, at status fmi2Error, the value is not taken,
-and the instance latches into error: every later doStep returns fmi2Discard
+fmi2Discard. So no method here raises. A non-finite value is logged at
+once, with the variable's name and value, at status fmi2Error, and not
+taken; an invalid parameter (a non-positive mass, say) is kept but, unless
+corrected before, reported the same way when initialization ends. Either
+latches the instance into error: every later doStep returns fmi2Discard
 and leaves the outputs at their last finite values.
 """
 
