@@ -1,0 +1,54 @@
+"""The CV-SMC FMU: the thesis's complex-valued sliding mode controller of the TCP."""
+
+from . import laws
+from .controller_base import SEMANTICS, ControllerSlave
+
+LAWS = ("simplified", "equivalent")
+
+
+class CvSmc(ControllerSlave):
+    """Complex-valued SMC (thesis 4.3), FMI 2.0 co-simulation; see laws.cv_smc."""
+
+    description = ("Complex-valued sliding mode controller of the TCP z = x + j y (thesis 4.3): "
+                   "sigma = (z - z_d) + lam (zdot - zdot_d), gamma = Re(conj(sigma) xi) / "
+                   "max(|sigma|, eps); law = simplified: tau = -k gamma (the thesis's); "
+                   "law = equivalent: tau = tau_eq - k gamma with xi^T M^-1 (tau_eq - C w - G) = "
+                   "-Psi / lam (J^-1 damped near singularity, flagged by singular). " + SEMANTICS)
+    GAINS = (
+        ("lam", "s", "sliding-surface time constant lambda (> 0)", 0.05),
+        ("k", "N", "switching gain k (>= 0): tau = -k gamma, gamma in m", 750.0),
+        ("eps", "m", "boundary-layer width: gamma divides by max(|sigma|, eps) "
+                     "(0 = the pure discontinuous law, as in the thesis)", 0.0),
+    )
+    DIAGNOSTICS = (
+        ("sigma_re", "m", "sliding surface sigma, real part"),
+        ("sigma_im", "m", "sliding surface sigma, imaginary part"),
+    )
+    OPTIONS = (
+        ("law", "simplified", LAWS,
+         "control law: simplified (tau = -k gamma, the thesis's) or equivalent (tau_eq - k gamma)"),
+    )
+
+    def validate_gains(self):
+        if not self.lam > 0.0:
+            return "lam = %r must be positive" % self.lam
+        if self.k < 0.0:
+            return "k = %r must not be negative" % self.k
+        if self.eps < 0.0:
+            return "eps = %r must not be negative (0 = no boundary layer)" % self.eps
+        return None
+
+    def configure(self):
+        self._equivalent = self.law == "equivalent"
+
+    def evaluate(self):
+        tau1, tau2, sigma, flags = laws.cv_smc(
+            self.arm, self.lam, self.k, self.eps, self._equivalent,
+            self.theta1, self.theta2, self.omega1, self.omega2,
+            # x + 1j y: exact for finite x, y, and cheaper than complex(x, y)
+            self.x_ref + 1j * self.y_ref, self.vx_ref + 1j * self.vy_ref,
+            self.ax_ref + 1j * self.ay_ref)
+        return tau1, tau2, flags, (sigma.real, sigma.imag)
+
+    def set_diagnostics(self, diag):
+        self.sigma_re, self.sigma_im = diag

@@ -1,0 +1,55 @@
+"""The RV-SMC FMU: the real-valued sliding mode controller, Cartesian or joint space."""
+
+from . import laws
+from .controller_base import SEMANTICS, ControllerSlave
+
+SPACES = ("cartesian", "joint")
+
+
+class RvSmc(ControllerSlave):
+    """Real-valued SMC (thesis 4.2), FMI 2.0 co-simulation; see laws.rv_smc_cartesian / rv_smc_joint."""
+
+    description = ("Real-valued sliding mode controller (thesis 4.2): space = cartesian: "
+                   "sigma = e + lam edot on the TCP, tau = -M Gam^-1 Psi + C w + G - k M Gam^-1 "
+                   "sign(sigma), Gam = lam J (the thesis's comparison); space = joint: sigma on "
+                   "q - q_d from inverse kinematics, tau = M (qdd_d - (w - qd_d)/lam) + C w + G - "
+                   "(k/lam) M sign(sigma). J^-1 damped near singularity and unreachable references "
+                   "clamped, both flagged by singular. " + SEMANTICS)
+    GAINS = (
+        ("lam", "s", "sliding-surface time constant lambda (> 0)", 0.05),
+        ("k", "m/s", "switching gain k (>= 0): sigmadot = -k sign(sigma); "
+                     "in m/s for space = cartesian, rad/s for space = joint", 25.0),
+        ("eps", "m", "boundary-layer width: sign(sigma) becomes clip(sigma/eps, -1, 1) "
+                     "(0 = the pure sign law, as in the thesis); m for cartesian, rad for joint", 0.0),
+    )
+    DIAGNOSTICS = (
+        ("sigma1", "m", "sliding surface, component 1 (x in m for cartesian, joint 1 in rad for joint)"),
+        ("sigma2", "m", "sliding surface, component 2 (y in m for cartesian, joint 2 in rad for joint)"),
+    )
+    OPTIONS = (
+        ("space", "cartesian", SPACES,
+         "sliding surface on the TCP (cartesian, the thesis's comparison) or on the joints "
+         "(joint, reference through inverse kinematics, elbow theta2 >= 0)"),
+    )
+
+    def validate_gains(self):
+        if not self.lam > 0.0:
+            return "lam = %r must be positive" % self.lam
+        if self.k < 0.0:
+            return "k = %r must not be negative" % self.k
+        if self.eps < 0.0:
+            return "eps = %r must not be negative (0 = no boundary layer)" % self.eps
+        return None
+
+    def configure(self):
+        self._law = laws.rv_smc_joint if self.space == "joint" else laws.rv_smc_cartesian
+
+    def evaluate(self):
+        tau1, tau2, s1, s2, flags = self._law(
+            self.arm, self.lam, self.k, self.eps,
+            self.theta1, self.theta2, self.omega1, self.omega2,
+            self.x_ref, self.y_ref, self.vx_ref, self.vy_ref, self.ax_ref, self.ay_ref)
+        return tau1, tau2, flags, (s1, s2)
+
+    def set_diagnostics(self, diag):
+        self.sigma1, self.sigma2 = diag

@@ -1,0 +1,43 @@
+"""The SFC FMU: state feedback on (omega1, x) and (omega2, y) after feedback linearisation."""
+
+from . import laws
+from .controller_base import SEMANTICS, ControllerSlave
+
+
+class Sfc(ControllerSlave):
+    """State feedback with feedback linearisation (thesis 4.1.1), FMI 2.0 co-simulation; see laws.sfc."""
+
+    description = ("State feedback after feedback linearisation tau = M v + C w + G (thesis 4.1.1): "
+                   "v1 = -(K11 omega1 + K12 (x - x_d) + Ki1 int(x - x_d)), "
+                   "v2 = -(K21 omega2 + K22 (y - y_d) + Ki2 int(y - y_d)). Inverts nothing, so it "
+                   "never needs a guard: singular stays false. " + SEMANTICS)
+    GAINS = (
+        ("K11", "1/s", "feedback gain of omega1 in v1", 255.5),
+        ("K12", "rad/(m.s2)", "feedback gain of x - x_d in v1", -46352.0),
+        ("K21", "1/s", "feedback gain of omega2 in v2", 196.7),
+        ("K22", "rad/(m.s2)", "feedback gain of y - y_d in v2", -44838.0),
+        ("Ki1", "rad/(m.s3)", "integral gain of x - x_d in v1 (0 for regulation)", 0.0),
+        ("Ki2", "rad/(m.s3)", "integral gain of y - y_d in v2 (0 for regulation)", 0.0),
+    )
+    DIAGNOSTICS = (
+        ("int_ex", "m.s", "integral of x - x_d used in this step's torque (advanced by (x - x_d) h after the step)"),
+        ("int_ey", "m.s", "integral of y - y_d used in this step's torque (advanced by (y - y_d) h after the step)"),
+    )
+
+    def reset_states(self):
+        self._int_ex = self._int_ey = 0.0
+        self._ex = self._ey = 0.0
+
+    def advance(self, h):
+        self._int_ex += self._ex * h   # forward Euler, after use
+        self._int_ey += self._ey * h
+
+    def evaluate(self):
+        int_ex, int_ey = self._int_ex, self._int_ey
+        tau1, tau2, self._ex, self._ey, flags = laws.sfc(
+            self.arm, self.K11, self.K12, self.K21, self.K22, self.Ki1, self.Ki2, int_ex, int_ey,
+            self.theta1, self.theta2, self.omega1, self.omega2, self.x_ref, self.y_ref)
+        return tau1, tau2, flags, (int_ex, int_ey)
+
+    def set_diagnostics(self, diag):
+        self.int_ex, self.int_ey = diag
