@@ -6,7 +6,8 @@ gains, the measured state (theta1, theta2 [rad], omega1, omega2 [rad/s]) and
 the reference (TCP position [m], velocity [m/s], acceleration [m/s^2]), and
 returns (tau1, tau2 [N.m], diagnostics..., flags). `flags` is 0, or a
 bitwise OR of GUARD_JACOBIAN / GUARD_REACH telling which guard changed the
-result; with flags == 0 the result is exactly the formula of
+result (or, for GUARD_REACH, that the reference is unreachable); with
+flags == 0 the result is exactly the formula of
 shared/thesis-notes.md ("Controllers"). Conventions from the notes: joint
 errors are plain differences, sign(0) = 0, gamma = 0 when sigma = 0.
 
@@ -17,7 +18,9 @@ Guards (the only places a law departs from the notes, each flagged):
   thesis's arm); see jacobian_inverse.
 - GUARD_REACH: a reference outside the reachable annulus is mapped by
   physics.inverse_kinematics with its arccos argument clamped (the nearest
-  stretched or folded pose, pointing at the reference).
+  stretched or folded pose, pointing at the reference). The Cartesian laws
+  that invert nothing (simplified CV-SMC, SFC) stay the notes' formula but
+  raise the flag too: the reference they chase cannot be reached.
 """
 
 import math
@@ -26,7 +29,7 @@ from plant_fmu import physics
 
 __all__ = [
     "GUARD_JACOBIAN", "GUARD_REACH", "RHO_MIN",
-    "sgn", "jacobian_inverse", "joint_reference",
+    "reach_flag", "sgn", "jacobian_inverse", "joint_reference",
     "cv_smc", "rv_smc_cartesian", "rv_smc_joint", "pid", "sfc",
 ]
 
@@ -39,6 +42,13 @@ GUARD_REACH = 2      # reference outside the reachable annulus: IK argument clam
 # (the tracking reference's closest approach to the rim, r = 0.29 m, has
 # theta2 = 0.55 rad; the guard starts below 0.065 rad).
 RHO_MIN = 1e-2
+
+
+def reach_flag(p, x_d, y_d):
+    """GUARD_REACH if (x_d, y_d) [m] lies outside the annulus the nominal arm reaches, else 0."""
+    r2 = x_d * x_d + y_d * y_d
+    lo, hi = physics.reach(p)
+    return GUARD_REACH if (r2 > hi * hi or r2 < lo * lo) else 0
 
 
 def sgn(v, eps):
@@ -110,7 +120,7 @@ def cv_smc(p, lam, k, eps, equivalent, theta1, theta2, omega1, omega2, z_d, zdot
     lam [s] > 0, k [N] >= 0, eps [m] >= 0 (0: the pure unit-vector law);
     z_d, zdot_d, zddot_d: complex TCP reference [m, m/s, m/s^2].
     equivalent=False: the thesis's simplified law, tau = -k gamma (it inverts
-    nothing, so it needs no guard and flags is 0). equivalent=True:
+    nothing, so it needs no guard; flags is GUARD_REACH only for an unreachable z_d). equivalent=True:
     tau = tau_eq - k gamma, with J^-1 guarded.
     """
     if equivalent:
@@ -131,8 +141,8 @@ def cv_smc(p, lam, k, eps, equivalent, theta1, theta2, omega1, omega2, z_d, zdot
         tau1, tau2 = (u * xi1).real, (u * xi2).real
     else:
         tau1 = tau2 = 0.0
-    if not equivalent:
-        return tau1, tau2, sigma, 0             # thesis-notes: tau = -k gamma
+    if not equivalent:                          # thesis-notes: tau = -k gamma
+        return tau1, tau2, sigma, reach_flag(p, z_d.real, z_d.imag)
     # thesis-notes: CV-SMC equivalent control: tau_eq solves xi^T M^-1 (tau_eq - C w - G) = -Psi / lam,
     # Psi = (zdot - zdot_d) + lam (zeta - zddot_d). Split into real and imaginary parts, with
     # J = [Re xi^T; Im xi^T]: tau_eq = C w + G - M J^-1 (Re Psi, Im Psi) / lam (the 1/lam the thesis drops).
@@ -142,7 +152,7 @@ def cv_smc(p, lam, k, eps, equivalent, theta1, theta2, omega1, omega2, z_d, zdot
     u2 = (k21 * psi.real + k22 * psi.imag) / lam
     m11, m12, m22, n1, n2 = physics.model_terms(p, theta1, theta2, omega1, omega2)
     return (n1 - (m11 * u1 + m12 * u2) + tau1, n2 - (m12 * u1 + m22 * u2) + tau2,
-            sigma, GUARD_JACOBIAN if guarded else 0)
+            sigma, (GUARD_JACOBIAN if guarded else 0) | reach_flag(p, z_d.real, z_d.imag))
 
 
 def rv_smc_cartesian(p, lam, k, eps, theta1, theta2, omega1, omega2,
@@ -217,8 +227,9 @@ def sfc(p, k11, k12, k21, k22, ki1, ki2, int_ex, int_ey, theta1, theta2, omega1,
     Gains: k11, k21 [1/s], k12, k22 [rad/(m.s^2)], ki1, ki2 [rad/(m.s^3)];
     int_ex, int_ey [m.s] the integrals of x - x_d, y - y_d up to this sample
     (the caller advances them). Returns (tau1, tau2 [N.m], ex, ey [m] (the
-    integrands), flags); flags is always 0: the law inverts nothing, so it is
-    finite in every configuration and for every reference.
+    integrands), flags); the law inverts nothing, so it is finite in every
+    configuration and for every reference, and flags is GUARD_REACH only
+    for an unreachable reference.
     # thesis-notes: SFC: tau = M v + C w + G,
     #   v1 = -(K11 omega1 + K12 (x - x_d) + Ki1 int(x - x_d)),
     #   v2 = -(K21 omega2 + K22 (y - y_d) + Ki2 int(y - y_d))
@@ -228,4 +239,4 @@ def sfc(p, k11, k12, k21, k22, ki1, ki2, int_ex, int_ey, theta1, theta2, omega1,
     v1 = -(k11 * omega1 + k12 * ex + ki1 * int_ex)
     v2 = -(k21 * omega2 + k22 * ey + ki2 * int_ey)
     m11, m12, m22, n1, n2 = physics.model_terms(p, theta1, theta2, omega1, omega2)
-    return m11 * v1 + m12 * v2 + n1, m12 * v1 + m22 * v2 + n2, ex, ey, 0
+    return m11 * v1 + m12 * v2 + n1, m12 * v1 + m22 * v2 + n2, ex, ey, reach_flag(p, x_d, y_d)

@@ -190,17 +190,17 @@ FOLDED = dict(REGULAR, theta2=math.pi)
 # measured pose, the joint laws IK and J(q_d)^-1 at the reference. The simplified CV-SMC
 # and the SFC invert nothing: finite everywhere, so their singular flag stays false.
 GUARDED = {
-    ("CvSmc", "simplified"): set(),
-    ("CvSmc", "equivalent"): {"stretched", "folded"},
+    ("CvSmc", "simplified"): {"outside", "in_hole"},
+    ("CvSmc", "equivalent"): {"stretched", "folded", "outside", "in_hole"},
     ("RvSmc", "cartesian"): {"stretched", "folded"},
     ("RvSmc", "joint"): {"outside", "in_hole", "on_rim"},
     ("Pid", ""): {"outside", "in_hole", "on_rim"},
-    ("Sfc", ""): set(),
+    ("Sfc", ""): {"outside", "in_hole"},
 }
 # Outside the annulus the clamped IK lands on a stretched or folded q_d, so the joint
-# laws engage both guards there.
-WARNINGS = {("CvSmc", "simplified"): 0, ("CvSmc", "equivalent"): 1, ("RvSmc", "cartesian"): 1,
-            ("RvSmc", "joint"): 2, ("Pid", ""): 2, ("Sfc", ""): 0}
+# laws engage both guards there; the Cartesian laws raise the reach flag only.
+WARNINGS = {("CvSmc", "simplified"): 1, ("CvSmc", "equivalent"): 2, ("RvSmc", "cartesian"): 1,
+            ("RvSmc", "joint"): 2, ("Pid", ""): 2, ("Sfc", ""): 1}
 CASES = {"outside": OUTSIDE, "in_hole": IN_HOLE, "on_rim": ON_RIM, "stretched": STRETCHED, "folded": FOLDED}
 
 
