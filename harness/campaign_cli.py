@@ -1,5 +1,74 @@
-"""Subcommands `campaign` and `report` (placeholder until campaigns land)."""
+"""Subcommands `campaign` and `report`."""
+
+import sys
 
 
 def add_parsers(sub, usage_error):
     """Register the campaign-related subcommands on the argparse subparsers `sub`."""
+    from .campaign import builtin_names
+
+    p = sub.add_parser(
+        "campaign", help="run a set of scenarios (the thesis matrix, or a campaign TOML file)",
+        description="Run a campaign into DIR: DIR/runs/<problem>/<variant>/<controller>/ per run, "
+                    "DIR/summary.csv and summary.json, DIR/report.md and report.html. Built-in campaigns: "
+                    "%s. A campaign file is a TOML table (see harness/campaign.py or "
+                    "harness/campaigns/*.toml)." % ", ".join(builtin_names()))
+    p.add_argument("name", metavar="NAME", help="built-in campaign name or campaign TOML file")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.add_argument("--jobs", type=int, metavar="N", help="local worker processes (default: one per CPU)")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="run on this Dask distributed scheduler instead of locally")
+    p.add_argument("--resume", action="store_true",
+                   help="complete an interrupted campaign in DIR: run only the runs missing there")
+    p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   help="override a scenario value in every run (after the campaign's own); repeatable")
+    p.add_argument("--no-report", action="store_true", help="write the summary but not the report")
+    p.add_argument("--quiet", action="store_true", help="no progress display")
+    p.set_defaults(func=lambda args: _cmd_campaign(args, usage_error))
+
+    p = sub.add_parser("report", help="rebuild DIR/report.md and report.html from a campaign's saved runs",
+                       description="Rebuild DIR/summary.*, DIR/report.md, DIR/report.html and DIR/figures/ "
+                                   "from the runs saved in DIR (no simulation).")
+    p.add_argument("dir", metavar="DIR", help="campaign output folder")
+    p.add_argument("--jobs", type=int, metavar="N", help="processes drawing figures (default: one per CPU)")
+    p.set_defaults(func=lambda args: _cmd_report(args, usage_error))
+
+
+def _cmd_campaign(args, usage_error):
+    from . import campaign
+
+    if args.jobs is not None and args.jobs < 1:
+        raise usage_error("--jobs must be at least 1")
+    if args.jobs is not None and args.scheduler:
+        raise usage_error("--jobs sizes the local pool; with --scheduler the cluster's workers run the runs")
+    if args.scheduler and "://" not in args.scheduler:
+        raise usage_error("--scheduler takes an address like tcp://HOST:PORT, got %r" % args.scheduler)
+    try:
+        camp = campaign.load(args.name, args.set)
+        res = campaign.run_campaign(camp, args.out, jobs=args.jobs, scheduler=args.scheduler,
+                                    resume=args.resume, progress=not args.quiet,
+                                    make_report=not args.no_report)
+    except campaign.CampaignError as exc:
+        raise usage_error(exc) from None
+    print("%s: %d runs (%d ok, %d failed, %d missing; %d run now, %d already done) in %.1f s "
+          "on %s -> %s" % (camp.name, res["runs"], res["ok"], res["failed"], res["missing"], res["ran"],
+                           res["skipped"], res["wall_s"], res["backend"], args.out))
+    if res["failed"] or res["missing"]:
+        print("failed runs are listed with their reason in %s/summary.csv and the report" % args.out,
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+def _cmd_report(args, usage_error):
+    from . import campaign, report
+
+    if args.jobs is not None and args.jobs < 1:
+        raise usage_error("--jobs must be at least 1")
+    try:
+        campaign.write_summary(args.dir)
+        paths = report.build(args.dir, jobs=args.jobs)
+    except campaign.CampaignError as exc:
+        raise usage_error(exc) from None
+    print("report: %s, %s" % (paths["md"], paths["html"]))
+    return 0

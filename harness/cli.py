@@ -46,7 +46,7 @@ def _cmd_run(args):
               % (name, report["steps"], report["wall_time_s"], k["int_avg_error"], k["max_uinf"],
                  k["final_error"], args.out))
         return 0
-    print("%s: FAILED at t = %s s: %s (partial results in %s)"
+    print("%s: FAILED at t = %s s: %s (results so far in %s)"
           % (name, report.get("failed_at"), report["reason"], args.out), file=sys.stderr)
     return 1
 

@@ -18,6 +18,7 @@ from pathlib import Path
 
 STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 _EXTRACTED = {}
+_ROUTES = {}  # instance name -> its message list (see the logger in Instance)
 
 
 class FmuError(Exception):
@@ -73,6 +74,7 @@ class Instance:
             raise ValueError("%s is not a co-simulation FMU" % self.path)
         self.variables = {v.name: v for v in self.md.modelVariables}
         self.messages = []
+        _ROUTES[name] = self.messages
         self._live = False
         unzip = _extract(self.path)
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=unzip,
@@ -80,8 +82,11 @@ class Instance:
                              instanceName=name)
 
         def logger(env, instance, status, category, message):
+            # pythonfmu 0.7.0 calls the logger of whichever instance it holds, not
+            # always this one's; the instance name it passes routes the message.
             text = message.decode("utf-8", "replace") if message else ""
-            self.messages.append((status, text))
+            key = instance.decode("utf-8", "replace") if instance else name
+            _ROUTES.get(key, self.messages).append((status, text))
 
         self._logger = fmi2CallbackLoggerTYPE(logger)
         self._callbacks = fmi2CallbackFunctions()
@@ -179,6 +184,8 @@ class Instance:
         if not self._live:
             return
         self._live = False
+        if _ROUTES.get(self.name) is self.messages:
+            del _ROUTES[self.name]
         try:
             self.fmu.fmi2Terminate(self.component)
         except Exception:

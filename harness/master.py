@@ -65,6 +65,7 @@ class Result:
     status: str = "ok"
     reason: str = ""
     failed_at: float = None
+    messages: dict = None   # component -> [(status, text)] of its FMU log
 
 
 class ConfigError(ValueError):
@@ -289,6 +290,7 @@ class Master:
                 result.status = "failed"
                 result.reason = "%s is not finite at t = %.6g s" % (cname, time[first])
                 result.failed_at = float(time[first])
+        result.messages = {name: list(inst.messages) for name, inst in self.instances.items()}
         result.record = rec[:done]
         result.bool_record = brec[:done]
         result.time = time[:done]
@@ -353,6 +355,10 @@ class Master:
             bool_reads.append((inst.get_bool_raw, inst.component, (c_uint * 1)(inst.vr(name)), j,
                                plans[cname]["shift"]))
         bval = c_int()
+        # Booleans are read at stored rows, and also at any step in which a
+        # component logged: a guard's warning marks the first guarded sample.
+        logs = [self.instances[cname].messages for cname in {c for c, _ in bool_cols}]
+        seen = sum(map(len, logs))
         jacobi = self.ordering == "jacobi"
 
         shifts = {entry[0].name: entry[14] for entry in comps}
@@ -404,8 +410,10 @@ class Master:
                         st = get_real(comp, out_vrs, n_out, addr + base * 8 + out_off)
                         if st > 1:
                             fail(inst, "fmi2GetReal", st, k, t)
-                if bool_reads and (k % decimation == 0 or k == n_steps - 1):
+                if bool_reads and (k % decimation == 0 or k == n_steps - 1
+                                   or sum(map(len, logs)) != seen):
                     read_bools(k)
+                    seen = sum(map(len, logs))
             else:
                 for entry in comps:
                     if last and entry[14] == 1:
@@ -419,8 +427,9 @@ class Master:
                         st = get_real(comp, out_vrs, n_out, addr + base * 8 + out_off)
                         if st > 1:
                             fail(inst, "fmi2GetReal", st, k, t)
-                if bool_reads and (k % decimation == 0 or last):
+                if bool_reads and (k % decimation == 0 or last or sum(map(len, logs)) != seen):
                     read_bools(k)
+                    seen = sum(map(len, logs))
             if k % _CHECK_EVERY == 0 and k:
                 if on_progress is not None:
                     on_progress(k, n_steps)

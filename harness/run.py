@@ -117,6 +117,25 @@ def simulate(prepared, on_progress=None):
     return result, table
 
 
+def _fail_on_guard(result, table):
+    """A controller that had to guard a singularity did not run its law: the run failed.
+
+    The time series stays complete (what the guarded law did is worth seeing);
+    the reason quotes the controller's own warning.
+    """
+    flag = table.get("singular")
+    if flag is None or not (flag == 1).any():
+        return
+    first = int(np.argmax(flag == 1))
+    warnings = [text for status, text in (result.messages or {}).get("controller", []) if status == 1
+                and "singular" in text]
+    result.status = "failed"
+    result.failed_at = float(table["time"][first])
+    result.reason = ("the controller guarded a singular configuration or an unreachable reference "
+                     "from t = %.6g s (singular = true; [simulation] on_singular = \"warn\" keeps such "
+                     "runs ok): %s" % (result.failed_at, warnings[0] if warnings else "no warning logged"))
+
+
 def compute_kpis(table):
     if len(table["time"]) < 2:
         return {name: None for name in kpis.NAMES}
@@ -168,6 +187,8 @@ def execute(prepared, out_dir, on_progress=None, store_decimation=None):
     wall = _time.perf_counter() - wall
     dec = store_decimation or sc["simulation"]["decimation"]
     write_csv(out_dir / "timeseries.csv", table, dec)
+    if result.status == "ok" and sc["simulation"]["on_singular"] == "fail":
+        _fail_on_guard(result, table)
     report = {"status": result.status}
     if result.status != "ok":
         report["reason"] = result.reason

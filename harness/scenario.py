@@ -1,7 +1,8 @@
 """Scenarios: TOML files (or built-in names) resolved into a complete, checked dict.
 
 Sections: [simulation] start, stop, step [s], ordering, decimation (store
-every n-th communication point); [plant] and [controller] the FMUs'
+every n-th communication point), on_singular ("fail": a run in which the
+controller raised `singular` is failed; "warn": it stays ok); [plant] and [controller] the FMUs'
 parameters by their FMU names ([controller] also `type`, and either may
 name its `fmu` file); [reference], [disturbance], [noise] (see
 harness.signals). Optional top-level `name` and `description`.
@@ -20,7 +21,8 @@ from . import build, thesis
 
 SECTIONS = ("simulation", "plant", "controller", "reference", "disturbance", "noise")
 TOP_KEYS = ("name", "description")
-SIMULATION = {"start": 0.0, "stop": 1.0, "step": 1e-4, "ordering": "gauss-seidel", "decimation": 1}
+SIMULATION = {"start": 0.0, "stop": 1.0, "step": 1e-4, "ordering": "gauss-seidel", "decimation": 1,
+              "on_singular": "fail"}
 CONTROLLER_FMUS = {"cv_smc": "CvSmc.fmu", "rv_smc": "RvSmc.fmu", "sfc": "Sfc.fmu", "pid": "Pid.fmu"}
 PLANT_FMU = "Manipulator.fmu"
 
@@ -144,6 +146,8 @@ def resolve(scenario, base_dir="."):
         raise ScenarioError("[simulation] stop = %r must be after start = %r" % (sim["stop"], sim["start"]))
     if sim["ordering"] not in ("gauss-seidel", "jacobi"):
         raise ScenarioError("[simulation] ordering = %r is not gauss-seidel or jacobi" % sim["ordering"])
+    if sim["on_singular"] not in ("fail", "warn"):
+        raise ScenarioError("[simulation] on_singular = %r is not fail or warn" % sim["on_singular"])
     dec = sim["decimation"]
     if isinstance(dec, bool) or not isinstance(dec, int) or dec < 1:
         raise ScenarioError("[simulation] decimation = %r must be a positive integer" % dec)

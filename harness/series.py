@@ -30,8 +30,10 @@ SIGMA_COLUMNS = (("sigma_re", "sigma_im"), ("sigma1", "sigma2"))
 
 
 def window_steps(n_rows):
-    """Samples per envelope window for a run of n_rows samples."""
-    return max(1, -(-(n_rows - 1) // ENVELOPE_ROWS))
+    """Samples per envelope window for a run of n_rows samples: even, so that the mean of a
+    period-2 chattering cycle (a sampled sliding mode's) is its centre, not one of its phases."""
+    w = max(1, -(-(n_rows - 1) // ENVELOPE_ROWS))
+    return w + (w % 2)
 
 
 def _cumtrapz(y, t):

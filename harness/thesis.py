@@ -52,7 +52,8 @@ def scenario(problem, variant, controller):
         "name": "thesis/%s/%s/%s" % (problem, variant, controller),
         # Stored every 1 ms in tracking (7501 rows; KPIs use every 0.1 ms sample).
         "simulation": {"start": 0.0, "stop": DURATION[problem], "step": 1e-4,
-                       "ordering": "gauss-seidel", "decimation": DECIMATION[problem]},
+                       "ordering": "gauss-seidel", "decimation": DECIMATION[problem],
+                       "on_singular": "fail"},
         "plant": {"theta1_0": q0[0], "theta2_0": q0[1], "omega1_0": 0.0, "omega2_0": 0.0},
         "controller": dict({"type": controller}, **GAINS[problem][controller]),
         "reference": ({"type": "point", "x": _regulation_target()[0], "y": _regulation_target()[1]}

@@ -34,3 +34,18 @@ def test_unknown_variable_names_the_fmu(fmu_dir):
     with Instance(fmu_dir / "Pid.fmu", "pid") as pid:
         with pytest.raises(KeyError, match="no variable 'lam'"):
             pid.vr("lam")
+
+
+def test_log_messages_reach_the_instance_that_wrote_them(fmu_dir):
+    # pythonfmu 0.7.0 calls one instance's logger for all; harness.fmi routes by instance name.
+    first = Instance(fmu_dir / "Pid.fmu", "first")
+    second = Instance(fmu_dir / "Manipulator.fmu", "second")
+    try:
+        first.initialize(0.0)
+        second.initialize(0.0)
+        first.set_values({"Kp1": float("nan")})
+        assert any("Kp1" in text for _, text in first.messages)
+        assert not any("Kp1" in text for _, text in second.messages)
+    finally:
+        first.close()
+        second.close()

@@ -155,3 +155,24 @@ def test_run_api_reports_status_without_raising(fmu_dir, tmp_path):
     prepared = run.Prepared("thesis/regulation/ideal/pid", ["simulation.stop=0.01", "controller.Kp1=1e200"])
     report = run.execute(prepared, tmp_path / "r")
     assert report["status"] == "failed"
+
+
+def test_equivalent_cv_smc_through_the_singularity_is_a_failed_run(fmu_dir, tmp_path):
+    """The notes: from the study's start pose the equivalent-control CV-SMC drives theta2
+    through the stretched-arm singularity within about 11 ms. The guarded law stays finite,
+    but it is not the law there: the run is reported failed, with the guard's own message."""
+    out = tmp_path / "eq"
+    proc = cli("run", "thesis/regulation/ideal/cv_smc", "--out", out, "--set", "controller.law=equivalent",
+               "--set", "simulation.stop=0.05")
+    assert proc.returncode == 1
+    report = json.loads((out / "kpis.json").read_text())
+    assert report["status"] == "failed"
+    assert 0.008 < report["failed_at"] < 0.013
+    assert "near-singular Jacobian" in report["reason"]
+    header, data = read_csv(out / "timeseries.csv")
+    assert data.shape[0] == 501 and np.isfinite(data).all()  # the whole series is kept
+    k = header.index("singular")
+    assert data[int(round(report["failed_at"] / 1e-4)), k] == 1
+    kept = tmp_path / "warn"
+    assert cli("run", "thesis/regulation/ideal/cv_smc", "--out", kept, "--set", "controller.law=equivalent",
+               "--set", "simulation.stop=0.05", "--set", "simulation.on_singular=warn").returncode == 0

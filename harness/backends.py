@@ -1,0 +1,167 @@
+"""Where a campaign's runs execute: a local process pool, or an existing Dask cluster.
+
+Both call harness.campaign.run_task(task, payloads) in a worker process and
+hand back its result (the run's files as bytes) to the client, which alone
+writes DIR. run() yields (run id, result, error) once per task: result is
+None and error a one-line reason when the infrastructure lost the run
+(a worker process that kept dying), which is not the run's own failure.
+
+Local: concurrent.futures.ProcessPoolExecutor (spawned processes, sized
+to os.cpu_count() or --jobs), each task given the FMU paths. A worker that
+dies breaks the pool: the unfinished runs go to a fresh pool, each at most
+MAX_ATTEMPTS times.
+
+Dask: dask.distributed.Client(address). The FMU bytes are scattered to
+every worker once (broadcast) and passed to each task, which stages them in
+a local temp folder, so a worker needs only the package installed. Each
+task is submitted with retries (an exception in the task) and the
+scheduler re-runs a task whose worker died (distributed's allowed-failures,
+3 by default) on another worker. Run workers with one thread each
+(`dask worker ADDRESS --nthreads 1 --nworkers N`): the FMUs run Python
+code under the GIL, so threads in one process do not run in parallel.
+"""
+
+import os
+import secrets
+import signal
+import sys
+from pathlib import Path
+
+MAX_ATTEMPTS = 3
+
+
+def make(jobs=None, scheduler=None):
+    if scheduler:
+        return DaskBackend(scheduler)
+    return LocalBackend(jobs)
+
+
+def _init_worker():
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the client decides what an interrupt stops
+    if sys.platform.startswith("linux"):
+        try:  # die with the client, even if it is SIGKILLed
+            import ctypes
+            ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+
+
+class LocalBackend:
+    def __init__(self, jobs=None):
+        if jobs is not None and jobs < 1:
+            raise ValueError("--jobs must be at least 1")
+        self.jobs = jobs or os.cpu_count() or 1
+
+    def describe(self):
+        return "local process pool, %d worker(s)" % self.jobs
+
+    def run(self, tasks, files):
+        """files: sha256 -> bytes. Local workers read them from a snapshot folder of this client."""
+        import shutil
+        import tempfile
+
+        snapshot = Path(tempfile.mkdtemp(prefix="armcosim-files-"))
+        try:
+            payloads = {}
+            for sha, data in files.items():
+                (snapshot / sha).write_bytes(data)
+                payloads[sha] = ("path", str(snapshot / sha))
+            yield from self._run(tasks, payloads)
+        finally:
+            shutil.rmtree(snapshot, ignore_errors=True)
+
+    def _run(self, tasks, payloads):
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+        from concurrent.futures.process import BrokenProcessPool
+
+        from .campaign import run_task
+
+        attempts = {}
+        pending = list(tasks)
+        ctx = multiprocessing.get_context("spawn")
+        while pending:
+            pool = ProcessPoolExecutor(min(self.jobs, len(pending)), mp_context=ctx, initializer=_init_worker)
+            clean = False
+            try:
+                futures = {}
+                for t in pending:
+                    futures[pool.submit(run_task, t, {sha: payloads[sha] for sha in set(t["files"].values())})] = t
+                pending = []
+                for fut in as_completed(futures):
+                    t = futures[fut]
+                    try:
+                        result = fut.result()
+                    except BrokenProcessPool:
+                        attempts[t["id"]] = attempts.get(t["id"], 0) + 1
+                        if attempts[t["id"]] >= MAX_ATTEMPTS:
+                            yield t["id"], None, ("the worker process died %d times running it (a crash in an FMU?)"
+                                                  % attempts[t["id"]])
+                        else:
+                            pending.append(t)
+                        continue
+                    except Exception as exc:  # e.g. a result that cannot be sent back
+                        yield t["id"], None, "%s: %s" % (type(exc).__name__, exc)
+                        continue
+                    yield t["id"], result, None
+                clean = True
+            finally:
+                if clean:
+                    pool.shutdown(wait=True)
+                else:  # interrupted or the consumer stopped: stop the workers now
+                    pool.shutdown(wait=False, cancel_futures=True)
+                    for p in list(getattr(pool, "_processes", {}).values()):
+                        p.terminate()
+            order = {t["id"]: i for i, t in enumerate(tasks)}
+            pending.sort(key=lambda t: order[t["id"]])
+
+
+class DaskBackend:
+    def __init__(self, address, retries=2, connect_timeout="30s", worker_timeout=120):
+        self.address = address
+        self.retries = retries
+        self.connect_timeout = connect_timeout
+        self.worker_timeout = worker_timeout
+
+    def describe(self):
+        return "Dask cluster at %s" % self.address
+
+    def run(self, tasks, files):
+        from distributed import Client, as_completed
+
+        from .campaign import CampaignError, run_task
+
+        try:
+            client = Client(self.address, timeout=self.connect_timeout, set_as_default=False)
+        except (OSError, TimeoutError) as exc:
+            raise CampaignError("cannot connect to the Dask scheduler at %s: %s" % (self.address, exc)) from None
+        try:
+            try:
+                client.wait_for_workers(1, timeout=self.worker_timeout)
+            except TimeoutError:
+                raise CampaignError("the Dask scheduler at %s has no workers (waited %s s)"
+                                    % (self.address, self.worker_timeout)) from None
+            scattered = client.scatter(dict(files), broadcast=True) if files else {}
+            tag = secrets.token_hex(4)
+            futures = {}
+            for t in tasks:
+                payloads = {sha: scattered[sha] for sha in set(t["files"].values())}
+                fut = client.submit(run_task, t, payloads, key="armcosim-%s-%s" % (tag, t["id"]),
+                                    pure=False, retries=self.retries, priority=t["steps"])
+                futures[fut.key] = (fut, t)
+            for fut in as_completed([f for f, _ in futures.values()], loop=client.loop):
+                _, t = futures[fut.key]
+                if fut.status == "finished":
+                    result = fut.result()
+                    fut.release()
+                    yield t["id"], result, None
+                else:
+                    try:
+                        exc = fut.exception()
+                        reason = "%s: %s" % (type(exc).__name__, exc)
+                    except Exception as err:  # cancelled: no exception to fetch
+                        reason = "%s (%s)" % (fut.status, err)
+                    fut.release()
+                    yield t["id"], None, "lost on the Dask cluster: %s" % reason
+        finally:
+            client.close()

@@ -1,0 +1,303 @@
+"""The thesis's claims (a)-(f) (../shared/thesis-notes.md), checked against a campaign's runs.
+
+Every number in the claims table is computed here from the runs' KPIs
+(kpis.json, from every sample) and envelope.csv (window aggregates of
+every sample, harness.series); nothing is typed in. Each claim is split
+into sub-conditions ("flags"), one per controller or pair it speaks of:
+
+    holds          every flag is true
+    partly         some flags are true
+    does not hold  no flag is true
+    not evaluated  a run the claim needs is not in the campaign
+
+A failed run counts as a false flag (a diverged controller does not reach
+its target). The thresholds below turn the thesis's words into numbers;
+each is stated in the table's "rule" column.
+"""
+
+import math
+
+import numpy as np
+
+CONTROLLERS = ("cv_smc", "rv_smc", "sfc", "pid")
+LABELS = {"cv_smc": "CV-SMC", "rv_smc": "RV-SMC", "sfc": "SFC", "pid": "PID"}
+SMC = ("cv_smc", "rv_smc")
+LINEAR = ("sfc", "pid")
+
+# (a) "reach the regulation target in about 0.3 s": the KPI settling time of |z|
+# (2 % band) within +-1/3 of 0.3 s, and the final error inside that 2 % band.
+SETTLE_NOMINAL = 0.3
+SETTLE_RANGE = (0.2, 0.4)
+TARGET_BAND = 0.02
+# (b) "overshoot": the larger of the x and y overshoots (% of the initial distance) above 1 %.
+OVERSHOOT_MIN = 1.0
+# (c) "about a tenth": peak ||u||_inf of each SMC over each linear controller within a factor 2 of 1/10.
+TENTH_RANGE = (0.05, 0.2)
+# (d) "miss the target" / "hold": the steady error (RMS of |e| over the last fifth of the run)
+# under the perturbation exceeds the same controller's ideal-run steady error by more than 1 mm
+# (about the RV-SMC's own chattering offset h k / 2 = 1.25 mm per axis), or not.
+STEADY_FRACTION = 0.2
+MISS_DELTA = 1e-3
+# (e) "lowest error once converged": RMS of |e| over t >= 1 s (every controller's initial
+# transient is over by then) lowest of the four; "far less control effort": the CV-SMC's
+# integral and peak of ||u||_inf at most a third of the RV-SMC's.
+CONVERGED_FROM = 1.0
+FAR_LESS = 1.0 / 3.0
+# (f) "error rises near t = 4.7 s": mean average error (|e_x| + |e_y|)/2 over 4.7 +- 0.5 s at
+# least 1.5 times its mean over the rest of t >= 1 s.
+SINGULAR_T = 4.7
+SINGULAR_HALF_WIDTH = 0.5
+RISE_RATIO = 1.5
+
+
+def verdict(flags):
+    flags = list(flags)
+    if all(flags):
+        return "holds"
+    if any(flags):
+        return "partly"
+    return "does not hold"
+
+
+def _mm(v):
+    return "n/a" if v is None else "%.3g mm" % (1e3 * v)
+
+
+def _num(v, unit="", fmt="%.3g"):
+    return "n/a" if v is None else (fmt % v) + (" " + unit if unit else "")
+
+
+class _Missing(Exception):
+    pass
+
+
+class Table:
+    """Runs of the thesis matrix by (problem, variant, controller)."""
+
+    def __init__(self, runs):
+        self.cells = {}
+        for r in runs:
+            extra = set(r.axes) - {"problem", "variant", "controller"}
+            if extra:
+                continue  # claims are about the matrix itself, not sweeps or Monte Carlo samples
+            self.cells[(r.axes.get("problem"), r.axes.get("variant"), r.axes.get("controller"))] = r
+
+    def get(self, problem, variant, controller):
+        r = self.cells.get((problem, variant, controller))
+        if r is None or r.status == "missing":
+            raise _Missing("%s/%s/%s" % (problem, variant, controller))
+        return r
+
+
+def _weights(env):
+    t = np.asarray(env["time"], float)
+    if len(t) < 2:
+        return t, np.ones_like(t)
+    w = np.diff(t)
+    return t[:-1], w
+
+
+def window_mean(run, column, t0, t1):
+    """Time-weighted mean of an envelope column over windows starting in [t0, t1); None if none."""
+    env = run.envelope
+    if not run.ok or not env or column not in env:
+        return None
+    t, w = _weights(env)
+    v = np.asarray(env[column], float)[:len(t)]
+    sel = (t >= t0 - 1e-12) & (t < t1 - 1e-12)
+    if not sel.any():
+        return None
+    return float(np.sum(v[sel] * w[sel]) / np.sum(w[sel]))
+
+
+def rms_error(run, t0, t1=math.inf):
+    m = window_mean(run, "e2_mean", t0, t1)
+    return None if m is None else math.sqrt(m)
+
+
+def duration(run):
+    env = run.envelope
+    if not env or not len(env["time"]):
+        return None
+    return float(env["time"][-1] - env["time"][0])
+
+
+def steady_error(run):
+    d = duration(run)
+    if not run.ok or d is None:
+        return None
+    t0 = float(run.envelope["time"][0])
+    return rms_error(run, t0 + (1.0 - STEADY_FRACTION) * d)
+
+
+def _claim_a(tab):
+    parts, flags, numbers = [], [], {}
+    for c in CONTROLLERS:
+        r = tab.get("regulation", "ideal", c)
+        ts = r.kpis.get("settling_time") if r.ok else None
+        fe = r.kpis.get("final_error") if r.ok else None
+        band = None
+        ts_env = r.timeseries
+        if ts_env is not None and len(ts_env.get("x_ref", ())):
+            band = TARGET_BAND * math.hypot(ts_env["x_ref"][-1], ts_env["y_ref"][-1])
+        ok = (ts is not None and SETTLE_RANGE[0] <= ts <= SETTLE_RANGE[1] and fe is not None
+              and (band is None or fe <= band))
+        flags.append(ok)
+        numbers[c] = {"settling_time": ts, "final_error": fe}
+        if not r.ok:
+            parts.append("%s failed (%s)" % (LABELS[c], r.reason))
+        else:
+            parts.append("%s %s (final |e| %s)" % (LABELS[c], "never settles" if ts is None else "%.3f s" % ts,
+                                                   _mm(fe)))
+    return {"scope": "regulation, ideal",
+            "rule": "settling time of |z| (2 %% band) in [%.2f, %.2f] s and final |e| within the band, "
+                    "for each of the four" % SETTLE_RANGE,
+            "evidence": "settling time: " + "; ".join(parts), "numbers": numbers, "flags": flags}
+
+
+def _claim_b(tab):
+    parts, flags, numbers = [], [], {}
+    for c in CONTROLLERS:
+        r = tab.get("regulation", "ideal", c)
+        if r.ok:
+            ox, oy = r.kpis.get("overshoot_x"), r.kpis.get("overshoot_y")
+            os_ = max([v for v in (ox, oy) if v is not None], default=None)
+        else:
+            ox = oy = os_ = None
+        numbers[c] = {"overshoot_x": ox, "overshoot_y": oy}
+        if c in LINEAR:
+            flags.append(os_ is not None and os_ > OVERSHOOT_MIN)
+        parts.append("%s x %s, y %s" % (LABELS[c], _num(ox, "%"), _num(oy, "%")) if r.ok
+                     else "%s failed" % LABELS[c])
+    return {"scope": "regulation, ideal",
+            "rule": "max(overshoot x, overshoot y) > %g %% of the initial distance, for PID and SFC"
+                    % OVERSHOOT_MIN,
+            "evidence": "overshoot: " + "; ".join(parts), "numbers": numbers, "flags": flags}
+
+
+def _claim_c(tab):
+    peak = {}
+    for c in CONTROLLERS:
+        r = tab.get("regulation", "ideal", c)
+        peak[c] = r.kpis.get("max_uinf") if r.ok else None
+    flags, ratios = [], {}
+    for s in SMC:
+        for lin in LINEAR:
+            q = (peak[s] / peak[lin]) if peak[s] is not None and peak[lin] else None
+            ratios["%s/%s" % (s, lin)] = q
+            flags.append(q is not None and TENTH_RANGE[0] <= q <= TENTH_RANGE[1])
+    ev = "peak ||u||_inf: " + ", ".join("%s %s" % (LABELS[c], _num(peak[c], "N.m", "%.4g")) for c in CONTROLLERS)
+    ev += "; SMC/linear ratios: " + ", ".join("%s/%s %s" % (LABELS[k.split("/")[0]], LABELS[k.split("/")[1]],
+                                                             _num(v, "", "%.3g")) for k, v in ratios.items())
+    return {"scope": "regulation, ideal",
+            "rule": "each SMC's peak ||u||_inf / each linear controller's in [%g, %g] (1/10 within a factor 2)"
+                    % TENTH_RANGE,
+            "evidence": ev, "numbers": {"max_uinf": peak, "ratios": ratios}, "flags": flags}
+
+
+def _claim_d(tab):
+    flags, parts, numbers = [], [], {}
+    ideal = {c: steady_error(tab.get("regulation", "ideal", c)) for c in CONTROLLERS}
+    for variant in ("disturbance", "uncertainty"):
+        cells = []
+        for c in CONTROLLERS:
+            r = tab.get("regulation", variant, c)
+            e = steady_error(r)
+            delta = None if e is None or ideal[c] is None else e - ideal[c]
+            missed = delta is None or delta > MISS_DELTA   # a failed run misses its target
+            flags.append(missed if c in LINEAR else not missed)
+            numbers["%s/%s" % (variant, c)] = {"steady_error": e, "ideal_steady_error": ideal[c], "delta": delta}
+            cells.append("%s %s (%s%s)" % (LABELS[c], _mm(e), "+" if (delta or 0) >= 0 else "-",
+                                           _mm(abs(delta)) if delta is not None else "n/a")
+                         if r.ok else "%s failed" % LABELS[c])
+        parts.append("%s: %s" % (variant, ", ".join(cells)))
+    return {"scope": "regulation, disturbance and uncertainty",
+            "rule": "steady error = RMS |e| over the last %d %% of the run; a controller misses the target if it "
+                    "exceeds its ideal-run value by more than %g mm, holds it otherwise; PID and SFC must miss, "
+                    "the SMCs hold (8 cases)" % (100 * STEADY_FRACTION, 1e3 * MISS_DELTA),
+            "evidence": "steady error (change from ideal): " + "; ".join(parts), "numbers": numbers,
+            "flags": flags}
+
+
+def _claim_e(tab):
+    err, int_u, max_u = {}, {}, {}
+    for c in CONTROLLERS:
+        r = tab.get("tracking", "ideal", c)
+        err[c] = rms_error(r, CONVERGED_FROM) if r.ok else None
+        int_u[c] = r.kpis.get("int_uinf") if r.ok else None
+        max_u[c] = r.kpis.get("max_uinf") if r.ok else None
+    valid = {c: v for c, v in err.items() if v is not None}
+    lowest = min(valid, key=valid.get) if valid else None
+    r_int = int_u["cv_smc"] / int_u["rv_smc"] if int_u["cv_smc"] is not None and int_u["rv_smc"] else None
+    r_max = max_u["cv_smc"] / max_u["rv_smc"] if max_u["cv_smc"] is not None and max_u["rv_smc"] else None
+    flags = [lowest == "cv_smc" and err["cv_smc"] is not None,
+             r_int is not None and r_int <= FAR_LESS, r_max is not None and r_max <= FAR_LESS]
+    ev = ("RMS |e| for t >= %g s: %s (lowest: %s); CV-SMC / RV-SMC: integral of ||u||_inf %s / %s = %s, "
+          "peak %s / %s = %s" % (CONVERGED_FROM, ", ".join("%s %s" % (LABELS[c], _mm(err[c])) for c in CONTROLLERS),
+                                 LABELS.get(lowest, "n/a"), _num(int_u["cv_smc"], "N.m.s", "%.4g"),
+                                 _num(int_u["rv_smc"], "N.m.s", "%.4g"), _num(r_int), _num(max_u["cv_smc"], "N.m", "%.4g"),
+                                 _num(max_u["rv_smc"], "N.m", "%.4g"), _num(r_max)))
+    return {"scope": "tracking, ideal",
+            "rule": "CV-SMC has the lowest RMS |e| over t >= %g s of the four; its integral and its peak of "
+                    "||u||_inf are each at most 1/3 of the RV-SMC's" % CONVERGED_FROM,
+            "evidence": ev, "numbers": {"rms_error": err, "int_uinf": int_u, "max_uinf": max_u,
+                                        "ratio_int_uinf": r_int, "ratio_max_uinf": r_max}, "flags": flags}
+
+
+def _claim_f(tab):
+    t0, t1 = SINGULAR_T - SINGULAR_HALF_WIDTH, SINGULAR_T + SINGULAR_HALF_WIDTH
+    flags, parts, numbers = [], [], {}
+    for c in LINEAR + SMC:
+        r = tab.get("tracking", "ideal", c)
+        near = window_mean(r, "eavg_mean", t0, t1)
+        env = r.envelope if r.ok else None
+        rest = None
+        t_peak = None
+        if env:
+            t, w = _weights(env)
+            v = np.asarray(env["eavg_mean"], float)[:len(t)]
+            sel = (t >= CONVERGED_FROM) & ~((t >= t0) & (t < t1))
+            if sel.any():
+                rest = float(np.sum(v[sel] * w[sel]) / np.sum(w[sel]))
+            after = t >= CONVERGED_FROM
+            if after.any():
+                t_peak = float(t[after][int(np.argmax(v[after]))])
+        ratio = near / rest if near is not None and rest else None
+        numbers[c] = {"near": near, "rest": rest, "ratio": ratio, "t_peak": t_peak}
+        if c in LINEAR:
+            flags.append(ratio is not None and ratio >= RISE_RATIO)
+        parts.append("%s %s vs %s elsewhere = x%s, peak at t = %s" % (
+            LABELS[c], _mm(near), _mm(rest), _num(ratio, "", "%.2f"), _num(t_peak, "s", "%.2f"))
+            if r.ok else "%s failed" % LABELS[c])
+    return {"scope": "tracking, ideal",
+            "rule": "mean (|e_x|+|e_y|)/2 over %.1f-%.1f s >= %.1f x its mean over the rest of t >= %g s, "
+                    "for PID and SFC (SMCs shown for contrast)" % (t0, t1, RISE_RATIO, CONVERGED_FROM),
+            "evidence": "mean average error near %.1f s: %s" % (SINGULAR_T, "; ".join(parts)),
+            "numbers": numbers, "flags": flags}
+
+
+CLAIMS = (
+    ("a", "All four controllers reach the regulation target in about 0.3 s.", _claim_a),
+    ("b", "PID and SFC overshoot.", _claim_b),
+    ("c", "The SMCs' peak inputs are about a tenth of the linear controllers'.", _claim_c),
+    ("d", "Under disturbance and mass uncertainty PID and SFC miss the target while both SMCs hold.", _claim_d),
+    ("e", "In tracking the CV-SMC has the lowest error once converged and needs far less control effort "
+          "than the RV-SMC.", _claim_e),
+    ("f", "The linear controllers' error rises near t = 4.7 s, close to the singular configuration.", _claim_f),
+)
+
+
+def evaluate(runs):
+    """The claims table: list of {id, claim, scope, rule, evidence, numbers, flags, verdict}."""
+    tab = Table(runs)
+    out = []
+    for cid, text, fn in CLAIMS:
+        try:
+            res = fn(tab)
+            res["verdict"] = verdict(res["flags"])
+        except _Missing as exc:
+            res = {"scope": "", "rule": "", "evidence": "needs run %s, not in this campaign" % exc,
+                   "numbers": {}, "flags": [], "verdict": "not evaluated"}
+        res.update(id=cid, claim=text)
+        out.append(res)
+    return out
