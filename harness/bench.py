@@ -82,8 +82,8 @@ def _floor_blocks(steps, kind):
         c_in_vr = (c_uint * 10)(*[ctrl.vr(n) for n in c_in_names])
         c_in = (c_double * 10)()
         c_out_vr = (c_uint * 4)(*[ctrl.vr(n) for n in ("tau1", "tau2", "sigma_re", "sigma_im")])
-        p_in_vr = (c_uint * 4)(*[plant.vr(n) for n in ("tau1", "tau2", "tau_d1", "tau_d2")])
-        p_in = (c_double * 4)()
+        c_out = (c_double * 4)()
+        p_in_vr = (c_uint * 2)(*[plant.vr(n) for n in ("tau1", "tau2")])
         p_out_vr = (c_uint * 6)(*[plant.vr(n) for n in meas + ["x", "y"]])
         p_out = (c_double * 6)()
         b_vr = (c_uint * 1)(ctrl.vr("singular"))
@@ -93,19 +93,26 @@ def _floor_blocks(steps, kind):
             c_in[4 + i] = v
         p_get(pc, p_out_vr, 6, p_out)
         h, t = 1e-4, 0.0
+        dec = sc["simulation"]["decimation"]
         blocks = []
+        k = 0
+        # As the master calls them: the 10 controller inputs (the reference moves), the
+        # 4 controller outputs, the plant's 2 torques (tau_d is constant: set once),
+        # its 6 outputs, and the Boolean `singular` at stored rows only.
         for _ in range(steps // BLOCK):
             t0 = time.perf_counter()
             for _ in range(BLOCK):
-                ctypes.memmove(c_in, p_out, 32)  # the measured joint state, as the master passes it
+                ctypes.memmove(c_in, p_out, 32)  # the measured joint state
                 c_set(cc, c_in_vr, 10, c_in)
                 c_step(cc, t, h, 1)
-                c_get(cc, c_out_vr, 2, p_in)      # tau1, tau2 land in the plant's input buffer
-                c_getb(cc, b_vr, 1, b_out)
-                p_set(pc, p_in_vr, 4, p_in)
+                c_get(cc, c_out_vr, 4, c_out)
+                if k % dec == 0:
+                    c_getb(cc, b_vr, 1, b_out)
+                p_set(pc, p_in_vr, 2, c_out)     # tau1, tau2 straight from the controller's outputs
                 p_step(pc, t, h, 1)
                 p_get(pc, p_out_vr, 6, p_out)
                 t += h
+                k += 1
             blocks.append((time.perf_counter() - t0) / BLOCK * 1e6)
         return blocks
     finally:

@@ -85,7 +85,7 @@ class Table:
     def get(self, problem, variant, controller):
         r = self.cells.get((problem, variant, controller))
         if r is None or r.status == "missing":
-            raise _Missing("%s/%s/%s" % (problem, variant, controller))
+            raise _Missing("needs run %s/%s/%s, which is not in this campaign" % (problem, variant, controller))
         return r
 
 
@@ -120,6 +120,13 @@ def duration(run):
     if not env or not len(env["time"]):
         return None
     return float(env["time"][-1] - env["time"][0])
+
+
+def _require(run, t_needed):
+    """A run that ended (ok) before t_needed cannot speak for the claim: not evaluated."""
+    d = duration(run)
+    if run.ok and (d is None or float(run.envelope["time"][0]) + d < t_needed - 1e-9):
+        raise _Missing("needs run %s up to t = %g s; it ends at t = %.3g s" % (run.id, t_needed, d))
 
 
 def steady_error(run):
@@ -223,6 +230,7 @@ def _claim_e(tab):
     err, int_u, max_u = {}, {}, {}
     for c in CONTROLLERS:
         r = tab.get("tracking", "ideal", c)
+        _require(r, CONVERGED_FROM + 0.5)
         err[c] = rms_error(r, CONVERGED_FROM) if r.ok else None
         int_u[c] = r.kpis.get("int_uinf") if r.ok else None
         max_u[c] = r.kpis.get("max_uinf") if r.ok else None
@@ -249,6 +257,7 @@ def _claim_f(tab):
     flags, parts, numbers = [], [], {}
     for c in LINEAR + SMC:
         r = tab.get("tracking", "ideal", c)
+        _require(r, t1 + 0.5)
         near = window_mean(r, "eavg_mean", t0, t1)
         env = r.envelope if r.ok else None
         rest = None
@@ -296,7 +305,7 @@ def evaluate(runs):
             res = fn(tab)
             res["verdict"] = verdict(res["flags"])
         except _Missing as exc:
-            res = {"scope": "", "rule": "", "evidence": "needs run %s, not in this campaign" % exc,
+            res = {"scope": "", "rule": "", "evidence": str(exc),
                    "numbers": {}, "flags": [], "verdict": "not evaluated"}
         res.update(id=cid, claim=text)
         out.append(res)

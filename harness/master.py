@@ -336,11 +336,16 @@ class Master:
             inst = self.instances[c.name]
             plan = plans[c.name]
             n_in = len(plan["inputs"])
-            in_vrs = (c_uint * max(n_in, 1))(*[inst.vr(v) for v in plan["inputs"]])
+            # Inputs driven by a constant signal were set in initialization; when they
+            # end the input list, the per-step fmi2SetReal leaves them out.
+            while n_in and plan["entries"][plan["inputs"][n_in - 1]][0] == "ext" and \
+                    np.ptp(rec[:, plan["srcs"][n_in - 1][0]]) == 0.0:
+                n_in -= 1
+            in_vrs = (c_uint * max(n_in, 1))(*[inst.vr(v) for v in plan["inputs"][:n_in]])
             scratch = (c_double * max(n_in, 1))()
             gather = []
             if not plan["direct"]:
-                for i, (src_col, off) in enumerate(plan["srcs"]):
+                for i, (src_col, off) in enumerate(plan["srcs"][:n_in]):
                     gather.append((i, src_col + off * ncol))
             n_out = len(plan["outputs"])
             out_vrs = (c_uint * max(n_out, 1))(*[inst.vr(v) for v in plan["outputs"]])

@@ -86,12 +86,17 @@ class Prepared:
         return Master([ctrl, plant], connections, external, sc["simulation"]["ordering"])
 
 
-def simulate(prepared, on_progress=None):
-    """Run the master; returns (Result, table) where table maps CSV column -> array."""
+def simulate(prepared, on_progress=None, decimation=None):
+    """Run the master; returns (Result, table) where table maps CSV column -> array.
+
+    decimation: the rows that will be stored (default the scenario's); the
+    master reads Boolean outputs only there (and wherever an FMU logged).
+    """
     sim = prepared.scenario["simulation"]
     with prepared.master() as master:
         try:
-            result = master.run(sim["start"], sim["step"], prepared.n, sim["decimation"], on_progress)
+            result = master.run(sim["start"], sim["step"], prepared.n, decimation or sim["decimation"],
+                                on_progress)
         except (ConfigError, KeyError) as exc:
             raise RunError(str(exc).strip('"')) from None
     cols = {name: i for i, name in enumerate(result.columns)}
@@ -183,9 +188,9 @@ def execute(prepared, out_dir, on_progress=None, store_decimation=None):
             resolved[section] = dict(sc[section], fmu=fmu.name)
     _atomic_write(out_dir / "scenario.toml", scn.dump(resolved))
     wall = _time.perf_counter()
-    result, table = simulate(prepared, on_progress)
-    wall = _time.perf_counter() - wall
     dec = store_decimation or sc["simulation"]["decimation"]
+    result, table = simulate(prepared, on_progress, dec)
+    wall = _time.perf_counter() - wall
     write_csv(out_dir / "timeseries.csv", table, dec)
     if result.status == "ok" and sc["simulation"]["on_singular"] == "fail":
         _fail_on_guard(result, table)
