@@ -26,7 +26,7 @@ from . import laws
 
 _INF = float("inf")
 
-__all__ = ["ControllerSlave", "SEMANTICS", "INPUTS", "NOMINAL"]
+__all__ = ["ControllerSlave", "SEMANTICS", "INPUTS", "NOMINAL", "smc_gain_error"]
 
 SEMANTICS = ("Sampled-data: doStep(t, h) computes tau from the inputs set for time t and holds it "
              "as the output over [t, t+h]; integral states advance by h after use (forward Euler); "
@@ -59,6 +59,17 @@ _GUARD_TEXT = {
     laws.GUARD_REACH: "reference outside the reachable annulus: inverse kinematics clamped to "
                       "the nearest stretched or folded pose",
 }
+
+
+def smc_gain_error(lam, k, eps):
+    """The sliding-mode gains' check: lam [s] > 0, k >= 0, eps >= 0; a message or None."""
+    if not lam > 0.0:
+        return "lam = %r must be positive" % lam
+    if k < 0.0:
+        return "k = %r must not be negative" % k
+    if eps < 0.0:
+        return "eps = %r must not be negative (0 = no boundary layer)" % eps
+    return None
 
 
 class ControllerSlave(ArmSlave):

@@ -1,7 +1,7 @@
 """The CV-SMC FMU: the thesis's complex-valued sliding mode controller of the TCP."""
 
 from . import laws
-from .controller_base import SEMANTICS, ControllerSlave
+from .controller_base import SEMANTICS, ControllerSlave, smc_gain_error
 
 LAWS = ("simplified", "equivalent")
 
@@ -30,13 +30,7 @@ class CvSmc(ControllerSlave):
     )
 
     def validate_gains(self):
-        if not self.lam > 0.0:
-            return "lam = %r must be positive" % self.lam
-        if self.k < 0.0:
-            return "k = %r must not be negative" % self.k
-        if self.eps < 0.0:
-            return "eps = %r must not be negative (0 = no boundary layer)" % self.eps
-        return None
+        return smc_gain_error(self.lam, self.k, self.eps)
 
     def configure(self):
         self._equivalent = self.law == "equivalent"

@@ -1,7 +1,7 @@
 """The RV-SMC FMU: the real-valued sliding mode controller, Cartesian or joint space."""
 
 from . import laws
-from .controller_base import SEMANTICS, ControllerSlave
+from .controller_base import SEMANTICS, ControllerSlave, smc_gain_error
 
 SPACES = ("cartesian", "joint")
 
@@ -33,13 +33,7 @@ class RvSmc(ControllerSlave):
     )
 
     def validate_gains(self):
-        if not self.lam > 0.0:
-            return "lam = %r must be positive" % self.lam
-        if self.k < 0.0:
-            return "k = %r must not be negative" % self.k
-        if self.eps < 0.0:
-            return "eps = %r must not be negative (0 = no boundary layer)" % self.eps
-        return None
+        return smc_gain_error(self.lam, self.k, self.eps)
 
     def configure(self):
         self._law = laws.rv_smc_joint if self.space == "joint" else laws.rv_smc_cartesian

@@ -29,7 +29,7 @@ from ctypes import byref, c_double, c_uint, c_int
 
 import numpy as np
 
-from .fmi import STATUS, FmuError, Instance
+from .fmi import FmuError, Instance
 
 ORDERINGS = ("gauss-seidel", "jacobi")
 _CHECK_EVERY = 1000  # steps between finiteness checks of the record
@@ -330,7 +330,6 @@ class Master:
         flat = rec.reshape(-1)
         addr = flat.ctypes.data  # rec is C-contiguous and outlives the loop
         mv = memoryview(flat)
-        row_bytes = ncol * 8
         comps = []
         for c in self.components:
             inst = self.instances[c.name]

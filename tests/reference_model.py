@@ -131,6 +131,7 @@ def closed_loop(controller, params, q0, ref, t, plant=NOMINAL, rtol=1e-10, delay
     n = len(t)
     out = np.zeros((n, 4))
     integ = np.zeros(2)
+    previous = None  # the torque of the previous sample (delay=True)
     for k in range(n):
         q, w = state[:2], state[2:]
         p, v, a = ref(k)

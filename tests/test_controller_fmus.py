@@ -7,19 +7,16 @@ over [t_k, t_k + h].
 """
 
 import math
-import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
 
 import pytest
-from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (FMU2Slave, calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free)
 from fmpy.validation import validate_fmu
 
+from fmu_slave import Slave
+
 H = 1e-4
-WARNING, ERROR = 1, 3
 CONTROLLERS = ("CvSmc", "RvSmc", "Sfc", "Pid")
 INPUTS = ("theta1", "theta2", "omega1", "omega2", "x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref")
 DIAGNOSTICS = {"CvSmc": ("sigma_re", "sigma_im"), "RvSmc": ("sigma1", "sigma2"),
@@ -39,66 +36,6 @@ TARGET = (0.1 * math.cos(math.pi / 6) + 0.2 * math.cos(math.pi / 2),
           0.1 * math.sin(math.pi / 6) + 0.2 * math.sin(math.pi / 2))
 REGULAR = dict(theta1=0.4, theta2=1.1, omega1=0.3, omega2=-0.2, x_ref=0.12, y_ref=0.15,
                vx_ref=0.05, vy_ref=-0.02, ax_ref=0.1, ay_ref=0.0)
-
-
-# --- FMU access (fmpy) --------------------------------------------------------
-
-_UNZIPPED = {}
-
-
-class Slave:
-    """One instance of a built FMU through fmpy's FMU2Slave, with its log captured."""
-
-    def __init__(self, fmu_dir, identifier, strings=None, params=None, inputs=None, initialize=True):
-        path = str(fmu_dir / (identifier + ".fmu"))
-        if path not in _UNZIPPED:
-            _UNZIPPED[path] = (read_model_description(path), extract(path, tempfile.mkdtemp()))
-        md, unzip = _UNZIPPED[path]
-        self.md = md
-        self.vr = {v.name: v.valueReference for v in md.modelVariables}
-        self.messages = []
-
-        def logger(env, instance, status, category, message):
-            self.messages.append((status, message.decode("utf-8", "replace")))
-
-        self._cb = fmi2CallbackFunctions()
-        self._log = fmi2CallbackLoggerTYPE(logger)
-        self._alloc, self._free = fmi2CallbackAllocateMemoryTYPE(calloc), fmi2CallbackFreeMemoryTYPE(free)
-        self._cb.logger, self._cb.allocateMemory, self._cb.freeMemory = self._log, self._alloc, self._free
-        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip,
-                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=identifier)
-        self.fmu.instantiate(callbacks=self._cb, loggingOn=True)
-        self.fmu.setupExperiment(startTime=0.0)
-        self.fmu.enterInitializationMode()
-        for name, value in (strings or {}).items():
-            self.fmu.setString([self.vr[name]], [value])
-        self.set(**(params or {}))
-        self.set(**(inputs or {}))
-        if initialize:
-            self.fmu.exitInitializationMode()
-
-    def set(self, **values):
-        if values:
-            self.fmu.setReal([self.vr[n] for n in values], [float(v) for v in values.values()])
-
-    def get(self, *names):
-        return self.fmu.getReal([self.vr[n] for n in names])
-
-    def singular(self):
-        return bool(self.fmu.getBoolean([self.vr["singular"]])[0])
-
-    def step(self, t, h=H):
-        self.fmu.doStep(t, h)
-
-    def errors(self):
-        return [m for s, m in self.messages if s >= ERROR]
-
-    def warnings(self):
-        return [m for s, m in self.messages if s == WARNING]
-
-    def close(self):
-        self.fmu.terminate()
-        self.fmu.fmi2FreeInstance(self.fmu.component)
 
 
 def finite(*values):

@@ -9,13 +9,11 @@ guards are tested in test_controller_fmus.py.
 """
 
 import math
-import tempfile
 
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import (FMU2Slave, calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free)
+
+from fmu_slave import Slave
 
 H = 1e-4
 N_SAMPLES = 300
@@ -23,59 +21,6 @@ INPUTS = ("theta1", "theta2", "omega1", "omega2", "x_ref", "y_ref", "vx_ref", "v
 NOMINAL = dict(m1=1.5, m2=2.0, l1=0.1, l2=0.2, g=9.81)
 OTHER = dict(m1=1.2, m2=2.6, l1=0.12, l2=0.23, g=9.7)   # a controller model that is not the default
 MODELS = {"nominal": NOMINAL, "other": OTHER}
-
-
-# --- FMU access (fmpy) --------------------------------------------------------
-
-_UNZIPPED = {}
-
-
-class Slave:
-    """One instance of a built FMU through fmpy's FMU2Slave, with its log captured."""
-
-    def __init__(self, fmu_dir, identifier, strings=None, params=None, inputs=None):
-        path = str(fmu_dir / (identifier + ".fmu"))
-        if path not in _UNZIPPED:
-            _UNZIPPED[path] = (read_model_description(path), extract(path, tempfile.mkdtemp()))
-        md, unzip = _UNZIPPED[path]
-        self.md = md
-        self.vr = {v.name: v.valueReference for v in md.modelVariables}
-        self.messages = []
-
-        def logger(env, instance, status, category, message):
-            self.messages.append((status, message.decode("utf-8", "replace")))
-
-        self._cb = fmi2CallbackFunctions()
-        self._log = fmi2CallbackLoggerTYPE(logger)
-        self._alloc, self._free = fmi2CallbackAllocateMemoryTYPE(calloc), fmi2CallbackFreeMemoryTYPE(free)
-        self._cb.logger, self._cb.allocateMemory, self._cb.freeMemory = self._log, self._alloc, self._free
-        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip,
-                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=identifier)
-        self.fmu.instantiate(callbacks=self._cb, loggingOn=True)
-        self.fmu.setupExperiment(startTime=0.0)
-        self.fmu.enterInitializationMode()
-        for name, value in (strings or {}).items():
-            self.fmu.setString([self.vr[name]], [value])
-        self.set(**(params or {}))
-        self.set(**(inputs or {}))
-        self.fmu.exitInitializationMode()
-
-    def set(self, **values):
-        if values:
-            self.fmu.setReal([self.vr[n] for n in values], [float(v) for v in values.values()])
-
-    def get(self, *names):
-        return self.fmu.getReal([self.vr[n] for n in names])
-
-    def singular(self):
-        return bool(self.fmu.getBoolean([self.vr["singular"]])[0])
-
-    def step(self, t, h=H):
-        self.fmu.doStep(t, h)
-
-    def close(self):
-        self.fmu.terminate()
-        self.fmu.fmi2FreeInstance(self.fmu.component)
 
 
 # --- the notes' formulas, independently ------------------------------------------
