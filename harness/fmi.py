@@ -8,8 +8,10 @@ taken back inside the FMU) costs a thread hand-off that PyDLL avoids; for
 FMUs written in C it makes no difference.
 """
 
+import atexit
 import ctypes
 import hashlib
+import multiprocessing.util
 import os
 import shutil
 import tempfile
@@ -33,6 +35,17 @@ class FmuError(Exception):
                                                       else status, at, detail))
 
 
+def _process_dir():
+    """This process's folder of extracted FMUs, removed when the process exits."""
+    path = Path(tempfile.gettempdir()) / ("armcosim-%d" % os.getpid())
+    if not path.is_dir():
+        path.mkdir(parents=True, exist_ok=True)
+        atexit.register(shutil.rmtree, path, True)
+        # Pool workers leave by os._exit, past atexit; multiprocessing's own exit hook runs.
+        multiprocessing.util.Finalize(None, shutil.rmtree, args=(path, True), exitpriority=0)
+    return path
+
+
 def _extract(path):
     """Extract an FMU once per process (keyed by path and content hash)."""
     from fmpy import extract
@@ -41,10 +54,9 @@ def _extract(path):
     key = (str(path), path.stat().st_mtime_ns, path.stat().st_size)
     if key not in _EXTRACTED:
         digest = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
-        target = Path(tempfile.gettempdir()) / ("armcosim-%d" % os.getpid()) / (path.stem + "-" + digest)
+        target = _process_dir() / (path.stem + "-" + digest)
         if not target.is_dir():
-            partial = Path(tempfile.mkdtemp(prefix=".part-", dir=target.parent if target.parent.is_dir()
-                                            else _mkdir(target.parent)))
+            partial = Path(tempfile.mkdtemp(prefix=".part-", dir=target.parent))
             extract(str(path), str(partial))
             try:
                 partial.rename(target)
@@ -52,11 +64,6 @@ def _extract(path):
                 shutil.rmtree(partial, ignore_errors=True)
         _EXTRACTED[key] = str(target)
     return _EXTRACTED[key]
-
-
-def _mkdir(path):
-    path.mkdir(parents=True, exist_ok=True)
-    return path
 
 
 class Instance:
