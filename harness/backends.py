@@ -7,7 +7,9 @@ None and error a one-line reason when the infrastructure lost the run
 (a worker process that kept dying), which is not the run's own failure.
 
 Local: concurrent.futures.ProcessPoolExecutor (spawned processes, sized
-to os.cpu_count() or --jobs), each task given the FMU paths. A worker that
+to os.cpu_count() or --jobs); the client writes the campaign's snapshot of
+the FMU bytes to a temp folder once and each task reads them from there
+(an FMU rebuilt during the campaign does not leak into it). A worker that
 dies breaks the pool: the unfinished runs go to a fresh pool, each at most
 MAX_ATTEMPTS times.
 
@@ -36,8 +38,11 @@ def make(jobs=None, scheduler=None):
     return LocalBackend(jobs)
 
 
-def _init_worker():
+def _init_worker(work_dir=None):
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the client decides what an interrupt stops
+    if work_dir is not None:
+        from .campaign import use_work_dir
+        use_work_dir(work_dir)
     if sys.platform.startswith("linux"):
         try:  # die with the client, even if it is SIGKILLed
             import ctypes
@@ -55,22 +60,23 @@ class LocalBackend:
     def describe(self):
         return "local process pool, %d worker(s)" % self.jobs
 
-    def run(self, tasks, files):
-        """files: sha256 -> bytes. Local workers read them from a snapshot folder of this client."""
+    def run(self, tasks, files, work_dir=None):
+        """files: sha256 -> bytes. Local workers read them from a snapshot folder of this client,
+        DIR/.work-*/ (with their staging and FMU extraction folders), removed at the end."""
         import shutil
         import tempfile
 
-        snapshot = Path(tempfile.mkdtemp(prefix="armcosim-files-"))
+        work = Path(tempfile.mkdtemp(prefix=".work-", dir=work_dir))
         try:
             payloads = {}
             for sha, data in files.items():
-                (snapshot / sha).write_bytes(data)
-                payloads[sha] = ("path", str(snapshot / sha))
-            yield from self._run(tasks, payloads)
+                (work / sha).write_bytes(data)
+                payloads[sha] = ("path", str(work / sha))
+            yield from self._run(tasks, payloads, str(work))
         finally:
-            shutil.rmtree(snapshot, ignore_errors=True)
+            shutil.rmtree(work, ignore_errors=True)
 
-    def _run(self, tasks, payloads):
+    def _run(self, tasks, payloads, work):
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor, as_completed
         from concurrent.futures.process import BrokenProcessPool
@@ -81,7 +87,8 @@ class LocalBackend:
         pending = list(tasks)
         ctx = multiprocessing.get_context("spawn")
         while pending:
-            pool = ProcessPoolExecutor(min(self.jobs, len(pending)), mp_context=ctx, initializer=_init_worker)
+            pool = ProcessPoolExecutor(min(self.jobs, len(pending)), mp_context=ctx, initializer=_init_worker,
+                                       initargs=(work,))
             clean = False
             try:
                 futures = {}
@@ -117,7 +124,7 @@ class LocalBackend:
 
 
 class DaskBackend:
-    def __init__(self, address, retries=2, connect_timeout="30s", worker_timeout=120):
+    def __init__(self, address, retries=2, connect_timeout="10s", worker_timeout=120):
         self.address = address
         self.retries = retries
         self.connect_timeout = connect_timeout
@@ -126,7 +133,7 @@ class DaskBackend:
     def describe(self):
         return "Dask cluster at %s" % self.address
 
-    def run(self, tasks, files):
+    def run(self, tasks, files, work_dir=None):
         from distributed import Client, as_completed
 
         from .campaign import CampaignError, run_task

@@ -535,9 +535,16 @@ _LOCK = threading.Lock()   # one run at a time per process (FMUs share the inter
 _STAGE = {}
 
 
+def use_work_dir(path):
+    """In a local pool worker: stage files (and FMU extractions, via tempfile) under the campaign's
+    DIR/.work-*/ folder, which the client removes at the end (or at the next start, after a kill)."""
+    _STAGE["parent"] = str(path)
+    tempfile.tempdir = str(path)
+
+
 def _stage_dir():
     if "root" not in _STAGE:
-        root = Path(tempfile.mkdtemp(prefix="armcosim-campaign-%d-" % os.getpid()))
+        root = Path(tempfile.mkdtemp(prefix="armcosim-campaign-%d-" % os.getpid(), dir=_STAGE.get("parent")))
         _STAGE["root"] = root
         import atexit
         atexit.register(shutil.rmtree, root, True)
@@ -607,18 +614,8 @@ def _run_task(task, payloads):
             (out / "kpis.json").write_text(json.dumps(report, indent=2) + "\n")
         else:
             # run.execute computes the KPIs from every sample; keep its full-rate table for envelope.csv
-            original = run.simulate
-
-            def capturing(prepared, on_progress=None):
-                result, table = original(prepared, on_progress)
-                captured.append(table)
-                return result, table
-
-            run.simulate = capturing
-            try:
-                report = run.execute(prepared, out, store_decimation=task["store_decimation"])
-            finally:
-                run.simulate = original
+            report = run.execute(prepared, out, store_decimation=task["store_decimation"],
+                                 on_table=captured.append)
             report.pop("wall_time_s", None)
             if captured and len(captured[0]["time"]):
                 (out / series.ENVELOPE_FILE).write_text(series.envelope_csv(series.envelope(captured[0])))
@@ -685,6 +682,8 @@ def write_run(out_dir, run_id, files):
 
 
 def _clean_partials(out_dir):
+    for p in Path(out_dir).glob(".work-*"):  # a killed campaign's scratch (we hold DIR's lock)
+        shutil.rmtree(p, ignore_errors=True)
     runs = Path(out_dir) / "runs"
     if runs.is_dir():
         for p in sorted(runs.rglob("*.tmp-*")):
@@ -798,7 +797,7 @@ def run_campaign(campaign, out_dir, jobs=None, scheduler=None, resume=False, pro
         run_walls = []
         t_runs = time.perf_counter()
         try:
-            for run_id, result, error in backend.run(_order_longest_first(todo), campaign.blobs):
+            for run_id, result, error in backend.run(_order_longest_first(todo), campaign.blobs, work_dir=out):
                 if run_id in written:
                     continue  # a duplicate delivery: the row exists once
                 written.add(run_id)

@@ -59,7 +59,7 @@ PLANE_FROM = 0.5  # the sigma-plane panel shows the second half of a run (after 
 
 
 def label(controller):
-    return LABELS.get(controller, controller.replace("_", "-").upper() if controller in LABELS else controller)
+    return LABELS.get(controller, controller)
 
 
 def style(controller, index=0):
@@ -128,7 +128,8 @@ def _plt():
     import matplotlib.pyplot as plt
     plt.rcParams.update({"font.size": 10, "axes.titlesize": 11, "axes.labelsize": 10, "legend.fontsize": 9,
                          "axes.grid": True, "grid.alpha": 0.3, "figure.dpi": DPI, "savefig.dpi": DPI,
-                         "axes.spines.top": False, "axes.spines.right": False, "lines.linewidth": 1.4})
+                         "axes.spines.top": False, "axes.spines.right": False, "lines.linewidth": 1.4,
+                         "axes.titley": 1.0, "axes.titlepad": 5.0})  # fixed title position: no costly auto-placement
     return plt
 
 
@@ -137,10 +138,22 @@ def _save(fig, path):
     import matplotlib.pyplot as plt
     from matplotlib.ticker import NullFormatter
 
+    from matplotlib.ticker import FuncFormatter, LogLocator
+
+    plain = FuncFormatter(lambda v, _: "%g" % v)
     for ax in fig.axes:
         for axis in (ax.xaxis, ax.yaxis):
-            if axis.get_scale() in ("log", "symlog"):
+            if axis.get_scale() == "symlog":
                 axis.set_minor_formatter(NullFormatter())
+            elif axis.get_scale() == "log":
+                lo, hi = sorted(axis.get_view_interval())
+                if lo > 0 and math.log10(hi / lo) < 2.2:  # a short log axis: label 2 and 5 too, in plain numbers
+                    axis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))
+                    axis.set_minor_formatter(plain)
+                    if 1e-3 <= lo and hi <= 1e5:
+                        axis.set_major_formatter(plain)
+                else:
+                    axis.set_minor_formatter(NullFormatter())
     fig.savefig(path)
     plt.close(fig)
 
@@ -178,6 +191,14 @@ def _thin(ts, max_points=MAX_POINTS):
     if idx[-1] != n - 1:
         idx = np.append(idx, n - 1)
     return {k: v[idx] for k, v in ts.items()}
+
+
+def _mark_singular(ax, runs):
+    """On the thesis's tracking reference: a line where it comes closest to the outstretched arm."""
+    if any((r.scenario or {}).get("reference", {}).get("type") == "thesis_tracking" for r in runs):
+        ax.axvline(claims_mod.SINGULAR_T, color="0.25", lw=1.0, ls=(0, (4, 3)), zorder=0)
+        ax.text(claims_mod.SINGULAR_T, 0.98, " nearest the\n singular pose", transform=ax.get_xaxis_transform(),
+                ha="left", va="top", fontsize=8, color="0.25")
 
 
 def _failed_note(ax, runs):
@@ -239,6 +260,7 @@ def fig_response(runs, title, path):
     ax_y.set_title("TCP y(t)")
     ax_r.set_ylabel("|z| [m]")
     ax_r.set_title("TCP modulus |z|(t)")
+    _mark_singular(ax_e, runs)
     ax_e.set_yscale("log")
     ax_e.set_ylabel("|e| = |p - p_d| [mm]")
     ax_e.set_title("TCP error |e|(t), log scale")
@@ -414,6 +436,7 @@ def fig_kpi_curves(runs, title, path):
                                 color=st["color"], alpha=0.18, lw=0)
         axes[1, 0].plot(t, np.maximum(env["uinf_mean"], 1e-6), label=lab, **st)
         axes[1, 1].plot(t[1:], np.maximum(env["cum_uinf"][1:], 1e-9), label=lab, **st)
+    _mark_singular(axes[0, 0], runs)
     axes[0, 0].set_title("average error (|e_x| + |e_y|)/2, window mean")
     axes[0, 0].set_ylabel("average error [mm], log")
     axes[0, 1].set_title("its running integral (area; last value = KPI int_avg_error)")
@@ -460,7 +483,7 @@ def fig_overview(rows, problem, variants, controllers, path):
     plt = _plt()
     names = ("int_avg_error", "int_uinf", "max_uinf", "final_error")
     fig, axes = plt.subplots(2, 2, figsize=(14.5, 7.8), gridspec_kw=dict(
-        left=0.06, right=0.99, bottom=0.06, top=0.9, wspace=0.18, hspace=0.3))
+        left=0.06, right=0.99, bottom=0.05, top=0.88, wspace=0.18, hspace=0.3))
     for ax, k in zip(axes.flat, names):
         lab, unit, scale = KPI_INFO[k]
         values = {}
@@ -475,8 +498,9 @@ def fig_overview(rows, problem, variants, controllers, path):
         _bar_axes(ax, values, variants, controllers, log=True)
         ax.set_title(lab)
         ax.set_ylabel("%s [%s], log" % (k, unit))
-    axes[0, 0].legend(loc="upper left", fontsize=8, ncol=len(controllers), framealpha=0.9)
-    fig.suptitle("%s: KPIs of every controller and variant" % problem, fontsize=13)
+    handles, labels_ = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels_, loc="upper center", bbox_to_anchor=(0.5, 0.955), ncol=len(controllers), fontsize=9)
+    fig.suptitle("%s: KPIs of every controller and variant (log scales)" % problem, fontsize=13, y=0.995)
     _save(fig, path)
 
 
@@ -548,6 +572,10 @@ class Doc:
     def fig(self, path, caption):
         self.blocks.append(("fig", path, caption))
 
+    def grid(self, items):
+        """Small titled tables side by side in HTML, one after another in Markdown: [(title, header, rows, classes)]."""
+        self.blocks.append(("grid", items))
+
     def markdown(self, out_dir):
         lines = []
         for b in self.blocks:
@@ -556,17 +584,36 @@ class Doc:
             elif b[0] == "p":
                 lines += [b[1], ""]
             elif b[0] == "table":
-                header, rows = b[1], b[2]
-                esc = lambda s: str(s).replace("|", "\\|").replace("\n", " ")
-                lines.append("| " + " | ".join(esc(h) for h in header) + " |")
-                lines.append("|" + "|".join("---" for _ in header) + "|")
-                for r in rows:
-                    lines.append("| " + " | ".join(esc(c) for c in r) + " |")
-                lines.append("")
+                lines += self._md_table(b[1], b[2])
+            elif b[0] == "grid":
+                for title, header, rows, _ in b[1]:
+                    lines += ["**%s**" % title, ""]
+                    lines += self._md_table(header, rows)
             elif b[0] == "fig":
                 rel = os.path.relpath(b[1], out_dir)
                 lines += ["![%s](%s)" % (b[2], rel), "", "*%s*" % b[2], ""]
         return "\n".join(lines)
+
+    @staticmethod
+    def _md_table(header, rows):
+        def esc(s):
+            return str(s).replace("|", "\\|").replace("\n", " ")
+        lines = ["| " + " | ".join(esc(h) for h in header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+        lines += ["| " + " | ".join(esc(c) for c in r) + " |" for r in rows]
+        return lines + [""]
+
+    @staticmethod
+    def _html_table(header, rows, classes):
+        out = ["<table><thead><tr>%s</tr></thead><tbody>"
+               % "".join("<th>%s</th>" % html.escape(str(h)) for h in header)]
+        for i, r in enumerate(rows):
+            cells = []
+            for j, c in enumerate(r):
+                cls = classes[i][j] if classes and classes[i] and classes[i][j] else ""
+                cells.append("<td%s>%s</td>" % (' class="%s"' % cls if cls else "", _inline(str(c))))
+            out.append("<tr>%s</tr>" % "".join(cells))
+        out.append("</tbody></table>")
+        return out
 
     def html(self, title):
         out = ["<!DOCTYPE html>", "<html lang=\"en\"><head><meta charset=\"utf-8\">",
@@ -579,16 +626,14 @@ class Doc:
             elif b[0] == "p":
                 out.append("<p>%s</p>" % _inline(b[1]))
             elif b[0] == "table":
-                header, rows, classes = b[1], b[2], b[3]
-                out.append("<table><thead><tr>%s</tr></thead><tbody>"
-                           % "".join("<th>%s</th>" % html.escape(str(h)) for h in header))
-                for i, r in enumerate(rows):
-                    cells = []
-                    for j, c in enumerate(r):
-                        cls = classes[i][j] if classes and classes[i] and classes[i][j] else ""
-                        cells.append("<td%s>%s</td>" % (' class="%s"' % cls if cls else "", _inline(str(c))))
-                    out.append("<tr>%s</tr>" % "".join(cells))
-                out.append("</tbody></table>")
+                out += self._html_table(b[1], b[2], b[3])
+            elif b[0] == "grid":
+                out.append('<div class="grid">')
+                for t, header, rows, classes in b[1]:
+                    out.append('<div class="cell"><h4>%s</h4>' % html.escape(t))
+                    out += self._html_table(header, rows, classes)
+                    out.append("</div>")
+                out.append("</div>")
             elif b[0] == "fig":
                 data = base64.b64encode(Path(b[1]).read_bytes()).decode("ascii")
                 out.append('<figure><img src="data:image/png;base64,%s" alt="%s"><figcaption>%s</figcaption>'
@@ -625,6 +670,8 @@ figure { margin: 1em 0 2em; page-break-inside: avoid; }
 figure img { max-width: 100%; height: auto; border: 1px solid #ddd; }
 figcaption { font-size: .9em; color: #333; margin-top: .3em; }
 code { background: #f3f3f3; padding: 0 .2em; }
+.grid { display: flex; flex-wrap: wrap; gap: 0 2em; }
+.grid .cell h4 { margin: .8em 0 .2em; font-size: .95em; }
 @media print { body { max-width: none; } h2 { page-break-before: auto; } }
 """
 
@@ -705,7 +752,9 @@ def build(out_dir, jobs=None):
         for kind, caption in (
                 ("response", "TCP x(t), y(t), |z|(t) against the reference, the error |e|(t) and the planar path"),
                 ("inputs", "control inputs tau1, tau2"),
-                ("surfaces", "sliding surfaces of both SMCs: components and modulus"),
+                ("surfaces", "sliding surfaces of both SMCs: components and modulus from every sample; the sigma "
+                             "plane from the stored samples (every n-th step: a period-2 chattering cycle shows "
+                             "there as one of its two phases)"),
                 ("kpis", "the thesis's KPI curves: average error and ||u||_inf over time and their running "
                          "integrals")):
             if kind == "surfaces" and not any(r.axes["controller"] in ("cv_smc", "rv_smc") or
@@ -777,11 +826,13 @@ def build(out_dir, jobs=None):
           "Monte Carlo cells: median [5th, 95th percentile].")
     for p in problems:
         columns = list(dict.fromkeys(_col(r) for r in rows if r["problem"] == p))
+        doc.h(3, "Problem: %s" % p)
+        items = []
         for k in kpi_mod.NAMES:
             lab, unit, scale = KPI_INFO[k]
             trs, cls = _kpi_table_rows(rows, p, columns, controllers, k)
-            doc.h(3, "%s: %s [%s]" % (p, lab, unit))
-            doc.table(["controller"] + [_col_label(c) for c in columns], trs, cls)
+            items.append(("%s: %s [%s]" % (p, lab, unit), ["controller"] + [_col_label(c) for c in columns], trs, cls))
+        doc.grid(items)
 
     if "sample" in meta["axes"]:
         doc.h(2, "Monte Carlo robustness", "montecarlo")

@@ -170,8 +170,12 @@ def write_csv(path, table, decimation=1):
     _atomic_write(path, "\n".join(lines) + "\n")
 
 
-def execute(prepared, out_dir, on_progress=None, store_decimation=None):
-    """Simulate and write the run's three files into out_dir; returns the kpis.json dict."""
+def execute(prepared, out_dir, on_progress=None, store_decimation=None, on_table=None):
+    """Simulate and write the run's three files into out_dir; returns the kpis.json dict.
+
+    on_table(table), if given, receives the full-rate table (CSV column -> array)
+    before the decimated CSV is written.
+    """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     sc = prepared.scenario
@@ -191,6 +195,8 @@ def execute(prepared, out_dir, on_progress=None, store_decimation=None):
     dec = store_decimation or sc["simulation"]["decimation"]
     result, table = simulate(prepared, on_progress, dec)
     wall = _time.perf_counter() - wall
+    if on_table is not None:
+        on_table(table)
     write_csv(out_dir / "timeseries.csv", table, dec)
     if result.status == "ok" and sc["simulation"]["on_singular"] == "fail":
         _fail_on_guard(result, table)
