@@ -55,7 +55,11 @@ def _cmd_bench(args):
     if args.campaign:
         from . import campaign
 
-        campaign.bench(args.campaign, jobs=args.jobs)
+        try:
+            result = campaign.bench(args.campaign, jobs=args.jobs, speedup=args.speedup)
+        except campaign.CampaignError as exc:
+            raise UsageError(exc) from None
+        print(campaign.format_bench(result))
         return 0
     from . import bench
 
@@ -94,6 +98,7 @@ def make_parser():
                                      "or a whole campaign (--campaign thesis)")
     p.add_argument("--campaign", metavar="NAME", help="time a whole campaign instead (e.g. thesis)")
     p.add_argument("--jobs", type=int, default=None, help="worker processes for --campaign")
+    p.add_argument("--speedup", action="store_true", help="with --campaign: also time --jobs 1 and report the ratio")
     p.add_argument("--rounds", type=int, default=5, help="alternating rounds of 10 000 steps each")
     p.set_defaults(func=_cmd_bench)
 

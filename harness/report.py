@@ -143,6 +143,9 @@ def _save(fig, path):
     plain = FuncFormatter(lambda v, _: "%g" % v)
     for ax in fig.axes:
         for axis in (ax.xaxis, ax.yaxis):
+            if axis.get_scale() in ("symlog", "log"):
+                # plain numbers, not mathtext powers: as readable, and mathtext is most of a figure's cost
+                axis.set_major_formatter(plain)
             if axis.get_scale() == "symlog":
                 axis.set_minor_formatter(NullFormatter())
             elif axis.get_scale() == "log":
