@@ -7,8 +7,9 @@ Three figures, printed from one invocation:
   over the blocks, in microseconds per step;
 * floor: the same sequence of FMI calls on the same two FMUs in a minimal
   ctypes loop (no layout, no signals, no recording, no checks), likewise
-  per block of 1000 steps, both through ctypes.PyDLL (as the master calls)
-  and through ctypes.CDLL (as fmpy calls, GIL released per call);
+  per block of 1000 steps, three ways: ctypes.PyDLL with ready-made ctypes
+  arguments (as the master calls), PyDLL with argtypes conversion, and
+  ctypes.CDLL with argtypes (as fmpy calls: GIL released per call);
 * a whole `python -m harness run` of the 75 000-step tracking scenario in
   a subprocess: wall time including interpreter start and FMU load, and
   its peak resident memory.
@@ -60,7 +61,8 @@ def _floor_blocks(steps, kind):
             inst.set_values({k: v for k, v in sc[section].items() if k not in ("fmu", "type")})
         for inst in (plant, ctrl):
             inst.exit_initialization()
-        lib = {"PyDLL": ctypes.PyDLL, "CDLL": ctypes.CDLL}[kind]
+        prebuilt = kind == "PyDLL, ready-made arguments"
+        lib = ctypes.CDLL if kind == "CDLL" else ctypes.PyDLL
 
         def fns(inst):
             dll = lib(inst.fmu.dll._name)
@@ -69,31 +71,46 @@ def _floor_blocks(steps, kind):
                                ("fmi2GetReal", [c_void_p, POINTER(c_uint), c_size_t, c_void_p]),
                                ("fmi2GetBoolean", [c_void_p, POINTER(c_uint), c_size_t, c_void_p]),
                                ("fmi2DoStep", [c_void_p, c_double, c_double, c_int])):
-                f = getattr(dll, name)
-                f.argtypes, f.restype = args, c_int
+                f = dll[name]
+                f.restype = c_int
+                if not prebuilt:
+                    f.argtypes = args
                 out.append(f)
             return out
 
         p_set, p_get, _, p_step = fns(plant)
         c_set, c_get, c_getb, c_step = fns(ctrl)
         pc, cc = plant.component, ctrl.component
+        if prebuilt:
+            pc, cc = c_void_p(pc), c_void_p(cc)
         meas = ["theta1", "theta2", "omega1", "omega2"]
         c_in_names = meas + ["x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref"]
         c_in_vr = (c_uint * 10)(*[ctrl.vr(n) for n in c_in_names])
-        c_in = (c_double * 10)()
+        # One row as the master lays it out: x, y, then the controller's 10 inputs, whose
+        # first four (the joint state) the plant's fmi2GetReal writes in place.
+        row = (c_double * 12)()
         c_out_vr = (c_uint * 4)(*[ctrl.vr(n) for n in ("tau1", "tau2", "sigma_re", "sigma_im")])
         c_out = (c_double * 4)()
         p_in_vr = (c_uint * 2)(*[plant.vr(n) for n in ("tau1", "tau2")])
-        p_out_vr = (c_uint * 6)(*[plant.vr(n) for n in meas + ["x", "y"]])
-        p_out = (c_double * 6)()
+        p_out_vr = (c_uint * 6)(*[plant.vr(n) for n in ["x", "y"] + meas])
+        p_out = ctypes.addressof(row)
+        c_in = p_out + 16
+        if prebuilt:
+            p_out, c_in = c_void_p(p_out), c_void_p(c_in)
         b_vr = (c_uint * 1)(ctrl.vr("singular"))
         b_out = (c_int * 1)()
         ref = prepared.ref
         for i, v in enumerate((ref.x[0], ref.y[0], 0.0, 0.0, 0.0, 0.0)):
-            c_in[4 + i] = v
+            row[6 + i] = v
         p_get(pc, p_out_vr, 6, p_out)
-        h, t = 1e-4, 0.0
         dec = sc["simulation"]["decimation"]
+        if prebuilt:
+            h, t = c_double(1e-4), c_double(0.0)
+            n10, n4, n2, n6, n1, true = (c_size_t(n) for n in (10, 4, 2, 6, 1, 1))
+            true = c_int(1)
+        else:
+            h, t = 1e-4, 0.0
+            n10, n4, n2, n6, n1, true = 10, 4, 2, 6, 1, 1
         blocks = []
         k = 0
         # As the master calls them: the 10 controller inputs (the reference moves), the
@@ -102,16 +119,18 @@ def _floor_blocks(steps, kind):
         for _ in range(steps // BLOCK):
             t0 = time.perf_counter()
             for _ in range(BLOCK):
-                ctypes.memmove(c_in, p_out, 32)  # the measured joint state
-                c_set(cc, c_in_vr, 10, c_in)
-                c_step(cc, t, h, 1)
-                c_get(cc, c_out_vr, 4, c_out)
+                c_set(cc, c_in_vr, n10, c_in)
+                c_step(cc, t, h, true)
+                c_get(cc, c_out_vr, n4, c_out)
                 if k % dec == 0:
-                    c_getb(cc, b_vr, 1, b_out)
-                p_set(pc, p_in_vr, 2, c_out)     # tau1, tau2 straight from the controller's outputs
-                p_step(pc, t, h, 1)
-                p_get(pc, p_out_vr, 6, p_out)
-                t += h
+                    c_getb(cc, b_vr, n1, b_out)
+                p_set(pc, p_in_vr, n2, c_out)     # tau1, tau2 straight from the controller's outputs
+                p_step(pc, t, h, true)
+                p_get(pc, p_out_vr, n6, p_out)
+                if prebuilt:
+                    t.value += 1e-4
+                else:
+                    t += h
                 k += 1
             blocks.append((time.perf_counter() - t0) / BLOCK * 1e6)
         return blocks
@@ -135,26 +154,28 @@ def _whole_run():
     return wall, max(peak, before) / 1024.0, steps
 
 
+FLOORS = ("PyDLL, ready-made arguments", "PyDLL", "CDLL")
+
+
 def bench_steps(rounds=5, steps=10000, out=print):
     """Print and return the per-step figures (see the module docstring)."""
-    harness, floor_py, floor_c = [], [], []
+    harness, floors = [], {kind: [] for kind in FLOORS}
     for _ in range(rounds):
         harness += _harness_blocks(steps)
-        floor_py += _floor_blocks(steps, "PyDLL")
-        floor_c += _floor_blocks(steps, "CDLL")
+        for kind in FLOORS:
+            floors[kind] += _floor_blocks(steps, kind)
     h = statistics.median(harness)
-    fp = statistics.median(floor_py)
-    fc = statistics.median(floor_c)
+    med = {kind: statistics.median(v) for kind, v in floors.items()}
     wall, peak_mb, n = _whole_run()
-    res = {"harness_us_per_step": h, "floor_pydll_us_per_step": fp, "floor_cdll_us_per_step": fc,
-           "ratio_to_pydll_floor": h / fp, "ratio_to_cdll_floor": h / fc,
+    res = {"harness_us_per_step": h, "floors_us_per_step": med,
+           "ratio_to_floor": {kind: h / v for kind, v in med.items()},
            "tracking_run_wall_s": wall, "tracking_run_steps": n, "tracking_run_peak_mb": peak_mb,
            "blocks": len(harness)}
     out("plant + CV-SMC, Gauss-Seidel, h = 1e-4 s; medians over %d blocks of %d steps, one process:"
         % (len(harness), BLOCK))
-    out("  harness            %6.2f us/step" % h)
-    out("  floor (PyDLL)      %6.2f us/step   harness / floor = %.3f" % (fp, h / fp))
-    out("  floor (CDLL)       %6.2f us/step   harness / floor = %.3f" % (fc, h / fc))
+    out("  harness                               %6.2f us/step" % h)
+    for kind in FLOORS:
+        out("  floor, %-30s %6.2f us/step   harness / floor = %.3f" % (kind, med[kind], h / med[kind]))
     out("%s (%d steps) via `python -m harness run`: %.2f s wall including start-up and FMU load, "
         "peak RSS %.0f MB" % (SCENARIO, n, wall, peak_mb))
     return res

@@ -120,6 +120,16 @@ class Instance:
         self.do_step_raw = self._fn(lib, "fmi2DoStep", [c_void_p, c_double, c_double, c_int])
         self._lib = lib
 
+    def hot(self, name):
+        """A fresh pointer to FMI function `name` without argtypes, for the master's loop.
+
+        The caller passes ctypes objects of the exact C types (c_void_p,
+        c_size_t, c_double, c_int, arrays); nothing is converted.
+        """
+        f = self._lib[name]  # indexing makes a new function object; attribute access shares one
+        f.restype = c_int
+        return f
+
     @staticmethod
     def _fn(lib, name, argtypes):
         f = getattr(lib, name)

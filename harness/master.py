@@ -25,7 +25,7 @@ others (a plant) what it published at t_k, i.e. after the previous step.
 
 import dataclasses
 import gc
-from ctypes import byref, c_double, c_uint, c_int
+from ctypes import byref, c_double, c_int, c_size_t, c_uint, c_void_p
 
 import numpy as np
 
@@ -326,33 +326,77 @@ class Master:
                     rec[0, plan["out_col"]:plan["out_col"] + len(vals)] = vals
 
     def _loop(self, t0, h, n_steps, decimation, plans, rec, brec, bool_cols, on_progress):
+        """Step n_steps times; returns the number of complete rows. Raises FmuError."""
         ncol = rec.shape[1]
         flat = rec.reshape(-1)
         addr = flat.ctypes.data  # rec is C-contiguous and outlives the loop
         mv = memoryview(flat)
-        comps = []
-        for c in self.components:
-            inst = self.instances[c.name]
-            plan = plans[c.name]
+        jacobi = self.ordering == "jacobi"
+        # ctypes converts arguments through argtypes at about 0.7 us a call on this
+        # machine; the hot calls instead take ready-made ctypes objects (pointers
+        # and times updated in place), through function pointers without argtypes.
+        t_c, h_c, true_c = c_double(t0), c_double(h), c_int(1)
+
+        def fail(inst, shift, what, status, k, t):
+            exc = FmuError(inst.name, what, status, t, [m for s, m in inst.messages if s > 1] or
+                           [m for s, m in inst.messages])
+            # Row k is complete unless a component publishing into it (a sampled
+            # controller, Gauss-Seidel) failed before it did.
+            exc.rows_done = k + 1 if (jacobi or shift == 1) else k
+            raise exc
+
+        def component(inst, plan):
+            """(set_inputs, do_step, get_outputs, shift) closures of one component."""
             n_in = len(plan["inputs"])
             # Inputs driven by a constant signal were set in initialization; when they
             # end the input list, the per-step fmi2SetReal leaves them out.
             while n_in and plan["entries"][plan["inputs"][n_in - 1]][0] == "ext" and \
                     np.ptp(rec[:, plan["srcs"][n_in - 1][0]]) == 0.0:
                 n_in -= 1
+            comp = c_void_p(inst.component)
+            set_real, get_real, do_step = inst.hot("fmi2SetReal"), inst.hot("fmi2GetReal"), inst.hot("fmi2DoStep")
             in_vrs = (c_uint * max(n_in, 1))(*[inst.vr(v) for v in plan["inputs"][:n_in]])
-            scratch = (c_double * max(n_in, 1))()
-            gather = []
-            if not plan["direct"]:
-                for i, (src_col, off) in enumerate(plan["srcs"][:n_in]):
-                    gather.append((i, src_col + off * ncol))
+            n_in_c, in_ptr, scratch = c_size_t(n_in), c_void_p(), (c_double * max(n_in, 1))()
+            direct = plan["direct"]
+            in_off = addr + plan["srcs"][0][0] * 8 if direct else None
+            gather = [(i, src + off * ncol) for i, (src, off) in enumerate(plan["srcs"][:n_in])]
+            noisy = [(dst, src + off * ncol, list(map(float, noise))) for dst, src, off, noise in plan["noisy"]]
             n_out = len(plan["outputs"])
             out_vrs = (c_uint * max(n_out, 1))(*[inst.vr(v) for v in plan["outputs"]])
-            in_off = plan["srcs"][0][0] * 8 if plan["direct"] else None
-            out_off = (plan["out_col"] + plan["shift"] * ncol) * 8 if n_out else None
-            noisy = [(dst, src + off * ncol, list(map(float, noise))) for dst, src, off, noise in plan["noisy"]]
-            comps.append((inst, inst.component, inst.set_real_raw, inst.do_step_raw, inst.get_real_raw,
-                          in_vrs, n_in, in_off, scratch, gather, out_vrs, n_out, out_off, noisy, plan["shift"]))
+            n_out_c, out_ptr = c_size_t(n_out), c_void_p()
+            shift = plan["shift"]
+            out_off = addr + (plan["out_col"] + shift * ncol) * 8 if n_out else None
+
+            def set_inputs(k, base, t):
+                if not n_in:
+                    return
+                for dst, src, noise in noisy:
+                    mv[base + dst] = mv[base + src] + noise[k]
+                if direct:
+                    in_ptr.value = in_off + base * 8
+                    st = set_real(comp, in_vrs, n_in_c, in_ptr)
+                else:
+                    for i, src in gather:
+                        scratch[i] = mv[base + src]
+                    st = set_real(comp, in_vrs, n_in_c, scratch)
+                if st > 1:
+                    fail(inst, shift, "fmi2SetReal", st, k, t)
+
+            def step(k, t):
+                st = do_step(comp, t_c, h_c, true_c)
+                if st > 1:
+                    fail(inst, shift, "fmi2DoStep", st, k, t)
+
+            def get_outputs(k, base, t):
+                if n_out:
+                    out_ptr.value = out_off + base * 8
+                    st = get_real(comp, out_vrs, n_out_c, out_ptr)
+                    if st > 1:
+                        fail(inst, shift, "fmi2GetReal", st, k, t)
+
+            return set_inputs, step, get_outputs, shift
+
+        comps = [component(self.instances[c.name], plans[c.name]) for c in self.components]
         bool_reads = []
         for j, (cname, name) in enumerate(bool_cols):
             inst = self.instances[cname]
@@ -363,32 +407,8 @@ class Master:
         # component logged: a guard's warning marks the first guarded sample.
         logs = [self.instances[cname].messages for cname in {c for c, _ in bool_cols}]
         seen = sum(map(len, logs))
-        jacobi = self.ordering == "jacobi"
-
-        shifts = {entry[0].name: entry[14] for entry in comps}
-
-        def fail(inst, what, status, k, t):
-            exc = FmuError(inst.name, what, status, t, [m for s, m in inst.messages if s > 1] or
-                           [m for s, m in inst.messages])
-            # Row k is complete unless a component publishing into it (a sampled
-            # controller, Gauss-Seidel) failed before it did.
-            exc.rows_done = k + 1 if (jacobi or shifts[inst.name] == 1) else k
-            raise exc
-
-        def set_inputs(entry, k, base, t):
-            inst, comp, set_real, _, _, in_vrs, n_in, in_off, scratch, gather, _, _, _, noisy, _ = entry
-            if not n_in:
-                return
-            for dst, src, noise in noisy:
-                mv[base + dst] = mv[base + src] + noise[k]
-            if in_off is not None:
-                st = set_real(comp, in_vrs, n_in, addr + base * 8 + in_off)
-            else:
-                for i, src in gather:
-                    scratch[i] = mv[base + src]
-                st = set_real(comp, in_vrs, n_in, scratch)
-            if st > 1:
-                fail(inst, "fmi2SetReal", st, k, t)
+        log = logs[0] if len(logs) == 1 else None
+        n_logged = (lambda: len(log)) if log is not None else (lambda: sum(map(len, logs)))
 
         def read_bools(k):
             for get_bool, comp, vr, j, shift in bool_reads:
@@ -397,43 +417,31 @@ class Master:
 
         for k in range(n_steps + 1):
             t = t0 + k * h
+            t_c.value = t
             base = k * ncol
             last = k == n_steps
             if jacobi:
                 if last:
                     break
-                for entry in comps:
-                    set_inputs(entry, k, base, t)
-                for entry in comps:
-                    st = entry[3](entry[1], t, h, 1)
-                    if st > 1:
-                        fail(entry[0], "fmi2DoStep", st, k, t)
-                for entry in comps:
-                    inst, comp, _, _, get_real, _, _, _, _, _, out_vrs, n_out, out_off, _, _ = entry
-                    if n_out:
-                        st = get_real(comp, out_vrs, n_out, addr + base * 8 + out_off)
-                        if st > 1:
-                            fail(inst, "fmi2GetReal", st, k, t)
-                if bool_reads and (k % decimation == 0 or k == n_steps - 1
-                                   or sum(map(len, logs)) != seen):
+                for set_inputs, _, _, _ in comps:
+                    set_inputs(k, base, t)
+                for _, step, _, _ in comps:
+                    step(k, t)
+                for _, _, get_outputs, _ in comps:
+                    get_outputs(k, base, t)
+                if bool_reads and (k % decimation == 0 or k == n_steps - 1 or n_logged() != seen):
                     read_bools(k)
-                    seen = sum(map(len, logs))
+                    seen = n_logged()
             else:
-                for entry in comps:
-                    if last and entry[14] == 1:
+                for set_inputs, step, get_outputs, shift in comps:
+                    if last and shift == 1:
                         continue  # a plant's state at t_N is already in the last row
-                    set_inputs(entry, k, base, t)
-                    inst, comp, _, do_step, get_real, _, _, _, _, _, out_vrs, n_out, out_off, _, _ = entry
-                    st = do_step(comp, t, h, 1)
-                    if st > 1:
-                        fail(inst, "fmi2DoStep", st, k, t)
-                    if n_out:
-                        st = get_real(comp, out_vrs, n_out, addr + base * 8 + out_off)
-                        if st > 1:
-                            fail(inst, "fmi2GetReal", st, k, t)
-                if bool_reads and (k % decimation == 0 or last or sum(map(len, logs)) != seen):
+                    set_inputs(k, base, t)
+                    step(k, t)
+                    get_outputs(k, base, t)
+                if bool_reads and (k % decimation == 0 or last or n_logged() != seen):
                     read_bools(k)
-                    seen = sum(map(len, logs))
+                    seen = n_logged()
             if k % _CHECK_EVERY == 0 and k:
                 if on_progress is not None:
                     on_progress(k, n_steps)
