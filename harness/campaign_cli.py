@@ -35,7 +35,7 @@ def add_parsers(sub, usage_error):
 
 
 def _cmd_campaign(args, usage_error):
-    from . import campaign
+    from . import campaign, campaign_run
 
     if args.jobs is not None and args.jobs < 1:
         raise usage_error("--jobs must be at least 1")
@@ -45,9 +45,9 @@ def _cmd_campaign(args, usage_error):
         raise usage_error("--scheduler takes an address like tcp://HOST:PORT, got %r" % args.scheduler)
     try:
         camp = campaign.load(args.name, args.set)
-        res = campaign.run_campaign(camp, args.out, jobs=args.jobs, scheduler=args.scheduler,
-                                    resume=args.resume, progress=not args.quiet,
-                                    make_report=not args.no_report)
+        res = campaign_run.run_campaign(camp, args.out, jobs=args.jobs, scheduler=args.scheduler,
+                                        resume=args.resume, progress=not args.quiet,
+                                        make_report=not args.no_report)
     except campaign.CampaignError as exc:
         raise usage_error(exc) from None
     print("%s: %d runs (%d ok, %d failed, %d missing; %d run now, %d already done) in %.1f s "
@@ -61,12 +61,12 @@ def _cmd_campaign(args, usage_error):
 
 
 def _cmd_report(args, usage_error):
-    from . import campaign, report
+    from . import campaign, report, results
 
     if args.jobs is not None and args.jobs < 1:
         raise usage_error("--jobs must be at least 1")
     try:
-        campaign.write_summary(args.dir)
+        results.write_summary(args.dir)
         paths = report.build(args.dir, jobs=args.jobs)
     except campaign.CampaignError as exc:
         raise usage_error(exc) from None

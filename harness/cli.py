@@ -53,13 +53,14 @@ def _cmd_run(args):
 
 def _cmd_bench(args):
     if args.campaign:
-        from . import campaign
+        from . import bench
+        from .campaign import CampaignError
 
         try:
-            result = campaign.bench(args.campaign, jobs=args.jobs, speedup=args.speedup)
-        except campaign.CampaignError as exc:
+            result = bench.bench_campaign(args.campaign, jobs=args.jobs, speedup=args.speedup)
+        except CampaignError as exc:
             raise UsageError(exc) from None
-        print(campaign.format_bench(result))
+        print(bench.format_campaign_bench(result))
         return 0
     from . import bench
 

@@ -731,12 +731,12 @@ def _col_label(key):
 
 def build(out_dir, jobs=None):
     """Write DIR/report.md, DIR/report.html and DIR/figures/*.png; returns their paths."""
-    from . import campaign
+    from . import results
 
     out = Path(out_dir)
-    meta = campaign.read_meta(out)
-    runs = campaign.load_runs(out, meta)
-    rows = campaign.summary_rows(runs, meta["axes"])
+    meta = results.read_meta(out)
+    runs = results.load_runs(out, meta)
+    rows = results.summary_rows(runs, meta["axes"])
     fig_dir = out / "figures"
     fig_dir.mkdir(exist_ok=True)
     for old in fig_dir.glob("*.png"):
@@ -847,7 +847,7 @@ def build(out_dir, jobs=None):
                   "; ".join("%s (%s)" % (d["key"], ", ".join("%s %s" % (k, v) for k, v in d.items()
                                                              if k not in ("key", "name")))
                             for d in mc.get("draws", []))))
-        stats = campaign.mc_stats(rows, meta["axes"])
+        stats = results.mc_stats(rows, meta["axes"])
         for key in groups:
             match = {"problem": key[0], "variant": key[1]}
             match.update(dict(zip(extra, key[2:])))

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from harness import campaign, kpis, run
+from harness import campaign, campaign_run, kpis, results, run
 
 SMALL = """
 name = "small"
@@ -44,7 +44,7 @@ def small(tmp_path_factory, fmu_dir):
     tmp = tmp_path_factory.mktemp("campaign")
     camp = campaign.load(_write(tmp, SMALL % {"stop": 0.05}))
     out = tmp / "out"
-    res = campaign.run_campaign(camp, out, jobs=2, progress=False, make_report=False)
+    res = campaign_run.run_campaign(camp, out, jobs=2, progress=False, make_report=False)
     return camp, out, res
 
 
@@ -81,13 +81,13 @@ def test_summary_matches_single_runs(small, tmp_path):
 def test_refuses_to_mix_campaigns(small, tmp_path):
     camp, out, _ = small
     with pytest.raises(campaign.CampaignError, match="--resume"):
-        campaign.run_campaign(camp, out, jobs=1, progress=False, make_report=False)
+        campaign_run.run_campaign(camp, out, jobs=1, progress=False, make_report=False)
     other = campaign.load(_write(tmp_path, SMALL % {"stop": 0.04}))
     with pytest.raises(campaign.CampaignError, match="another campaign"):
-        campaign.run_campaign(other, out, jobs=1, resume=True, progress=False, make_report=False)
+        campaign_run.run_campaign(other, out, jobs=1, resume=True, progress=False, make_report=False)
     # resume of a complete campaign runs nothing and changes nothing
     before = _files(out)
-    res = campaign.run_campaign(camp, out, jobs=1, resume=True, progress=False, make_report=False)
+    res = campaign_run.run_campaign(camp, out, jobs=1, resume=True, progress=False, make_report=False)
     assert res["ran"] == 0 and res["skipped"] == 5
     assert _files(out) == before
 
@@ -105,7 +105,7 @@ store_decimation = 10
 def test_sigkill_and_resume(tmp_path, fmu_dir):
     spec = _write(tmp_path, KILL, "kill.toml")
     ref = tmp_path / "ref"
-    campaign.run_campaign(campaign.load(spec), ref, jobs=2, progress=False, make_report=False)
+    campaign_run.run_campaign(campaign.load(spec), ref, jobs=2, progress=False, make_report=False)
     out = tmp_path / "killed"
     cmd = [sys.executable, "-m", "harness", "campaign", str(spec), "--out", str(out), "--jobs", "1", "--no-report"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
@@ -205,7 +205,7 @@ def test_monte_carlo_statistics():
     rows = [{"problem": "p", "variant": "v", "controller": c, "sample": i, "status": "ok" if i != 3 else "failed",
              **{k: (float(i + 1) if c == "a" else None) for k in kpis.NAMES}}
             for c in ("a", "b") for i in range(5)]
-    stats = campaign.mc_stats(rows, ["problem", "variant", "controller", "sample"])
+    stats = results.mc_stats(rows, ["problem", "variant", "controller", "sample"])
     a = next(s for s in stats if s["controller"] == "a" and s["kpi"] == "int_avg_error")
     vals = np.array([1.0, 2.0, 3.0, 5.0])
     assert (a["runs"], a["failed"], a["n"]) == (5, 1, 4)

@@ -17,7 +17,7 @@ import pytest
 
 distributed = pytest.importorskip("distributed")
 
-from harness import campaign  # noqa: E402
+from harness import campaign, campaign_run  # noqa: E402
 
 SMALL = """
 name = "small"
@@ -112,7 +112,7 @@ def test_dask_equals_local(cluster, tmp_path, fmu_dir):
     spec = tmp_path / "small.toml"
     spec.write_text(SMALL)
     local = tmp_path / "local"
-    campaign.run_campaign(campaign.load(spec), local, jobs=2, progress=False, make_report=False)
+    campaign_run.run_campaign(campaign.load(spec), local, jobs=2, progress=False, make_report=False)
     remote = tmp_path / "dask"
     # the command line, as a user would run it
     res = subprocess.run([sys.executable, "-m", "harness", "campaign", str(spec), "--out", str(remote),

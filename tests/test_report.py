@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from harness import campaign
+from harness import campaign, campaign_run
 
 SMALL = """
 name = "small"
@@ -37,7 +37,7 @@ def done(tmp_path_factory, fmu_dir):
     spec = tmp / "small.toml"
     spec.write_text(SMALL)
     out = tmp / "out"
-    res = campaign.run_campaign(campaign.load(spec), out, jobs=2, progress=False, make_report=True)
+    res = campaign_run.run_campaign(campaign.load(spec), out, jobs=2, progress=False, make_report=True)
     assert res["failed"] == 2
     return out
 
