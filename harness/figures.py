@@ -66,29 +66,30 @@ def _plt():
 
 
 def _save(fig, path):
-    """Save without minor tick labels (log axes label their minor ticks: clutter, and slow)."""
-    import matplotlib.pyplot as plt
-    from matplotlib.ticker import NullFormatter
+    """Save with plain tick labels and few minor ticks on log and symlog axes.
 
-    from matplotlib.ticker import FuncFormatter, LogLocator
+    Matplotlib draws log labels as mathtext and builds a Tick object per minor
+    tick, about 2 ms each here: on the report's many log axes those were most
+    of a figure's cost, and the minor ticks of a many-decade axis add no reading.
+    """
+    import matplotlib.pyplot as plt
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter, NullLocator
 
     plain = FuncFormatter(lambda v, _: "%g" % v)
     for ax in fig.axes:
         for axis in (ax.xaxis, ax.yaxis):
-            if axis.get_scale() in ("symlog", "log"):
-                # plain numbers, not mathtext powers: as readable, and mathtext is most of a figure's cost
-                axis.set_major_formatter(plain)
-            if axis.get_scale() == "symlog":
+            scale = axis.get_scale()
+            if scale not in ("symlog", "log"):
+                continue
+            axis.set_major_formatter(plain)
+            lo, hi = sorted(axis.get_view_interval())
+            if scale == "log" and lo > 0 and math.log10(hi / lo) < 2.2:
+                axis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))  # a short log axis: label 2 and 5 too
+                axis.set_minor_formatter(plain)
+            elif scale == "log" and lo > 0 and math.log10(hi / lo) <= 4:
                 axis.set_minor_formatter(NullFormatter())
-            elif axis.get_scale() == "log":
-                lo, hi = sorted(axis.get_view_interval())
-                if lo > 0 and math.log10(hi / lo) < 2.2:  # a short log axis: label 2 and 5 too, in plain numbers
-                    axis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))
-                    axis.set_minor_formatter(plain)
-                    if 1e-3 <= lo and hi <= 1e5:
-                        axis.set_major_formatter(plain)
-                else:
-                    axis.set_minor_formatter(NullFormatter())
+            else:
+                axis.set_minor_locator(NullLocator())
     fig.savefig(path)
     plt.close(fig)
 
