@@ -102,6 +102,16 @@ def _env(run):
     return {k: v[:-1] for k, v in env.items()}
 
 
+def _enveloped(runs):
+    """(run, envelope, line style, legend label, time) of each run that has an envelope."""
+    for i, r in enumerate(runs):
+        env = _env(r)
+        if not env or len(env["time"]) < 2:
+            continue
+        lab = label(r.axes["controller"]) + ("" if r.ok else " (failed)")
+        yield r, env, style(r.axes["controller"], i), lab, env["time"]
+
+
 def _load(job_runs):
     return [series.load_run(path, rid, axes) for rid, axes, path in job_runs]
 
@@ -262,13 +272,7 @@ def fig_inputs(runs, title, path):
     fig, axes = plt.subplots(2, 3, figsize=(14.5, 7.8), gridspec_kw=dict(
         width_ratios=[1.6, 1, 1.3], left=0.06, right=0.99, bottom=0.08, top=0.88, wspace=0.3, hspace=0.32))
     t_end, window = 0.0, None
-    for i, r in enumerate(runs):
-        env = _env(r)
-        if not env or len(env["time"]) < 2:
-            continue
-        st = style(r.axes["controller"], i)
-        lab = label(r.axes["controller"]) + ("" if r.ok else " (failed)")
-        t = env["time"]
+    for r, env, st, lab, t in _enveloped(runs):
         t_end = max(t_end, float(t[-1]))
         window = float(t[1] - t[0])
         for row, j in enumerate(("tau1", "tau2")):
@@ -359,13 +363,7 @@ def fig_kpi_curves(runs, title, path):
     runs = _ordered(runs)
     fig, axes = plt.subplots(2, 2, figsize=(14.5, 8.0), sharex=True, gridspec_kw=dict(
         left=0.06, right=0.99, bottom=0.07, top=0.9, wspace=0.18, hspace=0.25))
-    for i, r in enumerate(runs):
-        env = _env(r)
-        if not env or len(env["time"]) < 2:
-            continue
-        st = style(r.axes["controller"], i)
-        lab = label(r.axes["controller"]) + ("" if r.ok else " (failed)")
-        t = env["time"]
+    for r, env, st, lab, t in _enveloped(runs):
         axes[0, 0].plot(t, _positive(env["eavg_mean"]) * 1e3, label=lab, **st)
         axes[0, 1].plot(t[1:], env["cum_eavg"][1:] * 1e3, label=lab, **st)
         axes[1, 0].fill_between(t, np.maximum(env["uinf_mean"], 1e-6), np.maximum(env["uinf_max"], 1e-6),
