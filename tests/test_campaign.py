@@ -12,19 +12,7 @@ import numpy as np
 import pytest
 
 from harness import campaign, campaign_run, kpis, results, run
-
-SMALL = """
-name = "small"
-problems = ["regulation"]
-variants = ["ideal"]
-controllers = ["cv_smc", "rv_smc", "sfc", "pid", "pid_unstable"]
-set = ["simulation.stop=%(stop)s"]
-store_decimation = 5
-
-[controller.pid_unstable]       # positive feedback on joint 1: diverges within a few ms
-from = "pid"
-set = ["controller.Kp1=-1e6"]
-"""
+from small_campaign import small_campaign
 
 
 def _write(tmp, text, name="small.toml"):
@@ -42,7 +30,7 @@ def _files(out):
 @pytest.fixture(scope="module")
 def small(tmp_path_factory, fmu_dir):
     tmp = tmp_path_factory.mktemp("campaign")
-    camp = campaign.load(_write(tmp, SMALL % {"stop": 0.05}))
+    camp = campaign.load(_write(tmp, small_campaign(0.05)))
     out = tmp / "out"
     res = campaign_run.run_campaign(camp, out, jobs=2, progress=False, make_report=False)
     return camp, out, res
@@ -82,7 +70,7 @@ def test_refuses_to_mix_campaigns(small, tmp_path):
     camp, out, _ = small
     with pytest.raises(campaign.CampaignError, match="--resume"):
         campaign_run.run_campaign(camp, out, jobs=1, progress=False, make_report=False)
-    other = campaign.load(_write(tmp_path, SMALL % {"stop": 0.04}))
+    other = campaign.load(_write(tmp_path, small_campaign(0.04)))
     with pytest.raises(campaign.CampaignError, match="another campaign"):
         campaign_run.run_campaign(other, out, jobs=1, resume=True, progress=False, make_report=False)
     # resume of a complete campaign runs nothing and changes nothing

@@ -18,19 +18,9 @@ import pytest
 distributed = pytest.importorskip("distributed")
 
 from harness import campaign, campaign_run  # noqa: E402
+from small_campaign import small_campaign  # noqa: E402
 
-SMALL = """
-name = "small"
-problems = ["regulation", "tracking"]
-variants = ["ideal"]
-controllers = ["cv_smc", "rv_smc", "sfc", "pid", "pid_unstable"]
-set = ["simulation.stop=0.04"]
-store_decimation = 4
-
-[controller.pid_unstable]
-from = "pid"
-set = ["controller.Kp1=-1e6"]
-"""
+SMALL = small_campaign(0.04, problems=("regulation", "tracking"), store_decimation=4)
 CRASH_RUN = "regulation/ideal/sfc"
 
 

@@ -13,20 +13,9 @@ import numpy as np
 import pytest
 
 from harness import campaign, campaign_run
+from small_campaign import small_campaign
 
-SMALL = """
-name = "small"
-description = "four controllers and a diverging PID, 0.05 s"
-problems = ["regulation", "tracking"]
-variants = ["ideal"]
-controllers = ["cv_smc", "rv_smc", "sfc", "pid", "pid_unstable"]
-set = ["simulation.stop=0.05"]
-store_decimation = 5
-
-[controller.pid_unstable]
-from = "pid"
-set = ["controller.Kp1=-1e6"]
-"""
+SMALL = small_campaign(0.05, problems=("regulation", "tracking"))
 CHROMIUM = "/usr/bin/chromium"
 PNG = b"\x89PNG\r\n\x1a\n"
 
