@@ -20,11 +20,9 @@ before the first step gets a real value).
 """
 
 from plant_fmu import physics
-from plant_fmu.fmu_base import ArmSlave, DefaultExperiment
+from plant_fmu.fmu_base import ArmSlave, DefaultExperiment, attribute_setter
 
 from . import laws
-
-_INF = float("inf")
 
 __all__ = ["ControllerSlave", "SEMANTICS", "INPUTS", "NOMINAL", "smc_gain_error"]
 
@@ -82,16 +80,15 @@ class ControllerSlave(ArmSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self._input_vrs = [self.declare(name, "input", 0.0, unit, text).value_reference
-                           for name, unit, text in INPUTS]
+        for name, unit, text in INPUTS:
+            self.declare(name, "input", 0.0, unit, text)
         self.declare("tau1", "output", 0.0, "N.m", "torque command of joint 1, held over the step")
         self.declare("tau2", "output", 0.0, "N.m", "torque command of joint 2, held over the step")
         for name, unit, text in self.DIAGNOSTICS:
             self.declare(name, "output", 0.0, unit, text)
-        self._singular_vrs = [self.declare(
-            "singular", "output", False, None,
-            "true while the law had to guard a near-singular configuration or an "
-            "unreachable reference (finite torque, not the notes' formula)").value_reference]
+        self.declare("singular", "output", False, None,
+                     "true while the law had to guard a near-singular configuration or an "
+                     "unreachable reference (finite torque, not the notes' formula)")
         for name, unit, text, start in NOMINAL:
             self.declare(name, "parameter", start, unit, text)
         for name, unit, text, start in self.GAINS:
@@ -102,6 +99,7 @@ class ControllerSlave(ArmSlave):
         for name, start, choices, text in self.OPTIONS:
             self.declare(name, "parameter", start, None, text, choices=choices)
         self._diag_names = tuple(d[0] for d in self.DIAGNOSTICS)
+        self._store_diagnostics = attribute_setter(self._diag_names)
         self.arm = physics.ArmParams()
         self.refresh()
 
@@ -110,9 +108,6 @@ class ControllerSlave(ArmSlave):
     def evaluate(self):
         """The law on the current inputs: (tau1, tau2, flags, diagnostics tuple)."""
         raise NotImplementedError
-
-    def set_diagnostics(self, diag):
-        """Publish the diagnostics tuple of evaluate (plain attribute stores: setattr by name is slow)."""
 
     def validate_gains(self):
         """Error message for invalid gains, or None."""
@@ -160,43 +155,15 @@ class ControllerSlave(ArmSlave):
         if self._error is None and self._flags:
             self._warn_guard(self._flags, None)
 
-    def do_step(self, current_time, step_size):
-        # The common case without ArmSlave.do_step's call layer; anything unusual
-        # goes there, which reports it (latched error, bad step size).
-        if self._error is None and 0.0 < step_size < _INF:
-            try:
-                if not self._publish(current_time):
-                    return False
-            except Exception as exc:  # e.g. math.cos(inf) after an overflow: never fmi2Fatal
-                return self._law_failed(current_time, exc)
-            self.advance(step_size)
-            return True
-        return super().do_step(current_time, step_size)
-
     def step(self, t, h):
-        """ArmSlave's hook (reached only through ArmSlave.do_step's checks)."""
-        if not self._publish(t):
-            return False
+        """ArmSlave's hook: the torque of the inputs at t, then the integral states advance."""
+        try:
+            if not self._publish(t):
+                return False
+        except Exception as exc:  # e.g. math.cos(inf) after an overflow: never fmi2Fatal
+            return self._law_failed(t, exc)
         self.advance(h)
         return True
-
-    # --- value access: fast paths for the master's per-step calls -----------
-
-    def set_real(self, vrs, values):
-        # The ten inputs in declaration order, all finite (one sum catches NaN
-        # and inf): straight into the attributes. Anything else: ArmSlave's checks.
-        if vrs == self._input_vrs and self._stepping:
-            total = sum(values)
-            if total - total == 0.0:
-                (self.theta1, self.theta2, self.omega1, self.omega2, self.x_ref, self.y_ref,
-                 self.vx_ref, self.vy_ref, self.ax_ref, self.ay_ref) = values
-                return
-        super().set_real(vrs, values)
-
-    def get_boolean(self, vrs):
-        if vrs == self._singular_vrs:
-            return [self.singular]
-        return super().get_boolean(vrs)
 
     # --- internals ---------------------------------------------------------
 
@@ -223,7 +190,7 @@ class ControllerSlave(ArmSlave):
                                "(first time this episode)" % (self.instance_name, tmax, t))
         self.tau1 = tau1
         self.tau2 = tau2
-        self.set_diagnostics(diag)
+        self._store_diagnostics(self, diag)
         self._flags = flags
         self.singular = flags != 0
         if flags and t is not None:

@@ -43,6 +43,3 @@ class CvSmc(ControllerSlave):
             self.x_ref + 1j * self.y_ref, self.vx_ref + 1j * self.vy_ref,
             self.ax_ref + 1j * self.ay_ref)
         return tau1, tau2, flags, (sigma.real, sigma.imag)
-
-    def set_diagnostics(self, diag):
-        self.sigma_re, self.sigma_im = diag

@@ -38,6 +38,3 @@ class Pid(ControllerSlave):
             self.theta1, self.theta2, self.omega1, self.omega2,
             self.x_ref, self.y_ref, self.vx_ref, self.vy_ref)
         return tau1, tau2, flags, (int_e2,)
-
-    def set_diagnostics(self, diag):
-        self.int_e2, = diag

@@ -44,6 +44,3 @@ class RvSmc(ControllerSlave):
             self.theta1, self.theta2, self.omega1, self.omega2,
             self.x_ref, self.y_ref, self.vx_ref, self.vy_ref, self.ax_ref, self.ay_ref)
         return tau1, tau2, flags, (s1, s2)
-
-    def set_diagnostics(self, diag):
-        self.sigma1, self.sigma2 = diag

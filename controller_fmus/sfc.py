@@ -38,6 +38,3 @@ class Sfc(ControllerSlave):
             self.arm, self.K11, self.K12, self.K21, self.K22, self.Ki1, self.Ki2, int_ex, int_ey,
             self.theta1, self.theta2, self.omega1, self.omega2, self.x_ref, self.y_ref)
         return tau1, tau2, flags, (int_ex, int_ey)
-
-    def set_diagnostics(self, diag):
-        self.int_ex, self.int_ey = diag
