@@ -114,7 +114,6 @@ class Instance:
         self.component = self.fmu.component
         # Value arrays go as plain addresses (c_void_p), so the master can point
         # straight into its record array without building ctypes objects.
-        self.set_real_raw = self._fn(lib, "fmi2SetReal", [c_void_p, POINTER(c_uint), c_size_t, c_void_p])
         self.get_real_raw = self._fn(lib, "fmi2GetReal", [c_void_p, POINTER(c_uint), c_size_t, c_void_p])
         self.get_bool_raw = self._fn(lib, "fmi2GetBoolean", [c_void_p, POINTER(c_uint), c_size_t, c_void_p])
         self.do_step_raw = self._fn(lib, "fmi2DoStep", [c_void_p, c_double, c_double, c_int])
@@ -147,13 +146,6 @@ class Instance:
 
     def vr(self, name):
         return self.var(name).valueReference
-
-    def names(self, causality):
-        return [v.name for v in self.md.modelVariables if v.causality == causality]
-
-    def start(self, name):
-        v = self.var(name)
-        return v.start
 
     # --- calls with status checks (set-up path, not the hot loop) ----------
 

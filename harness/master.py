@@ -174,9 +174,8 @@ class Master:
         for ref in self.external:
             d, dv = _split(ref)
             into[d].append((dv, "ext", ref))
+        # Jacobi: nothing feeds a later component within a step, so every shift is 1.
         shift = {n: (0 if feeds_later[n] else 1) for n in feeds_later}
-        if self.ordering == "jacobi":
-            shift = {n: 1 for n in shift}
 
         columns, col = [], {}
 
@@ -206,33 +205,29 @@ class Master:
             if outputs[c.name] and "%s.%s" % (c.name, outputs[c.name][0]) not in col:
                 for o in outputs[c.name]:
                     place("%s.%s" % (c.name, o))
+        def row_offset(src_comp, dst_comp):
+            # A source that steps later in this step and publishes into the same row
+            # (a sampled controller feeding an earlier component) is read from the row before.
+            return 0 if order[src_comp] < order[dst_comp] or shift[src_comp] == 1 else -1
+
         for c in comps:
             plan = plans[c.name]
-            srcs = []  # per input: (column, row offset)
+            srcs, noisy = [], []  # per input: (column, row offset); noisy: (its column, source's, offset, noise)
             for v in plan["inputs"]:
                 k, p = plan["entries"][v]
                 if k == "ext":
                     srcs.append((col["%s.%s" % (c.name, v)], 0))
-                elif k == "noisy":
-                    srcs.append((col["%s.%s~noisy" % (c.name, v)], 0))
-                else:
-                    s = _split(p.src)[0]
-                    offset = 0 if (order[s] < order[c.name] or shift[s] == 1 or
-                                   self.ordering == "jacobi") else -1
-                    srcs.append((col[p.src], offset))
-            direct = (bool(srcs) and all(off == 0 for _, off in srcs) and
-                      [s for s, _ in srcs] == list(range(srcs[0][0], srcs[0][0] + len(srcs))))
-            plan["srcs"] = srcs
-            plan["direct"] = direct
-            noisy = []
-            for v in plan["inputs"]:
-                k, p = plan["entries"][v]
+                    continue
+                offset = row_offset(_split(p.src)[0], c.name)
                 if k == "noisy":
-                    s = _split(p.src)[0]
-                    offset = 0 if (order[s] < order[c.name] or shift[s] == 1 or
-                                   self.ordering == "jacobi") else -1
-                    noisy.append((col["%s.%s~noisy" % (c.name, v)], col[p.src], offset,
-                                  np.asarray(p.noise, dtype=float)))
+                    own = col["%s.%s~noisy" % (c.name, v)]
+                    srcs.append((own, 0))
+                    noisy.append((own, col[p.src], offset, np.asarray(p.noise, dtype=float)))
+                else:
+                    srcs.append((col[p.src], offset))
+            plan["srcs"] = srcs
+            plan["direct"] = (bool(srcs) and all(off == 0 for _, off in srcs) and
+                              [s for s, _ in srcs] == list(range(srcs[0][0], srcs[0][0] + len(srcs))))
             plan["noisy"] = noisy
             plan["outputs"] = outputs[c.name]
             plan["out_col"] = col["%s.%s" % (c.name, outputs[c.name][0])] if outputs[c.name] else None

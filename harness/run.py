@@ -103,12 +103,9 @@ def simulate(prepared, on_progress=None, decimation=None):
     rec = result.record
     rows = len(result.time)
     table = {"time": result.time}
-    for name in ("theta1", "theta2", "omega1", "omega2", "x", "y"):
-        table[name] = rec[:, cols["plant." + name]]
-    table["x_ref"] = rec[:, cols["controller.x_ref"]]
-    table["y_ref"] = rec[:, cols["controller.y_ref"]]
-    table["tau1"] = rec[:, cols["controller.tau1"]]
-    table["tau2"] = rec[:, cols["controller.tau2"]]
+    for name in BASE_COLUMNS[1:]:  # the plant's outputs, then the reference and torque at the controller
+        source = "plant." if name in MEASURED + ("x", "y") else "controller."
+        table[name] = rec[:, cols[source + name]]
     for name in result.columns:
         comp, _, var = name.partition(".")
         if comp == "controller" and var not in ("tau1", "tau2") and var not in REFERENCE \
