@@ -19,8 +19,9 @@ import math
 
 import numpy as np
 
-CONTROLLERS = ("cv_smc", "rv_smc", "sfc", "pid")
-LABELS = {"cv_smc": "CV-SMC", "rv_smc": "RV-SMC", "sfc": "SFC", "pid": "PID"}
+from .kpis import BAND
+from .thesis import CONTROLLERS, LABELS
+
 SMC = ("cv_smc", "rv_smc")
 LINEAR = ("sfc", "pid")
 
@@ -28,7 +29,7 @@ LINEAR = ("sfc", "pid")
 # (2 % band) within +-1/3 of 0.3 s, and the final error inside that 2 % band.
 SETTLE_NOMINAL = 0.3
 SETTLE_RANGE = (0.2, 0.4)
-TARGET_BAND = 0.02
+TARGET_BAND = BAND  # the settling KPI's band
 # (b) "overshoot": the larger of the x and y overshoots (% of the initial distance) above 1 %.
 OVERSHOOT_MIN = 1.0
 # (c) "about a tenth": peak ||u||_inf of each SMC over each linear controller within a factor 2 of 1/10.

@@ -15,7 +15,6 @@ from . import claims as claims_mod
 from . import series, thesis
 
 
-LABELS = {"cv_smc": "CV-SMC", "rv_smc": "RV-SMC", "sfc": "SFC", "pid": "PID"}
 STYLE = {  # colour-blind-safe (Okabe-Ito) and distinct line styles, so print in grey still reads
     "cv_smc": dict(color="#0072B2", ls="-"),
     "rv_smc": dict(color="#D55E00", ls="--"),
@@ -42,7 +41,7 @@ PLANE_FROM = 0.5  # the sigma-plane panel shows the second half of a run (after 
 
 
 def label(controller):
-    return LABELS.get(controller, controller)
+    return thesis.LABELS.get(controller, controller)
 
 
 def style(controller, index=0):

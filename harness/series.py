@@ -21,6 +21,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+from scipy.integrate import cumulative_trapezoid
 
 ENVELOPE_ROWS = 1000
 ENVELOPE_FILE = "envelope.csv"
@@ -34,13 +35,6 @@ def window_steps(n_rows):
     period-2 chattering cycle (a sampled sliding mode's) is its centre, not one of its phases."""
     w = max(1, -(-(n_rows - 1) // ENVELOPE_ROWS))
     return w + (w % 2)
-
-
-def _cumtrapz(y, t):
-    out = np.zeros_like(y)
-    if len(y) > 1:
-        out[1:] = np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(t))
-    return out
 
 
 def envelope(table, window=None):
@@ -77,9 +71,9 @@ def envelope(table, window=None):
     out["uinf_max"], out["uinf_mean"] = mx(uinf), mean(uinf)
     out["eavg_max"], out["eavg_mean"] = mx(eavg), mean(eavg)
     out["e2_mean"] = mean(e2)
-    out["cum_eavg"] = _cumtrapz(eavg, t)[idx]
-    out["cum_einf"] = _cumtrapz(einf, t)[idx]
-    out["cum_uinf"] = _cumtrapz(uinf, t)[idx]
+    out["cum_eavg"] = cumulative_trapezoid(eavg, t, initial=0.0)[idx]
+    out["cum_einf"] = cumulative_trapezoid(einf, t, initial=0.0)[idx]
+    out["cum_uinf"] = cumulative_trapezoid(uinf, t, initial=0.0)[idx]
     for cx, cy in SIGMA_COLUMNS:
         if cx in table and cy in table:
             sx, sy = np.asarray(table[cx], float), np.asarray(table[cy], float)

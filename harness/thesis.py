@@ -9,6 +9,7 @@ import math
 PROBLEMS = ("regulation", "tracking")
 VARIANTS = ("ideal", "disturbance", "uncertainty", "noise", "initial")
 CONTROLLERS = ("cv_smc", "rv_smc", "sfc", "pid")
+LABELS = {"cv_smc": "CV-SMC", "rv_smc": "RV-SMC", "sfc": "SFC", "pid": "PID"}  # as the thesis names them
 
 L1, L2 = 0.1, 0.2
 NOISE_SEED = 20240501
