@@ -13,10 +13,8 @@ import threading
 import time
 from pathlib import Path
 
-
 from . import scenario as scn
 from . import series
-
 from .campaign import CampaignError
 from .results import _failed_report, _write_json, is_complete, run_dir, write_summary
 
@@ -24,23 +22,21 @@ from .results import _failed_report, _write_json, is_complete, run_dir, write_su
 # --- the worker side ---------------------------------------------------------------------
 
 _LOCK = threading.Lock()   # one run at a time per process (FMUs share the interpreter)
-_STAGE = {}
 
 
 def use_work_dir(path):
     """In a local pool worker: stage files (and FMU extractions, via tempfile) under the campaign's
     DIR/.work-*/ folder, which the client removes at the end (or at the next start, after a kill)."""
-    _STAGE["parent"] = str(path)
     tempfile.tempdir = str(path)
 
 
 def _stage_dir():
-    if "root" not in _STAGE:
-        root = Path(tempfile.mkdtemp(prefix="armcosim-campaign-%d-" % os.getpid(), dir=_STAGE.get("parent")))
-        _STAGE["root"] = root
-        import atexit
-        atexit.register(shutil.rmtree, root, True)
-    return _STAGE["root"]
+    """This process's staging folder: inside its FMU-extraction folder, removed with it at exit."""
+    from .fmi import process_dir
+
+    path = process_dir() / "stage"
+    path.mkdir(exist_ok=True)
+    return path
 
 
 def _stage_files(files, payloads):
@@ -97,8 +93,6 @@ def _run_task(task, payloads):
             prepared = run.Prepared(scenario_file)
         except (scn.ScenarioError, run.RunError, signals.SignalError) as exc:
             report = _failed_report(name, str(exc))
-            (out / "scenario.toml").write_text(scn.dump(sc))
-            (out / "kpis.json").write_text(json.dumps(report, indent=2) + "\n")
         else:
             # run.execute computes the KPIs from every sample; keep its full-rate table for envelope.csv
             report = run.execute(prepared, out, store_decimation=task["store_decimation"],
@@ -108,13 +102,14 @@ def _run_task(task, payloads):
                 (out / series.ENVELOPE_FILE).write_text(series.envelope_csv(series.envelope(captured[0])))
     except Exception as exc:  # any other failure of one run is that run's result, not the campaign's
         report = _failed_report(name, "%s: %s" % (type(exc).__name__, exc))
-        (out / "kpis.json").write_text(json.dumps(report, indent=2) + "\n")
-        if not (out / "scenario.toml").is_file():
-            (out / "scenario.toml").write_text(scn.dump(sc))
     finally:
         if scenario_file is not None and scenario_file.exists():
             scenario_file.unlink()
         captured.clear()
+    if not (out / "kpis.json").is_file():  # a run that failed before run.execute wrote its files
+        (out / "kpis.json").write_text(json.dumps(report, indent=2) + "\n")
+        if not (out / "scenario.toml").is_file():
+            (out / "scenario.toml").write_text(scn.dump(sc))
     files = {p.name: p.read_bytes() for p in sorted(out.iterdir()) if p.is_file() and not p.name.startswith(".")}
     shutil.rmtree(out, ignore_errors=True)
     return {"id": task["id"], "files": files, "status": report.get("status"), "reason": report.get("reason", ""),

@@ -35,7 +35,7 @@ class FmuError(Exception):
                                                       else status, at, detail))
 
 
-def _process_dir():
+def process_dir():
     """This process's folder of extracted FMUs, removed when the process exits."""
     path = Path(tempfile.gettempdir()) / ("armcosim-%d" % os.getpid())
     if not path.is_dir():
@@ -54,7 +54,7 @@ def _extract(path):
     key = (str(path), path.stat().st_mtime_ns, path.stat().st_size)
     if key not in _EXTRACTED:
         digest = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
-        target = _process_dir() / (path.stem + "-" + digest)
+        target = process_dir() / (path.stem + "-" + digest)
         if not target.is_dir():
             partial = Path(tempfile.mkdtemp(prefix=".part-", dir=target.parent))
             extract(str(path), str(partial))
