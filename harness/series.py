@@ -21,7 +21,6 @@ import json
 from pathlib import Path
 
 import numpy as np
-from scipy.integrate import cumulative_trapezoid
 
 ENVELOPE_ROWS = 1000
 ENVELOPE_FILE = "envelope.csv"
@@ -57,6 +56,8 @@ def envelope(table, window=None):
 
     def mean(a):
         return np.add.reduceat(a, idx) / counts
+
+    from scipy.integrate import cumulative_trapezoid  # here: the report's processes need not load scipy
 
     out = {"time": t[idx]}
     tau1, tau2 = np.asarray(table["tau1"], float), np.asarray(table["tau2"], float)
