@@ -18,7 +18,8 @@ every worker once (broadcast) and passed to each task, which stages them in
 a local temp folder, so a worker needs only the package installed. Each
 task is submitted with retries (an exception in the task) and the
 scheduler re-runs a task whose worker died (distributed's allowed-failures,
-3 by default) on another worker. Run workers with one thread each
+3 by default) on another worker; a task the cluster cancels all the same is
+submitted again, at most MAX_ATTEMPTS times in all. Run workers with one thread each
 (`dask worker ADDRESS --nthreads 1 --nworkers N`): the FMUs run Python
 code under the GIL, so threads in one process do not run in parallel.
 """
@@ -135,6 +136,7 @@ class DaskBackend:
 
     def run(self, tasks, files, work_dir=None):
         from distributed import Client, as_completed
+        from distributed.client import FutureCancelledError
 
         from .campaign import CampaignError
         from .campaign_run import run_task
@@ -151,25 +153,33 @@ class DaskBackend:
                                     % (self.address, self.worker_timeout)) from None
             scattered = client.scatter(dict(files), broadcast=True) if files else {}
             tag = secrets.token_hex(4)
-            futures = {}
-            for t in tasks:
+            futures, attempts = {}, {}
+
+            def submit(t):
+                attempts[t["id"]] = attempts.get(t["id"], 0) + 1
                 payloads = {sha: scattered[sha] for sha in set(t["files"].values())}
-                fut = client.submit(run_task, t, payloads, key="armcosim-%s-%s" % (tag, t["id"]),
-                                    pure=False, retries=self.retries, priority=t["steps"])
-                futures[fut.key] = (fut, t)
-            for fut in as_completed([f for f, _ in futures.values()], loop=client.loop):
-                _, t = futures[fut.key]
-                if fut.status == "finished":
-                    result = fut.result()
-                    fut.release()
+                fut = client.submit(run_task, t, payloads, pure=False, retries=self.retries, priority=t["steps"],
+                                    key="armcosim-%s-%s-%d" % (tag, t["id"], attempts[t["id"]]))
+                futures[fut.key] = t
+                return fut
+
+            pending = as_completed([submit(t) for t in tasks], loop=client.loop)
+            for fut in pending:
+                t = futures.pop(fut.key)
+                try:
+                    result, reason = fut.result(), None
+                except FutureCancelledError as exc:  # the cluster dropped it (a worker died): run it again
+                    result, reason = None, "%s: %s" % (type(exc).__name__, exc)
+                    if attempts[t["id"]] < MAX_ATTEMPTS:
+                        fut.release()
+                        pending.add(submit(t))
+                        continue
+                except Exception as exc:  # run_task reports a failing run itself: this is the infrastructure
+                    result, reason = None, "%s: %s" % (type(exc).__name__, exc)
+                fut.release()
+                if reason is None:
                     yield t["id"], result, None
                 else:
-                    try:
-                        exc = fut.exception()
-                        reason = "%s: %s" % (type(exc).__name__, exc)
-                    except Exception as err:  # cancelled: no exception to fetch
-                        reason = "%s (%s)" % (fut.status, err)
-                    fut.release()
                     yield t["id"], None, "lost on the Dask cluster: %s" % reason
         finally:
             client.close()
