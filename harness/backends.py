@@ -19,7 +19,7 @@ a local temp folder, so a worker needs only the package installed. Each
 task is submitted with retries (an exception in the task) and the
 scheduler re-runs a task whose worker died (distributed's allowed-failures,
 3 by default) on another worker; a task the cluster cancels all the same is
-submitted again, at most MAX_ATTEMPTS times in all. Run workers with one thread each
+submitted again (its files scattered anew), at most MAX_ATTEMPTS times in all. Run workers with one thread each
 (`dask worker ADDRESS --nthreads 1 --nworkers N`): the FMUs run Python
 code under the GIL, so threads in one process do not run in parallel.
 """
@@ -172,6 +172,10 @@ class DaskBackend:
                     result, reason = None, "%s: %s" % (type(exc).__name__, exc)
                     if attempts[t["id"]] < MAX_ATTEMPTS:
                         fut.release()
+                        # The dead worker may have held the only copy of the scattered files
+                        # ("lost dependencies"): send them again before resubmitting.
+                        needed = set(t["files"].values())
+                        scattered.update(client.scatter({sha: files[sha] for sha in needed}, broadcast=True))
                         pending.add(submit(t))
                         continue
                 except Exception as exc:  # run_task reports a failing run itself: this is the infrastructure
