@@ -44,12 +44,13 @@ INPUTS = (
     ("ay_ref", "m/s2", "reference TCP acceleration, y"),
 )
 # The controller's own nominal model (thesis-notes: nominal values; no friction).
+# name, unit, description, start, physical minimum (inclusive; validate refuses a zero)
 NOMINAL = (
-    ("m1", "kg", "nominal mass of link 1 in the controller's model (uniform bar)", 1.5),
-    ("m2", "kg", "nominal mass of link 2 in the controller's model (uniform bar)", 2.0),
-    ("l1", "m", "nominal length of link 1 in the controller's model", 0.1),
-    ("l2", "m", "nominal length of link 2 in the controller's model", 0.2),
-    ("g", "m/s2", "gravitational acceleration in the controller's model, along -y", 9.81),
+    ("m1", "kg", "nominal mass of link 1 in the controller's model (uniform bar), > 0", 1.5, 0.0),
+    ("m2", "kg", "nominal mass of link 2 in the controller's model (uniform bar), > 0", 2.0, 0.0),
+    ("l1", "m", "nominal length of link 1 in the controller's model, > 0", 0.1, 0.0),
+    ("l2", "m", "nominal length of link 2 in the controller's model, > 0", 0.2, 0.0),
+    ("g", "m/s2", "gravitational acceleration in the controller's model, along -y", 9.81, None),
 )
 _GUARD_TEXT = {
     laws.GUARD_JACOBIAN: "near-singular Jacobian (1/cond(J) < %g): damped least squares replaces "
@@ -73,7 +74,7 @@ def smc_gain_error(lam, k, eps):
 class ControllerSlave(ArmSlave):
     """Base of the four controller FMUs (see the module docstring)."""
 
-    GAINS = ()        # (name, unit, description, start): tunable Real parameters
+    GAINS = ()        # (name, unit, description, start[, minimum]): tunable Real parameters
     DIAGNOSTICS = ()  # (name, unit, description): Real outputs beside tau1, tau2
     OPTIONS = ()      # (name, start, choices, description): fixed String parameters
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0, step_size=1e-4)
@@ -89,13 +90,14 @@ class ControllerSlave(ArmSlave):
         self.declare("singular", "output", False, None,
                      "true while the law had to guard a near-singular configuration or an "
                      "unreachable reference (finite torque, not the notes' formula)")
-        for name, unit, text, start in NOMINAL:
-            self.declare(name, "parameter", start, unit, text)
-        for name, unit, text, start in self.GAINS:
-            self.declare(name, "parameter", start, unit, text, variability="tunable")
+        for name, unit, text, start, minimum in NOMINAL:
+            self.declare(name, "parameter", start, unit, text, minimum=minimum)
+        for name, unit, text, start, *minimum in self.GAINS:
+            self.declare(name, "parameter", start, unit, text, variability="tunable",
+                         minimum=minimum[0] if minimum else None)
         self.declare("tau_max", "parameter", 0.0, "N.m",
                      "torque limit per joint, |tau_i| <= tau_max (0 = no limit)",
-                     variability="tunable")
+                     variability="tunable", minimum=0.0)
         for name, start, choices, text in self.OPTIONS:
             self.declare(name, "parameter", start, None, text, choices=choices)
         self._diag_names = tuple(d[0] for d in self.DIAGNOSTICS)
@@ -121,6 +123,13 @@ class ControllerSlave(ArmSlave):
 
     # --- ArmSlave hooks ----------------------------------------------------
 
+    STATE = ("_flags",)  # subclasses add their integral states
+
+    def rebuild(self):
+        # The nominal model is fixed: build it once, not per step.
+        self.arm = physics.ArmParams(self.m1, self.m2, self.l1, self.l2, self.g)
+        self.configure()
+
     def validate(self):
         for name in ("m1", "m2", "l1", "l2"):
             value = getattr(self, name)
@@ -137,9 +146,7 @@ class ControllerSlave(ArmSlave):
     def refresh(self):
         """Take the parameters; in initialization mode, also the outputs for the current inputs."""
         if not self._stepping:
-            # The nominal model is fixed: build it once, not per step.
-            self.arm = physics.ArmParams(self.m1, self.m2, self.l1, self.l2, self.g)
-            self.configure()
+            self.rebuild()
             self.reset_states()
             try:
                 return self._publish(None)

@@ -15,10 +15,10 @@ class CvSmc(ControllerSlave):
                    "law = equivalent: tau = tau_eq - k gamma with xi^T M^-1 (tau_eq - C w - G) = "
                    "-Psi / lam (J^-1 damped near singularity, flagged by singular). " + SEMANTICS)
     GAINS = (
-        ("lam", "s", "sliding-surface time constant lambda (> 0)", 0.05),
-        ("k", "N", "switching gain k (>= 0): tau = -k gamma, gamma in m", 750.0),
+        ("lam", "s", "sliding-surface time constant lambda (> 0)", 0.05, 0.0),
+        ("k", "N", "switching gain k (>= 0): tau = -k gamma, gamma in m", 750.0, 0.0),
         ("eps", "m", "boundary-layer width: gamma divides by max(|sigma|, eps) "
-                     "(0 = the pure discontinuous law, as in the thesis)", 0.0),
+                     "(0 = the pure discontinuous law, as in the thesis)", 0.0, 0.0),
     )
     DIAGNOSTICS = (
         ("sigma_re", "m", "sliding surface sigma, real part"),

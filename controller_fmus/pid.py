@@ -24,6 +24,8 @@ class Pid(ControllerSlave):
                             "(advanced by e2 h after the step)"),
     )
 
+    STATE = ControllerSlave.STATE + ("_int_e2", "_e2")
+
     def reset_states(self):
         self._int_e2 = 0.0
         self._e2 = 0.0

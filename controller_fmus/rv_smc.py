@@ -16,11 +16,11 @@ class RvSmc(ControllerSlave):
                    "(k/lam) M sign(sigma). J^-1 damped near singularity and unreachable references "
                    "clamped, both flagged by singular. " + SEMANTICS)
     GAINS = (
-        ("lam", "s", "sliding-surface time constant lambda (> 0)", 0.05),
+        ("lam", "s", "sliding-surface time constant lambda (> 0)", 0.05, 0.0),
         ("k", "m/s", "switching gain k (>= 0): sigmadot = -k sign(sigma); "
-                     "in m/s for space = cartesian, rad/s for space = joint", 25.0),
+                     "in m/s for space = cartesian, rad/s for space = joint", 25.0, 0.0),
         ("eps", "m", "boundary-layer width: sign(sigma) becomes clip(sigma/eps, -1, 1) "
-                     "(0 = the pure sign law, as in the thesis); m for cartesian, rad for joint", 0.0),
+                     "(0 = the pure sign law, as in the thesis); m for cartesian, rad for joint", 0.0, 0.0),
     )
     DIAGNOSTICS = (
         ("sigma1", "m", "sliding surface, component 1 (x in m for cartesian, joint 1 in rad for joint)"),

@@ -24,6 +24,8 @@ class Sfc(ControllerSlave):
         ("int_ey", "m.s", "integral of y - y_d used in this step's torque (advanced by (y - y_d) h after the step)"),
     )
 
+    STATE = ControllerSlave.STATE + ("_int_ex", "_int_ey", "_ex", "_ey")
+
     def reset_states(self):
         self._int_ex = self._int_ey = 0.0
         self._ex = self._ey = 0.0

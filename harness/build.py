@@ -48,6 +48,12 @@ SPECS = [
     FmuSpec("RvSmc", "controller_fmus.rv_smc", _CONTROL + ("controller_fmus/rv_smc.py",)),
     FmuSpec("Sfc", "controller_fmus.sfc", _CONTROL + ("controller_fmus/sfc.py",)),
     FmuSpec("Pid", "controller_fmus.pid", _CONTROL + ("controller_fmus/pid.py",)),
+    FmuSpec("Trajectory", "controller_fmus.trajectory",
+            ("plant_fmu/__init__.py", "plant_fmu/fmu_base.py", "controller_fmus/__init__.py",
+             "controller_fmus/references.py", "controller_fmus/trajectory.py",
+             "controller_fmus/reference_table.csv")),
+    FmuSpec("SensorNoise", "plant_fmu.sensor_noise",
+            ("plant_fmu/__init__.py", "plant_fmu/fmu_base.py", "plant_fmu/sensor_noise.py")),
 ]
 
 

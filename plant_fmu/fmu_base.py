@@ -14,6 +14,11 @@ taken; an invalid parameter (a non-positive mass, say) is kept but, unless
 corrected before, reported the same way when initialization ends. Either
 latches the instance into error: every later doStep returns fmi2Discard
 and leaves the outputs at their last finite values.
+
+FMU state (fmi2Get/SetFMUstate, serialization): the values of every declared
+variable, the base's own bookkeeping (error latch, phase, warnings given) and
+the attributes a subclass names in STATE, as plain JSON-able values; after a
+restore, `rebuild` recomputes what derives from parameters.
 """
 
 import math
@@ -22,17 +27,45 @@ import operator
 from pythonfmu import Fmi2Slave
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Status, Fmi2Variability
-from pythonfmu.variables import Boolean, Real, String
+from pythonfmu.variables import Boolean, Integer, Real, String
 
-__all__ = ["ArmSlave", "DefaultExperiment", "Fmi2Status", "attribute_setter"]
+__all__ = ["ArmSlave", "DefaultExperiment", "Fmi2Status", "attribute_setter", "PROJECT"]
+
+# Model-level attributes of every modelDescription.xml (harness.build checks the
+# version against pyproject.toml).
+PROJECT = {
+    "author": "arm-cosim developers",
+    "version": "0.1.0",
+    "license": "MIT",
+    "copyright": "Copyright (c) 2026 arm-cosim developers",
+}
 
 _CAUSALITY = {
     "input": Fmi2Causality.input,
     "output": Fmi2Causality.output,
     "parameter": Fmi2Causality.parameter,
 }
-_TYPES = {float: Real, bool: Boolean, str: String}
+_TYPES = {float: Real, bool: Boolean, int: Integer, str: String}
 _INF = math.inf
+
+# SI decomposition of the unit atoms used here (FMI 2.0 BaseUnit exponents).
+_ATOMS = {"kg": {"kg": 1}, "m": {"m": 1}, "s": {"s": 1}, "rad": {"rad": 1},
+          "N": {"kg": 1, "m": 1, "s": -2}}
+
+
+def base_unit(unit):
+    """SI exponents of a unit string such as "N.m.s/rad" or "rad/(m.s2)"."""
+    num, _, den = unit.partition("/")
+    exps = {}
+    for sign, part in ((1, num), (-1, den.strip("()"))):
+        for token in filter(None, part.split(".")):
+            if token == "1":
+                continue
+            atom = token.rstrip("0123456789")
+            power = int(token[len(atom):] or 1)
+            for base, e in _ATOMS[atom].items():
+                exps[base] = exps.get(base, 0) + sign * power * e
+    return {k: v for k, v in exps.items() if v}
 
 
 def attribute_setter(names):
@@ -58,6 +91,9 @@ class ArmSlave(Fmi2Slave):
         self._real_names = {}       # value reference -> attribute name
         self._bool_names = {}
         self._string_names = {}
+        self._int_names = {}
+        self._mins = {}             # name -> physical lower bound, written into the XML
+        self._initial_deps = {}     # output name -> names it depends on in initialization
         self._fixed = set()         # value references of fixed parameters
         self._parameter_vrs = set()
         self._choices = {}          # String parameter -> allowed values
@@ -71,13 +107,15 @@ class ArmSlave(Fmi2Slave):
     # --- declaration ------------------------------------------------------
 
     def declare(self, name, causality, start, unit=None, description=None,
-                variability=None, choices=None):
+                variability=None, choices=None, minimum=None, depends=None):
         """Declare one variable and set its attribute to `start`.
 
         causality: "input" | "output" | "parameter"; the type follows
-        `start` (float -> Real, bool -> Boolean, str -> String).
+        `start` (float -> Real, bool -> Boolean, int -> Integer, str -> String).
         Parameters default to fixed variability, outputs to continuous
-        (Boolean outputs: discrete).
+        (Boolean outputs: discrete). minimum: physical lower bound (XML
+        `min`). depends (outputs): the inputs and parameters the output's
+        initial value depends on (default: all of them).
         """
         kind = _TYPES[type(start)]
         setattr(self, name, start)
@@ -92,8 +130,12 @@ class ArmSlave(Fmi2Slave):
                    variability=Fmi2Variability[variability], initial=initial)
         self.register_variable(var)
         vr = var.value_reference
-        {Real: self._real_names, Boolean: self._bool_names,
+        {Real: self._real_names, Boolean: self._bool_names, Integer: self._int_names,
          String: self._string_names}[kind][vr] = name
+        if minimum is not None:
+            self._mins[name] = minimum
+        if depends is not None:
+            self._initial_deps[name] = tuple(depends)
         if unit is not None:
             self._units[name] = unit
         if causality == "parameter":
@@ -264,36 +306,107 @@ class ArmSlave(Fmi2Slave):
         return [str(getattr(self, names[vr])) for vr in vrs]
 
     def get_integer(self, vrs):
-        for vr in vrs:
-            self.fail("value reference %d is not an Integer variable" % vr)
-        return [0 for _ in vrs]
+        return self._read(vrs, self._int_names, "Integer", 0)
 
     def set_integer(self, vrs, values):
-        for vr in vrs:
-            self.fail("value reference %d is not an Integer variable" % vr)
+        params = False
+        for vr, value in zip(vrs, values):
+            name = self._int_names.get(vr)
+            if name is None:
+                self.fail("value reference %d is not an Integer variable" % vr)
+                continue
+            if self._stepping and vr in self._fixed:
+                self._refuse_fixed(name, value)
+                continue
+            params = params or vr in self._parameter_vrs
+            setattr(self, name, int(value))
+        if params or not self._stepping:
+            self._parameters_changed()
+
+    # --- FMU state ------------------------------------------------------------
+
+    STATE = ()  # names of internal attributes that belong to the FMU state
+
+    def rebuild(self):
+        """After a state restore: recompute what derives from the parameters."""
+
+    def _get_fmu_state(self):
+        names = {**self._real_names, **self._bool_names, **self._int_names, **self._string_names}
+        return {
+            "variables": {name: getattr(self, name) for name in names.values()},
+            "internal": {name: _plain(getattr(self, name)) for name in self.STATE},
+            "base": {"error": self._error, "stepping": self._stepping,
+                     "warned": [list(k) if isinstance(k, tuple) else k for k in self._warned]},
+        }
+
+    def _set_fmu_state(self, state):
+        try:
+            for name, value in state["variables"].items():
+                setattr(self, name, value)
+            for name in self.STATE:
+                setattr(self, name, _plain(state["internal"][name], tuples=True))
+            base = state["base"]
+            self._error, self._stepping = base["error"], base["stepping"]
+            self._warned = {tuple(k) if isinstance(k, list) else k for k in base["warned"]}
+            self.rebuild()
+        except Exception as exc:  # a foreign or corrupt state: report, never fmi2Fatal
+            self.fail("%s: cannot restore this FMU state (%s: %s)" % (self.instance_name, type(exc).__name__, exc))
 
     # --- model description ----------------------------------------------------
 
     def to_xml(self, model_options=dict()):
-        """pythonfmu's XML plus units, UnitDefinitions and InitialUnknowns."""
+        """pythonfmu's XML plus what a tool vendor expects of a model description.
+
+        Adds: author, version, license; units with their SI base units; `min`
+        of physical parameters; FMU-state capabilities; Outputs (no direct
+        feedthrough: every output is set by doStep, or in initialization)
+        and InitialUnknowns with their dependencies.
+        """
         from xml.etree.ElementTree import Element, SubElement
 
         root = super().to_xml(model_options)
-        for node in root.iter("ScalarVariable"):
-            unit = self._units.get(node.get("name"))
+        for key, value in PROJECT.items():
+            root.set(key, value)
+        cosim = root.find("CoSimulation")
+        cosim.set("canGetAndSetFMUstate", "true")
+        cosim.set("canSerializeFMUstate", "true")
+        index = {}  # name -> 1-based index
+        for i, node in enumerate(root.iter("ScalarVariable"), start=1):
+            name = node.get("name")
+            index[name] = i
             real = node.find("Real")
-            if unit is not None and real is not None:
-                real.set("unit", unit)
+            if real is not None and name in self._units:
+                real.set("unit", self._units[name])
+            if real is not None and name in self._mins:
+                real.set("min", repr(float(self._mins[name])))
         if self._units:
             defs = Element("UnitDefinitions")
             for unit in sorted(set(self._units.values())):
-                SubElement(defs, "Unit", name=unit)
-            position = list(root).index(root.find("CoSimulation")) + 1
-            root.insert(position, defs)
+                exps = base_unit(unit)
+                node = SubElement(defs, "Unit", name=unit)
+                SubElement(node, "BaseUnit", {k: str(v) for k, v in sorted(exps.items())})
+            root.insert(list(root).index(cosim) + 1, defs)
+        known = [v.name for v in self.vars.values()
+                 if v.causality in (Fmi2Causality.input, Fmi2Causality.parameter)]
         structure = root.find("ModelStructure")
-        outputs = structure.find("Outputs")
-        if outputs is not None:
-            initial = SubElement(structure, "InitialUnknowns")
-            for unknown in outputs:
-                SubElement(initial, "Unknown", index=unknown.get("index"))
+        for old in list(structure):
+            structure.remove(old)
+        outputs = [v.name for v in self.vars.values() if v.causality == Fmi2Causality.output]
+        if outputs:
+            node = SubElement(structure, "Outputs")
+            for name in outputs:
+                SubElement(node, "Unknown", index=str(index[name]), dependencies="")
+            node = SubElement(structure, "InitialUnknowns")
+            for name in outputs:
+                deps = self._initial_deps.get(name, known)
+                SubElement(node, "Unknown", index=str(index[name]),
+                           dependencies=" ".join(str(i) for i in sorted(index[d] for d in deps)))
         return root
+
+
+def _plain(value, tuples=False):
+    """A JSON-able copy of an internal attribute (tuples -> lists), or back (lists -> tuples)."""
+    if isinstance(value, (list, tuple)):
+        items = [_plain(v, tuples) for v in value]
+        return tuple(items) if tuples else items
+    return value

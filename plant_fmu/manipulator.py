@@ -5,21 +5,22 @@ import math
 from . import physics
 from .fmu_base import ArmSlave, DefaultExperiment
 
-# name, unit, description, nominal value (thesis-notes, "Plant")
+# name, unit, description, nominal value (thesis-notes, "Plant"), physical minimum
+# (FMI's min is inclusive: a zero mass or length passes it and is refused by validate)
 PHYSICAL = (
-    ("m1", "kg", "mass of link 1 (uniform bar)", 1.5),
-    ("m2", "kg", "mass of link 2 (uniform bar)", 2.0),
-    ("l1", "m", "length of link 1", 0.1),
-    ("l2", "m", "length of link 2", 0.2),
-    ("g", "m/s2", "gravitational acceleration, along -y", 9.81),
-    ("b1", "N.m.s/rad", "viscous friction of joint 1", 0.0),
-    ("b2", "N.m.s/rad", "viscous friction of joint 2", 0.0),
+    ("m1", "kg", "mass of link 1 (uniform bar), > 0", 1.5, 0.0),
+    ("m2", "kg", "mass of link 2 (uniform bar), > 0", 2.0, 0.0),
+    ("l1", "m", "length of link 1, > 0", 0.1, 0.0),
+    ("l2", "m", "length of link 2, > 0", 0.2, 0.0),
+    ("g", "m/s2", "gravitational acceleration, along -y", 9.81, None),
+    ("b1", "N.m.s/rad", "viscous friction of joint 1", 0.0, 0.0),
+    ("b2", "N.m.s/rad", "viscous friction of joint 2", 0.0, 0.0),
 )
 INITIAL_STATE = (
-    ("theta1_0", "rad", "initial angle of joint 1, from +x", 0.0),
-    ("theta2_0", "rad", "initial angle of joint 2, relative to link 1", 0.0),
-    ("omega1_0", "rad/s", "initial rate of joint 1", 0.0),
-    ("omega2_0", "rad/s", "initial rate of joint 2", 0.0),
+    ("theta1_0", "rad", "initial angle of joint 1, from +x", 0.0, None),
+    ("theta2_0", "rad", "initial angle of joint 2, relative to link 1", 0.0, None),
+    ("omega1_0", "rad/s", "initial rate of joint 1", 0.0, None),
+    ("omega2_0", "rad/s", "initial rate of joint 2", 0.0, None),
 )
 INPUTS = (
     ("tau1", "N.m", "actuator torque at joint 1"),
@@ -27,13 +28,14 @@ INPUTS = (
     ("tau_d1", "N.m", "disturbance torque at joint 1 (EOM: M qdd + C w + b w + G + tau_d = tau)"),
     ("tau_d2", "N.m", "disturbance torque at joint 2 (EOM: M qdd + C w + b w + G + tau_d = tau)"),
 )
+# name, unit, description, what its initial value depends on
 OUTPUTS = (
-    ("theta1", "rad", "angle of joint 1, from +x"),
-    ("theta2", "rad", "angle of joint 2, relative to link 1"),
-    ("omega1", "rad/s", "rate of joint 1"),
-    ("omega2", "rad/s", "rate of joint 2"),
-    ("x", "m", "TCP position, x"),
-    ("y", "m", "TCP position, y"),
+    ("theta1", "rad", "angle of joint 1, from +x", ("theta1_0",)),
+    ("theta2", "rad", "angle of joint 2, relative to link 1", ("theta2_0",)),
+    ("omega1", "rad/s", "rate of joint 1", ("omega1_0",)),
+    ("omega2", "rad/s", "rate of joint 2", ("omega2_0",)),
+    ("x", "m", "TCP position, x", ("l1", "l2", "theta1_0", "theta2_0")),
+    ("y", "m", "TCP position, y", ("l1", "l2", "theta1_0", "theta2_0")),
 )
 
 
@@ -52,17 +54,22 @@ class Manipulator(ArmSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        for name, unit, text, start in PHYSICAL + INITIAL_STATE:
-            self.declare(name, "parameter", start, unit, text)
-        self.declare("max_step", "parameter", 1e-4, "s",
-                     "largest internal RK4 substep", variability="tunable")
+        for name, unit, text, start, minimum in PHYSICAL + INITIAL_STATE:
+            self.declare(name, "parameter", start, unit, text, minimum=minimum)
+        self.declare("max_step", "parameter", 1e-4, "s", "largest internal RK4 substep, > 0",
+                     variability="tunable", minimum=0.0)
         for name, unit, text in INPUTS:
             self.declare(name, "input", 0.0, unit, text)
-        for name, unit, text in OUTPUTS:
-            self.declare(name, "output", 0.0, unit, text)
+        for name, unit, text, depends in OUTPUTS:
+            self.declare(name, "output", 0.0, unit, text, depends=depends)
         self.arm = physics.ArmParams()
         self.state = (0.0, 0.0, 0.0, 0.0)
         self.refresh()
+
+    STATE = ("state",)  # (theta1, theta2, omega1, omega2): the integrator's state
+
+    def rebuild(self):
+        self.arm = physics.ArmParams(self.m1, self.m2, self.l1, self.l2, self.g, self.b1, self.b2)
 
     def validate(self):
         for name in ("m1", "m2", "l1", "l2"):
@@ -79,8 +86,7 @@ class Manipulator(ArmSlave):
     def refresh(self):
         """Take parameters and initial state; set the outputs to it."""
         if not self._stepping:
-            self.arm = physics.ArmParams(self.m1, self.m2, self.l1, self.l2,
-                                         self.g, self.b1, self.b2)
+            self.rebuild()
             self.state = (self.theta1_0, self.theta2_0, self.omega1_0, self.omega2_0)
         self._publish()
         return True
