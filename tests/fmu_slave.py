@@ -15,7 +15,8 @@ _UNZIPPED = {}
 class Slave:
     """One instance of a built FMU through fmpy's FMU2Slave, with its log captured."""
 
-    def __init__(self, fmu_dir, identifier, strings=None, params=None, inputs=None, initialize=True):
+    def __init__(self, fmu_dir, identifier, strings=None, params=None, inputs=None, initialize=True,
+                 start_time=0.0):
         path = str(fmu_dir / (identifier + ".fmu"))
         if path not in _UNZIPPED:
             _UNZIPPED[path] = (read_model_description(path), extract(path, tempfile.mkdtemp()))
@@ -34,7 +35,7 @@ class Slave:
         self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip,
                              modelIdentifier=md.coSimulation.modelIdentifier, instanceName=identifier)
         self.fmu.instantiate(callbacks=self._cb, loggingOn=True)
-        self.fmu.setupExperiment(startTime=0.0)
+        self.fmu.setupExperiment(startTime=start_time)
         self.fmu.enterInitializationMode()
         for name, value in (strings or {}).items():
             self.fmu.setString([self.vr[name]], [value])
