@@ -161,3 +161,16 @@ def test_references_table_matches_scipy_directly():
         assert np.abs(got[:, 2] - s(q, 1)).max() < 1e-11 * max(1, np.abs(s(q, 1)).max())
         assert np.abs(got[:, 4] - s(q, 2)).max() < 1e-9 * max(1, np.abs(s(q, 2)).max())
     assert math.isfinite(table(t[-1])[0])
+
+
+def test_outputs_follow_the_parameters_during_initialization(fmu_dir):
+    s = _trajectory(fmu_dir, "circle", center_x=0.1, center_y=0.0, radius=0.05, period=2.0)
+    try:
+        assert s.get("x_ref", "y_ref", "vy_ref") == pytest.approx([0.15, 0.0, 0.05 * math.pi], abs=1e-15)
+        s.fmu.setString([s.vr["shape"]], ["point"])
+        s.set(x=0.2, y=0.05)
+        assert s.get(*REF) == [0.2, 0.05, 0.0, 0.0, 0.0, 0.0]
+        s.fmu.exitInitializationMode()
+        assert s.get(*REF) == [0.2, 0.05, 0.0, 0.0, 0.0, 0.0]
+    finally:
+        s.close()
