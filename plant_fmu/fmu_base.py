@@ -282,12 +282,13 @@ class ArmSlave(Fmi2Slave):
         # Boolean attributes hold bools: declared so, stored by set_boolean as bool(value).
         return self._read(vrs, self._bool_names, "Boolean", False)
 
-    def set_string(self, vrs, values):
+    def _set_parameters(self, vrs, values, names, kind, convert):
+        """Set String or Integer parameters (checked: kind, allowed values, fixed after init)."""
         params = False
         for vr, value in zip(vrs, values):
-            name = self._string_names.get(vr)
+            name = names.get(vr)
             if name is None:
-                self.fail("value reference %d is not a String variable" % vr)
+                self.fail("value reference %d is not a%s %s variable" % (vr, "n" * (kind[0] in "AEIOU"), kind))
                 continue
             allowed = self._choices.get(name)
             if allowed is not None and value not in allowed:
@@ -297,9 +298,12 @@ class ArmSlave(Fmi2Slave):
                 self._refuse_fixed(name, value)
                 continue
             params = params or vr in self._parameter_vrs
-            setattr(self, name, value)
+            setattr(self, name, convert(value))
         if params:
             self._parameters_changed()
+
+    def set_string(self, vrs, values):
+        self._set_parameters(vrs, values, self._string_names, "String", str)
 
     def get_string(self, vrs):
         names = self._string_names
@@ -309,19 +313,7 @@ class ArmSlave(Fmi2Slave):
         return self._read(vrs, self._int_names, "Integer", 0)
 
     def set_integer(self, vrs, values):
-        params = False
-        for vr, value in zip(vrs, values):
-            name = self._int_names.get(vr)
-            if name is None:
-                self.fail("value reference %d is not an Integer variable" % vr)
-                continue
-            if self._stepping and vr in self._fixed:
-                self._refuse_fixed(name, value)
-                continue
-            params = params or vr in self._parameter_vrs
-            setattr(self, name, int(value))
-        if params or not self._stepping:
-            self._parameters_changed()
+        self._set_parameters(vrs, values, self._int_names, "Integer", int)
 
     # --- FMU state ------------------------------------------------------------
 

@@ -231,3 +231,26 @@ def test_noise_state_restores_the_generator(fmu_dir):
     finally:
         s.close()
     assert replay == draws and len(set(draws)) == 3
+
+
+def test_integer_and_string_values_are_checked(fmu_dir):
+    s = Slave(fmu_dir, "SensorNoise", initialize=False)
+    try:
+        s.fmu.setInteger([s.vr["seed"]], [12345])
+        assert s.fmu.getInteger([s.vr["seed"]]) == [12345]
+        s.fmu.setInteger([s.vr["std_theta1"]], [1])           # a Real, by Integer
+        s.fmu.exitInitializationMode()
+        s.fmu.setInteger([s.vr["seed"]], [7])                 # fixed: refused once stepping
+        assert s.fmu.getInteger([s.vr["seed"]]) == [12345]
+    finally:
+        s.close()
+    errors = s.errors()
+    assert any("value reference %d is not an Integer variable" % s.vr["std_theta1"] in m for m in errors)
+    assert any("seed is a fixed parameter" in m for m in errors)
+    t = Slave(fmu_dir, "Trajectory", initialize=False)
+    try:
+        t.fmu.setString([t.vr["shape"]], ["spiral"])
+    finally:
+        t.close()
+    assert any("shape = 'spiral' is not one of 'point', 'thesis_tracking', 'circle', 'table'" in m
+               for m in t.errors())
