@@ -51,7 +51,32 @@ def _cmd_run(args):
     return 1
 
 
+def _cmd_export_ssp(args):
+    from . import ssp, system
+
+    try:
+        sysm = system.from_scenario(args.scenario, args.set)
+        out = ssp.export(sysm, args.out)
+    except (system.SystemError, ssp.SspError, OSError) as exc:
+        raise UsageError(exc) from None
+    print("%s -> %s: components %s, %d connections, %g s to %g s, fixed step %g s"
+          % (sysm.name, out, ", ".join(c.name for c in sysm.components), len(sysm.connections),
+             sysm.start, sysm.stop, sysm.step))
+    return 0
+
+
 def _cmd_bench(args):
+    if args.engines:
+        from . import bench, system
+
+        try:
+            bench.bench_engines(repeats=args.repeats)
+        except system.SystemError as exc:
+            raise UsageError(exc) from None
+        except RuntimeError as exc:  # an engine's timing process failed
+            print("error: %s" % exc, file=sys.stderr)
+            return 1
+        return 0
     if args.campaign:
         from . import bench
         from .campaign import CampaignError
@@ -101,7 +126,21 @@ def make_parser():
     p.add_argument("--jobs", type=int, default=None, help="worker processes for --campaign")
     p.add_argument("--speedup", action="store_true", help="with --campaign: also time --jobs 1 and report the ratio")
     p.add_argument("--rounds", type=int, default=5, help="alternating rounds of 10 000 steps each")
+    p.add_argument("--engines", action="store_true",
+                   help="instead: harness (Jacobi) vs libcosim vs Ecos on the same exported loop, pinned "
+                        "to one CPU and not, each run in its own process")
+    p.add_argument("--repeats", type=int, default=3, help="with --engines: runs per engine and pinning")
     p.set_defaults(func=_cmd_bench)
+
+    p = sub.add_parser("export-ssp", help="write a scenario as an SSP 1.0 archive (FMUs, .ssd, .ssv)",
+                       description="Write SCENARIO's FMUs, connections, start values and experiment as an "
+                                   "SSP 1.0 archive for other FMI tools (libcosim, Ecos, FMPy, ...). The "
+                                   "FMUs must be built and current (`python -m harness build`).")
+    p.add_argument("scenario", help="scenario TOML file or built-in name")
+    p.add_argument("out", metavar="OUT.ssp", help="the archive to write")
+    p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   help="override a scenario value (TOML syntax; a bare word is a string); repeatable")
+    p.set_defaults(func=_cmd_export_ssp)
 
     from . import campaign_cli  # campaign and report subcommands
     campaign_cli.add_parsers(sub, UsageError)
