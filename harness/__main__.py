@@ -1,6 +1,9 @@
 """`python -m harness`: the command line."""
-import sys
-
 from .cli import main
+from .fmi import exit_process
 
-sys.exit(main())
+try:
+    code = main()
+except SystemExit as exc:  # argparse's usage errors and --help
+    code = exc.code
+exit_process(code)  # past pythonfmu's exit-time double free (see harness.fmi.exit_process)

@@ -415,18 +415,7 @@ def main(argv=None):
     return rc
 
 
-def _exit_now(rc):
-    """Leave without the C library's exit handlers once the result is out.
-
-    pythonfmu 0.7.0's FMU libraries run a destructor at process exit
-    (`finalizePythonInterpreter`) that reads memory already freed (valgrind
-    shows it); now and then that corrupts the heap and the process aborts
-    after its work is done ("corrupted double-linked list", exit 134).
-    """
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(rc)
-
-
 if __name__ == "__main__":
-    _exit_now(main())
+    from .fmi import exit_process
+
+    exit_process(main())

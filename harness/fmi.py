@@ -14,6 +14,7 @@ import hashlib
 import multiprocessing.util
 import os
 import shutil
+import sys
 import tempfile
 from ctypes import POINTER, byref, c_double, c_int, c_uint, c_void_p, c_size_t
 from pathlib import Path
@@ -33,6 +34,37 @@ class FmuError(Exception):
         at = "" if time is None else " at t = %.6g s" % time
         super().__init__("%s: %s returned %s%s: %s" % (instance, what, STATUS[status] if 0 <= status < 6
                                                       else status, at, detail))
+
+
+def exit_process(code=0):
+    """End a process that loaded pythonfmu FMUs: Python's atexit cleanup, then os._exit(code).
+
+    pythonfmu 0.7.0's FMU libraries (Linux) keep the embedded interpreter's
+    state in a static std::shared_ptr. At process exit the C++ static
+    destructor releases it, and then the library's destructor function
+    (`finalizePythonInterpreter`) assigns to the destroyed pointer: a second
+    release of freed memory (valgrind: "Invalid read ... inside a block of
+    size 128 free'd"). Whether that corrupts the heap depends on its layout:
+    seen here in 12 of 12 runs of a script that ran libcosim, 5 of 12 with
+    fmpy.ssp, none with the harness; the process then aborts after its work
+    is done ("corrupted double-linked list", exit code 134). Leaving by
+    os._exit after Python's own atexit handlers skips only those C-level
+    exit handlers. code: an int, None (0) or a message (printed, 1).
+    """
+    if code is None:
+        code = 0
+    elif not isinstance(code, int):
+        print(code, file=sys.stderr)
+        code = 1
+    try:
+        atexit._run_exitfuncs()
+    finally:
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except Exception:
+                pass
+        os._exit(code)
 
 
 def process_dir():

@@ -10,3 +10,21 @@ def fmu_dir():
     """fmus/ with every FMU of the project built and current."""
     build.build_all(out=lambda *_: None)
     return build.FMU_DIR
+
+
+_EXIT = {}
+
+
+def pytest_sessionfinish(session, exitstatus):
+    _EXIT["status"] = int(exitstatus)
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config):
+    # This process loaded pythonfmu FMUs (and the C++ engines' copies of them): leave past
+    # pythonfmu 0.7.0's exit-time double free, which can abort a finished session with
+    # exit code 134 (harness.fmi.exit_process says why).
+    if "status" in _EXIT:
+        from harness.fmi import exit_process
+
+        exit_process(_EXIT["status"])
