@@ -34,8 +34,6 @@ import math
 import zipfile
 from pathlib import Path
 
-from . import build
-
 SSD_NAME = "SystemStructure.ssd"
 PARAMETER_SET = "scenario"     # the name of every .ssv parameter set (Ecos applies a set by name)
 OSP_ANNOTATION = "com.opensimulationplatform"
@@ -66,15 +64,13 @@ def _q(prefix, tag):
 
 def check_fmus(system):
     """Each component's FMU exists, and a project FMU in fmus/ is built from the current sources."""
+    from .system import SystemError, check_fmu
+
     for c in system.components:
-        path = Path(c.path)
-        if not path.is_file():
-            raise SspError("component %s: FMU %s is missing (run `python -m harness build`)" % (c.name, path))
-        if path.resolve().parent == build.FMU_DIR.resolve():
-            spec = next((s for s in build.SPECS if s.identifier + ".fmu" == path.name), None)
-            if spec is not None and not build.is_current(spec):
-                raise SspError("component %s: %s is stale (its sources changed since it was built; run "
-                               "`python -m harness build`)" % (c.name, path))
+        try:
+            check_fmu(c.path)
+        except SystemError as exc:
+            raise SspError("component %s: %s" % (c.name, exc)) from None
 
 
 def _typed(comp, variable, value):

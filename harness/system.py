@@ -19,13 +19,14 @@ PCG64 streams: the same standard deviations, other samples.
 
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 
 from . import build, run as _run, scenario as scn
 from .master import Component, ConfigError, Connection, Master
 
-__all__ = ["System", "SystemError", "from_scenario", "master", "run", "TRAJECTORY_FMU", "NOISE_FMU"]
+__all__ = ["System", "SystemError", "check_fmu", "from_scenario", "master", "run", "TRAJECTORY_FMU", "NOISE_FMU"]
 
 TRAJECTORY_FMU = "Trajectory.fmu"
 NOISE_FMU = "SensorNoise.fmu"
@@ -56,26 +57,22 @@ class System:
         return next(c for c in self.components if c.name == name)
 
 
-def project_fmu(name):
-    """fmus/<name>, checked to exist and to be built from the current sources."""
-    spec = next((s for s in build.SPECS if s.identifier + ".fmu" == name), None)
-    path = build.FMU_DIR / name
+def check_fmu(path):
+    """An FMU file, checked: it exists and, if it is one of fmus/, it is built from the current sources."""
+    path = Path(path)
     if not path.is_file():
         raise SystemError("%s is missing: run `python -m harness build`" % path)
-    if spec is not None and not build.is_current(spec):
-        raise SystemError("%s is stale (its sources changed since it was built): run "
-                          "`python -m harness build`" % path)
+    if path.resolve().parent == build.FMU_DIR.resolve():
+        spec = next((s for s in build.SPECS if s.identifier + ".fmu" == path.name), None)
+        if spec is not None and not build.is_current(spec):
+            raise SystemError("%s is stale (its sources changed since it was built): run "
+                              "`python -m harness build`" % path)
     return path
 
 
-def _checked(path):
-    """An FMU the scenario names: a project FMU must be current; another must exist."""
-    path = build.FMU_DIR / path.name if path.parent == build.FMU_DIR else path
-    if path.parent == build.FMU_DIR:
-        return project_fmu(path.name)
-    if not path.is_file():
-        raise SystemError("%s is missing" % path)
-    return path
+def project_fmu(name):
+    """fmus/<name>, checked (see check_fmu)."""
+    return check_fmu(build.FMU_DIR / name)
 
 
 def _trajectory_parameters(ref):
@@ -129,8 +126,8 @@ def from_scenario(source, sets=()):
     # listed after it, published ref(t_k) at the end of its previous step), the plant
     # integrates with tau_k held. Jacobi engines ignore the order.
     components = [
-        Component("controller", _checked(prepared.ctrl_fmu), controller),
-        Component("plant", _checked(prepared.plant_fmu), plant),
+        Component("controller", check_fmu(prepared.ctrl_fmu), controller),
+        Component("plant", check_fmu(prepared.plant_fmu), plant),
         Component("trajectory", project_fmu(TRAJECTORY_FMU), _trajectory_parameters(ref)),
     ]
     connections = [Connection("trajectory.%s" % r, "controller.%s" % r) for r in REFERENCE]
