@@ -22,7 +22,7 @@ before the first step gets a real value).
 from plant_fmu import physics
 from plant_fmu.fmu_base import ArmSlave, DefaultExperiment, attribute_setter
 
-from . import laws
+from . import laws, references
 
 __all__ = ["ControllerSlave", "SEMANTICS", "INPUTS", "NOMINAL", "smc_gain_error"]
 
@@ -36,13 +36,7 @@ INPUTS = (
     ("theta2", "rad", "measured angle of joint 2, relative to link 1"),
     ("omega1", "rad/s", "measured rate of joint 1"),
     ("omega2", "rad/s", "measured rate of joint 2"),
-    ("x_ref", "m", "reference TCP position, x"),
-    ("y_ref", "m", "reference TCP position, y"),
-    ("vx_ref", "m/s", "reference TCP velocity, x"),
-    ("vy_ref", "m/s", "reference TCP velocity, y"),
-    ("ax_ref", "m/s2", "reference TCP acceleration, x"),
-    ("ay_ref", "m/s2", "reference TCP acceleration, y"),
-)
+) + references.SIGNALS
 # The controller's own nominal model (thesis-notes: nominal values; no friction).
 # name, unit, description, start, physical minimum (inclusive; validate refuses a zero)
 NOMINAL = (

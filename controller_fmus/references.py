@@ -9,7 +9,17 @@ import bisect
 import cmath
 import math
 
-__all__ = ["point", "thesis_tracking", "circle", "Table", "TableError", "read_table"]
+__all__ = ["SIGNALS", "point", "thesis_tracking", "circle", "Table", "TableError", "read_table"]
+
+# The reference signals: the Trajectory FMU's outputs, the controllers' inputs.
+SIGNALS = (
+    ("x_ref", "m", "reference TCP position, x"),
+    ("y_ref", "m", "reference TCP position, y"),
+    ("vx_ref", "m/s", "reference TCP velocity, x"),
+    ("vy_ref", "m/s", "reference TCP velocity, y"),
+    ("ax_ref", "m/s2", "reference TCP acceleration, x"),
+    ("ay_ref", "m/s2", "reference TCP acceleration, y"),
+)
 
 
 def point(x, y):

@@ -8,14 +8,6 @@ from . import references
 
 SHAPES = ("point", "thesis_tracking", "circle", "table")
 SHIPPED_TABLE = "reference_table.csv"   # shipped beside this module: the thesis stand-in, every 0.1 s
-OUTPUTS = (
-    ("x_ref", "m", "reference TCP position, x"),
-    ("y_ref", "m", "reference TCP position, y"),
-    ("vx_ref", "m/s", "reference TCP velocity, x"),
-    ("vy_ref", "m/s", "reference TCP velocity, y"),
-    ("ax_ref", "m/s2", "reference TCP acceleration, x"),
-    ("ay_ref", "m/s2", "reference TCP acceleration, y"),
-)
 # name, unit, description, start, minimum, the shapes it applies to
 PARAMETERS = (
     ("x", "m", "set point x (shape = point)", 0.1, None, "point"),
@@ -49,7 +41,7 @@ class Trajectory(ArmSlave):
         self.declare("table_file", "parameter", "", None,
                      "t,x,y CSV (s, m, m; header row) for shape = table: an absolute path, or relative "
                      "to the importer's working directory; empty = the table shipped in the FMU")
-        for name, unit, text in OUTPUTS:
+        for name, unit, text in references.SIGNALS:
             self.declare(name, "output", 0.0, unit, text)
         self.time = 0.0
         self.shape_fn = None

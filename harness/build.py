@@ -40,7 +40,7 @@ class FmuSpec:
 
 _PLANT = ("plant_fmu/__init__.py", "plant_fmu/physics.py", "plant_fmu/fmu_base.py")
 _CONTROL = _PLANT + ("controller_fmus/__init__.py", "controller_fmus/laws.py",
-                     "controller_fmus/controller_base.py")
+                     "controller_fmus/references.py", "controller_fmus/controller_base.py")
 
 SPECS = [
     FmuSpec("Manipulator", "plant_fmu.manipulator", _PLANT + ("plant_fmu/manipulator.py",)),
