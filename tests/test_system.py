@@ -91,3 +91,16 @@ def test_a_csv_reference_becomes_a_table_file(fmu_dir, tmp_path):
     assert s.component("trajectory").parameters == {"shape": "table", "table_file": str(csv.resolve())}
     out = system.run(s, "gauss-seidel")
     assert out["trajectory.x_ref"][-1] == pytest.approx(0.15 + 0.01 * 0.2, abs=1e-15)
+
+
+def test_every_thesis_scenario_exports_as_fmus_only(fmu_dir, tmp_path):
+    # The whole test matrix runs in a tool without our harness: every cell is a System of
+    # FMUs, and its SSP archive validates against the SSP 1.0 schemas.
+    from harness import ssp, thesis
+
+    for name in thesis.names():
+        s = system.from_scenario(name)
+        comps = [c.name for c in s.components]
+        assert comps == (["noise"] if "/noise/" in name else []) + ["controller", "plant", "trajectory"]
+        out = ssp.export(s, tmp_path / "cell.ssp")
+        assert ssp.validate(out) == [], name
