@@ -343,5 +343,70 @@ def bench_engines(repeats=3, steps=ENGINE_STEPS, out=print):
                                                          u / med[("harness", False)], u / p))
     for engine, why in skipped.items():
         out("  %-10s skipped: %s" % (engine, why))
+    probe = thread_state_probe(out=out)
     return {"samples": samples, "median_us_per_step": med, "skipped": skipped, "steps": steps,
-            "repeats": repeats}
+            "repeats": repeats, "thread_state_probe": probe}
+
+
+# Calls an FMI function n times on the calling thread, or on a new thread the
+# Python interpreter has never seen (as an engine's worker thread is).
+_PROBE_C = r"""
+#include <pthread.h>
+#include <stddef.h>
+#include <time.h>
+typedef int (*get_real_t)(void *, const unsigned *, size_t, double *);
+struct job { get_real_t f; void *c; unsigned vr; int n; double secs; };
+static double now(void) { struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t); return t.tv_sec + 1e-9 * t.tv_nsec; }
+static void *run(void *p) {
+    struct job *j = p; double v, t0 = now();
+    for (int i = 0; i < j->n; i++) j->f(j->c, &j->vr, 1, &v);
+    j->secs = now() - t0; return NULL;
+}
+double calls_here(get_real_t f, void *c, unsigned vr, int n) { struct job j = {f, c, vr, n, 0}; run(&j); return j.secs; }
+double calls_on_new_thread(get_real_t f, void *c, unsigned vr, int n) {
+    struct job j = {f, c, vr, n, 0}; pthread_t t;
+    if (pthread_create(&t, NULL, run, &j)) return -1.0;
+    pthread_join(t, NULL); return j.secs;
+}
+"""
+
+
+def thread_state_probe(n=20000, repeats=3, out=print):
+    """µs per fmi2GetReal of the plant FMU from a thread with a Python thread state and from one without.
+
+    pythonfmu takes the GIL with PyGILState_Ensure on every call; on a thread
+    the interpreter has no state for (an engine's worker thread) that creates
+    and, at the matching Release, destroys a thread state each time. Needs gcc
+    (compiles a 20-line C helper); returns {"with": us, "without": us} or None.
+    """
+    from .fmi import Instance
+
+    gcc = shutil.which("gcc")
+    plant = Path(__file__).resolve().parent.parent / "fmus" / "Manipulator.fmu"
+    if gcc is None or not plant.is_file():
+        out("thread-state probe skipped: %s" % ("no gcc" if gcc is None else "%s not built" % plant))
+        return None
+    with tempfile.TemporaryDirectory(prefix="armcosim-probe-") as tmp:
+        src, lib = Path(tmp) / "probe.c", Path(tmp) / "libprobe.so"
+        src.write_text(_PROBE_C)
+        res = subprocess.run([gcc, "-O2", "-shared", "-fPIC", "-o", str(lib), str(src), "-lpthread"],
+                             capture_output=True, text=True)
+        if res.returncode != 0:
+            out("thread-state probe skipped: gcc failed: %s" % res.stderr.strip()[:200])
+            return None
+        probe = ctypes.CDLL(str(lib))  # CDLL: the GIL is released across the call
+        with Instance(plant, "probe") as inst:
+            inst.initialize(0.0)
+            inst.exit_initialization()
+            f = ctypes.cast(inst.fmu.dll.fmi2GetReal, c_void_p)
+            result = {}
+            for key, name in (("with", "calls_here"), ("without", "calls_on_new_thread")):
+                fn = getattr(probe, name)
+                fn.restype, fn.argtypes = c_double, [c_void_p, c_void_p, c_uint, c_int]
+                secs = [fn(f, inst.component, inst.vr("x"), n) for _ in range(repeats)]
+                result[key] = 1e6 * statistics.median(secs) / n
+    out("pythonfmu call cost, fmi2GetReal of one variable, median of %d x %d calls: %.2f us from a thread "
+        "with a Python thread state, %.2f us from a new thread without one (%.1fx): the toll an engine's "
+        "worker threads pay on every call" % (repeats, n, result["with"], result["without"],
+                                             result["without"] / result["with"]))
+    return result
