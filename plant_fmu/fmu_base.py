@@ -31,7 +31,7 @@ from pythonfmu.variables import Boolean, Integer, Real, String
 
 __all__ = ["ArmSlave", "DefaultExperiment", "Fmi2Status", "attribute_setter", "PROJECT"]
 
-# Model-level attributes of every modelDescription.xml (harness.build checks the
+# Model-level attributes of every modelDescription.xml (tests/test_fmu_base.py checks the
 # version against pyproject.toml).
 PROJECT = {
     "author": "arm-cosim developers",
