@@ -211,19 +211,17 @@ def disturbance(spec, t, seed):
 CHANNELS = {"theta1": "rad", "theta2": "rad", "omega1": "rad/s", "omega2": "rad/s"}
 
 
-def sensor_noise(spec, t, seed):
-    """Additive Gaussian noise per measured channel, {channel: array} in SI units.
+def noise_std(spec):
+    """Standard deviations [SI] of a scenario's [noise] table by channel, only those > 0; checked.
 
     Keys: `<channel>` = std in the channel's SI unit, or for angles and rates
     `<channel>_deg` = std in deg (deg/s); `seed` (int). Channels: theta1,
-    theta2, omega1, omega2. Each channel draws from its own stream, so
-    adding a channel does not change another's samples.
+    theta2, omega1, omega2.
     """
-    seed = int(_num(spec, "seed", seed))
     allowed = {"seed"} | set(CHANNELS) | {c + "_deg" for c in CHANNELS}
     _only(spec, allowed, "noise")
     out = {}
-    for i, channel in enumerate(CHANNELS):
+    for channel in CHANNELS:
         std = None
         if channel in spec:
             std = _num(spec, channel)
@@ -235,6 +233,21 @@ def sensor_noise(spec, t, seed):
             continue
         if std < 0:
             raise SignalError("noise.%s: a standard deviation must not be negative" % channel)
-        rng = np.random.Generator(np.random.PCG64([seed, 100 + i]))
-        out[channel] = std * rng.standard_normal(t.size)
+        out[channel] = std
+    return out
+
+
+def sensor_noise(spec, t, seed):
+    """Additive Gaussian noise per measured channel, {channel: array} in SI units.
+
+    The [noise] keys are those of `noise_std`. Each channel draws from its
+    own stream, so adding a channel does not change another's samples.
+    """
+    seed = int(_num(spec, "seed", seed))
+    stds = noise_std(spec)
+    out = {}
+    for i, channel in enumerate(CHANNELS):
+        if channel in stds:
+            rng = np.random.Generator(np.random.PCG64([seed, 100 + i]))
+            out[channel] = stds[channel] * rng.standard_normal(t.size)
     return out

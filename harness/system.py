@@ -18,12 +18,11 @@ PCG64 streams: the same standard deviations, other samples.
 """
 
 import dataclasses
-import math
 from pathlib import Path
 
 import numpy as np
 
-from . import build, run as _run, scenario as scn
+from . import build, run as _run, scenario as scn, signals
 from .master import Component, ConfigError, Connection, Master
 
 __all__ = ["System", "SystemError", "check_fmu", "from_scenario", "master", "run", "TRAJECTORY_FMU", "NOISE_FMU"]
@@ -92,14 +91,10 @@ def _trajectory_parameters(ref):
 
 def _noise_parameters(noise):
     """SensorNoise start values from a scenario's [noise], or None without noise."""
-    out = {"seed": int(noise["seed"])}
-    for channel in MEASURED:
-        std = noise.get(channel)
-        if channel + "_deg" in noise:
-            std = math.radians(noise[channel + "_deg"])
-        if std:
-            out["std_" + channel] = float(std)
-    return out if len(out) > 1 else None
+    stds = signals.noise_std(noise)
+    if not stds:
+        return None
+    return dict({"seed": int(noise["seed"])}, **{"std_" + c: float(std) for c, std in stds.items()})
 
 
 def from_scenario(source, sets=()):
