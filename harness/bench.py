@@ -379,10 +379,11 @@ def thread_state_probe(n=20000, repeats=3, out=print):
     and, at the matching Release, destroys a thread state each time. Needs gcc
     (compiles a 20-line C helper); returns {"with": us, "without": us} or None.
     """
+    from . import build
     from .fmi import Instance
 
     gcc = shutil.which("gcc")
-    plant = Path(__file__).resolve().parent.parent / "fmus" / "Manipulator.fmu"
+    plant = build.FMU_DIR / "Manipulator.fmu"
     if gcc is None or not plant.is_file():
         out("thread-state probe skipped: %s" % ("no gcc" if gcc is None else "%s not built" % plant))
         return None
