@@ -1,9 +1,4 @@
-"""`python -m harness`: the command line."""
-from .cli import main
-from .fmi import exit_process
+"""`python -m harness`: the command line (the same as the `arm-cosim` console script)."""
+from .cli import console
 
-try:
-    code = main()
-except SystemExit as exc:  # argparse's usage errors and --help
-    code = exc.code
-exit_process(code)  # past pythonfmu's exit-time double free (see harness.fmi.exit_process)
+console()

@@ -67,7 +67,7 @@ class LocalBackend:
         import shutil
         import tempfile
 
-        work = Path(tempfile.mkdtemp(prefix=".work-", dir=work_dir))
+        work = Path(tempfile.mkdtemp(prefix=".work-", dir=None if work_dir is None else Path(work_dir).resolve()))
         try:
             payloads = {}
             for sha, data in files.items():

@@ -1,6 +1,7 @@
 """Subcommands `campaign` and `report`."""
 
 import sys
+from pathlib import Path
 
 
 def add_parsers(sub, usage_error):
@@ -19,7 +20,10 @@ def add_parsers(sub, usage_error):
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                    help="run on this Dask distributed scheduler instead of locally")
     p.add_argument("--resume", action="store_true",
-                   help="complete an interrupted campaign in DIR: run only the runs missing there")
+                   help="complete a campaign in DIR: run the runs missing there and those that ended in "
+                        "error (the harness could not run them)")
+    p.add_argument("--retry-failed", action="store_true",
+                   help="with or without --resume: also rerun the runs whose simulation failed")
     p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="override a scenario value in every run (after the campaign's own); repeatable")
     p.add_argument("--no-report", action="store_true", help="write the summary but not the report")
@@ -46,16 +50,18 @@ def _cmd_campaign(args, usage_error):
     try:
         camp = campaign.load(args.name, args.set)
         res = campaign_run.run_campaign(camp, args.out, jobs=args.jobs, scheduler=args.scheduler,
-                                        resume=args.resume, progress=not args.quiet,
-                                        make_report=not args.no_report)
+                                        resume=args.resume, retry_failed=args.retry_failed,
+                                        progress=not args.quiet, make_report=not args.no_report)
     except campaign.CampaignError as exc:
         raise usage_error(exc) from None
-    print("%s: %d runs (%d ok, %d failed, %d missing; %d run now, %d already done) in %.1f s "
-          "on %s -> %s" % (camp.name, res["runs"], res["ok"], res["failed"], res["missing"], res["ran"],
-                           res["skipped"], res["wall_s"], res["backend"], args.out))
-    if res["failed"] or res["missing"]:
-        print("failed runs are listed with their reason in %s/summary.csv and the report" % args.out,
-              file=sys.stderr)
+    print("%s: %d runs (%d ok, %d failed, %d error, %d missing; %d run now, %d already done) in %.1f s "
+          "on %s -> %s" % (camp.name, res["runs"], res["ok"], res["failed"], res["error"], res["missing"],
+                           res["ran"], res["skipped"], res["wall_s"], res["backend"], args.out))
+    if res["runs"] != res["ok"]:
+        for line in campaign_run.format_reasons(res["reasons"]):
+            print(line, file=sys.stderr)
+        print("every run that is not ok is listed with its reason in %s and the report; --resume reruns "
+              "errors, --retry-failed failed runs too" % (Path(args.out) / "summary.csv"), file=sys.stderr)
         return 1
     return 0
 

@@ -16,7 +16,7 @@ from pathlib import Path
 from . import scenario as scn
 from . import series
 from .campaign import CampaignError
-from .results import _failed_report, _write_json, is_complete, run_dir, write_summary
+from .results import _failed_report, _write_json, error_report, run_dir, run_status, write_summary
 
 
 # --- the worker side ---------------------------------------------------------------------
@@ -27,7 +27,7 @@ _LOCK = threading.Lock()   # one run at a time per process (FMUs share the inter
 def use_work_dir(path):
     """In a local pool worker: stage files (and FMU extractions, via tempfile) under the campaign's
     DIR/.work-*/ folder, which the client removes at the end (or at the next start, after a kill)."""
-    tempfile.tempdir = str(path)
+    tempfile.tempdir = str(Path(path).resolve())  # the worker's cwd is the client's, but be explicit
 
 
 def _stage_dir():
@@ -69,7 +69,9 @@ def run_task(task, payloads):
 
     payloads maps each needed file's sha256 to its bytes, or to ("path", path)
     on a machine that shares the client's file system. Never raises for a bad
-    or failing run: that is a result with status "failed".
+    or failing run: a simulation that failed (an FMU error, a guard, a
+    non-finite state) is a result with status "failed"; a run the harness
+    could not run (a bad file, any other exception) one with status "error".
     """
     with _LOCK:
         return _run_task(task, payloads)
@@ -77,6 +79,7 @@ def run_task(task, payloads):
 
 def _run_task(task, payloads):
     from . import run, signals
+    from .fmi import FmuError
 
     _crash_hook(task["id"])
     wall = time.perf_counter()
@@ -92,7 +95,7 @@ def _run_task(task, payloads):
             scenario_file.write_text(scn.dump(sc))
             prepared = run.Prepared(scenario_file)
         except (scn.ScenarioError, run.RunError, signals.SignalError) as exc:
-            report = _failed_report(name, str(exc))
+            report = error_report(name, str(exc))
         else:
             # run.execute computes the KPIs from every sample; keep its full-rate table for envelope.csv
             report = run.execute(prepared, out, store_decimation=task["store_decimation"],
@@ -100,8 +103,10 @@ def _run_task(task, payloads):
             report.pop("wall_time_s", None)
             if captured and len(captured[0]["time"]):
                 (out / series.ENVELOPE_FILE).write_text(series.envelope_csv(series.envelope(captured[0])))
-    except Exception as exc:  # any other failure of one run is that run's result, not the campaign's
-        report = _failed_report(name, "%s: %s" % (type(exc).__name__, exc))
+    except FmuError as exc:  # an FMU refused its set-up or a step: the simulation failed
+        report = _failed_report(name, str(exc))
+    except Exception as exc:  # any other failure of one run is that run's outcome, not the campaign's
+        report = error_report(name, "%s: %s" % (type(exc).__name__, exc))
     finally:
         if scenario_file is not None and scenario_file.exists():
             scenario_file.unlink()
@@ -119,11 +124,20 @@ def _run_task(task, payloads):
 
 # --- the client side ---------------------------------------------------------------------
 
-def write_run(out_dir, run_id, files):
-    """Write a run's files atomically: a temp folder renamed to the final name. False if already there."""
+def write_run(out_dir, run_id, files, replace=False):
+    """Write a run's files atomically: a temp folder renamed to the final name.
+
+    False if the run is already there, unless replace (a rerun of a failed or
+    broken run): the old folder is moved aside first, so the run is at every
+    moment either the old one, absent, or the new one.
+    """
     final = run_dir(out_dir, run_id)
     if (final / "kpis.json").is_file():
-        return False
+        if not replace:
+            return False
+        old = final.with_name(final.name + ".tmp-old-" + secrets.token_hex(6))
+        os.rename(final, old)
+        shutil.rmtree(old, ignore_errors=True)
     final.parent.mkdir(parents=True, exist_ok=True)
     tmp = final.with_name(final.name + ".tmp-" + secrets.token_hex(6))
     tmp.mkdir()
@@ -174,16 +188,19 @@ class _DirLock:
 
 
 class Progress:
-    """Runs done / failed and time left: a tqdm bar on a terminal, one line per run otherwise.
+    """Runs done / not ok and time left: a tqdm bar on a terminal, one line per run otherwise.
 
     Time left is estimated from co-simulation steps, not runs (a tracking run is 7.5 regulation runs).
+    A reason is printed in full the first time it comes; a run that repeats it refers to it by
+    number, and `reasons` collects every distinct one with its runs (for the closing summary).
     """
 
     def __init__(self, total_runs, total_steps, enabled=True, stream=None):
         self.stream = stream or sys.stderr
         self.enabled = enabled
         self.total_runs, self.total_steps = total_runs, max(total_steps, 1)
-        self.done = self.failed = self.steps = 0
+        self.done = self.not_ok = self.steps = 0
+        self.reasons = {}  # (status, reason) -> [run id, ...], in order of first appearance
         self.t0 = time.perf_counter()
         self.bar = None
         if enabled and total_runs and getattr(self.stream, "isatty", lambda: False)():
@@ -192,24 +209,35 @@ class Progress:
                             desc="runs 0/%d" % total_runs, dynamic_ncols=True, smoothing=0.1,
                             bar_format="{desc} |{bar}| {percentage:3.0f}% [{elapsed}<{remaining}, {rate_fmt}]")
 
+    def _note(self, run_id, status, reason):
+        """The text for a run that is not ok: the reason the first time, its number after."""
+        key = (status, reason or "no reason given")
+        first = key not in self.reasons
+        self.reasons.setdefault(key, []).append(run_id)
+        number = list(self.reasons).index(key) + 1
+        if first:
+            return "%s (reason %d): %s" % (status, number, key[1])
+        return "%s (reason %d, as above)" % (status, number)
+
     def update(self, run_id, status, steps, reason=""):
         self.done += 1
-        self.failed += status != "ok"
         self.steps += steps
+        note = None
+        if status != "ok":
+            self.not_ok += 1
+            note = self._note(run_id, status, reason)
         if not self.enabled:
             return
-        desc = "runs %d/%d, %d failed" % (self.done, self.total_runs, self.failed)
+        desc = "runs %d/%d, %d not ok" % (self.done, self.total_runs, self.not_ok)
         if self.bar is not None:
             self.bar.set_description_str(desc, refresh=False)
             self.bar.update(steps)
-            if status != "ok":
-                self.bar.write("FAILED %s: %s" % (run_id, reason))
+            if note is not None and "as above" not in note:
+                self.bar.write("%s %s" % (run_id, note))
         else:
             elapsed = time.perf_counter() - self.t0
             left = elapsed * (self.total_steps - self.steps) / max(self.steps, 1)
-            line = "[%s] %s %s" % (desc, run_id, status)
-            if status != "ok":
-                line += ": " + reason
+            line = "[%s] %s %s" % (desc, run_id, note or status)
             print("%s; %.0f s elapsed, about %.0f s left" % (line, elapsed, left), file=self.stream, flush=True)
 
     def close(self):
@@ -217,13 +245,51 @@ class Progress:
             self.bar.close()
 
 
+def group_reasons(rows):
+    """(status, reason) -> [run id, ...] over the summary rows that are not ok, in campaign order."""
+    out = {}
+    for row in rows:
+        if row["status"] != "ok":
+            out.setdefault((row["status"], row["reason"] or "no reason given"), []).append(row["run"])
+    return out
+
+
+def format_reasons(reasons, most=3):
+    """One line per distinct (status, reason): its count and first runs."""
+    lines = []
+    for (status, reason), ids in reasons.items():
+        shown = ", ".join(ids[:most]) + (" and %d more" % (len(ids) - most) if len(ids) > most else "")
+        lines.append("%d run(s) %s: %s [%s]" % (len(ids), status, reason, shown))
+    return lines
+
+
 def _order_longest_first(tasks):
     return sorted(tasks, key=lambda t: -t["steps"])  # stable: equal lengths keep campaign order
 
 
+def _error_files(task, reason):
+    """The files of a run the infrastructure lost: its scenario and a kpis.json with status "error"."""
+    report = error_report(task["scenario"].get("name", ""), reason)
+    return {"kpis.json": (json.dumps(report, indent=2) + "\n").encode(),
+            "scenario.toml": scn.dump(task["scenario"]).encode()}
+
+
+def rerun_statuses(resume=False, retry_failed=False):
+    """The saved outcomes a campaign runs again: none; with resume "error" (and "missing");
+    with retry_failed also "failed"."""
+    if retry_failed:
+        return {"missing", "error", "failed"}
+    return {"missing", "error"} if resume else {"missing"}
+
+
 def run_campaign(campaign, out_dir, jobs=None, scheduler=None, resume=False, progress=True,
-                 make_report=True, log=None):
-    """Run every missing run of the campaign into out_dir; returns a dict of counts and times."""
+                 make_report=True, log=None, retry_failed=False):
+    """Run the campaign into out_dir; returns a dict of counts and times.
+
+    A fresh folder runs everything; resume runs what is missing and what ended
+    in "error"; retry_failed (implies resume) also reruns "failed" runs.
+    """
+    resume = resume or retry_failed
     from . import backends
 
     log = log or (lambda msg: print(msg, file=sys.stderr))
@@ -237,21 +303,28 @@ def run_campaign(campaign, out_dir, jobs=None, scheduler=None, resume=False, pro
             if old.get("fingerprint") != campaign.fingerprint:
                 raise CampaignError("%s holds another campaign (%s; its definition, overrides or FMUs differ): "
                                     "use another --out" % (out, old.get("name")))
-        have = [t for t in campaign.tasks if is_complete(out, t["id"])]
+        saved = {t["id"]: run_status(out, t["id"]) for t in campaign.tasks}
+        have = [t for t in campaign.tasks if saved[t["id"]] != "missing"]
         if have and not resume:
-            raise CampaignError("%s already holds %d run(s) of this campaign: pass --resume to complete it, "
-                                "or use another --out" % (out, len(have)))
+            n = {st: sum(saved[t["id"]] == st for t in have) for st in ("ok", "failed", "error")}
+            raise CampaignError("%s already holds %d run(s) of this campaign (%d ok, %d failed, %d error): pass "
+                                "--resume to run what is missing or ended in error, --retry-failed to rerun "
+                                "failed runs too, or use another --out"
+                                % (out, len(have), n["ok"], n["failed"], n["error"]))
         if not meta_path.is_file() and (out / "runs").is_dir() and any((out / "runs").iterdir()):
             raise CampaignError("%s/runs holds runs of no known campaign: use another --out" % out)
         _write_json(meta_path, campaign.meta())
         _clean_partials(out)
-        failures_path = out / "failures.json"
+        failures_path = out / "failures.json"  # runs lost by a campaign of an earlier version
         failures = json.loads(failures_path.read_text()) if failures_path.is_file() else {}
-        todo = [t for t in campaign.tasks if not is_complete(out, t["id"])]
-        for t in todo:
-            failures.pop(t["id"], None)
+        again = rerun_statuses(resume, retry_failed)
+        todo = [t for t in campaign.tasks if saved[t["id"]] in again or t["id"] in failures]
+        kept = [t for t in have if t not in todo]
         if resume and have:
-            log("resuming: %d of %d runs already done, %d to run" % (len(have), len(campaign.tasks), len(todo)))
+            redo = {st: sum(saved[t["id"]] == st for t in todo) for st in ("error", "failed")}
+            log("resuming: %d of %d runs already done, %d to run (%d missing, %d error, %d failed)"
+                % (len(kept), len(campaign.tasks), len(todo), len(todo) - redo["error"] - redo["failed"],
+                   redo["error"], redo["failed"]))
         backend = backends.make(jobs=jobs, scheduler=scheduler)
         bar = Progress(len(todo), sum(t["steps"] for t in todo), enabled=progress)
         by_id = {t["id"]: t for t in todo}
@@ -264,19 +337,21 @@ def run_campaign(campaign, out_dir, jobs=None, scheduler=None, resume=False, pro
                     continue  # a duplicate delivery: the row exists once
                 written.add(run_id)
                 task = by_id[run_id]
-                if error is not None:
-                    failures[run_id] = error
+                if error is not None:  # the infrastructure lost the run: it is saved as an error
+                    write_run(out, run_id, _error_files(task, error), replace=True)
+                    bar.update(run_id, "error", task["steps"], error)
+                else:
+                    write_run(out, run_id, result["files"], replace=True)
+                    run_walls.append(result["wall_time_s"])
+                    bar.update(run_id, result["status"], task["steps"], result.get("reason", ""))
+                if run_id in failures:
+                    del failures[run_id]
                     _write_json(failures_path, failures)
-                    bar.update(run_id, "failed", task["steps"], error)
-                    continue
-                write_run(out, run_id, result["files"])
-                run_walls.append(result["wall_time_s"])
-                bar.update(run_id, result["status"], task["steps"], result.get("reason", ""))
         finally:
             bar.close()
         runs_wall = time.perf_counter() - t_runs
-        if failures or failures_path.is_file():
-            _write_json(failures_path, failures)
+        if failures_path.is_file() and not failures:
+            failures_path.unlink()
         summary = write_summary(out)
     report_wall = 0.0
     if make_report:
@@ -285,5 +360,6 @@ def run_campaign(campaign, out_dir, jobs=None, scheduler=None, resume=False, pro
         report_mod.build(out, jobs=jobs)
         report_wall = time.perf_counter() - t_rep
     counts = summary["counts"]
-    return dict(counts, ran=len(todo), skipped=len(have), runs_wall_s=runs_wall, report_wall_s=report_wall,
-                wall_s=time.perf_counter() - t_start, cpu_s=sum(run_walls), backend=backend.describe())
+    return dict(counts, ran=len(todo), skipped=len(kept), runs_wall_s=runs_wall, report_wall_s=report_wall,
+                wall_s=time.perf_counter() - t_start, cpu_s=sum(run_walls), backend=backend.describe(),
+                reasons=group_reasons(summary["runs"]))

@@ -2,6 +2,7 @@
 
 import argparse
 import sys
+from pathlib import Path
 
 from . import build
 
@@ -93,9 +94,14 @@ def _cmd_bench(args):
     return 0
 
 
+def _prog():
+    """The command as the user typed it: `arm-cosim` or `python -m harness`."""
+    return "arm-cosim" if Path(sys.argv[0]).name == "arm-cosim" else "python -m harness"
+
+
 def make_parser():
     parser = argparse.ArgumentParser(
-        prog="python -m harness",
+        prog=_prog(),
         description="FMI co-simulation of a 2-link arm under four controllers "
                     "(CV-SMC, RV-SMC, state feedback, PID).")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
@@ -158,3 +164,15 @@ def main(argv=None):
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+
+
+def console(argv=None):
+    """The `arm-cosim` console script and `python -m harness`: main, then leave the process
+    past pythonfmu's exit-time double free (see harness.fmi.exit_process)."""
+    from .fmi import exit_process
+
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # argparse's usage errors and --help
+        code = exc.code
+    exit_process(code)

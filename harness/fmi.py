@@ -67,9 +67,34 @@ def exit_process(code=0):
         os._exit(code)
 
 
+def uri_verbatim(path):
+    """True if an absolute path stands in a file:// URI unescaped (no space, no non-ASCII, ...).
+
+    fmpy passes an FMU's resources folder as `Path.as_uri()`, percent-encoded;
+    pythonfmu 0.7.0 strips `file://` but does not decode `%xx`, so an FMU
+    extracted under such a path cannot find its resources (seen here: a
+    segmentation fault in fmi2Instantiate under "/tmp/sp ace/").
+    """
+    path = Path(path)
+    return path.is_absolute() and path.as_uri() == "file://" + str(path)
+
+
+def extraction_root():
+    """The folder that holds this process's FMU extractions: the temporary folder, made
+    absolute, or where its path would need URI escaping, the first of $TMPDIR, /tmp,
+    /var/tmp that does not."""
+    candidates = [tempfile.gettempdir(), os.environ.get("TMPDIR"), "/tmp", "/var/tmp"]
+    for c in candidates:
+        if c and uri_verbatim(Path(c).resolve()) and os.access(c, os.W_OK | os.X_OK):
+            return Path(c).resolve()
+    raise OSError("no writable temporary folder whose path needs no URI escaping (tried %s): "
+                  "pythonfmu FMUs cannot load from a path with spaces or non-ASCII characters; "
+                  "set TMPDIR to one" % ", ".join(repr(c) for c in candidates if c))
+
+
 def process_dir():
     """This process's folder of extracted FMUs, removed when the process exits."""
-    path = Path(tempfile.gettempdir()) / ("armcosim-%d" % os.getpid())
+    path = extraction_root() / ("armcosim-%d" % os.getpid())
     if not path.is_dir():
         path.mkdir(parents=True, exist_ok=True)
         atexit.register(shutil.rmtree, path, True)

@@ -36,13 +36,34 @@ def run_dir(out_dir, run_id):
     return Path(out_dir) / "runs" / run_id
 
 
+# A run's outcome (kpis.json "status"): "ok"; "failed", the simulation itself failed (an FMU
+# error, a guard, a non-finite state: a result of the study); "error", the harness could not
+# run it (an exception, a lost worker, a missing file: no result); "missing", not run yet.
+STATUSES = ("ok", "failed", "error", "missing")
+
+
+def run_status(out_dir, run_id):
+    """The saved status of a run: one of STATUSES ("missing" without a readable kpis.json)."""
+    path = run_dir(out_dir, run_id) / "kpis.json"
+    try:
+        status = json.loads(path.read_text()).get("status")
+    except (OSError, ValueError, AttributeError):
+        return "missing"
+    return status if status in STATUSES else "error"
+
+
 def is_complete(out_dir, run_id):
     return (run_dir(out_dir, run_id) / "kpis.json").is_file()
 
 
-def _failed_report(name, reason):
-    return {"status": "failed", "reason": reason, "failed_at": None, "name": name, "steps": 0,
+def _failed_report(name, reason, status="failed"):
+    return {"status": status, "reason": reason, "failed_at": None, "name": name, "steps": 0,
             "kpis": {k: None for k in kpi_mod.NAMES}, "singular_fraction": None}
+
+
+def error_report(name, reason):
+    """kpis.json of a run the harness could not run (status "error", no KPI)."""
+    return _failed_report(name, reason, status="error")
 
 
 # --- summary ------------------------------------------------------------------------------------
@@ -84,8 +105,8 @@ def load_runs(out_dir, meta=None):
         if (d / "kpis.json").is_file():
             runs.append(series.load_run(d, r["id"], r["axes"]))
         elif r["id"] in failures:
-            runs.append(series.RunData(r["id"], r["axes"], dict(_failed_report("", failures[r["id"]]),
-                                                                 stage="infrastructure")))
+            # folders written before run errors had run folders of their own
+            runs.append(series.RunData(r["id"], r["axes"], error_report("", failures[r["id"]])))
         else:
             runs.append(series.RunData(r["id"], r["axes"], {"status": "missing", "reason": "not run",
                                                             "kpis": {}}))
@@ -107,6 +128,13 @@ def summary_rows(runs, axes):
             row[k] = r.kpis.get(k)
         rows.append(row)
     return rows
+
+
+def count_statuses(rows):
+    """{"runs": n, "ok": ..., "failed": ..., "error": ..., "missing": ...} of summary rows."""
+    counts = {"runs": len(rows)}
+    counts.update({status: sum(r["status"] == status for r in rows) for status in STATUSES})
+    return counts
 
 
 def mc_stats(rows, axes):
@@ -146,9 +174,7 @@ def write_summary(out_dir):
     runs = load_runs(out, meta)
     axes = meta["axes"]
     rows = summary_rows(runs, axes)
-    counts = {"runs": len(rows), "ok": sum(r["status"] == "ok" for r in rows),
-              "failed": sum(r["status"] == "failed" for r in rows),
-              "missing": sum(r["status"] == "missing" for r in rows)}
+    counts = count_statuses(rows)
     stats = mc_stats(rows, axes)
     summary = {"campaign": meta["name"], "fingerprint": meta.get("fingerprint"), "axes": axes,
                "kpis": list(kpi_mod.NAMES), "counts": counts, "runs": rows}

@@ -1,0 +1,107 @@
+"""The harness from Python (notebooks, scripts): one run, or a campaign folder read back.
+
+    import harness
+    r = harness.run_scenario("thesis/regulation/ideal/cv_smc", set={"simulation.stop": 0.5})
+    r.status, r.kpis["settling_time"], r.series["x"]          # str, float [s], numpy array [m]
+    c = harness.load_campaign("out/thesis")
+    c.counts, c.rows[0]["int_avg_error"], c.runs["tracking/ideal/pid"].timeseries["tau1"]
+
+Bad input raises the same errors the command line reports in one line
+(harness.scenario.ScenarioError, harness.run.RunError, ... all ValueError);
+an FMU that fails mid-run is a result with status "failed", not an exception.
+"""
+
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+
+@dataclass
+class RunResult:
+    """One run: status "ok" or "failed", its reason, KPIs and full-rate time series.
+
+    series maps each timeseries.csv column (time [s], theta1 [rad], x [m],
+    tau1 [N.m], ...) to a numpy array over every communication point.
+    """
+
+    status: str
+    reason: str
+    failed_at: float | None
+    kpis: dict
+    series: dict
+    scenario: dict
+    out: Path | None = None
+    steps: int = 0
+    wall_time_s: float = field(default=0.0, repr=False)
+
+    @property
+    def ok(self):
+        return self.status == "ok"
+
+
+def _assignments(sets):
+    """--set strings from a {"section.key": value} dict (Python values) or a list of strings."""
+    if sets is None:
+        return []
+    if isinstance(sets, dict):
+        from .campaign import _toml_value
+
+        return ["%s=%s" % (key, _toml_value(value)) for key, value in sets.items()]
+    return [str(s) for s in sets]
+
+
+def run_scenario(scenario, set=None, out=None, reference_csv=None):
+    """Run one scenario (a built-in name, a TOML file, or a scenario dict); returns a RunResult.
+
+    set: overrides, {"plant.m1": 2.25, "controller.law": "equivalent"} or
+    ["plant.m1=2.25", ...]. out: a folder for the run's files (timeseries.csv,
+    kpis.json, scenario.toml), as `python -m harness run` writes them; None
+    keeps nothing on disk. reference_csv: a t,x,y table replacing the reference.
+    """
+    from . import run
+
+    prepared = run.Prepared(scenario, _assignments(set), reference_csv)
+    captured = []
+    with tempfile.TemporaryDirectory(prefix="armcosim-run-") as scratch:
+        folder = Path(out) if out is not None else Path(scratch)
+        report = run.execute(prepared, folder, on_table=captured.append)
+    table = captured[0] if captured else {}
+    return RunResult(status=report["status"], reason=report.get("reason", ""),
+                     failed_at=report.get("failed_at"), kpis=dict(report["kpis"]),
+                     series={k: np.asarray(v) for k, v in table.items()}, scenario=prepared.scenario,
+                     out=None if out is None else Path(out), steps=report["steps"],
+                     wall_time_s=report["wall_time_s"])
+
+
+@dataclass
+class CampaignResult:
+    """A campaign folder: its summary rows (dicts: run, axes, status, reason, KPIs), counts
+    by status, and each run's saved data by run id (harness.series.RunData: .status,
+    .reason, .kpis, .timeseries and .envelope as dicts of numpy arrays, read when asked)."""
+
+    name: str
+    axes: list
+    rows: list
+    counts: dict
+    runs: dict
+    out: Path
+
+    def frame(self):
+        """The summary rows as a pandas DataFrame (pandas is not a dependency: install it to use this)."""
+        import pandas
+
+        return pandas.DataFrame(self.rows)
+
+
+def load_campaign(out_dir):
+    """Read a campaign folder (`python -m harness campaign ... --out DIR`); no simulation."""
+    from . import results
+
+    out = Path(out_dir)
+    meta = results.read_meta(out)
+    runs = results.load_runs(out, meta)
+    rows = results.summary_rows(runs, meta["axes"])
+    return CampaignResult(name=meta["name"], axes=list(meta["axes"]), rows=rows, counts=results.count_statuses(rows),
+                          runs={r.id: r for r in runs}, out=out)
