@@ -185,7 +185,8 @@ def normalize(raw, base_dir, default_name="campaign"):
     if unknown:
         raise CampaignError("unknown campaign key(s) %s (keys: %s)" % (", ".join(unknown), ", ".join(sorted(TOP_KEYS))))
     spec = {"name": _name(raw.get("name", default_name), "name"),
-            "description": str(raw.get("description", ""))}
+            "description": str(raw.get("description", "")),
+            "dir": str(Path(base_dir).resolve())}  # the campaign file's folder: its relative paths
     base = raw.get("base")
     if base is None:
         spec["base"] = None
@@ -373,7 +374,7 @@ class Campaign:
     def __init__(self, spec, origin="", cli_sets=()):
         self.spec = spec
         self.origin = origin
-        self.cli_sets = _check_sets(list(cli_sets), "--set")
+        self.cli_sets = scn.anchor_paths(_check_sets(list(cli_sets), "--set"), Path.cwd())
         self.blobs = {}      # sha256 -> bytes of every file a run needs (FMUs, reference tables)
         self._sha_of = {}
         self.tasks = self._expand()
@@ -428,7 +429,8 @@ class Campaign:
             base_dir = Path(spec["base"]["dir"])
             plain = False
         axes = {"problem": problem, "variant": variant["name"], "controller": ctrl["name"]}
-        sets = variant["set"] + ctrl["set"] + spec["set"] + self.cli_sets
+        # paths in the campaign file are relative to it; those of --set were anchored at the cwd
+        sets = scn.anchor_paths(variant["set"] + ctrl["set"] + spec["set"], spec["dir"]) + self.cli_sets
         extra = []
         for sw, i in zip(spec["sweeps"], combo):
             value = sw["values"][i]

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import kpis, scenario as scn, signals
+from . import kpis, scenario as scn, signals, values
 from .master import Component, ConfigError, Connection, Master
 
 MEASURED = ("theta1", "theta2", "omega1", "omega2")
@@ -38,28 +38,36 @@ def _fmu_defaults(path):
     return out
 
 
+def resolve_scenario(raw, base_dir):
+    """Resolve, check and fill a scenario: (scenario, plant FMU path, controller FMU path).
+
+    Every value is checked (harness.values) before anything runs: ScenarioError
+    or RunError, one line. harness.campaign checks each run's scenario so too.
+    The [plant] and [controller] tables are then filled with the FMUs' start values.
+    """
+    sc = scn.resolve(raw, base_dir)
+    fmus = {section: scn.find_fmu(sc[section]["fmu"], base_dir) for section in ("plant", "controller")}
+    declared = {section: values.parameters(path) for section, path in fmus.items()}
+    problem = values.scenario_problem(sc, declared)  # before filling: start values are the FMU's own
+    if problem:
+        raise RunError(problem)
+    # Fill every parameter from the FMUs' start values, so the file says all.
+    for section, path in fmus.items():
+        for key, value in _fmu_defaults(path).items():
+            sc[section].setdefault(key, value)
+    return sc, fmus["plant"], fmus["controller"]
+
+
 class Prepared:
     """A resolved scenario with its signals, ready to simulate."""
 
     def __init__(self, source, sets=(), reference_csv=None):
         raw, base_dir = scn.load(source) if not isinstance(source, dict) else (source, Path.cwd())
-        raw = scn.apply_sets(raw, sets)
+        raw = scn.apply_sets(raw, scn.anchor_paths(sets, Path.cwd()))
         if reference_csv is not None:
             raw["reference"] = {"type": "csv", "path": str(Path(reference_csv).resolve())}
         self.base_dir = base_dir
-        sc = scn.resolve(raw, base_dir)
-        self.plant_fmu = scn.find_fmu(sc["plant"]["fmu"], base_dir)
-        self.ctrl_fmu = scn.find_fmu(sc["controller"]["fmu"], base_dir)
-        # Fill every parameter from the FMUs' start values, so the file says all.
-        for section, path in (("plant", self.plant_fmu), ("controller", self.ctrl_fmu)):
-            defaults = _fmu_defaults(path)
-            table = sc[section]
-            for key in table:
-                if key not in ("fmu", "type") and key not in defaults:
-                    raise RunError("[%s] %s: %s has no parameter %r (parameters: %s)"
-                                   % (section, key, Path(path).name, key, ", ".join(sorted(defaults))))
-            for key, value in defaults.items():
-                table.setdefault(key, value)
+        sc, self.plant_fmu, self.ctrl_fmu = resolve_scenario(raw, base_dir)
         sim = sc["simulation"]
         self.n = scn.n_steps(sim)
         self.t = sim["start"] + sim["step"] * np.arange(self.n + 1)
@@ -183,10 +191,11 @@ def execute(prepared, out_dir, on_progress=None, store_decimation=None, on_table
         if src.resolve() != (out_dir / "reference.csv").resolve():
             shutil.copyfile(src, out_dir / "reference.csv")
         resolved = dict(sc, reference={"type": "csv", "path": "reference.csv"})
-    for section in ("plant", "controller"):  # FMUs by name: a run folder moves between machines
-        fmu = Path(sc[section]["fmu"])
-        if not fmu.is_absolute() or fmu.parent == scn.build.FMU_DIR:
-            resolved[section] = dict(sc[section], fmu=fmu.name)
+    for section, path in (("plant", prepared.plant_fmu), ("controller", prepared.ctrl_fmu)):
+        # The project's FMUs by name (a run folder moves between machines), any other by its
+        # absolute path: the file then runs again from wherever it is read.
+        fmu = path.name if path.parent == scn.build.FMU_DIR.resolve() else str(path)
+        resolved[section] = dict(sc[section], fmu=fmu)
     _atomic_write(out_dir / "scenario.toml", scn.dump(resolved))
     wall = _time.perf_counter()
     dec = store_decimation or sc["simulation"]["decimation"]

@@ -17,7 +17,7 @@ import math
 import tomllib
 from pathlib import Path
 
-from . import build, thesis
+from . import build, thesis, values
 
 SECTIONS = ("simulation", "plant", "controller", "reference", "disturbance", "noise")
 TOP_KEYS = ("name", "description")
@@ -108,14 +108,6 @@ def find_fmu(name, base_dir):
                         % (name, base_dir, build.FMU_DIR))
 
 
-def _number(section, key, value, positive=False):
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ScenarioError("[%s] %s = %r must be a finite number" % (section, key, value))
-    if positive and value <= 0:
-        raise ScenarioError("[%s] %s = %r must be positive" % (section, key, value))
-    return float(value)
-
-
 def resolve(scenario, base_dir="."):
     """Check a scenario and fill every default; returns a new dict.
 
@@ -139,34 +131,33 @@ def resolve(scenario, base_dir="."):
         raise ScenarioError("[simulation] unknown key(s) %s (keys: %s)" % (", ".join(bad), ", ".join(SIMULATION)))
     for key, default in SIMULATION.items():
         sim.setdefault(key, default)
-    sim["start"] = _number("simulation", "start", sim["start"])
-    sim["stop"] = _number("simulation", "stop", sim["stop"])
-    sim["step"] = _number("simulation", "step", sim["step"], positive=True)
+    problem = values.simulation_problem(sim)
+    if problem:
+        raise ScenarioError(problem)
+    for key in ("start", "stop", "step"):
+        sim[key] = float(sim[key])
     if sim["stop"] <= sim["start"]:
         raise ScenarioError("[simulation] stop = %r must be after start = %r" % (sim["stop"], sim["start"]))
-    if sim["ordering"] not in ("gauss-seidel", "jacobi"):
-        raise ScenarioError("[simulation] ordering = %r is not gauss-seidel or jacobi" % sim["ordering"])
-    if sim["on_singular"] not in ("fail", "warn"):
-        raise ScenarioError("[simulation] on_singular = %r is not fail or warn" % sim["on_singular"])
-    dec = sim["decimation"]
-    if isinstance(dec, bool) or not isinstance(dec, int) or dec < 1:
-        raise ScenarioError("[simulation] decimation = %r must be a positive integer" % dec)
     n = (sim["stop"] - sim["start"]) / sim["step"]
-    if abs(n - round(n)) > 1e-9 * max(1.0, n):
+    if not math.isfinite(n) or abs(n - round(n)) > 1e-9 * max(1.0, n):  # inf: 1e308 - -1e308
         raise ScenarioError("[simulation] (stop - start) / step = %.12g is not a whole number of steps" % n)
 
     ctrl = out["controller"]
-    kind = ctrl.get("type")
-    if kind not in CONTROLLER_FMUS:
-        raise ScenarioError("[controller] type = %r is not one of %s" % (kind, ", ".join(CONTROLLER_FMUS)))
-    ctrl.setdefault("fmu", CONTROLLER_FMUS[kind])
+    if "type" not in ctrl:
+        raise ScenarioError("[controller] type is missing: it must be %s"
+                            % values.alternatives(tuple(CONTROLLER_FMUS)))
+    problem = values.key_problem("controller", "type", ctrl["type"], values.Choice(tuple(CONTROLLER_FMUS)))
+    if problem:
+        raise ScenarioError(problem)
+    ctrl.setdefault("fmu", CONTROLLER_FMUS[ctrl["type"]])
     out["plant"].setdefault("fmu", PLANT_FMU)
     for section in ("plant", "controller"):
-        if not isinstance(out[section]["fmu"], str):
-            raise ScenarioError("[%s] fmu must be a file name" % section)
+        problem = values.key_problem(section, "fmu", out[section]["fmu"], values.PATH)
+        if problem:
+            raise ScenarioError(problem)
         find_fmu(out[section]["fmu"], base_dir)
-    out["reference"].setdefault("type", "point")
-    out["disturbance"].setdefault("type", "none")
+    out["reference"].setdefault("type", values.default_type("reference"))
+    out["disturbance"].setdefault("type", values.default_type("disturbance"))
     out["noise"].setdefault("seed", 0)
     return out
 
@@ -182,3 +173,30 @@ def dump(scenario):
     ordered = {k: scenario[k] for k in TOP_KEYS if k in scenario}
     ordered.update({k: scenario[k] for k in SECTIONS if k in scenario})
     return tomli_w.dumps(ordered)
+
+
+# Scenario keys whose value is a file path (a relative one is relative to the scenario file).
+PATH_KEYS = (("reference", "path"), ("plant", "fmu"), ("controller", "fmu"))
+
+
+def anchor_paths(assignments, base_dir):
+    """--set assignments with relative file paths made absolute against base_dir.
+
+    A path a user types on the command line is relative to the current folder,
+    one written in a campaign file relative to that file, whatever scenario the
+    assignment lands in. An FMU given by bare name (no folder) stays a name:
+    it is looked up next to the scenario and in the project's fmus/.
+    """
+    out = []
+    for assignment in assignments:
+        section, key, value = parse_set(assignment)
+        if (section, key) in PATH_KEYS and isinstance(value, str) and value:
+            p = Path(value)
+            bare_fmu = key == "fmu" and len(p.parts) == 1
+            if not p.is_absolute() and not bare_fmu:
+                import tomli_w
+
+                value = str((Path(base_dir) / p).resolve())
+                assignment = "%s.%s=%s" % (section, key, tomli_w.dumps({"v": value}).strip()[4:])
+        out.append(assignment)
+    return out
