@@ -5,6 +5,13 @@ Per problem and variant, all controllers on shared axes: the TCP response
 SMCs' sliding surfaces, the thesis's KPI curves; per problem, KPI bars over
 the variants; Monte Carlo box plots. Torques, surfaces and KPI curves come
 from envelope.csv (window min / max / mean over every sample, harness.series).
+
+Every figure draws what data there is and no more: a run without a time
+series (it failed or errored before its first step) is left out, a value
+that is not finite is a gap, and a log axis without a positive value says
+"no data" instead of being drawn. A figure with nothing to draw is not
+written: its function returns None (else the PNG's path), and the report
+says which figures it left out and why.
 """
 
 import math
@@ -13,6 +20,7 @@ import numpy as np
 
 from . import claims as claims_mod
 from . import series, thesis
+from .kpis import finite
 
 
 STYLE = {  # colour-blind-safe (Okabe-Ito) and distinct line styles, so print in grey still reads
@@ -93,22 +101,75 @@ def _save(fig, path):
     plt.close(fig)
 
 
-def _env(run):
-    """The run's envelope without its last row (the last sample alone, not a window mean)."""
+NO_DATA = "no data"
+
+
+def _clean(table):
+    """A copy of a column table with NaN for every non-finite value: matplotlib draws NaN as a gap,
+    but an inf (an overflowed state) would stretch an axis to infinity."""
+    return {k: np.where(np.isfinite(v), v, np.nan) for k, v in
+            ((k, np.asarray(v, dtype=float)) for k, v in table.items())}
+
+
+def _usable(table, columns, rows=2):
+    """Whether a column table has these columns and at least `rows` rows with a finite time."""
+    if not table or any(c not in table for c in ("time",) + tuple(columns)):
+        return False
+    return int(np.isfinite(np.asarray(table["time"], dtype=float)).sum()) >= rows
+
+
+def _env(run, *columns):
+    """The run's envelope (non-finite values as NaN) without its last row (the last sample alone,
+    not a window mean); None unless it has two rows and the given columns."""
     env = run.envelope
-    if not env or len(env["time"]) < 3:
+    if not _usable(env, columns):
+        return None
+    env = _clean(env)
+    if len(env["time"]) < 3:
         return env
     return {k: v[:-1] for k, v in env.items()}
 
 
-def _enveloped(runs):
-    """(run, envelope, line style, legend label, time) of each run that has an envelope."""
+def _status_note(run):
+    """'' for an ok run, else ' (status)' as saved: failed, error, ..."""
+    return "" if run.ok else " (%s)" % run.status
+
+
+def _enveloped(runs, *columns):
+    """(run, envelope, line style, legend label, time) of each run whose envelope has these columns."""
     for i, r in enumerate(runs):
-        env = _env(r)
-        if not env or len(env["time"]) < 2:
+        env = _env(r, *columns)
+        if env is None:
             continue
-        lab = label(r.axes["controller"]) + ("" if r.ok else " (failed)")
+        lab = label(r.axes["controller"]) + _status_note(r)
         yield r, env, style(r.axes["controller"], i), lab, env["time"]
+
+
+def _any_positive(arrays):
+    """Whether any of the arrays holds a finite value > 0 (a log axis needs one)."""
+    return any(np.any(np.isfinite(a) & (a > 0)) for a in (np.asarray(a, dtype=float) for a in arrays))
+
+
+def _no_data(ax, text=NO_DATA):
+    ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", fontsize=11, color="0.35",
+            bbox=dict(fc="white", ec="0.6", alpha=0.9))
+
+
+def _log_y(ax, arrays):
+    """Log-scale ax's y axis if the arrays drawn on it have a positive finite value; else keep it linear
+    and say "no data" on it (matplotlib cannot place log ticks without one). Returns whether it is log."""
+    if _any_positive(arrays):
+        ax.set_yscale("log")
+        return True
+    _no_data(ax, "no data (no positive value for a log scale)")
+    return False
+
+
+def _finite_range(*arrays):
+    """(min, max) over the finite values of the arrays; None if there is none."""
+    vals = np.concatenate([np.asarray(a, dtype=float).ravel() for a in arrays]) if arrays else np.zeros(0)
+    vals = vals[np.isfinite(vals)]
+    return (float(vals.min()), float(vals.max())) if vals.size else None
 
 
 def _load(job_runs):
@@ -129,7 +190,10 @@ MAX_POINTS = 2500
 
 def _thin(ts, max_points=MAX_POINTS):
     """Every k-th row of a time-series dict so at most ~max_points remain (the last row kept)."""
-    if ts is None or "time" not in ts or len(ts["time"]) <= max_points:
+    if ts is None or "time" not in ts:
+        return ts
+    ts = _clean(ts)
+    if len(ts["time"]) <= max_points:
         return ts
     n = len(ts["time"])
     idx = np.arange(0, n, -(-n // max_points))
@@ -147,17 +211,41 @@ def _mark_singular(ax, runs):
 
 
 def _failed_note(ax, runs):
+    """A box listing the runs that are not ok, with their status as saved and when they failed."""
     bad = [r for r in runs if not r.ok]
     if bad:
-        txt = "\n".join("%s FAILED at t = %s s" % (label(r.axes["controller"]), r.report.get("failed_at"))
+        txt = "\n".join("%s %s%s" % (label(r.axes["controller"]), r.status.upper(),
+                                     "" if finite(r.report.get("failed_at")) is None
+                                     else " at t = %.4g s" % finite(r.report.get("failed_at")))
                         for r in bad)
         ax.text(0.99, 0.02, txt, transform=ax.transAxes, ha="right", va="bottom", fontsize=8, color="crimson",
                 bbox=dict(fc="white", ec="crimson", alpha=0.85))
 
 
+TS_COLUMNS = ("x", "y", "x_ref", "y_ref")
+
+
+def _responses(runs):
+    """(index, run, thinned time series) of each run with at least two rows of TCP position and reference."""
+    for i, r in enumerate(runs):
+        ts = r.timeseries
+        if _usable(ts, TS_COLUMNS):
+            yield i, r, _thin(ts)
+
+
+def _last_finite(x, y):
+    """The last point [m] where both coordinates are finite; None if none."""
+    ok = np.flatnonzero(np.isfinite(x) & np.isfinite(y))
+    return None if not ok.size else (x[ok[-1]], y[ok[-1]])
+
+
 def fig_response(runs, title, path):
-    plt = _plt()
+    """TCP x, y, |z| against the reference, |e| (log) and the planar path; None if no run has a time series."""
     runs = _ordered(runs)
+    drawn = list(_responses(runs))
+    if not drawn:
+        return None
+    plt = _plt()
     fig = plt.figure(figsize=(14.5, 8.0))
     gs = fig.add_gridspec(2, 3, width_ratios=[1, 1, 0.95], left=0.06, right=0.985, bottom=0.07, top=0.9,
                           wspace=0.28, hspace=0.3)
@@ -167,14 +255,10 @@ def fig_response(runs, title, path):
     for ax in (ax_y, ax_r, ax_e):
         ax.sharex(ax_x)
     ref_done = False
-    emin, starts = [], []
-    bounds = [math.inf, -math.inf, math.inf, -math.inf]
-    for i, r in enumerate(runs):
-        ts = _thin(r.timeseries)
-        if ts is None or len(ts.get("time", ())) < 2:
-            continue
+    emin, starts, errors, paths = [], [], [], []
+    for i, r, ts in drawn:
         st = style(r.axes["controller"], i)
-        lab = label(r.axes["controller"]) + ("" if r.ok else " (failed)")
+        lab = label(r.axes["controller"]) + _status_note(r)
         t = ts["time"]
         if not ref_done:
             ax_x.plot(t, ts["x_ref"], **REF_STYLE, label="reference")
@@ -183,22 +267,28 @@ def fig_response(runs, title, path):
             ax_r.fill_between(t, rd * 0.98, rd * 1.02, color="0.85", lw=0, label="2 % band")
             ax_r.plot(t, rd, **REF_STYLE, label="|z_d|")
             ax_p.plot(ts["x_ref"], ts["y_ref"], **REF_STYLE, label="reference")
-            if np.ptp(ts["x_ref"]) < 1e-12 and np.ptp(ts["y_ref"]) < 1e-12:
-                ax_p.plot(ts["x_ref"][-1], ts["y_ref"][-1], marker="+", ms=16, mew=2, color="k", ls="none",
-                          label="target")
+            target = _last_finite(ts["x_ref"], ts["y_ref"])
+            if target is not None and np.nanmax(ts["x_ref"]) - np.nanmin(ts["x_ref"]) < 1e-12 \
+                    and np.nanmax(ts["y_ref"]) - np.nanmin(ts["y_ref"]) < 1e-12:
+                ax_p.plot(*target, marker="+", ms=16, mew=2, color="k", ls="none", label="target")
             ref_done = True
         ax_x.plot(t, ts["x"], label=lab, **st)
         ax_y.plot(t, ts["y"], label=lab, **st)
         ax_r.plot(t, np.hypot(ts["x"], ts["y"]), label=lab, **st)
         e = np.hypot(ts["x"] - ts["x_ref"], ts["y"] - ts["y_ref"])
-        emin.append(np.min(e[len(e) // 2:]) if len(e) > 2 else e.min())
-        ax_e.plot(t, np.maximum(e, 1e-9) * 1e3, label=lab, **st)
+        steady = _finite_range(e[len(e) // 2:] if len(e) > 2 else e)
+        if steady is not None:
+            emin.append(steady[0])
+        errors.append(np.maximum(e, 1e-9) * 1e3)  # NaN stays NaN: a gap, not the floor
+        ax_e.plot(t, errors[-1], label=lab, **st)
         ax_p.plot(ts["x"], ts["y"], label=lab, **dict(st, lw=1.2))
-        starts.append((ts["x"][0], ts["y"][0]))
-        bounds = [min(bounds[0], ts["x"].min()), max(bounds[1], ts["x"].max()),
-                  min(bounds[2], ts["y"].min()), max(bounds[3], ts["y"].max())]
-        if not r.ok:
-            ax_p.plot(ts["x"][-1], ts["y"][-1], marker="X", ms=9, color=st["color"], ls="none")
+        paths += [ts["x"], ts["y"]]
+        start = _last_finite(ts["x"][:1], ts["y"][:1])
+        if start is not None:
+            starts.append(start)
+        end = _last_finite(ts["x"], ts["y"])
+        if not r.ok and end is not None:
+            ax_p.plot(*end, marker="X", ms=9, color=st["color"], ls="none")
     ax_x.set_ylabel("x [m]")
     ax_x.set_title("TCP x(t)")
     ax_y.set_ylabel("y [m]")
@@ -206,25 +296,33 @@ def fig_response(runs, title, path):
     ax_r.set_ylabel("|z| [m]")
     ax_r.set_title("TCP modulus |z|(t)")
     _mark_singular(ax_e, runs)
-    ax_e.set_yscale("log")
+    if _log_y(ax_e, errors) and emin:
+        ax_e.set_ylim(bottom=max(min(emin) * 1e3 / 3, 1e-6))
     ax_e.set_ylabel("|e| = |p - p_d| [mm]")
     ax_e.set_title("TCP error |e|(t), log scale")
-    if emin:
-        lo = max(min(emin) * 1e3 / 3, 1e-6)
-        ax_e.set_ylim(bottom=lo)
     for ax in (ax_y, ax_e):
         ax.set_xlabel("time t [s]")
+    _planar_frame(ax_p, starts, _finite_range(*paths[0::2]), _finite_range(*paths[1::2]))
+    ax_x.legend(loc="best", fontsize=8, framealpha=0.9)
+    _failed_note(ax_e, runs)
+    fig.suptitle("%s: TCP response" % title, fontsize=13)
+    _save(fig, path)
+    return path
+
+
+def _planar_frame(ax_p, starts, xr, yr):
+    """The planar panel's workspace circles, start markers and equal-scale limits around the paths [m]."""
     th = np.linspace(0, 2 * np.pi, 400)
-    for rad, txt in ((0.3, "reach l1 + l2"), (0.1, "|l1 - l2|")):
+    for rad in (0.3, 0.1):
         ax_p.plot(rad * np.cos(th), rad * np.sin(th), color="0.6", lw=0.8, ls=":")
     ax_p.plot([], [], color="0.6", lw=0.8, ls=":", label="workspace limits |z| = 0.1, 0.3 m")
     for k, (x0, y0) in enumerate(dict.fromkeys(starts)):
         ax_p.plot(x0, y0, marker="o", ms=8, mfc="none", mec="k", mew=1.5, ls="none",
                   label="start" if k == 0 else None)
     ax_p.plot(0, 0, marker="s", ms=5, color="k", ls="none", label="base joint")
-    if math.isfinite(bounds[0]):
-        cx, cy = (bounds[0] + bounds[1]) / 2, (bounds[2] + bounds[3]) / 2
-        half = max(bounds[1] - bounds[0], bounds[3] - bounds[2]) / 2 * 1.15 + 0.01
+    if xr is not None and yr is not None:
+        cx, cy = (xr[0] + xr[1]) / 2, (yr[0] + yr[1]) / 2
+        half = max(xr[1] - xr[0], yr[1] - yr[0]) / 2 * 1.15 + 0.01
         ax_p.set_xlim(cx - half, cx + half)
         ax_p.set_ylim(cy - half, cy + half)
     ax_p.set_aspect("equal", adjustable="box")
@@ -232,10 +330,6 @@ def fig_response(runs, title, path):
     ax_p.set_ylabel("y [m]")
     ax_p.set_title("planar TCP path (equal scales)")
     ax_p.legend(loc="upper center", bbox_to_anchor=(0.5, -0.11), fontsize=8, ncol=2, framealpha=0.9)
-    ax_x.legend(loc="best", fontsize=8, framealpha=0.9)
-    _failed_note(ax_e, runs)
-    fig.suptitle("%s: TCP response" % title, fontsize=13)
-    _save(fig, path)
 
 
 def _band(ax, t, lo, hi, mean, st, lab, scale=1.0):
@@ -265,20 +359,28 @@ def _symlog(ax, data_max, linthresh):
     ax.axhline(0, color="0.3", lw=0.6)
 
 
+INPUT_COLUMNS = tuple("tau%d_%s" % (j, s) for j in (1, 2) for s in ("min", "max", "mean"))
+
+
 def fig_inputs(runs, title, path):
-    plt = _plt()
+    """Torques from the envelope: window means, a zoom, and peak-to-peak per window; None without an envelope."""
     runs = _ordered(runs)
+    drawn = list(_enveloped(runs, *INPUT_COLUMNS))
+    if not drawn:
+        return None
+    plt = _plt()
     fig, axes = plt.subplots(2, 3, figsize=(14.5, 7.8), gridspec_kw=dict(
         width_ratios=[1.6, 1, 1.3], left=0.06, right=0.99, bottom=0.08, top=0.88, wspace=0.3, hspace=0.32))
-    t_end, window = 0.0, None
-    for r, env, st, lab, t in _enveloped(runs):
-        t_end = max(t_end, float(t[-1]))
-        window = float(t[1] - t[0])
+    t_end, window, ptps = 0.0, None, ([], [])
+    for r, env, st, lab, t in drawn:
+        t_end = max(t_end, (_finite_range(t) or (0.0, 0.0))[1])
+        window = finite(t[1] - t[0]) or window
         for row, j in enumerate(("tau1", "tau2")):
             for col in range(2):
                 axes[row, col].plot(t, env[j + "_mean"], label=lab, **st)
             ptp = np.maximum(env[j + "_max"] - env[j + "_min"], 1e-6)
             axes[row, 2].plot(t[:-1], ptp[:-1], label=lab, **st)
+            ptps[row].append(ptp[:-1])
     zoom = 0.1 * t_end if t_end else 0.1
     for row, j in enumerate(("1", "2")):
         for col in range(2):
@@ -287,8 +389,9 @@ def fig_inputs(runs, title, path):
         axes[row, 0].set_title("joint %s torque tau%s: mean over each %.2g ms window" % (j, j, 1e3 * (window or 0)))
         axes[row, 1].set_title("the same, first %.2g s" % zoom)
         axes[row, 1].set_xlim(0, zoom)
-        axes[row, 2].set_yscale("log")
-        axes[row, 2].set_ylim(bottom=1e-3)
+        top = _finite_range(*ptps[row])
+        if _log_y(axes[row, 2], ptps[row]) and top is not None and top[1] > 1e-3:
+            axes[row, 2].set_ylim(bottom=1e-3)  # below 1 mN.m peak-to-peak is no chattering worth a decade
         axes[row, 2].set_title("chattering: peak-to-peak of tau%s per window" % j)
         axes[row, 2].set_ylabel("peak-to-peak tau%s [N.m], log" % j)
     for ax in axes[1]:
@@ -298,37 +401,49 @@ def fig_inputs(runs, title, path):
                  "sliding-mode torque would hide its chattering)" % title, fontsize=12)
     _failed_note(axes[1, 0], runs)
     _save(fig, path)
+    return path
+
+
+SURFACE_COLUMNS = tuple("%s_%s" % (c, s) for c in ("sigx", "sigy", "smod") for s in ("min", "max", "mean"))
 
 
 def fig_surfaces(runs, title, path):
+    """Both SMCs' sliding surfaces from the envelope and the sigma plane; None if no run has them."""
+    smc = [r for r in _ordered(runs) if _env(r, *SURFACE_COLUMNS) is not None]
+    if not smc:
+        return None
     plt = _plt()
-    smc = [r for r in _ordered(runs) if r.envelope and "smod_mean" in r.envelope]
     fig, axes = plt.subplots(1, 4, figsize=(15.5, 5.0), gridspec_kw=dict(
         left=0.05, right=0.99, bottom=0.11, top=0.8, wspace=0.32, width_ratios=[1, 1, 1, 0.8]))
     ax_plane = axes[3]
     axes = axes[:3]
     for ax in axes[1:]:
         ax.sharex(axes[0])
-    lam = {}
+    mods, plane = [], False
     for i, r in enumerate(smc):
-        env = _env(r)
+        env = _env(r, *SURFACE_COLUMNS)
         st = style(r.axes["controller"], i)
         c = r.axes["controller"]
         ctrl = (r.scenario or {}).get("controller", {})
-        lam[c] = ctrl.get("lam")
         joint = ctrl.get("space") == "joint"
-        lab = "%s (lambda = %s s)%s" % (label(c), ctrl.get("lam", "?"), ", joint space [rad]" if joint else "")
+        lab = "%s (lambda = %s s)%s%s" % (label(c), ctrl.get("lam", "?"), ", joint space [rad]" if joint else "",
+                                          _status_note(r))
         t = env["time"]
         _band(axes[0], t, env["sigx_min"], env["sigx_max"], env["sigx_mean"], st, lab, 1e3)
         _band(axes[1], t, env["sigy_min"], env["sigy_max"], env["sigy_mean"], st, lab, 1e3)
         _band(axes[2], t, np.maximum(env["smod_min"], 1e-9), np.maximum(env["smod_max"], 1e-9),
               np.maximum(env["smod_mean"], 1e-9), st, lab, 1e3)
+        mods.append(np.maximum(env["smod_max"], 1e-9))
         ts = r.timeseries
-        cols = next(((cx, cy) for cx, cy in series.SIGMA_COLUMNS if ts is not None and cx in ts), None)
-        if cols is not None and len(ts["time"]) > 4:
-            steady = ts["time"] >= ts["time"][0] + PLANE_FROM * (ts["time"][-1] - ts["time"][0])
+        cols = next(((cx, cy) for cx, cy in series.SIGMA_COLUMNS if ts is not None and cx in ts and cy in ts),
+                    None)
+        if cols is not None and _usable(ts, cols, rows=5):
+            ts = _clean(ts)
+            steady = ts["time"] >= np.nanmin(ts["time"]) + PLANE_FROM * (np.nanmax(ts["time"]) -
+                                                                         np.nanmin(ts["time"]))
             ax_plane.plot(ts[cols[0]][steady] * 1e3, ts[cols[1]][steady] * 1e3, ls="none", marker=".",
                           ms=2.5, alpha=0.5, color=st["color"], label=label(c))
+            plane = True
     for ax in axes[:2]:
         _symlog(ax, None, 0.1)
     axes[0].set_title("sigma, x component\n(CV-SMC: Re sigma, RV-SMC: sigma_1)")
@@ -337,7 +452,7 @@ def fig_surfaces(runs, title, path):
     axes[0].set_ylabel("sigma_x [mm], symlog (linear within +-0.1 mm)")
     axes[1].set_ylabel("sigma_y [mm], symlog")
     axes[2].set_ylabel("|sigma| [mm]")
-    axes[2].set_yscale("log")
+    _log_y(axes[2], mods)
     for ax in axes:
         ax.set_xlabel("time t [s]")
     ax_plane.set_aspect("equal", adjustable="datalim")
@@ -346,29 +461,40 @@ def fig_surfaces(runs, title, path):
     ax_plane.set_xlabel("sigma_x [mm]")
     ax_plane.set_ylabel("sigma_y [mm]")
     ax_plane.set_title("sigma plane, last %d %% of the run\n(stored samples)" % round(100 * (1 - PLANE_FROM)))
-    if smc:
-        axes[2].legend(loc="upper right", fontsize=8, framealpha=0.9)
+    axes[2].legend(loc="upper right", fontsize=8, framealpha=0.9)
+    if plane:
         ax_plane.legend(loc="upper right", fontsize=8, markerscale=4, framealpha=0.9)
     else:
-        axes[1].text(0.5, 0.5, "no sliding-mode controller in this group", transform=axes[1].transAxes,
-                     ha="center")
+        _no_data(ax_plane, "no data (no stored sigma samples)")
     fig.suptitle("%s: sliding surfaces sigma = e + lambda de/dt of both SMCs (line: window mean; "
                  "band: min to max within each window, every 0.1 ms sample)" % title, fontsize=12)
     _save(fig, path)
+    return path
+
+
+KPI_CURVE_COLUMNS = ("eavg_mean", "cum_eavg", "uinf_mean", "uinf_max", "cum_uinf")
 
 
 def fig_kpi_curves(runs, title, path):
-    plt = _plt()
+    """Average error and ||u||_inf over time and their running integrals; None without an envelope."""
     runs = _ordered(runs)
+    drawn = list(_enveloped(runs, *KPI_CURVE_COLUMNS))
+    if not drawn:
+        return None
+    plt = _plt()
     fig, axes = plt.subplots(2, 2, figsize=(14.5, 8.0), sharex=True, gridspec_kw=dict(
         left=0.06, right=0.99, bottom=0.07, top=0.9, wspace=0.18, hspace=0.25))
-    for r, env, st, lab, t in _enveloped(runs):
-        axes[0, 0].plot(t, _positive(env["eavg_mean"]) * 1e3, label=lab, **st)
+    logged = {(0, 0): [], (1, 0): [], (1, 1): []}  # the arrays drawn on each log axis
+    for r, env, st, lab, t in drawn:
+        logged[0, 0].append(_positive(env["eavg_mean"]) * 1e3)
+        axes[0, 0].plot(t, logged[0, 0][-1], label=lab, **st)
         axes[0, 1].plot(t[1:], env["cum_eavg"][1:] * 1e3, label=lab, **st)
         axes[1, 0].fill_between(t, np.maximum(env["uinf_mean"], 1e-6), np.maximum(env["uinf_max"], 1e-6),
                                 color=st["color"], alpha=0.18, lw=0)
-        axes[1, 0].plot(t, np.maximum(env["uinf_mean"], 1e-6), label=lab, **st)
-        axes[1, 1].plot(t[1:], np.maximum(env["cum_uinf"][1:], 1e-9), label=lab, **st)
+        logged[1, 0].append(np.maximum(env["uinf_mean"], 1e-6))
+        axes[1, 0].plot(t, logged[1, 0][-1], label=lab, **st)
+        logged[1, 1].append(np.maximum(env["cum_uinf"][1:], 1e-9))
+        axes[1, 1].plot(t[1:], logged[1, 1][-1], label=lab, **st)
     _mark_singular(axes[0, 0], runs)
     axes[0, 0].set_title("average error (|e_x| + |e_y|)/2, window mean")
     axes[0, 0].set_ylabel("average error [mm], log")
@@ -378,88 +504,125 @@ def fig_kpi_curves(runs, title, path):
     axes[1, 0].set_ylabel("||u||_inf [N.m], log")
     axes[1, 1].set_title("its running integral (area; last value = KPI int_uinf)")
     axes[1, 1].set_ylabel("integral of ||u||_inf [N.m.s], log")
-    for ax in (axes[0, 0], axes[1, 0], axes[1, 1]):
-        ax.set_yscale("log")
-        _log_floor(ax, 1e-7)
+    for key, arrays in logged.items():
+        if _log_y(axes[key], arrays):
+            _log_floor(axes[key], 1e-7)
     for ax in axes[1]:
         ax.set_xlabel("time t [s]")
     axes[0, 1].legend(loc="upper left", fontsize=8, framealpha=0.9)
     fig.suptitle("%s: the thesis's KPIs over time (from every 0.1 ms sample)" % title, fontsize=12)
     _save(fig, path)
+    return path
 
 
 def _bar_axes(ax, values, groups, controllers, log):
+    """Bars of values {(group, controller): number or text}; a text (a run's status, "no data") or a
+    value a log axis cannot show (<= 0) is written where its bar would stand. Returns the bar heights."""
     n = len(controllers)
     width = 0.8 / max(n, 1)
+    heights = []
     for j, c in enumerate(controllers):
         st = style(c, j)
-        xs, hs, fails = [], [], []
+        xs, hs, notes = [], [], []
         for g, key in enumerate(groups):
             v = values.get((key, c))
             x = g - 0.4 + width * (j + 0.5)
-            if v == "failed":
-                fails.append(x)
+            if isinstance(v, str):
+                notes.append((x, v, "crimson"))
             elif v is not None and (v > 0 or not log):
                 xs.append(x)
                 hs.append(v)
+            elif v is not None:
+                notes.append((x, "%g" % v, "0.35"))   # 0 on a log scale: no bar, say its value
+            elif (key, c) in values:
+                notes.append((x, NO_DATA, "0.35"))
         ax.bar(xs, hs, width=width * 0.95, color=st["color"], label=label(c), edgecolor="k", lw=0.4)
-        for x in fails:
-            ax.text(x, 0.02, "failed", rotation=90, transform=ax.get_xaxis_transform(), ha="center",
-                    va="bottom", fontsize=7, color="crimson")
+        heights += hs
+        for x, text, colour in notes:
+            ax.text(x, 0.02, text, rotation=90, transform=ax.get_xaxis_transform(), ha="center",
+                    va="bottom", fontsize=7, color=colour)
     ax.set_xticks(range(len(groups)))
     ax.set_xticklabels(groups)
+    ax.set_xlim(-0.5, len(groups) - 0.5)  # every group, also one whose runs have no bar
     if log:
-        ax.set_yscale("log")
+        _log_y(ax, [heights])
+    return heights
+
+
+OVERVIEW_KPIS = ("int_avg_error", "int_uinf", "max_uinf", "final_error")
+
+
+def _overview_values(rows, problem, k):
+    """{(variant, controller): KPI k in its display unit, None (no finite value) or the status of a run
+    that is not ok} over the summary rows of one problem."""
+    scale = KPI_INFO[k][2]
+    values = {}
+    for row in rows:
+        if row["problem"] != problem:
+            continue
+        key = (row["variant"], row["controller"])
+        v = finite(row.get(k))
+        values[key] = row["status"] if row["status"] != "ok" else (None if v is None else v * scale)
+    return values
 
 
 def fig_overview(rows, problem, variants, controllers, path):
+    """KPI bars (log) per variant and controller; None if no KPI of the problem has a positive value."""
+    panels = {k: _overview_values(rows, problem, k) for k in OVERVIEW_KPIS}
+    if not any(isinstance(v, float) and v > 0 for vals in panels.values() for v in vals.values()):
+        return None
     plt = _plt()
-    names = ("int_avg_error", "int_uinf", "max_uinf", "final_error")
     fig, axes = plt.subplots(2, 2, figsize=(14.5, 7.8), gridspec_kw=dict(
         left=0.06, right=0.99, bottom=0.05, top=0.88, wspace=0.18, hspace=0.3))
-    for ax, k in zip(axes.flat, names):
+    for ax, k in zip(axes.flat, OVERVIEW_KPIS):
         lab, unit, scale = KPI_INFO[k]
-        values = {}
-        for row in rows:
-            if row["problem"] != problem:
-                continue
-            key = (row["variant"], row["controller"])
-            if row["status"] != "ok":
-                values[key] = "failed"
-            elif row[k] is not None:
-                values[key] = row[k] * scale
-        _bar_axes(ax, values, variants, controllers, log=True)
+        _bar_axes(ax, panels[k], variants, controllers, log=True)
         ax.set_title(lab)
         ax.set_ylabel("%s [%s], log" % (k, unit))
-    handles, labels_ = axes[0, 0].get_legend_handles_labels()
+    from matplotlib.patches import Patch
+
+    # handles of their own: a controller without any bar would get matplotlib's default colour
+    handles = [Patch(facecolor=style(c, j)["color"], edgecolor="k", lw=0.4) for j, c in enumerate(controllers)]
+    labels_ = [label(c) for c in controllers]
     fig.legend(handles, labels_, loc="upper center", bbox_to_anchor=(0.5, 0.955), ncol=len(controllers), fontsize=9)
     fig.suptitle("%s: KPIs of every controller and variant (log scales)" % problem, fontsize=13, y=0.995)
     _save(fig, path)
+    return path
+
+
+def _box_values(rows, k, controller, group_filter):
+    """KPI k [display unit] of the ok runs of one controller in the group, finite values only."""
+    scale = KPI_INFO[k][2]
+    vals = [finite(row.get(k)) for row in rows if group_filter(row) and row["controller"] == controller
+            and row["status"] == "ok"]
+    return [v * scale for v in vals if v is not None]
 
 
 def fig_box(rows, title, controllers, path, group_filter):
+    """Monte Carlo box plots of BOX_KPIS per controller; None if no ok run of the group has a KPI value."""
+    data = {k: [_box_values(rows, k, c, group_filter) for c in controllers] for k in BOX_KPIS}
+    if not any(v for per_c in data.values() for v in per_c):
+        return None
     plt = _plt()
-    names = [k for k in BOX_KPIS]
-    fig, axes = plt.subplots(1, len(names), figsize=(3.0 * len(names), 4.8), gridspec_kw=dict(
+    fig, axes = plt.subplots(1, len(BOX_KPIS), figsize=(3.0 * len(BOX_KPIS), 4.8), gridspec_kw=dict(
         left=0.05, right=0.99, bottom=0.16, top=0.84, wspace=0.45))
-    for ax, k in zip(axes, names):
+    for ax, k in zip(axes, BOX_KPIS):
         lab, unit, scale = KPI_INFO[k]
-        data, labs, cols = [], [], []
-        for j, c in enumerate(controllers):
-            vals = [row[k] * scale for row in rows if group_filter(row) and row["controller"] == c
-                    and row["status"] == "ok" and row[k] is not None]
-            data.append(vals if vals else [np.nan])
-            labs.append("%s\n(n=%d)" % (label(c), len(vals)))
-            cols.append(style(c, j)["color"])
-        bp = ax.boxplot(data, whis=(5, 95), showfliers=True, patch_artist=True, widths=0.6,
-                        medianprops=dict(color="k", lw=1.5), flierprops=dict(marker=".", ms=4))
+        labs = ["%s\n(n=%d)" % (label(c), len(v)) for c, v in zip(controllers, data[k])]
+        cols = [style(c, j)["color"] for j, c in enumerate(controllers)]
+        bp = ax.boxplot([v if v else [np.nan] for v in data[k]], whis=(5, 95), showfliers=True,
+                        patch_artist=True, widths=0.6, medianprops=dict(color="k", lw=1.5),
+                        flierprops=dict(marker=".", ms=4))
         for patch, col in zip(bp["boxes"], cols):
             patch.set_facecolor(col)
             patch.set_alpha(0.55)
         ax.set_xticks(range(1, len(labs) + 1))
         ax.set_xticklabels(labs, fontsize=8)
-        flat = [v for d in data for v in d if np.isfinite(v) and v > 0]
-        if flat and max(flat) / min(flat) > 20:
+        flat = [v for d in data[k] for v in d]
+        if not flat:
+            _no_data(ax)
+        # log only when every value is positive: a zero on a log axis would vanish unseen
+        if flat and min(flat) > 0 and max(flat) / min(flat) > 20:
             ax.set_yscale("log")
             ax.set_ylabel("[%s], log" % unit)
         else:
@@ -468,19 +631,20 @@ def fig_box(rows, title, controllers, path, group_filter):
     fig.suptitle("%s: Monte Carlo spread (box: 25-75 %%, line: median, whiskers: 5-95 %%)" % title,
                  fontsize=12)
     _save(fig, path)
+    return path
 
 
 def render(job):
-    """Draw one figure job (a dict from the report's plan); returns its path."""
+    """Draw one figure job (a dict from the report's plan); returns its path, or None if it had no data."""
     kind = job["kind"]
     if kind in ("response", "inputs", "surfaces", "kpis"):
         runs = _load(job["runs"])
-        {"response": fig_response, "inputs": fig_inputs, "surfaces": fig_surfaces,
-         "kpis": fig_kpi_curves}[kind](runs, job["title"], job["path"])
-    elif kind == "overview":
-        fig_overview(job["rows"], job["problem"], job["variants"], job["controllers"], job["path"])
-    elif kind == "box":
+        return {"response": fig_response, "inputs": fig_inputs, "surfaces": fig_surfaces,
+                "kpis": fig_kpi_curves}[kind](runs, job["title"], job["path"])
+    if kind == "overview":
+        return fig_overview(job["rows"], job["problem"], job["variants"], job["controllers"], job["path"])
+    if kind == "box":
         keys = job["match"]
-        fig_box(job["rows"], job["title"], job["controllers"], job["path"],
-                lambda row: all(row.get(a) == v for a, v in keys.items()))
-    return job["path"]
+        return fig_box(job["rows"], job["title"], job["controllers"], job["path"],
+                       lambda row: all(row.get(a) == v for a, v in keys.items()))
+    raise ValueError("unknown figure kind %r" % kind)

@@ -3,7 +3,9 @@
 Notation: t_k the communication points, e = p - p_d the TCP error [m],
 u = (tau1, tau2) the torque held over [t_k, t_k+1) [N.m]. Integrals use
 the trapezoid rule over the communication points. A KPI that does not
-exist for a run (a settling time that never comes) is None.
+exist for a run (a settling time that never comes) is None; so is one
+that cannot be computed (no sample, or a value that is not finite).
+A run whose state turned non-finite is measured up to its last finite sample.
 """
 
 import math
@@ -13,6 +15,20 @@ import numpy as np
 NAMES = ("int_avg_error", "int_einf", "max_uinf", "int_uinf", "settling_time",
          "overshoot_x", "overshoot_y", "final_error", "rms_error", "chattering")
 BAND = 0.02  # settling band, fraction of |z_d|
+
+
+def finite(v):
+    """A KPI value as a finite float, else None (None, NaN, +-inf, a missing or non-numeric value).
+
+    -0.0 becomes 0.0, so that a table prints "0" and a ratio test sees a zero.
+    """
+    if v is None or isinstance(v, (bool, str)):
+        return None
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return None
+    return f + 0.0 if math.isfinite(f) else None
 
 
 def _trapz(y, t):
@@ -91,8 +107,30 @@ def chattering(t, u1, u2):
     return float((np.abs(np.diff(u1)).sum() + np.abs(np.diff(u2)).sum()) / duration)
 
 
+def finite_prefix(*signals):
+    """The signals cut before their first sample where any of them is not finite (NaN, +-inf).
+
+    A diverging run's state overflows at its end: the KPIs measure what it did until then.
+    """
+    arrays = [np.asarray(s, dtype=float) for s in signals]
+    bad = ~np.isfinite(np.vstack(arrays)).all(axis=0)
+    n = int(np.argmax(bad)) if bad.any() else len(bad)
+    return [a[:n] for a in arrays]
+
+
 def compute(t, x, y, x_ref, y_ref, tau1, tau2):
-    """Every KPI, as a dict keyed by NAMES."""
+    """Every KPI, as a dict keyed by NAMES (all None without a finite sample)."""
+    t, x, y, x_ref, y_ref, tau1, tau2 = finite_prefix(t, x, y, x_ref, y_ref, tau1, tau2)
+    if not len(t):
+        return {name: None for name in NAMES}
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow becomes None below, not a warning
+        out = _all(t, x, y, x_ref, y_ref, tau1, tau2)
+    # finite inputs can still overflow (an integral of 1e308 N.m): kpis.json holds no NaN or inf
+    return {k: finite(v) for k, v in out.items()}
+
+
+def _all(t, x, y, x_ref, y_ref, tau1, tau2):
+    """Every KPI of finite signals (SI units), before the non-finite ones become None."""
     ex, ey = x - x_ref, y - y_ref
     ts = settling_time(t, x, y, x_ref, y_ref)
     return {

@@ -4,7 +4,7 @@ Built from the saved runs only (DIR/campaign.json, DIR/runs/, DIR/failures.json)
 so `python -m harness report DIR` redraws it without simulating. Contents:
 
 * the claims table of the thesis (harness.claims: evidence computed from the runs, verdicts);
-* failed runs with their reasons;
+* the runs that are not ok (failed, error, missing), grouped by status and reason;
 * KPI tables, controllers x variants, per problem;
 * Monte Carlo statistics and box plots (campaigns with samples);
 * per problem: KPI bars over the variants; per problem and variant: the TCP
@@ -17,12 +17,16 @@ the KPI curves from envelope.csv (window min / max / mean over every
 sample, harness.series), since a decimated torque of a chattering sliding
 mode shows one phase of its cycle, not the cycle. The figures are
 harness.figures, drawn in worker processes.
+
+A KPI that is missing, None or not finite is "—" in the tables; a figure
+with no data to draw is left out, and the report says which and why.
 """
 
 import base64
 import html
 import json
 import os
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -32,10 +36,21 @@ from . import figures
 from . import kpis as kpi_mod
 from .figures import BOX_KPIS, KPI_INFO, label
 
+NO_VALUE = "\u2014"  # an em dash: the KPI tables' mark for a value that does not exist or is not finite
+STATUS_ORDER = ("ok", "failed", "error", "missing")  # the statuses of harness.results, in this order
+STATUS_MEANING = {
+    "failed": "the simulation failed (an FMU error, a guard, a non-finite state; KPIs up to the failure where "
+              "there are samples)",
+    "error": "the harness could not run it (no time series, no KPI)",
+    "missing": "not run",
+}
+
 
 def _fmt(v, scale=1.0):
+    """A number for the tables; NO_VALUE for None, NaN, +-inf or a non-number."""
+    v = kpi_mod.finite(v)
     if v is None:
-        return "-"
+        return NO_VALUE
     v = v * scale
     if v == 0:
         return "0"
@@ -221,29 +236,75 @@ def _kpi_table_rows(rows, problem, columns, controllers, k):
                 cells.append("")
                 cls.append("na")
                 continue
-            ok = [r for r in members if r["status"] == "ok"]
             if len(members) == 1:
                 r = members[0]
                 if r["status"] != "ok":
-                    cells.append(r["status"])
+                    cells.append(r["status"])  # as saved: failed, error, missing
                     cls.append("failed")
                 else:
-                    cells.append(_fmt(r[k], scale))
+                    cells.append(_fmt(r.get(k), scale))
                     cls.append("num")
             else:
-                vals = np.array([r[k] for r in ok if r[k] is not None], dtype=float) * scale
-                if vals.size:
-                    p5, p50, p95 = np.percentile(vals, [5, 50, 95])
-                    cell = "%s [%s, %s]" % (_fmt(p50), _fmt(p5), _fmt(p95))
-                else:
-                    cell = "-"
-                if len(ok) < len(members):
-                    cell += " (%d failed)" % (len(members) - len(ok))
-                cells.append(cell)
+                cells.append(_spread_cell(members, k, scale))
                 cls.append("num")
         out.append(cells)
         classes.append(cls)
     return out, classes
+
+
+def _spread_cell(members, k, scale):
+    """Median [5th, 95th percentile] of KPI k over the ok runs with a finite value, and how many
+    runs are not ok, per status."""
+    vals = [kpi_mod.finite(r.get(k)) for r in members if r["status"] == "ok"]
+    vals = np.array([v for v in vals if v is not None], dtype=float) * scale
+    if vals.size:
+        p5, p50, p95 = np.percentile(vals, [5, 50, 95])
+        cell = "%s [%s, %s]" % (_fmt(p50), _fmt(p5), _fmt(p95))
+    else:
+        cell = NO_VALUE
+    bad = _status_counts(r["status"] for r in members if r["status"] != "ok")
+    if bad:
+        cell += " (%s)" % ", ".join("%d %s" % (n, s) for s, n in bad.items())
+    return cell
+
+
+def _status_counts(statuses):
+    """{status: count}, the known statuses first in STATUS_ORDER, then any other as it is saved."""
+    counts = Counter(statuses)
+    return {st: counts[st] for st in sorted(counts, key=lambda st: (
+        STATUS_ORDER.index(st) if st in STATUS_ORDER else len(STATUS_ORDER), st))}
+
+
+def group_not_ok(rows):
+    """(status, reason) -> [summary rows] of the runs that are not ok, in campaign order of first occurrence."""
+    groups = {}
+    for row in rows:
+        if row["status"] != "ok":
+            groups.setdefault((row["status"], row.get("reason") or "no reason given"), []).append(row)
+    return groups
+
+
+def _run_cell(row):
+    """A run id, with the time it failed at [s] when it has one."""
+    t = kpi_mod.finite(row.get("failed_at"))
+    return row["run"] if t is None else "%s (at t = %s s)" % (row["run"], _fmt(t))
+
+
+def _not_ok_section(doc, rows):
+    """The runs that are not ok: one table row per distinct status and reason, with its count and runs."""
+    groups = group_not_ok(rows)
+    doc.h(2, "Runs that are not ok", "failed")
+    if not groups:
+        doc.p("None: every run completed.")
+        return
+    counts = _status_counts(r["status"] for r in rows if r["status"] != "ok")
+    meaning = "; ".join("**%s**, %s" % (st, STATUS_MEANING[st]) for st in counts if st in STATUS_MEANING)
+    doc.p("%d of %d runs are not ok (%s), for %d distinct reason(s)%s. Each run is in summary.csv with its reason."
+          % (sum(counts.values()), len(rows), ", ".join("%d %s" % (n, s) for s, n in counts.items()), len(groups),
+             ". Status: " + meaning if meaning else ""))
+    table = [[status, len(members), reason, ", ".join(_run_cell(m) for m in members)]
+             for (status, reason), members in groups.items()]
+    doc.table(["status", "runs", "reason", "which runs"], table, [["failed", "num", "", ""] for _ in table])
 
 
 _COL_AXES = []
@@ -258,6 +319,72 @@ def _col_label(key):
     for a, v in zip(_COL_AXES, key[1:]):
         text += ", %s=%s" % (a, v)
     return text
+
+
+GROUP_FIGURES = (  # kind, caption, the data it needs (said when no run of a group has it)
+    ("response", "TCP x(t), y(t), |z|(t) against the reference, the error |e|(t) and the planar path",
+     "a stored time series"),
+    ("inputs", "control inputs tau1, tau2", "torque window statistics (envelope.csv)"),
+    ("surfaces", "sliding surfaces of both SMCs: components and modulus from every sample; the sigma "
+                 "plane from the stored samples (every n-th step: a period-2 chattering cycle shows "
+                 "there as one of its two phases)", "sliding-surface window statistics of an SMC run"),
+    ("kpis", "the thesis's KPI curves: average error and ||u||_inf over time and their running "
+             "integrals", "error and effort window statistics (envelope.csv)"),
+)
+
+
+def _wants_surfaces(members):
+    """Whether a group has a sliding-mode run (or one whose envelope has sliding surfaces)."""
+    return any(r.axes["controller"] in ("cv_smc", "rv_smc") or
+               (r.envelope is not None and "smod_mean" in r.envelope) for r in members if r.path is not None)
+
+
+def _plan_groups(groups, extra, fig_dir):
+    """Figure jobs of the (problem, variant, ...) groups, and per group [(kind, path, caption, needs)]."""
+    jobs_list, group_figs = [], {}
+    for key, members in groups.items():
+        title = _group_title(key, extra)
+        # runs without a folder (an error before it was made, or not run) have nothing to draw
+        job_runs = [(r.id, r.axes, str(r.path)) for r in members if r.path is not None]
+        figs = []
+        for kind, caption, needs in GROUP_FIGURES:
+            if kind == "surfaces" and not _wants_surfaces(members):
+                continue
+            path = fig_dir / ("%s-%s.png" % (_slug(key), kind))
+            if job_runs:
+                jobs_list.append({"kind": kind, "runs": job_runs, "title": title, "path": str(path)})
+            figs.append((kind, path, "%s: %s." % (title, caption), needs))
+        group_figs[key] = figs
+    return jobs_list, group_figs
+
+
+def _plan_overviews(rows, problems, controllers, fig_dir):
+    """Figure jobs of the per-problem KPI bars, and problem -> path."""
+    jobs_list, overview = [], {}
+    for p in problems:
+        path = fig_dir / ("%s-overview.png" % _slug((p,)))
+        variants = list(dict.fromkeys(r["variant"] for r in rows if r["problem"] == p))
+        jobs_list.append({"kind": "overview", "rows": rows, "problem": p, "variants": variants,
+                          "controllers": controllers, "path": str(path)})
+        overview[p] = path
+    return jobs_list, overview
+
+
+def _match(key, extra):
+    match = {"problem": key[0], "variant": key[1]}
+    match.update(dict(zip(extra, key[2:])))
+    return match
+
+
+def _plan_boxes(rows, groups, extra, controllers, fig_dir):
+    """Figure jobs of the Monte Carlo box plots, and group key -> path."""
+    jobs_list, boxes = [], {}
+    for key in groups:
+        path = fig_dir / ("%s-montecarlo.png" % _slug(key))
+        jobs_list.append({"kind": "box", "rows": rows, "title": _group_title(key, extra),
+                          "controllers": controllers, "path": str(path), "match": _match(key, extra)})
+        boxes[key] = path
+    return jobs_list, boxes
 
 
 def build(out_dir, jobs=None):
@@ -277,87 +404,70 @@ def build(out_dir, jobs=None):
     _COL_AXES = extra
     problems = list(dict.fromkeys(r.axes["problem"] for r in runs))
     controllers = list(dict.fromkeys(r.axes["controller"] for r in runs))
-    jobs_list = []
-    group_figs = {}
-    for key, members in groups.items():
-        title = _group_title(key, extra)
-        job_runs = [(r.id, r.axes, str(r.path)) for r in members if r.path is not None]
-        figs = []
-        for kind, caption in (
-                ("response", "TCP x(t), y(t), |z|(t) against the reference, the error |e|(t) and the planar path"),
-                ("inputs", "control inputs tau1, tau2"),
-                ("surfaces", "sliding surfaces of both SMCs: components and modulus from every sample; the sigma "
-                             "plane from the stored samples (every n-th step: a period-2 chattering cycle shows "
-                             "there as one of its two phases)"),
-                ("kpis", "the thesis's KPI curves: average error and ||u||_inf over time and their running "
-                         "integrals")):
-            if kind == "surfaces" and not any(r.axes["controller"] in ("cv_smc", "rv_smc") or
-                                              (r.envelope is not None and "smod_mean" in r.envelope)
-                                              for r in members if r.path is not None):
-                continue
-            path = fig_dir / ("%s-%s.png" % (_slug(key), kind))
-            jobs_list.append({"kind": kind, "runs": job_runs, "title": title, "path": str(path)})
-            figs.append((path, "%s: %s." % (title, caption)))
-        group_figs[key] = figs
-    variants_of = {p: list(dict.fromkeys(r["variant"] for r in rows if r["problem"] == p)) for p in problems}
-    overview = {}
+    jobs_list, group_figs = _plan_groups(groups, extra, fig_dir)
+    overview, boxes = {}, {}
     if not extra and "sample" not in meta["axes"]:
-        for p in problems:
-            path = fig_dir / ("%s-overview.png" % _slug((p,)))
-            jobs_list.append({"kind": "overview", "rows": rows, "problem": p, "variants": variants_of[p],
-                              "controllers": controllers, "path": str(path)})
-            overview[p] = path
-    boxes = {}
+        more, overview = _plan_overviews(rows, problems, controllers, fig_dir)
+        jobs_list += more
     if "sample" in meta["axes"]:
-        for key in groups:
-            match = {"problem": key[0], "variant": key[1]}
-            match.update(dict(zip(extra, key[2:])))
-            path = fig_dir / ("%s-montecarlo.png" % _slug(key))
-            jobs_list.append({"kind": "box", "rows": rows, "title": _group_title(key, extra),
-                              "controllers": controllers, "path": str(path), "match": match})
-            boxes[key] = path
-    _render_all(jobs_list, jobs)
+        more, boxes = _plan_boxes(rows, groups, extra, controllers, fig_dir)
+        jobs_list += more
+    drawn = _render_all(jobs_list, jobs)
 
     doc = Doc()
-    counts = {s: sum(r["status"] == s for r in rows) for s in ("ok", "failed", "missing")}
+    _intro(doc, meta, rows, out)
+    claims = claims_mod.evaluate(runs)
+    _claims_section(doc, claims)
+    (out / "claims.json").write_text(json.dumps(claims, indent=2, default=_json_default) + "\n")
+    _not_ok_section(doc, rows)
+    _kpi_section(doc, rows, problems, controllers)
+    if "sample" in meta["axes"]:
+        _monte_carlo_section(doc, meta, rows, groups, extra, boxes, drawn)
+    _figures_section(doc, meta, runs, problems, groups, extra, group_figs, overview, drawn)
+    md = out / "report.md"
+    page = out / "report.html"
+    _write(md, doc.markdown(out))
+    _write(page, doc.html("Campaign %s" % meta["name"]))
+    return {"md": md, "html": page, "figures": sorted(fig_dir.glob("*.png")), "claims": claims}
+
+
+def _intro(doc, meta, rows, out):
+    counts = _status_counts(r["status"] for r in rows)
     doc.h(1, "Campaign %s: results" % meta["name"])
     if meta.get("description"):
         doc.p(meta["description"])
-    steps = sum(r["steps"] or 0 for r in rows)
-    doc.p("%d runs: %d ok, %d failed, %d missing. %.3g million co-simulation steps. KPIs are computed from every "
+    steps = sum(kpi_mod.finite(r["steps"]) or 0 for r in rows)
+    doc.p("%d runs: %s. %.3g million co-simulation steps. KPIs are computed from every "
           "sample of each run; stored time series are decimated (store_decimation = %s), torques, sliding "
           "surfaces and KPI curves are drawn from per-window min/max/mean of every sample (envelope.csv). "
           "Axes: %s. Rebuild with `python -m harness report %s`."
-          % (len(rows), counts["ok"], counts["failed"], counts["missing"], steps / 1e6,
-             meta.get("store_decimation", "?"), ", ".join(meta["axes"]), out))
+          % (len(rows), ", ".join("%d %s" % (counts.get(st, 0), st) for st in _all_statuses(rows)),
+             steps / 1e6, meta.get("store_decimation", "?"), ", ".join(meta["axes"]), out))
     if meta.get("cli_sets"):
         doc.p("Overrides for every run (--set): %s." % ", ".join("`%s`" % s for s in meta["cli_sets"]))
 
-    claims = claims_mod.evaluate(runs)
+
+def _claims_section(doc, claims):
     doc.h(2, "Claims of the thesis", "claims")
     doc.p("Each claim of the thesis (../shared/thesis-notes.md, (a)-(f)) against this campaign's runs. The "
           "evidence is computed by harness/claims.py from the runs' KPIs and every-sample window aggregates; "
           "the rule turns the thesis's words into thresholds. Verdict: **holds** (every sub-condition), "
-          "**partly** (some), **does not hold** (none), not evaluated (a needed run is missing).")
+          "**partly** (some), **does not hold** (none), not evaluated (a needed run is missing, was not run, "
+          "could not be run (error) or is too short). \"no data\": a KPI or window mean the evidence needs "
+          "is missing or not finite (a false sub-condition).")
     vclass = {"holds": "holds", "partly": "partly", "does not hold": "nothold", "not evaluated": "na"}
     doc.table(["", "claim", "scope", "evidence (measured)", "rule", "verdict"],
               [["(%s)" % c["id"], c["claim"], c["scope"], c["evidence"], c["rule"], c["verdict"]] for c in claims],
-              [[""] * 5 + [vclass[c["verdict"]]] for c in claims])
-    (out / "claims.json").write_text(json.dumps(claims, indent=2, default=_json_default) + "\n")
+              [[""] * 5 + [vclass.get(c["verdict"], "na")] for c in claims])
 
-    bad = [r for r in rows if r["status"] != "ok"]
-    doc.h(2, "Failed runs", "failed")
-    if bad:
-        doc.table(["run", "status", "failed at [s]", "reason"],
-                  [[r["run"], r["status"], _fmt(r["failed_at"]), r["reason"]] for r in bad],
-                  [["", "failed", "num", ""] for _ in bad])
-    else:
-        doc.p("None: every run completed.")
 
+def _kpi_section(doc, rows, problems, controllers):
     doc.h(2, "KPI tables", "kpis")
     doc.p("Controllers x variants. Errors e = p - p_d of the TCP, u = (tau1, tau2); integrals over the whole run "
-          "(trapezoid rule over every 0.1 ms sample); '-' = does not exist (never settles, no constant target). "
-          "Monte Carlo cells: median [5th, 95th percentile].")
+          "(trapezoid rule over every 0.1 ms sample); '%s' = no value: the KPI does not exist for the run "
+          "(never settles, no constant target), was not recorded, or is not a finite number; a run that is "
+          "not ok shows its status (failed, error, missing). Monte Carlo cells: median [5th, 95th percentile] "
+          "over the ok runs with a value." % NO_VALUE)
     for p in problems:
         columns = list(dict.fromkeys(_col(r) for r in rows if r["problem"] == p))
         doc.h(3, "Problem: %s" % p)
@@ -368,49 +478,71 @@ def build(out_dir, jobs=None):
             items.append(("%s: %s [%s]" % (p, lab, unit), ["controller"] + [_col_label(c) for c in columns], trs, cls))
         doc.grid(items)
 
-    if "sample" in meta["axes"]:
-        doc.h(2, "Monte Carlo robustness", "montecarlo")
-        spec = meta.get("spec") or {}
-        mc = spec.get("monte_carlo") or {}
-        doc.p("%s samples per controller (seed %s); drawn: %s. Statistics over the runs that are ok; "
-              "full table in summary_mc.csv and summary.json." % (
-                  mc.get("samples"), mc.get("seed"),
-                  "; ".join("%s (%s)" % (d["key"], ", ".join("%s %s" % (k, v) for k, v in d.items()
-                                                             if k not in ("key", "name")))
-                            for d in mc.get("draws", []))))
-        stats = results.mc_stats(rows, meta["axes"])
-        for key in groups:
-            match = {"problem": key[0], "variant": key[1]}
-            match.update(dict(zip(extra, key[2:])))
-            doc.h(3, _group_title(key, extra))
-            doc.fig(boxes[key], "%s: Monte Carlo box plots of the KPIs per controller." % _group_title(key, extra))
-            trs = []
-            for s in stats:
-                if all(s.get(a) == v for a, v in match.items()) and s["kpi"] in BOX_KPIS:
-                    lab, unit, scale = KPI_INFO[s["kpi"]]
-                    trs.append([label(s["controller"]), "%s [%s]" % (s["kpi"], unit), s["n"]] +
-                               [_fmt(s[c], scale) for c in ("mean", "std", "p5", "p50", "p95")] + [s["failed"]])
-            doc.table(["controller", "KPI", "n", "mean", "std", "p5", "p50", "p95", "failed runs"], trs,
-                      [["", "", "num"] + ["num"] * 6 for _ in trs])
 
+def _monte_carlo_section(doc, meta, rows, groups, extra, boxes, drawn):
+    from . import results
+
+    doc.h(2, "Monte Carlo robustness", "montecarlo")
+    spec = meta.get("spec") or {}
+    mc = spec.get("monte_carlo") or {}
+    doc.p("%s samples per controller (seed %s); drawn: %s. Statistics over the runs that are ok; "
+          "full table in summary_mc.csv and summary.json." % (
+              mc.get("samples"), mc.get("seed"),
+              "; ".join("%s (%s)" % (d["key"], ", ".join("%s %s" % (k, v) for k, v in d.items()
+                                                         if k not in ("key", "name")))
+                        for d in mc.get("draws", []))))
+    stats = results.mc_stats(rows, meta["axes"])
+    for key in groups:
+        match = _match(key, extra)
+        doc.h(3, _group_title(key, extra))
+        if str(boxes[key]) in drawn:
+            doc.fig(boxes[key], "%s: Monte Carlo box plots of the KPIs per controller." % _group_title(key, extra))
+        else:
+            doc.p("No box plots: no ok run of this group has a finite KPI value.")
+        trs = []
+        for s in stats:
+            if all(s.get(a) == v for a, v in match.items()) and s["kpi"] in BOX_KPIS:
+                lab, unit, scale = KPI_INFO[s["kpi"]]
+                trs.append([label(s["controller"]), "%s [%s]" % (s["kpi"], unit), s["n"]] +
+                           [_fmt(s[c], scale) for c in ("mean", "std", "p5", "p50", "p95")] + [s["failed"]])
+        doc.table(["controller", "KPI", "n", "mean", "std", "p5", "p50", "p95", "runs not ok"], trs,
+                  [["", "", "num"] + ["num"] * 6 for _ in trs])
+
+
+def _figures_section(doc, meta, runs, problems, groups, extra, group_figs, overview, drawn):
     doc.h(2, "Figures", "figures")
+    if not any(str(path) in drawn for figs in group_figs.values() for _, path, _, _ in figs) \
+            and not any(str(path) in drawn for path in overview.values()):
+        doc.p("No figures: no run has data to draw (no stored time series, no finite KPI value); the runs "
+              "and their reasons are under \"Runs that are not ok\".")
+        return
     if "sample" in meta["axes"]:
         doc.p("Time-series figures show Monte Carlo sample 0 of each group.")
     for p in problems:
         doc.h(2, "Problem: %s" % p, "problem-" + p)
         if p in overview:
-            doc.fig(overview[p], "%s: KPIs of every controller and variant (log scales)." % p)
+            if str(overview[p]) in drawn:
+                doc.fig(overview[p], "%s: KPIs of every controller and variant (log scales)." % p)
+            else:
+                doc.p("No KPI overview: no run of this problem has a positive finite KPI value to draw on "
+                      "its log scales.")
         for key, figs in group_figs.items():
             if key[0] != p:
                 continue
             doc.h(3, _group_title(key, extra), _slug(key))
-            for path, caption in figs:
-                doc.fig(path, caption)
-    md = out / "report.md"
-    page = out / "report.html"
-    _write(md, doc.markdown(out))
-    _write(page, doc.html("Campaign %s" % meta["name"]))
-    return {"md": md, "html": page, "figures": sorted(fig_dir.glob("*.png")), "claims": claims}
+            for kind, path, caption, needs in figs:
+                if str(path) in drawn:
+                    doc.fig(path, caption)
+            left_out = [(kind, needs) for kind, path, _, needs in figs if str(path) not in drawn]
+            if left_out:
+                doc.p("Not drawn, no data: %s (runs: %s)." % (
+                    "; ".join("%s figure: no run of this group has %s" % (kind, needs) for kind, needs in left_out),
+                    ", ".join("%s %s" % (label(r.axes["controller"]), r.status) for r in groups[key])))
+
+
+def _all_statuses(rows):
+    """The known statuses (so a reader sees "0 failed" too), then any other the runs have, as saved."""
+    return list(STATUS_ORDER) + [st for st in _status_counts(r["status"] for r in rows) if st not in STATUS_ORDER]
 
 
 def _json_default(o):
@@ -426,11 +558,10 @@ def _write(path, text):
 
 
 def _render_all(jobs_list, jobs):
+    """Draw the figure jobs (in a process pool if jobs > 1); returns the paths (str) of those drawn."""
     n = min(jobs or os.cpu_count() or 1, len(jobs_list))
     if n <= 1:
-        for j in jobs_list:
-            figures.render(j)
-        return
+        return {p for p in map(figures.render, jobs_list) if p is not None}
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
@@ -439,4 +570,4 @@ def _render_all(jobs_list, jobs):
     # heavy jobs first, so the pool ends together
     ordered = sorted(jobs_list, key=lambda j: -sum(1 for _ in j.get("runs", ())))
     with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn"), initializer=_init_worker) as pool:
-        list(pool.map(figures.render, ordered))
+        return {p for p in pool.map(figures.render, ordered) if p is not None}

@@ -17,6 +17,7 @@ the start up to t_{k_i}. The last row is the last sample alone.
 
 import csv
 import functools
+import io
 import json
 from pathlib import Path
 
@@ -97,7 +98,11 @@ def envelope_csv(env):
 
 
 def read_csv_columns(path):
-    """A numeric CSV with a header row -> {column: float array}; None if missing or empty."""
+    """A numeric CSV with a header row -> {column: float array}; None if missing, empty or unreadable.
+
+    Unreadable: rows that are not numbers or not as wide as the header (a file cut short
+    by a lost worker). The report then treats the run as having no such data.
+    """
     path = Path(path)
     if not path.is_file():
         return None
@@ -105,10 +110,20 @@ def read_csv_columns(path):
         header = f.readline().strip().split(",")
         if not header or header == [""]:
             return None
-        data = np.loadtxt(f, delimiter=",", ndmin=2)
-    if data.size == 0:
+        body = f.read()
+    if not body.strip():  # a header only: a run that stopped before its first stored row
         return {h: np.zeros(0) for h in header}
+    try:
+        data = np.loadtxt(io.StringIO(body), delimiter=",", ndmin=2)
+    except ValueError:
+        return None
+    if data.shape[1] != len(header):
+        return None
     return {h: data[:, i] for i, h in enumerate(header)}
+
+
+# The columns series.envelope reads.
+ENVELOPE_INPUTS = ("time", "x", "y", "x_ref", "y_ref", "tau1", "tau2")
 
 
 class RunData:
@@ -156,8 +171,10 @@ class RunData:
     def envelope(self):
         """The stored envelope; else one computed from the (decimated) time series."""
         env = read_csv_columns(self.path / ENVELOPE_FILE) if self.path is not None else None
-        if env is None and self.timeseries is not None and len(self.timeseries.get("time", ())) > 1:
-            env = envelope(self.timeseries, window=1)
+        ts = self.timeseries
+        if (env is None and ts is not None and all(c in ts for c in ENVELOPE_INPUTS)
+                and len(ts["time"]) > 1):
+            env = envelope(ts, window=1)
         return env
 
     @functools.cached_property
@@ -177,8 +194,6 @@ def load_run(path, run_id, axes):
 
 def rows_csv(columns, rows):
     """CSV text of rows (dicts); None -> empty cell; floats in shortest round-trip form."""
-    import io
-
     def cell(v):
         if v is None:
             return ""

@@ -107,3 +107,96 @@ def test_thresholds_are_the_documented_ones():
     assert "[0.20, 0.40] s" in table["a"]["rule"]
     assert "1 mm" in table["d"]["rule"]
     assert "1.5 x" in table["f"]["rule"]
+
+
+# --- evidence that is missing, None, zero or not finite --------------------------------------------
+
+import json  # noqa: E402
+import math  # noqa: E402
+
+from harness import kpis  # noqa: E402
+
+MISSING = object()  # the KPI key is absent from kpis.json
+KINDS = {"None": None, "zero": 0.0, "negative zero": -0.0, "nan": math.nan, "inf": math.inf,
+         "-inf": -math.inf, "missing": MISSING}
+
+
+def _set_kpis(runs, value):
+    for r in runs:
+        for k in kpis.NAMES:
+            if value is MISSING:
+                r.report["kpis"].pop(k, None)
+            else:
+                r.report["kpis"][k] = value
+    return runs
+
+
+@pytest.mark.parametrize("kind", list(KINDS))
+def test_kpis_that_are_not_numbers_are_no_data(kind):
+    table = {c["id"]: c for c in claims.evaluate(_set_kpis(dataset(True), KINDS[kind]))}
+    json.dumps(table, allow_nan=False)  # no NaN or inf leaks into the numbers (claims.json)
+    # (a)-(c) and (e)'s effort ratios stand on the KPIs: no evidence, no support; (d), (f) on the envelopes
+    assert {k: c["verdict"] for k, c in table.items()} == {
+        "a": "does not hold", "b": "does not hold", "c": "does not hold", "d": "holds", "e": "partly", "f": "holds"}
+    assert "no data" in table["c"]["evidence"] and "no data" in table["e"]["evidence"]
+    assert table["c"]["numbers"]["ratios"] == dict.fromkeys(table["c"]["numbers"]["ratios"])
+    settling = {"None": "never settles", "zero": "0.000 s", "negative zero": "0.000 s"}.get(kind, "no data")
+    assert "CV-SMC %s" % settling in table["a"]["evidence"]
+
+
+ENVELOPES = {  # an envelope for every run -> verdicts of (d), (e), (f)
+    "none": (lambda t, e: None, ("does not hold", "not evaluated", "not evaluated")),
+    "empty": (lambda t, e: {}, ("does not hold", "not evaluated", "not evaluated")),
+    # long enough, but no error column: no error evidence; (e)'s effort ratios (from the KPIs) still hold
+    "time only": (lambda t, e: {"time": t}, ("does not hold", "partly", "does not hold")),
+    "no rows": (lambda t, e: {k: v[:0] for k, v in e.items()}, ("does not hold", "not evaluated", "not evaluated")),
+    # one window: its mean is the steady error (d); too short for (e), (f)
+    "one row": (lambda t, e: {k: v[:1] for k, v in e.items()}, ("holds", "not evaluated", "not evaluated")),
+    # a time axis but no finite error: the same
+    "nan values": (lambda t, e: dict(e, eavg_mean=e["eavg_mean"] * np.nan, e2_mean=e["e2_mean"] * np.inf),
+                   ("does not hold", "partly", "does not hold")),
+}
+
+
+@pytest.mark.parametrize("case", list(ENVELOPES))
+def test_envelopes_without_finite_data(case):
+    make, expected = ENVELOPES[case]
+    runs = []
+    for r in dataset(True):
+        env = make(r.envelope["time"], r.envelope)
+        runs.append(RunData(r.id, r.axes, r.report, timeseries=r.timeseries, envelope=env))
+    table = {c["id"]: c for c in claims.evaluate(runs)}
+    json.dumps(table, allow_nan=False)
+    assert (table["d"]["verdict"], table["e"]["verdict"], table["f"]["verdict"]) == expected
+    assert {table[k]["verdict"] for k in "abc"} == {"holds"}  # the KPIs are intact
+    for k in "ef":
+        if table[k]["verdict"] == "not evaluated":
+            assert "needs run tracking/ideal/" in table[k]["evidence"]
+
+
+def test_error_runs_are_no_evidence():
+    # a run the harness could not run says nothing about its controller: the claim is not evaluated
+    over = {("regulation", "ideal", "pid"): {"status": "error"}}
+    table = {c["id"]: c for c in claims.evaluate(dataset(True, over))}
+    assert {k: c["verdict"] for k, c in table.items()} == {
+        "a": "not evaluated", "b": "not evaluated", "c": "not evaluated", "d": "not evaluated",
+        "e": "holds", "f": "holds"}
+    assert "regulation/ideal/pid, which is error: diverged" in table["a"]["evidence"]
+    # folders from before the "error" status: a harness failure was "failed" with stage "infrastructure"
+    runs = dataset(True)
+    old = next(r for r in runs if r.id == "tracking/ideal/sfc")
+    old.report.update(status="failed", stage="infrastructure")
+    assert verdicts(runs)["f"] == "not evaluated"
+
+
+def test_every_run_failed():
+    runs = dataset(True)
+    for r in runs:
+        r.report.update(status="failed", reason="the reference leaves the reachable annulus")
+    table = {c["id"]: c for c in claims.evaluate(runs)}
+    # a failed run reaches and holds no target; in (d) the failed PID and SFC do "miss" theirs
+    assert {k: c["verdict"] for k, c in table.items()} == dict.fromkeys("abcef", "does not hold") | {"d": "partly"}
+    # the reason once, then "same reason"
+    assert table["a"]["evidence"].count("reachable annulus") == 1
+    assert table["a"]["evidence"].count("same reason") == 3
+    assert "CV-SMC failed" in table["c"]["evidence"] and "no data" not in table["c"]["evidence"].split(";")[0]

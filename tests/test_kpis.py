@@ -47,3 +47,60 @@ def test_never_settling_and_moving_references():
     out = kpis.compute(t, x, 0 * t + 0.1, 0.2 + 0 * t + 0.001 * t, 0.1 + 0 * t, 0 * t, 0 * t)
     assert out["overshoot_x"] is None  # the reference moves
     assert out["settling_time"] is None and out["rms_error"] is None
+
+
+# --- values and signals that are missing, empty or not finite --------------------------------------
+
+import math  # noqa: E402
+
+FINITE = [(None, None), (0.0, 0.0), (-0.0, 0.0), (math.nan, None), (math.inf, None), (-math.inf, None),
+          (np.float64(2.5), 2.5), (np.nan, None), (3, 3.0), ("1.0", None), (True, None), ([1.0], None)]
+
+
+@pytest.mark.parametrize("value, expected", FINITE)
+def test_finite(value, expected):
+    got = kpis.finite(value)
+    assert got == expected and (got is None or type(got) is float)
+    if expected == 0.0:
+        assert math.copysign(1.0, got) == 1.0  # -0.0 prints as "0", not "-0"
+
+
+def _signals(n):
+    t = np.linspace(0.0, 1.0, n)
+    x = 0.2 + 0.05 * np.exp(-5 * t)
+    return [t, x, 0.1 + 0 * t, 0.2 + 0 * t, 0.1 + 0 * t, np.cos(t), -np.sin(t)]
+
+
+def test_no_sample_gives_no_kpi():
+    assert kpis.compute(*[np.zeros(0)] * 7) == dict.fromkeys(kpis.NAMES)
+
+
+def test_one_sample():
+    out = kpis.compute(*_signals(1))
+    assert out["int_avg_error"] == out["int_uinf"] == out["chattering"] == 0.0  # no duration
+    assert out["final_error"] == pytest.approx(0.05) and out["max_uinf"] == 1.0
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+@pytest.mark.parametrize("column", range(7))
+def test_a_non_finite_tail_is_cut(bad, column):
+    # a state that overflows at sample 60 of 101: the KPIs of the 60 samples before it
+    sig = _signals(101)
+    sig[column] = sig[column].copy()
+    sig[column][60:] = bad
+    out = kpis.compute(*sig)
+    assert out == kpis.compute(*[s[:60] for s in _signals(101)])
+    assert all(v is None or math.isfinite(v) for v in out.values())
+
+
+def test_non_finite_from_start_gives_no_kpi():
+    sig = _signals(11)
+    sig[1] = sig[1] * np.nan
+    assert kpis.compute(*sig) == dict.fromkeys(kpis.NAMES)
+
+
+def test_overflow_is_none():
+    sig = _signals(11)
+    sig[5] = sig[5] * 1e308  # finite torques whose integral overflows (the trapezoid sums 1e308 + 1e308)
+    out = kpis.compute(*sig)
+    assert out["int_uinf"] is None and out["max_uinf"] == pytest.approx(1e308)
