@@ -16,7 +16,8 @@ from pathlib import Path
 from . import scenario as scn
 from . import series
 from .campaign import CampaignError
-from .results import _failed_report, _write_json, error_report, run_dir, run_status, write_summary
+from .results import (_failed_report, _write_json, error_report, group_not_ok, run_dir, run_status,
+                      write_summary)
 
 
 # --- the worker side ---------------------------------------------------------------------
@@ -253,19 +254,11 @@ class Progress:
             self.bar.close()
 
 
-def group_reasons(rows):
-    """(status, reason) -> [run id, ...] over the summary rows that are not ok, in campaign order."""
-    out = {}
-    for row in rows:
-        if row["status"] != "ok":
-            out.setdefault((row["status"], row["reason"] or "no reason given"), []).append(row["run"])
-    return out
-
-
 def format_reasons(reasons, most=3):
-    """One line per distinct (status, reason): its count and first runs."""
+    """One line per distinct (status, reason) of results.group_not_ok: its count and first runs."""
     lines = []
-    for (status, reason), ids in reasons.items():
+    for (status, reason), rows in reasons.items():
+        ids = [r["run"] for r in rows]
         shown = ", ".join(ids[:most]) + (" and %d more" % (len(ids) - most) if len(ids) > most else "")
         lines.append("%d run(s) %s: %s [%s]" % (len(ids), status, reason, shown))
     return lines
@@ -370,4 +363,4 @@ def run_campaign(campaign, out_dir, jobs=None, scheduler=None, resume=False, pro
     counts = summary["counts"]
     return dict(counts, ran=len(todo), skipped=len(kept), runs_wall_s=runs_wall, report_wall_s=report_wall,
                 wall_s=time.perf_counter() - t_start, cpu_s=sum(run_walls), backend=backend.describe(),
-                reasons=group_reasons(summary["runs"]))
+                reasons=group_not_ok(summary["runs"]))

@@ -34,6 +34,7 @@ import numpy as np
 from . import claims as claims_mod
 from . import figures
 from . import kpis as kpi_mod
+from . import results
 from .figures import BOX_KPIS, KPI_INFO, label
 
 NO_VALUE = "\u2014"  # an em dash: the KPI tables' mark for a value that does not exist or is not finite
@@ -275,15 +276,6 @@ def _status_counts(statuses):
         STATUS_ORDER.index(st) if st in STATUS_ORDER else len(STATUS_ORDER), st))}
 
 
-def group_not_ok(rows):
-    """(status, reason) -> [summary rows] of the runs that are not ok, in campaign order of first occurrence."""
-    groups = {}
-    for row in rows:
-        if row["status"] != "ok":
-            groups.setdefault((row["status"], row.get("reason") or "no reason given"), []).append(row)
-    return groups
-
-
 def _run_cell(row):
     """A run id, with the time it failed at [s] when it has one."""
     t = kpi_mod.finite(row.get("failed_at"))
@@ -292,7 +284,7 @@ def _run_cell(row):
 
 def _not_ok_section(doc, rows):
     """The runs that are not ok: one table row per distinct status and reason, with its count and runs."""
-    groups = group_not_ok(rows)
+    groups = results.group_not_ok(rows)
     doc.h(2, "Runs that are not ok", "failed")
     if not groups:
         doc.p("None: every run completed.")
@@ -389,8 +381,6 @@ def _plan_boxes(rows, groups, extra, controllers, fig_dir):
 
 def build(out_dir, jobs=None):
     """Write DIR/report.md, DIR/report.html and DIR/figures/*.png; returns their paths."""
-    from . import results
-
     out = Path(out_dir)
     meta = results.read_meta(out)
     runs = results.load_runs(out, meta)
@@ -480,7 +470,6 @@ def _kpi_section(doc, rows, problems, controllers):
 
 
 def _monte_carlo_section(doc, meta, rows, groups, extra, boxes, drawn):
-    from . import results
 
     doc.h(2, "Monte Carlo robustness", "montecarlo")
     spec = meta.get("spec") or {}

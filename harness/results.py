@@ -137,6 +137,15 @@ def count_statuses(rows):
     return counts
 
 
+def group_not_ok(rows):
+    """(status, reason) -> [summary rows] of the runs that are not ok, in order of first occurrence."""
+    groups = {}
+    for row in rows:
+        if row["status"] != "ok":
+            groups.setdefault((row["status"], row.get("reason") or "no reason given"), []).append(row)
+    return groups
+
+
 def mc_stats(rows, axes):
     """Per group of every axis but the sample ones: n, mean, std (ddof 1), p5, p50, p95 of each KPI.
 

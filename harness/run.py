@@ -22,33 +22,21 @@ class RunError(ValueError):
 
 def _fmu_defaults(path):
     """Start values of an FMU's parameters, by name, typed."""
-    from fmpy import read_model_description
-
-    out = {}
-    for v in read_model_description(str(path)).modelVariables:
-        if v.causality == "parameter" and v.start is not None:
-            if v.type == "Real":
-                out[v.name] = float(v.start)
-            elif v.type == "Boolean":
-                out[v.name] = v.start in (True, "true", "1")
-            elif v.type in ("Integer", "Enumeration"):
-                out[v.name] = int(v.start)
-            else:
-                out[v.name] = str(v.start)
-    return out
+    return {name: p.start for name, p in values.parameters(path).items() if p.start is not None}
 
 
-def resolve_scenario(raw, base_dir):
+def resolve_scenario(raw, base_dir, unknown_parameters=True):
     """Resolve, check and fill a scenario: (scenario, plant FMU path, controller FMU path).
 
     Every value is checked (harness.values) before anything runs: ScenarioError
-    or RunError, one line. harness.campaign checks each run's scenario so too.
+    or RunError, one line; a parameter the FMU does not have too, unless
+    unknown_parameters is False. harness.campaign checks each run's scenario so.
     The [plant] and [controller] tables are then filled with the FMUs' start values.
     """
     sc = scn.resolve(raw, base_dir)
     fmus = {section: scn.find_fmu(sc[section]["fmu"], base_dir) for section in ("plant", "controller")}
     declared = {section: values.parameters(path) for section, path in fmus.items()}
-    problem = values.scenario_problem(sc, declared)  # before filling: start values are the FMU's own
+    problem = values.scenario_problem(sc, declared, unknown_parameters)
     if problem:
         raise RunError(problem)
     # Fill every parameter from the FMUs' start values, so the file says all.
@@ -192,10 +180,12 @@ def execute(prepared, out_dir, on_progress=None, store_decimation=None, on_table
             shutil.copyfile(src, out_dir / "reference.csv")
         resolved = dict(sc, reference={"type": "csv", "path": "reference.csv"})
     for section, path in (("plant", prepared.plant_fmu), ("controller", prepared.ctrl_fmu)):
-        # The project's FMUs by name (a run folder moves between machines), any other by its
-        # absolute path: the file then runs again from wherever it is read.
-        fmu = path.name if path.parent == scn.build.FMU_DIR.resolve() else str(path)
-        resolved[section] = dict(sc[section], fmu=fmu)
+        # An FMU given by bare name, or one of the project's, by name (a run folder moves between
+        # machines); one given by a path elsewhere by its absolute path, which runs again from
+        # wherever the written scenario is read.
+        given = Path(sc[section]["fmu"])
+        bare = len(given.parts) == 1 or path.parent == scn.build.FMU_DIR.resolve()
+        resolved[section] = dict(sc[section], fmu=path.name if bare else str(path))
     _atomic_write(out_dir / "scenario.toml", scn.dump(resolved))
     wall = _time.perf_counter()
     dec = store_decimation or sc["simulation"]["decimation"]
