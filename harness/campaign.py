@@ -89,7 +89,7 @@ import numpy as np
 
 from . import kpis as kpi_mod
 from . import scenario as scn
-from . import series, thesis
+from . import series, thesis, values
 
 BUILTIN_DIR = Path(__file__).resolve().parent / "campaigns"
 FORMAT = 1
@@ -111,9 +111,9 @@ def builtin_names():
 
 
 def _toml_value(value):
-    import tomli_w
-
-    return tomli_w.dumps({"v": value}).strip()[len("v = "):]
+    # one line that parses back to value (an inline table too), so a malformed sweep value
+    # reaches the run's check as it was written
+    return values.as_toml(value)
 
 
 def _safe(text):
@@ -368,6 +368,21 @@ def _draw_value(draw, variate, nominal):
 
 # --- expansion into runs ---------------------------------------------------------------
 
+def _check_values(raw, base_dir, where):
+    """Refuse a run whose scenario holds a malformed value, with `harness run`'s own checker.
+
+    So a bad value in a set, a sweep or a draw stops the campaign before any run starts.
+    A parameter the run's FMU does not have fails only that run, as it always did: a
+    sweep may cover controllers that lack its key. Returns the (plant, controller) FMU paths.
+    """
+    from .run import RunError, resolve_scenario
+
+    try:
+        return resolve_scenario(raw, base_dir, unknown_parameters=False)[1:]
+    except (scn.ScenarioError, RunError) as exc:
+        raise CampaignError("%s: %s" % (where, exc)) from None
+
+
 class Campaign:
     """A normalized campaign: its spec, its runs (tasks) and the files they need."""
 
@@ -438,23 +453,15 @@ class Campaign:
             sets.append("%s=%s" % (sw["key"], _toml_value(value)))
             extra.append("%s=%s" % (_safe(sw["name"]), _safe(_fmt_axis(value))))
         rid = "%s/%s/%s" % (problem, variant["name"], ctrl["name"])
-        where = "run %s" % rid
+        where = "run %s" % (rid + ("/" + ",".join(extra) if extra else ""))
         try:
             raw = scn.apply_sets(raw, sets)
         except scn.ScenarioError as exc:
             raise CampaignError("%s: %s" % (where, exc)) from None
-        fmus = {}
-        for section in ("plant", "controller"):
-            table = raw.setdefault(section, {})
-            name = table.get("fmu", scn.PLANT_FMU if section == "plant"
-                             else scn.CONTROLLER_FMUS.get(table.get("type"), ""))
-            if not name:
-                raise CampaignError("%s: [controller] type = %r is not one of %s"
-                                    % (where, table.get("type"), ", ".join(scn.CONTROLLER_FMUS)))
-            try:
-                fmus[section] = scn.find_fmu(name, base_dir)
-            except scn.ScenarioError as exc:
-                raise CampaignError("%s: %s" % (where, exc)) from None
+        # Every value checked before any run starts; this also finds the run's FMUs.
+        fmus = dict(zip(("plant", "controller"), _check_values(raw, base_dir, where)))
+        for section in fmus:
+            raw.setdefault(section, {})
         if sample is not None:
             mc = spec["monte_carlo"]
             axes["sample"] = sample
@@ -476,10 +483,12 @@ class Campaign:
                 axes[d["name"]] = value
                 draw_sets.append("%s=%s" % (d["key"], _toml_value(value)))
             extra.append("sample=%04d" % sample)
+            where = "run %s/%s" % (rid, ",".join(extra))
             try:
                 raw = scn.apply_sets(raw, draw_sets)
             except scn.ScenarioError as exc:
                 raise CampaignError("%s: %s" % (where, exc)) from None
+            _check_values(raw, base_dir, where)  # the drawn values too
         if extra:
             rid += "/" + ",".join(extra)
         if not plain:

@@ -119,6 +119,9 @@ def resolve(scenario, base_dir="."):
     if unknown:
         raise ScenarioError("unknown section(s) %s (sections: %s)" % (", ".join(unknown), ", ".join(SECTIONS)))
     out = {k: scenario[k] for k in TOP_KEYS if k in scenario}
+    problem = values.table_problem(None, out, values.TOP)
+    if problem:
+        raise ScenarioError(problem)
     for section in SECTIONS:
         value = scenario.get(section, {})
         if not isinstance(value, dict):

@@ -7,8 +7,11 @@ scenario, so the same scenario gives the same samples on any machine.
 """
 
 import math
+from pathlib import Path
 
 import numpy as np
+
+from . import values
 
 __all__ = ["SignalError", "Reference", "reference", "disturbance", "sensor_noise", "check_reachable"]
 
@@ -29,22 +32,17 @@ class Reference:
                 "ax_ref": self.ax, "ay_ref": self.ay}
 
 
+def _checked(section, spec):
+    """spec, if its keys and values are those harness.values allows for the section; else SignalError."""
+    problem = values.signal_problem(section, spec)
+    if problem:
+        raise SignalError(problem)
+    return spec
+
+
 def _num(spec, key, default=None):
-    value = spec.get(key, default)
-    if value is None:
-        raise SignalError("missing key %r" % key)
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise SignalError("%s = %r must be a number" % (key, value))
-    if not math.isfinite(value):
-        raise SignalError("%s = %r must be finite" % (key, value))
-    return float(value)
-
-
-def _only(spec, allowed, what):
-    unknown = sorted(set(spec) - set(allowed) - {"type"})
-    if unknown:
-        raise SignalError("unknown key(s) for %s: %s (allowed: %s)" % (what, ", ".join(unknown),
-                                                                       ", ".join(sorted(allowed))))
+    """A checked number of spec as a float (the check ran: a missing key has a default)."""
+    return float(spec.get(key, default))
 
 
 # --- references ----------------------------------------------------------------
@@ -132,30 +130,17 @@ def table(t, path):
 
 
 def reference(spec, t, base_dir="."):
-    """The reference described by a scenario's [reference] table."""
-    kind = spec.get("type", "point")
+    """The reference described by a scenario's [reference] table (keys: harness.values.SIGNALS)."""
+    kind = _checked("reference", spec).get("type", values.default_type("reference"))
     if kind == "point":
-        _only(spec, {"x", "y"}, "reference point")
         return point(t, _num(spec, "x"), _num(spec, "y"))
     if kind == "thesis_tracking":
-        _only(spec, set(), "reference thesis_tracking")
         return thesis_tracking(t)
     if kind == "circle":
-        _only(spec, {"center_x", "center_y", "radius", "period", "phase"}, "reference circle")
-        period = _num(spec, "period")
-        if period <= 0:
-            raise SignalError("reference.period = %r must be positive" % period)
         return circle(t, _num(spec, "center_x"), _num(spec, "center_y"), _num(spec, "radius"),
-                      period, _num(spec, "phase", 0.0))
-    if kind == "csv":
-        _only(spec, {"path"}, "reference csv")
-        path = spec.get("path")
-        if not isinstance(path, str):
-            raise SignalError("reference.path must be a file name")
-        from pathlib import Path
-        p = Path(path)
-        return table(t, p if p.is_absolute() else Path(base_dir) / p)
-    raise SignalError("reference.type = %r is not one of point, thesis_tracking, circle, csv" % kind)
+                      _num(spec, "period"), _num(spec, "phase", 0.0))
+    p = Path(spec["path"])  # kind == "csv"
+    return table(t, p if p.is_absolute() else Path(base_dir) / p)
 
 
 def check_reachable(ref, l1, l2, t):
@@ -178,37 +163,29 @@ def disturbance(spec, t, seed):
     type: none | constant (tau1, tau2) | step (tau1, tau2 from `time` on) |
     sine (tau1, tau2 amplitudes, frequency [Hz], phase [rad]) |
     white (std1, std2 [N.m], Gaussian, one draw per communication step; `seed`).
+    Keys and their kinds: harness.values.SIGNALS.
     """
-    kind = spec.get("type", "none")
+    kind = _checked("disturbance", spec).get("type", values.default_type("disturbance"))
     zero = np.zeros_like(t)
     if kind == "none":
-        _only(spec, set(), "disturbance none")
         return zero, zero.copy()
     if kind == "constant":
-        _only(spec, {"tau1", "tau2"}, "disturbance constant")
         return np.full_like(t, _num(spec, "tau1", 0.0)), np.full_like(t, _num(spec, "tau2", 0.0))
     if kind == "step":
-        _only(spec, {"tau1", "tau2", "time"}, "disturbance step")
         on = t >= _num(spec, "time") - 1e-12
         return on * _num(spec, "tau1", 0.0), on * _num(spec, "tau2", 0.0)
     if kind == "sine":
-        _only(spec, {"tau1", "tau2", "frequency", "phase"}, "disturbance sine")
         s = np.sin(2.0 * math.pi * _num(spec, "frequency") * t + _num(spec, "phase", 0.0))
         return _num(spec, "tau1", 0.0) * s, _num(spec, "tau2", 0.0) * s
-    if kind == "white":
-        _only(spec, {"std1", "std2", "seed"}, "disturbance white")
-        std1, std2 = _num(spec, "std1", 0.0), _num(spec, "std2", 0.0)
-        if std1 < 0 or std2 < 0:
-            raise SignalError("disturbance std must not be negative")
-        rng = np.random.Generator(np.random.PCG64([int(_num(spec, "seed", seed)), 1]))
-        draws = rng.standard_normal((2, t.size))
-        return std1 * draws[0], std2 * draws[1]
-    raise SignalError("disturbance.type = %r is not one of none, constant, step, sine, white" % kind)
+    std1, std2 = _num(spec, "std1", 0.0), _num(spec, "std2", 0.0)  # kind == "white"
+    rng = np.random.Generator(np.random.PCG64([spec.get("seed", seed), 1]))
+    draws = rng.standard_normal((2, t.size))
+    return std1 * draws[0], std2 * draws[1]
 
 
 # --- sensor noise ----------------------------------------------------------------
 
-CHANNELS = {"theta1": "rad", "theta2": "rad", "omega1": "rad/s", "omega2": "rad/s"}
+CHANNELS = values.NOISE_CHANNELS  # channel -> SI unit
 
 
 def noise_std(spec):
@@ -216,24 +193,14 @@ def noise_std(spec):
 
     Keys: `<channel>` = std in the channel's SI unit, or for angles and rates
     `<channel>_deg` = std in deg (deg/s); `seed` (int). Channels: theta1,
-    theta2, omega1, omega2.
+    theta2, omega1, omega2 (harness.values.NOISE).
     """
-    allowed = {"seed"} | set(CHANNELS) | {c + "_deg" for c in CHANNELS}
-    _only(spec, allowed, "noise")
+    _checked("noise", spec)
     out = {}
     for channel in CHANNELS:
-        std = None
-        if channel in spec:
-            std = _num(spec, channel)
-        if channel + "_deg" in spec:
-            if std is not None:
-                raise SignalError("noise: give %s or %s_deg, not both" % (channel, channel))
-            std = math.radians(_num(spec, channel + "_deg"))
-        if std is None or std == 0.0:
-            continue
-        if std < 0:
-            raise SignalError("noise.%s: a standard deviation must not be negative" % channel)
-        out[channel] = std
+        std = _num(spec, channel) if channel in spec else math.radians(_num(spec, channel + "_deg", 0.0))
+        if std > 0.0:
+            out[channel] = std
     return out
 
 
@@ -243,8 +210,8 @@ def sensor_noise(spec, t, seed):
     The [noise] keys are those of `noise_std`. Each channel draws from its
     own stream, so adding a channel does not change another's samples.
     """
-    seed = int(_num(spec, "seed", seed))
     stds = noise_std(spec)
+    seed = spec.get("seed", seed)
     out = {}
     for i, channel in enumerate(CHANNELS):
         if channel in stds:

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import build, run as _run, scenario as scn, signals
+from . import build, run as _run, scenario as scn, signals, values
 from .master import Component, ConfigError, Connection, Master
 
 __all__ = ["System", "SystemError", "check_fmu", "from_scenario", "master", "run", "TRAJECTORY_FMU", "NOISE_FMU"]
@@ -97,6 +97,19 @@ def _noise_parameters(noise):
     return dict({"seed": int(noise["seed"])}, **{"std_" + c: float(std) for c, std in stds.items()})
 
 
+def _check_start_values(component):
+    """Refuse a start value its FMU declares otherwise (a seed beyond its 32-bit Integer, say).
+
+    The scenario's values are checked already; the trajectory's and the noise's
+    are derived from them.
+    """
+    declared = values.parameters(component.path)
+    for key, value in component.parameters.items():
+        problem = declared[key].problem(component.name, value) if key in declared else None
+        if problem:
+            raise SystemError(problem)
+
+
 def from_scenario(source, sets=()):
     """The System of a scenario (TOML path, built-in name or dict), checked as `harness run` checks it."""
     try:
@@ -134,6 +147,8 @@ def from_scenario(source, sets=()):
         connections += [Connection("plant.%s" % m, "noise.%s" % m) for m in MEASURED]
         connections += [Connection("noise.%s_meas" % m, "controller.%s" % m) for m in MEASURED]
     connections += [Connection("controller.tau%d" % i, "plant.tau%d" % i) for i in (1, 2)]
+    for component in components:
+        _check_start_values(component)
     sim = sc["simulation"]
     return System(sc.get("name") or str(source), components, connections,
                   sim["start"], sim["stop"], sim["step"])

@@ -46,6 +46,7 @@ _CAUSALITY = {
     "parameter": Fmi2Causality.parameter,
 }
 _TYPES = {float: Real, bool: Boolean, int: Integer, str: String}
+ANNOTATION_TOOL = "arm-cosim"  # the Tool name of this project's annotations in modelDescription.xml
 _INF = math.inf
 
 # SI decomposition of the unit atoms used here (FMI 2.0 BaseUnit exponents).
@@ -114,8 +115,10 @@ class ArmSlave(Fmi2Slave):
         `start` (float -> Real, bool -> Boolean, int -> Integer, str -> String).
         Parameters default to fixed variability, outputs to continuous
         (Boolean outputs: discrete). minimum: physical lower bound (XML
-        `min`). depends (outputs): the inputs and parameters the output's
-        initial value depends on (default: all of them).
+        `min`). choices (String parameters): the allowed values, refused by
+        set_string and listed in the model description (`choices_annotation`).
+        depends (outputs): the inputs and parameters the output's initial
+        value depends on (default: all of them).
         """
         kind = _TYPES[type(start)]
         setattr(self, name, start)
@@ -350,9 +353,11 @@ class ArmSlave(Fmi2Slave):
         """pythonfmu's XML plus what a tool vendor expects of a model description.
 
         Adds: author, version, license; units with their SI base units; `min`
-        of physical parameters; FMU-state capabilities; Outputs (no direct
-        feedthrough: every output is set by doStep, or in initialization)
-        and InitialUnknowns with their dependencies.
+        of physical parameters; the allowed values of String parameters
+        declared with `choices` (see `choices_annotation`); FMU-state
+        capabilities; Outputs (no direct feedthrough: every output is set by
+        doStep, or in initialization) and InitialUnknowns with their
+        dependencies.
         """
         from xml.etree.ElementTree import Element, SubElement
 
@@ -371,6 +376,8 @@ class ArmSlave(Fmi2Slave):
                 real.set("unit", self._units[name])
             if real is not None and name in self._mins:
                 real.set("min", repr(float(self._mins[name])))
+            if name in self._choices:
+                node.append(choices_annotation(self._choices[name]))
         if self._units:
             defs = Element("UnitDefinitions")
             for unit in sorted(set(self._units.values())):
@@ -394,6 +401,27 @@ class ArmSlave(Fmi2Slave):
                 SubElement(node, "Unknown", index=str(index[name]),
                            dependencies=" ".join(str(i) for i in sorted(index[d] for d in deps)))
         return root
+
+
+def choices_annotation(choices):
+    """The <Annotations> element of a ScalarVariable listing its allowed String values.
+
+    FMI 2.0 has no enumeration of String values, but lets a ScalarVariable
+    carry tool annotations after its type element (fmi2ScalarVariable.xsd,
+    `Annotations` of type fmi2Annotation); other tools ignore them. So an
+    importer can refuse an unknown choice before instantiating:
+
+        <Annotations><Tool name="arm-cosim"><Choices>
+            <Item value="simplified"/><Item value="equivalent"/>
+        </Choices></Tool></Annotations>
+    """
+    from xml.etree.ElementTree import Element, SubElement
+
+    node = Element("Annotations")
+    listing = SubElement(SubElement(node, "Tool", name=ANNOTATION_TOOL), "Choices")
+    for value in choices:
+        SubElement(listing, "Item", value=value)
+    return node
 
 
 def _plain(value, tuples=False):
