@@ -19,12 +19,31 @@ they hold the torque for the initial inputs (a Jacobi master reading them
 before the first step gets a real value).
 """
 
+from typing import NamedTuple
+
 from plant_fmu import physics
 from plant_fmu.fmu_base import ArmSlave, DefaultExperiment, attribute_setter
 
 from . import laws, references
 
-__all__ = ["ControllerSlave", "SEMANTICS", "INPUTS", "NOMINAL", "smc_gain_error"]
+__all__ = ["ControllerSlave", "Gain", "SEMANTICS", "INPUTS", "NOMINAL", "smc_gain_error"]
+
+
+class Gain(NamedTuple):
+    """A controller's tunable gain, as the FMU declares it.
+
+    time_exponent n: to make the closed loop run a times faster (its
+    response r(t) becomes r(a t)), the gain scales by a^n; every gain of a
+    controller scaled so is the harness's `[controller] time_scale = a`.
+    None for what time scaling leaves alone (a boundary layer's width).
+    """
+
+    name: str
+    unit: str
+    description: str
+    start: float
+    minimum: float = None        # inclusive physical lower bound, or None
+    time_exponent: int = None
 
 SEMANTICS = ("Sampled-data: doStep(t, h) computes tau from the inputs set for time t and holds it "
              "as the output over [t, t+h]; integral states advance by h after use (forward Euler); "
@@ -68,7 +87,7 @@ def smc_gain_error(lam, k, eps):
 class ControllerSlave(ArmSlave):
     """Base of the four controller FMUs (see the module docstring)."""
 
-    GAINS = ()        # (name, unit, description, start[, minimum]): tunable Real parameters
+    GAINS = ()        # Gain(...): tunable Real parameters
     DIAGNOSTICS = ()  # (name, unit, description): Real outputs beside tau1, tau2
     OPTIONS = ()      # (name, start, choices, description): fixed String parameters
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0, step_size=1e-4)
@@ -86,9 +105,9 @@ class ControllerSlave(ArmSlave):
                      "unreachable reference (finite torque, not the notes' formula)")
         for name, unit, text, start, minimum in NOMINAL:
             self.declare(name, "parameter", start, unit, text, minimum=minimum)
-        for name, unit, text, start, *minimum in self.GAINS:
-            self.declare(name, "parameter", start, unit, text, variability="tunable",
-                         minimum=minimum[0] if minimum else None)
+        for gain in self.GAINS:
+            self.declare(gain.name, "parameter", gain.start, gain.unit, gain.description, variability="tunable",
+                         minimum=gain.minimum, time_exponent=gain.time_exponent)
         self.declare("tau_max", "parameter", 0.0, "N.m",
                      "torque limit per joint, |tau_i| <= tau_max (0 = no limit)",
                      variability="tunable", minimum=0.0)
@@ -129,7 +148,7 @@ class ControllerSlave(ArmSlave):
             value = getattr(self, name)
             if not value > 0.0:
                 return "%s = %r: a nominal mass or length must be positive" % (name, value)
-        for name in ("g", "tau_max") + tuple(gain[0] for gain in self.GAINS):
+        for name in ("g", "tau_max") + tuple(gain.name for gain in self.GAINS):
             value = getattr(self, name)
             if value - value != 0.0:
                 return "%s = %r is not finite" % (name, value)

@@ -1,7 +1,7 @@
 """The CV-SMC FMU: the thesis's complex-valued sliding mode controller of the TCP."""
 
 from . import laws
-from .controller_base import SEMANTICS, ControllerSlave, smc_gain_error
+from .controller_base import SEMANTICS, ControllerSlave, Gain, smc_gain_error
 
 LAWS = ("simplified", "equivalent")
 
@@ -15,10 +15,13 @@ class CvSmc(ControllerSlave):
                    "law = equivalent: tau = tau_eq - k gamma with xi^T M^-1 (tau_eq - C w - G) = "
                    "-Psi / lam (J^-1 damped near singularity, flagged by singular). " + SEMANTICS)
     GAINS = (
-        ("lam", "s", "sliding-surface time constant lambda (> 0)", 0.05, 0.0),
-        ("k", "N", "switching gain k (>= 0): tau = -k gamma, gamma in m", 750.0, 0.0),
-        ("eps", "m", "boundary-layer width: gamma divides by max(|sigma|, eps) "
-                     "(0 = the pure discontinuous law, as in the thesis)", 0.0, 0.0),
+        # a time constant: a loop a times faster has lam / a
+        Gain("lam", "s", "sliding-surface time constant lambda (> 0)", 0.05, 0.0, time_exponent=-1),
+        # a torque gain (gamma is a length): accelerations, hence torques, scale with a^2
+        Gain("k", "N", "switching gain k (>= 0): tau = -k gamma, gamma in m", 750.0, 0.0, time_exponent=2),
+        # a width of sigma in m: no time in it
+        Gain("eps", "m", "boundary-layer width: gamma divides by max(|sigma|, eps) "
+                         "(0 = the pure discontinuous law, as in the thesis)", 0.0, 0.0),
     )
     DIAGNOSTICS = (
         ("sigma_re", "m", "sliding surface sigma, real part"),

@@ -1,7 +1,7 @@
 """The PID FMU: PD on joint 1, PID on joint 2, after feedback linearisation."""
 
 from . import laws
-from .controller_base import SEMANTICS, ControllerSlave
+from .controller_base import SEMANTICS, ControllerSlave, Gain
 
 
 class Pid(ControllerSlave):
@@ -12,12 +12,14 @@ class Pid(ControllerSlave):
                    "linearisation tau = M v + C w + G (thesis 4.1.2); no acceleration feed-forward. "
                    "J(q_d)^-1 damped near singularity and unreachable references clamped, both "
                    "flagged by singular. " + SEMANTICS)
+    # v is an angular acceleration: a gain on the error's rate scales with a, on the error
+    # with a^2, on its integral with a^3 (the closed-loop poles scale with a)
     GAINS = (
-        ("Kp1", "1/s2", "proportional gain of joint 1 (PD)", 500.0),
-        ("Kd1", "1/s", "derivative gain of joint 1 (PD)", 50.0),
-        ("Kp2", "1/s2", "proportional gain of joint 2 (PID)", 500.0),
-        ("Ki2", "1/s3", "integral gain of joint 2 (PID)", 10.0),
-        ("Kd2", "1/s", "derivative gain of joint 2 (PID)", 50.0),
+        Gain("Kp1", "1/s2", "proportional gain of joint 1 (PD)", 500.0, time_exponent=2),
+        Gain("Kd1", "1/s", "derivative gain of joint 1 (PD)", 50.0, time_exponent=1),
+        Gain("Kp2", "1/s2", "proportional gain of joint 2 (PID)", 500.0, time_exponent=2),
+        Gain("Ki2", "1/s3", "integral gain of joint 2 (PID)", 10.0, time_exponent=3),
+        Gain("Kd2", "1/s", "derivative gain of joint 2 (PID)", 50.0, time_exponent=1),
     )
     DIAGNOSTICS = (
         ("int_e2", "rad.s", "integral of the joint-2 error used in this step's torque "

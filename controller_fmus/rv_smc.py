@@ -1,7 +1,7 @@
 """The RV-SMC FMU: the real-valued sliding mode controller, Cartesian or joint space."""
 
 from . import laws
-from .controller_base import SEMANTICS, ControllerSlave, smc_gain_error
+from .controller_base import SEMANTICS, ControllerSlave, Gain, smc_gain_error
 
 SPACES = ("cartesian", "joint")
 
@@ -16,11 +16,14 @@ class RvSmc(ControllerSlave):
                    "(k/lam) M sign(sigma). J^-1 damped near singularity and unreachable references "
                    "clamped, both flagged by singular. " + SEMANTICS)
     GAINS = (
-        ("lam", "s", "sliding-surface time constant lambda (> 0)", 0.05, 0.0),
-        ("k", "m/s", "switching gain k (>= 0): sigmadot = -k sign(sigma); "
-                     "in m/s for space = cartesian, rad/s for space = joint", 25.0, 0.0),
-        ("eps", "m", "boundary-layer width: sign(sigma) becomes clip(sigma/eps, -1, 1) "
-                     "(0 = the pure sign law, as in the thesis); m for cartesian, rad for joint", 0.0, 0.0),
+        # a time constant: a loop a times faster has lam / a
+        Gain("lam", "s", "sliding-surface time constant lambda (> 0)", 0.05, 0.0, time_exponent=-1),
+        # a rate of sigma (m/s or rad/s): a times faster reaching
+        Gain("k", "m/s", "switching gain k (>= 0): sigmadot = -k sign(sigma); "
+                         "in m/s for space = cartesian, rad/s for space = joint", 25.0, 0.0, time_exponent=1),
+        # a width of sigma in m or rad: no time in it
+        Gain("eps", "m", "boundary-layer width: sign(sigma) becomes clip(sigma/eps, -1, 1) "
+                         "(0 = the pure sign law, as in the thesis); m for cartesian, rad for joint", 0.0, 0.0),
     )
     DIAGNOSTICS = (
         ("sigma1", "m", "sliding surface, component 1 (x in m for cartesian, joint 1 in rad for joint)"),

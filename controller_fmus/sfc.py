@@ -1,7 +1,7 @@
 """The SFC FMU: state feedback on (omega1, x) and (omega2, y) after feedback linearisation."""
 
 from . import laws
-from .controller_base import SEMANTICS, ControllerSlave
+from .controller_base import SEMANTICS, ControllerSlave, Gain
 
 
 class Sfc(ControllerSlave):
@@ -11,13 +11,15 @@ class Sfc(ControllerSlave):
                    "v1 = -(K11 omega1 + K12 (x - x_d) + Ki1 int(x - x_d)), "
                    "v2 = -(K21 omega2 + K22 (y - y_d) + Ki2 int(y - y_d)). Inverts nothing, so it "
                    "never needs a guard: singular stays false. " + SEMANTICS)
+    # v is an acceleration: a gain on a rate scales with a, on a position with a^2, on its
+    # integral with a^3 (the closed-loop poles scale with a)
     GAINS = (
-        ("K11", "1/s", "feedback gain of omega1 in v1", 255.5),
-        ("K12", "rad/(m.s2)", "feedback gain of x - x_d in v1", -46352.0),
-        ("K21", "1/s", "feedback gain of omega2 in v2", 196.7),
-        ("K22", "rad/(m.s2)", "feedback gain of y - y_d in v2", -44838.0),
-        ("Ki1", "rad/(m.s3)", "integral gain of x - x_d in v1 (0 for regulation)", 0.0),
-        ("Ki2", "rad/(m.s3)", "integral gain of y - y_d in v2 (0 for regulation)", 0.0),
+        Gain("K11", "1/s", "feedback gain of omega1 in v1", 255.5, time_exponent=1),
+        Gain("K12", "rad/(m.s2)", "feedback gain of x - x_d in v1", -46352.0, time_exponent=2),
+        Gain("K21", "1/s", "feedback gain of omega2 in v2", 196.7, time_exponent=1),
+        Gain("K22", "rad/(m.s2)", "feedback gain of y - y_d in v2", -44838.0, time_exponent=2),
+        Gain("Ki1", "rad/(m.s3)", "integral gain of x - x_d in v1 (0 for regulation)", 0.0, time_exponent=3),
+        Gain("Ki2", "rad/(m.s3)", "integral gain of y - y_d in v2 (0 for regulation)", 0.0, time_exponent=3),
     )
     DIAGNOSTICS = (
         ("int_ex", "m.s", "integral of x - x_d used in this step's torque (advanced by (x - x_d) h after the step)"),

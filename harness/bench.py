@@ -55,7 +55,7 @@ def _harness_blocks(steps):
 
 def _floor_blocks(steps, kind):
     """The FMI call sequence of one Gauss-Seidel step, with nothing else."""
-    from . import run
+    from . import run, values
     from .fmi import Instance
 
     prepared = run.Prepared(SCENARIO)
@@ -65,7 +65,7 @@ def _floor_blocks(steps, kind):
     try:
         for inst, section in ((plant, "plant"), (ctrl, "controller")):
             inst.initialize(0.0)
-            inst.set_values({k: v for k, v in sc[section].items() if k not in ("fmu", "type")})
+            inst.set_values(values.fmu_parameters(section, sc[section]))
         for inst in (plant, ctrl):
             inst.exit_initialization()
         prebuilt = kind == "PyDLL, ready-made arguments"

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import kpis, scenario as scn, signals, values
+from . import gains, kpis, scenario as scn, signals, values
 from .master import Component, ConfigError, Connection, Master
 
 MEASURED = ("theta1", "theta2", "omega1", "omega2")
@@ -43,6 +43,10 @@ def resolve_scenario(raw, base_dir, unknown_parameters=True):
     for section, path in fmus.items():
         for key, value in _fmu_defaults(path).items():
             sc[section].setdefault(key, value)
+    try:
+        gains.apply_time_scale(sc["controller"], declared["controller"])
+    except gains.GainsError as exc:
+        raise RunError(str(exc)) from None
     return sc, fmus["plant"], fmus["controller"]
 
 
@@ -70,8 +74,8 @@ class Prepared:
 
     def master(self):
         sc = self.scenario
-        params = {k: v for k, v in sc["plant"].items() if k != "fmu"}
-        cparams = {k: v for k, v in sc["controller"].items() if k not in ("fmu", "type")}
+        params = values.fmu_parameters("plant", sc["plant"])
+        cparams = values.fmu_parameters("controller", sc["controller"])
         plant = Component("plant", self.plant_fmu, params)
         ctrl = Component("controller", self.ctrl_fmu, cparams)
         connections = [Connection("plant.%s" % m, "controller.%s" % m, self.noise.get(m)) for m in MEASURED]

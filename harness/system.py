@@ -118,7 +118,7 @@ def from_scenario(source, sets=()):
         raise SystemError(str(exc)) from None
     sc = prepared.scenario
     dist = sc["disturbance"]
-    plant = {k: v for k, v in sc["plant"].items() if k != "fmu"}
+    plant = values.fmu_parameters("plant", sc["plant"])
     if dist["type"] == "constant":
         plant["tau_d1"] = float(dist.get("tau1", 0.0))
         plant["tau_d2"] = float(dist.get("tau2", 0.0))
@@ -128,7 +128,7 @@ def from_scenario(source, sets=()):
     ref = dict(sc["reference"])
     if ref["type"] == "csv":
         ref["path"] = str((prepared.base_dir / ref["path"]).resolve())
-    controller = {k: v for k, v in sc["controller"].items() if k not in ("fmu", "type")}
+    controller = values.fmu_parameters("controller", sc["controller"])
     # In this order a Gauss-Seidel master runs the thesis's sampled-data loop: the noise FMU
     # samples y(t_k), the controller computes tau_k from it and ref(t_k) (the trajectory,
     # listed after it, published ref(t_k) at the end of its previous step), the plant

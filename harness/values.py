@@ -17,7 +17,7 @@ The kinds of the harness's own keys are the tables below. [plant] and
 int, not a float or a bool; 32-bit), Boolean, String; the allowed values of
 a String parameter come from the FMU's own annotation (a ScalarVariable's
 <Annotations><Tool name="arm-cosim"><Choices><Item value=.../>, written by
-plant_fmu.fmu_base.choices_annotation), so the FMU declaration stays their
+plant_fmu.fmu_base.tool_annotation), so the FMU declaration stays their
 only home.
 """
 
@@ -106,6 +106,17 @@ class Key:
 
     kind: object
     required: bool = False
+
+
+# The keys of [plant] and [controller] that are not FMU parameters: which FMU, which
+# controller, and the time scaling of its gains (harness.gains).
+STRUCTURAL = {"plant": ("fmu",), "controller": ("fmu", "type", "time_scale", "base_gains")}
+CONTROLLER = {"time_scale": POSITIVE}
+
+
+def fmu_parameters(section, table):
+    """The FMU parameters of a [plant] or [controller] table: its keys less the structural ones."""
+    return {k: v for k, v in table.items() if k not in STRUCTURAL[section]}
 
 
 # [reference] and [disturbance]: type -> {key: Key}; the first type is the default.
@@ -245,6 +256,7 @@ class Parameter:
     minimum: float = None
     maximum: float = None
     choices: tuple = None  # allowed String values, from the FMU's annotation
+    time_exponent: int = None  # a gain's n: it scales by a^n for a loop a times faster (annotation)
 
     def declaration(self):
         """How the FMU declares it, for messages: 'CvSmc.fmu: Real, min = 0'."""
@@ -310,16 +322,23 @@ def _bound(variable, attribute):
     return int(text) if variable.type in ("Integer", "Enumeration") else float(text)
 
 
-def _annotated_choices(path):
-    """{variable name: allowed values} from the project's Choices annotations in modelDescription.xml."""
+def _annotations(path):
+    """{variable name: {"choices": (...), "time_exponent": n}} from the project's annotations in
+    modelDescription.xml (plant_fmu.fmu_base.tool_annotation); fmpy does not read them."""
     with zipfile.ZipFile(path) as archive:
         root = ElementTree.fromstring(archive.read("modelDescription.xml"))
     out = {}
     for variable in root.iter("ScalarVariable"):
         for tool in variable.findall("Annotations/Tool"):
+            if tool.get("name") != ANNOTATION_TOOL:
+                continue
+            entry = out.setdefault(variable.get("name"), {})
             listing = tool.find("Choices")
-            if tool.get("name") == ANNOTATION_TOOL and listing is not None:
-                out[variable.get("name")] = tuple(item.get("value") for item in listing.findall("Item"))
+            if listing is not None:
+                entry["choices"] = tuple(item.get("value") for item in listing.findall("Item"))
+            scaling = tool.find("TimeScaling")
+            if scaling is not None:
+                entry["time_exponent"] = int(scaling.get("exponent"))
     return out
 
 
@@ -328,12 +347,13 @@ def _read_parameters(path, _stamp):
     """parameters() of one file version; _stamp (mtime, size) only keys the cache."""
     from fmpy import read_model_description
 
-    choices = _annotated_choices(path)
+    notes = _annotations(path)
     out = {}
     for v in read_model_description(path).modelVariables:
         if v.causality == "parameter":
+            note = notes.get(v.name, {})
             out[v.name] = Parameter(v.name, v.type, Path(path).name, _start(v), _bound(v, "min"),
-                                    _bound(v, "max"), choices.get(v.name))
+                                    _bound(v, "max"), note.get("choices"), note.get("time_exponent"))
     return out
 
 
@@ -347,13 +367,14 @@ def parameters(fmu_path):
     return _read_parameters(str(path), (stat.st_mtime_ns, stat.st_size))
 
 
-def parameters_problem(section, table, declared, unknown=True, structural=("fmu", "type")):
+def parameters_problem(section, table, declared, unknown=True):
     """The first unknown or malformed parameter of a [plant] or [controller] table, or None.
 
     declared: {name: Parameter} of the section's FMU; unknown: whether a
     name the FMU does not declare is a problem (else its value goes unchecked).
     The structural keys (which FMU, which controller) are scenario.resolve's.
     """
+    structural = STRUCTURAL[section]
     for key in table:
         if unknown and key not in structural and key not in declared:
             fmu = Path(table["fmu"]).name
@@ -380,4 +401,4 @@ def scenario_problem(scenario, declared, unknown=True):
         problem = problem or signal_problem(section, scenario[section])
     for section in ("plant", "controller"):
         problem = problem or parameters_problem(section, scenario[section], declared[section], unknown)
-    return problem
+    return problem or table_problem("controller", scenario["controller"], CONTROLLER)

@@ -98,6 +98,7 @@ class ArmSlave(Fmi2Slave):
         self._fixed = set()         # value references of fixed parameters
         self._parameter_vrs = set()
         self._choices = {}          # String parameter -> allowed values
+        self._time_exponents = {}   # gain -> n: it scales by a^n for a loop run a times faster
         self._error = None          # latched error message
         self._stepping = False      # True after exitInitializationMode
         self._warned = set()
@@ -108,7 +109,7 @@ class ArmSlave(Fmi2Slave):
     # --- declaration ------------------------------------------------------
 
     def declare(self, name, causality, start, unit=None, description=None,
-                variability=None, choices=None, minimum=None, depends=None):
+                variability=None, choices=None, minimum=None, depends=None, time_exponent=None):
         """Declare one variable and set its attribute to `start`.
 
         causality: "input" | "output" | "parameter"; the type follows
@@ -116,7 +117,10 @@ class ArmSlave(Fmi2Slave):
         Parameters default to fixed variability, outputs to continuous
         (Boolean outputs: discrete). minimum: physical lower bound (XML
         `min`). choices (String parameters): the allowed values, refused by
-        set_string and listed in the model description (`choices_annotation`).
+        set_string and listed in the model description (`tool_annotation`).
+        time_exponent (gains): n such that the gain scales by a^n when the
+        closed loop is to run a times faster; written into the model
+        description (`tool_annotation`) for an importer's tuning.
         depends (outputs): the inputs and parameters the output's initial
         value depends on (default: all of them).
         """
@@ -147,6 +151,8 @@ class ArmSlave(Fmi2Slave):
                 self._fixed.add(vr)
         if choices is not None:
             self._choices[name] = tuple(choices)
+        if time_exponent is not None:
+            self._time_exponents[name] = int(time_exponent)
         return var
 
     # --- hooks for subclasses ---------------------------------------------
@@ -354,7 +360,8 @@ class ArmSlave(Fmi2Slave):
 
         Adds: author, version, license; units with their SI base units; `min`
         of physical parameters; the allowed values of String parameters
-        declared with `choices` (see `choices_annotation`); FMU-state
+        declared with `choices` and the time exponents of gains (see
+        `tool_annotation`); FMU-state
         capabilities; Outputs (no direct feedthrough: every output is set by
         doStep, or in initialization) and InitialUnknowns with their
         dependencies.
@@ -376,8 +383,8 @@ class ArmSlave(Fmi2Slave):
                 real.set("unit", self._units[name])
             if real is not None and name in self._mins:
                 real.set("min", repr(float(self._mins[name])))
-            if name in self._choices:
-                node.append(choices_annotation(self._choices[name]))
+            if name in self._choices or name in self._time_exponents:
+                node.append(tool_annotation(self._choices.get(name), self._time_exponents.get(name)))
         if self._units:
             defs = Element("UnitDefinitions")
             for unit in sorted(set(self._units.values())):
@@ -403,24 +410,31 @@ class ArmSlave(Fmi2Slave):
         return root
 
 
-def choices_annotation(choices):
-    """The <Annotations> element of a ScalarVariable listing its allowed String values.
+def tool_annotation(choices=None, time_exponent=None):
+    """The <Annotations> element of a ScalarVariable: its allowed String values, its time exponent.
 
-    FMI 2.0 has no enumeration of String values, but lets a ScalarVariable
-    carry tool annotations after its type element (fmi2ScalarVariable.xsd,
-    `Annotations` of type fmi2Annotation); other tools ignore them. So an
-    importer can refuse an unknown choice before instantiating:
+    FMI 2.0 has no enumeration of String values and no notion of a gain's
+    time scaling, but lets a ScalarVariable carry tool annotations after its
+    type element (fmi2ScalarVariable.xsd, `Annotations` of type
+    fmi2Annotation); other tools ignore them. So an importer can refuse an
+    unknown choice before instantiating, and scale a controller's gains to
+    make its loop a times faster (gain * a^exponent):
 
-        <Annotations><Tool name="arm-cosim"><Choices>
-            <Item value="simplified"/><Item value="equivalent"/>
-        </Choices></Tool></Annotations>
+        <Annotations><Tool name="arm-cosim">
+            <Choices><Item value="simplified"/><Item value="equivalent"/></Choices>
+            <TimeScaling exponent="2"/>
+        </Tool></Annotations>
     """
     from xml.etree.ElementTree import Element, SubElement
 
     node = Element("Annotations")
-    listing = SubElement(SubElement(node, "Tool", name=ANNOTATION_TOOL), "Choices")
-    for value in choices:
-        SubElement(listing, "Item", value=value)
+    tool = SubElement(node, "Tool", name=ANNOTATION_TOOL)
+    if choices is not None:
+        listing = SubElement(tool, "Choices")
+        for value in choices:
+            SubElement(listing, "Item", value=value)
+    if time_exponent is not None:
+        SubElement(tool, "TimeScaling", exponent=str(int(time_exponent)))
     return node
 
 
