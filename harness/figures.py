@@ -61,7 +61,7 @@ def style(controller, index=0):
 
 # --- figures (run in worker processes) -------------------------------------------------------
 
-def _plt():
+def pyplot():
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -72,7 +72,7 @@ def _plt():
     return plt
 
 
-def _save(fig, path):
+def save(fig, path):
     """Save with plain tick labels and few minor ticks on log and symlog axes.
 
     Matplotlib draws log labels as mathtext and builds a Tick object per minor
@@ -245,7 +245,7 @@ def fig_response(runs, title, path):
     drawn = list(_responses(runs))
     if not drawn:
         return None
-    plt = _plt()
+    plt = pyplot()
     fig = plt.figure(figsize=(14.5, 8.0))
     gs = fig.add_gridspec(2, 3, width_ratios=[1, 1, 0.95], left=0.06, right=0.985, bottom=0.07, top=0.9,
                           wspace=0.28, hspace=0.3)
@@ -306,7 +306,7 @@ def fig_response(runs, title, path):
     ax_x.legend(loc="best", fontsize=8, framealpha=0.9)
     _failed_note(ax_e, runs)
     fig.suptitle("%s: TCP response" % title, fontsize=13)
-    _save(fig, path)
+    save(fig, path)
     return path
 
 
@@ -368,7 +368,7 @@ def fig_inputs(runs, title, path):
     drawn = list(_enveloped(runs, *INPUT_COLUMNS))
     if not drawn:
         return None
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(2, 3, figsize=(14.5, 7.8), gridspec_kw=dict(
         width_ratios=[1.6, 1, 1.3], left=0.06, right=0.99, bottom=0.08, top=0.88, wspace=0.3, hspace=0.32))
     t_end, window, ptps = 0.0, None, ([], [])
@@ -400,7 +400,7 @@ def fig_inputs(runs, title, path):
     fig.suptitle("%s: control inputs (window statistics over every 0.1 ms sample: a decimated "
                  "sliding-mode torque would hide its chattering)" % title, fontsize=12)
     _failed_note(axes[1, 0], runs)
-    _save(fig, path)
+    save(fig, path)
     return path
 
 
@@ -412,7 +412,7 @@ def fig_surfaces(runs, title, path):
     smc = [r for r in _ordered(runs) if _env(r, *SURFACE_COLUMNS) is not None]
     if not smc:
         return None
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 4, figsize=(15.5, 5.0), gridspec_kw=dict(
         left=0.05, right=0.99, bottom=0.11, top=0.8, wspace=0.32, width_ratios=[1, 1, 1, 0.8]))
     ax_plane = axes[3]
@@ -468,7 +468,7 @@ def fig_surfaces(runs, title, path):
         _no_data(ax_plane, "no data (no stored sigma samples)")
     fig.suptitle("%s: sliding surfaces sigma = e + lambda de/dt of both SMCs (line: window mean; "
                  "band: min to max within each window, every 0.1 ms sample)" % title, fontsize=12)
-    _save(fig, path)
+    save(fig, path)
     return path
 
 
@@ -481,7 +481,7 @@ def fig_kpi_curves(runs, title, path):
     drawn = list(_enveloped(runs, *KPI_CURVE_COLUMNS))
     if not drawn:
         return None
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(14.5, 8.0), sharex=True, gridspec_kw=dict(
         left=0.06, right=0.99, bottom=0.07, top=0.9, wspace=0.18, hspace=0.25))
     logged = {(0, 0): [], (1, 0): [], (1, 1): []}  # the arrays drawn on each log axis
@@ -511,7 +511,7 @@ def fig_kpi_curves(runs, title, path):
         ax.set_xlabel("time t [s]")
     axes[0, 1].legend(loc="upper left", fontsize=8, framealpha=0.9)
     fig.suptitle("%s: the thesis's KPIs over time (from every 0.1 ms sample)" % title, fontsize=12)
-    _save(fig, path)
+    save(fig, path)
     return path
 
 
@@ -571,7 +571,7 @@ def fig_overview(rows, problem, variants, controllers, path):
     panels = {k: _overview_values(rows, problem, k) for k in OVERVIEW_KPIS}
     if not any(isinstance(v, float) and v > 0 for vals in panels.values() for v in vals.values()):
         return None
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(14.5, 7.8), gridspec_kw=dict(
         left=0.06, right=0.99, bottom=0.05, top=0.88, wspace=0.18, hspace=0.3))
     for ax, k in zip(axes.flat, OVERVIEW_KPIS):
@@ -586,7 +586,7 @@ def fig_overview(rows, problem, variants, controllers, path):
     labels_ = [label(c) for c in controllers]
     fig.legend(handles, labels_, loc="upper center", bbox_to_anchor=(0.5, 0.955), ncol=len(controllers), fontsize=9)
     fig.suptitle("%s: KPIs of every controller and variant (log scales)" % problem, fontsize=13, y=0.995)
-    _save(fig, path)
+    save(fig, path)
     return path
 
 
@@ -603,7 +603,7 @@ def fig_box(rows, title, controllers, path, group_filter):
     data = {k: [_box_values(rows, k, c, group_filter) for c in controllers] for k in BOX_KPIS}
     if not any(v for per_c in data.values() for v in per_c):
         return None
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(BOX_KPIS), figsize=(3.0 * len(BOX_KPIS), 4.8), gridspec_kw=dict(
         left=0.05, right=0.99, bottom=0.16, top=0.84, wspace=0.45))
     for ax, k in zip(axes, BOX_KPIS):
@@ -630,7 +630,7 @@ def fig_box(rows, title, controllers, path, group_filter):
         ax.set_title(lab, fontsize=9)
     fig.suptitle("%s: Monte Carlo spread (box: 25-75 %%, line: median, whiskers: 5-95 %%)" % title,
                  fontsize=12)
-    _save(fig, path)
+    save(fig, path)
     return path
 
 

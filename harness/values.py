@@ -257,6 +257,7 @@ class Parameter:
     maximum: float = None
     choices: tuple = None  # allowed String values, from the FMU's annotation
     time_exponent: int = None  # a gain's n: it scales by a^n for a loop a times faster (annotation)
+    variability: str = None    # fixed or tunable
 
     def declaration(self):
         """How the FMU declares it, for messages: 'CvSmc.fmu: Real, min = 0'."""
@@ -353,7 +354,8 @@ def _read_parameters(path, _stamp):
         if v.causality == "parameter":
             note = notes.get(v.name, {})
             out[v.name] = Parameter(v.name, v.type, Path(path).name, _start(v), _bound(v, "min"),
-                                    _bound(v, "max"), note.get("choices"), note.get("time_exponent"))
+                                    _bound(v, "max"), note.get("choices"), note.get("time_exponent"),
+                                    v.variability)
     return out
 
 
