@@ -95,7 +95,7 @@ BUILTIN_DIR = Path(__file__).resolve().parent / "campaigns"
 FORMAT = 1
 RUN_FILES = ("scenario.toml", "timeseries.csv", "kpis.json", series.ENVELOPE_FILE, "reference.csv")
 _NAME = re.compile(r"^[A-Za-z0-9_.+-]+$")
-TOP_KEYS = {"name", "description", "base", "problem", "problems", "variants", "variant",
+TOP_KEYS = {"name", "description", "base", "problem", "problems", "variants", "variant", "gains",
             "controllers", "controller", "set", "store_decimation", "sweep", "monte_carlo"}
 STAT_COLUMNS = ("n", "mean", "std", "p5", "p50", "p95")
 
@@ -228,6 +228,10 @@ def normalize(raw, base_dir, default_name="campaign"):
     if isinstance(dec, bool) or not isinstance(dec, int) or dec < 1:
         raise CampaignError("store_decimation = %r must be a positive integer" % (dec,))
     spec["store_decimation"] = dec
+    gains_file = raw.get("gains")
+    if gains_file is not None and (not isinstance(gains_file, str) or not gains_file):
+        raise CampaignError("gains = %r must be the name of a gains file (a `tune` output)" % (gains_file,))
+    spec["gains"] = None if gains_file is None else str((Path(base_dir) / gains_file).resolve())
 
     sweeps = raw.get("sweep", [])
     if not isinstance(sweeps, list):
@@ -390,6 +394,7 @@ class Campaign:
         self.spec = spec
         self.origin = origin
         self.cli_sets = scn.anchor_paths(_check_sets(list(cli_sets), "--set"), Path.cwd())
+        self.gains = self._read_gains()
         self.blobs = {}      # sha256 -> bytes of every file a run needs (FMUs, reference tables)
         self._sha_of = {}
         self.tasks = self._expand()
@@ -432,6 +437,63 @@ class Campaign:
                                                     defaults_cache))
         return tasks
 
+    def _read_gains(self):
+        """{(problem, controller): {gain: value}} of the campaign's gains file; {} without one.
+
+        Every table must name a problem and a controller of the campaign, and every
+        (problem, controller) of the campaign must have one (by its name, or the
+        thesis controller it is made `from`): a tuned study does not mix in other gains.
+        """
+        from . import gains as gains_mod
+
+        path = self.spec.get("gains")
+        if not path:
+            return {}
+        try:
+            data = gains_mod.read(path)
+        except gains_mod.GainsError as exc:
+            raise CampaignError(str(exc)) from None
+        names = [c["name"] for c in self.spec["controllers"]]
+        out = {}
+        for problem, table in data.items():
+            if problem not in self.spec["problems"]:
+                raise CampaignError("gains file %s: [%s] is not a problem of this campaign (%s)"
+                                    % (path, problem, ", ".join(self.spec["problems"])))
+            for controller, entry in table.items():
+                known = names + [c["from"] for c in self.spec["controllers"] if c["from"]]
+                if controller not in known:
+                    raise CampaignError("gains file %s: [%s.%s] is not a controller of this campaign (%s)"
+                                        % (path, problem, controller, ", ".join(names)))
+                status = entry.get("status", "ok")
+                if status != "ok":
+                    raise CampaignError("gains file %s: [%s.%s] was not tuned (status = %r)"
+                                        % (path, problem, controller, status))
+                out[(problem, controller)] = gains_mod.gains_of(entry)
+        for problem in self.spec["problems"]:
+            for c in self.spec["controllers"]:
+                if (problem, c["name"]) not in out and (problem, c["from"]) not in out:
+                    raise CampaignError("gains file %s has no [%s.%s]: tune it (python -m harness tune %s) or "
+                                        "leave it out of the campaign" % (path, problem, c["name"], problem))
+        return out
+
+    def _gain_sets(self, problem, ctrl):
+        """--set assignments of a run's tuned gains (none without a gains file)."""
+        entry = self.gains.get((problem, ctrl["name"]), self.gains.get((problem, ctrl["from"])))
+        if entry is None:
+            return []
+        return ["controller.%s=%s" % (k, _toml_value(v)) for k, v in entry.items()]
+
+    def _check_gain_names(self, problem, ctrl, path):
+        """A gains file's gain the controller FMU lacks: CampaignError."""
+        entry = self.gains.get((problem, ctrl["name"]), self.gains.get((problem, ctrl["from"])))
+        if entry:
+            declared = values.parameters(path)
+            for k in entry:
+                if k not in declared:
+                    raise CampaignError("gains file %s: [%s.%s] %s: %s has no parameter %r (parameters: %s)"
+                                        % (self.spec["gains"], problem, ctrl["name"], k, Path(path).name, k,
+                                           ", ".join(sorted(declared))))
+
     def _task(self, problem, variant, ctrl, combo, sample, variates, defaults_cache):
         spec = self.spec
         if spec["base"] is None:
@@ -444,8 +506,11 @@ class Campaign:
             base_dir = Path(spec["base"]["dir"])
             plain = False
         axes = {"problem": problem, "variant": variant["name"], "controller": ctrl["name"]}
-        # paths in the campaign file are relative to it; those of --set were anchored at the cwd
-        sets = scn.anchor_paths(variant["set"] + ctrl["set"] + spec["set"], spec["dir"]) + self.cli_sets
+        # The gains file's gains are the controller's base: every set after them overrides them.
+        # Paths in the campaign file are relative to it; those of --set were anchored at the cwd.
+        tuned = self._gain_sets(problem, ctrl)
+        plain = plain and not tuned
+        sets = tuned + scn.anchor_paths(variant["set"] + ctrl["set"] + spec["set"], spec["dir"]) + self.cli_sets
         extra = []
         for sw, i in zip(spec["sweeps"], combo):
             value = sw["values"][i]
@@ -460,6 +525,7 @@ class Campaign:
             raise CampaignError("%s: %s" % (where, exc)) from None
         # Every value checked before any run starts; this also finds the run's FMUs.
         fmus = dict(zip(("plant", "controller"), _check_values(raw, base_dir, where)))
+        self._check_gain_names(problem, ctrl, fmus["controller"])
         for section in fmus:
             raw.setdefault(section, {})
         if sample is not None:
@@ -522,10 +588,17 @@ class Campaign:
                 "cli_sets": self.cli_sets,
                 "spec": {k: v for k, v in self.spec.items() if k != "base"},
                 "base": None if self.spec["base"] is None else self.spec["base"]["file"],
+                "gains": self.spec.get("gains"),
                 "runs": [{"id": t["id"], "axes": t["axes"], "steps": t["steps"]} for t in self.tasks]}
 
 
-def load(source, sets=()):
-    """The Campaign of a built-in name or a campaign file, with extra --set overrides."""
+def load(source, sets=(), gains=None):
+    """The Campaign of a built-in name or a campaign file, with extra --set overrides.
+
+    gains: a gains file (relative to the current folder) replacing the campaign's own.
+    """
     raw, base_dir, origin, stem = read_definition(source)
-    return Campaign(normalize(raw, base_dir, stem), origin, sets)
+    spec = normalize(raw, base_dir, stem)
+    if gains is not None:
+        spec["gains"] = str(Path(gains).resolve())
+    return Campaign(spec, origin, sets)

@@ -3,6 +3,8 @@
 import sys
 from pathlib import Path
 
+from .campaign import CampaignError
+
 
 def add_parsers(sub, usage_error):
     """Register the campaign-related subcommands on the argparse subparsers `sub`."""
@@ -26,6 +28,12 @@ def add_parsers(sub, usage_error):
                    help="with or without --resume: also rerun the runs whose simulation failed")
     p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="override a scenario value in every run (after the campaign's own); repeatable")
+    p.add_argument("--gains", metavar="TUNED.toml",
+                   help="run with these gains (a `tune` output: one table per problem and controller), "
+                        "instead of the campaign's own gains file or the thesis's")
+    p.add_argument("--compare", metavar="DIR2",
+                   help="in the report, each claim's verdict beside the one of the campaign in DIR2 "
+                        "(e.g. the thesis-gains study)")
     p.add_argument("--no-report", action="store_true", help="write the summary but not the report")
     p.add_argument("--quiet", action="store_true", help="no progress display")
     p.set_defaults(func=lambda args: _cmd_campaign(args, usage_error))
@@ -35,23 +43,53 @@ def add_parsers(sub, usage_error):
                                    "from the runs saved in DIR (no simulation).")
     p.add_argument("dir", metavar="DIR", help="campaign output folder")
     p.add_argument("--jobs", type=int, metavar="N", help="processes drawing figures (default: one per CPU)")
+    p.add_argument("--compare", metavar="DIR2",
+                   help="each claim's verdict beside the one of the campaign in DIR2, and what changed")
     p.set_defaults(func=lambda args: _cmd_report(args, usage_error))
 
+    from .tune import TARGETS
+    from .thesis import CONTROLLERS
+    p = sub.add_parser(
+        "tune", help="tune every controller to one settling time from its worst start (the thesis's method)",
+        description="For each controller, find the time scale a of its gains (every gain times a^n, n its "
+                    "time exponent) at which the settling time of |z| from the worse of the problem's two "
+                    "starts (ideal, initial) is the target within 2 %%: a log-grid sweep, then bisection. "
+                    "Writes DIR/tuned.toml, DIR/tune.csv, DIR/tune-<problem>.png and the runs under DIR/runs/. "
+                    "Targets: %s." % ", ".join("%s %g s" % kv for kv in TARGETS.items()))
+    p.add_argument("problems", nargs="+", metavar="PROBLEM", help="regulation and/or tracking")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.add_argument("--target", type=float, metavar="S", help="settling time to reach [s] (default: the thesis's)")
+    p.add_argument("--controllers", default=",".join(CONTROLLERS), metavar="LIST",
+                   help="comma-separated (default: %s)" % ",".join(CONTROLLERS))
+    p.add_argument("--jobs", type=int, metavar="N", help="local worker processes (default: one per CPU)")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask scheduler instead")
+    p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   help="override a scenario value in every run; repeatable")
+    p.set_defaults(func=lambda args: _cmd_tune(args, usage_error))
 
-def _cmd_campaign(args, usage_error):
-    from . import campaign, campaign_run
 
+def _check_backend(args, usage_error):
     if args.jobs is not None and args.jobs < 1:
         raise usage_error("--jobs must be at least 1")
     if args.jobs is not None and args.scheduler:
         raise usage_error("--jobs sizes the local pool; with --scheduler the cluster's workers run the runs")
     if args.scheduler and "://" not in args.scheduler:
         raise usage_error("--scheduler takes an address like tcp://HOST:PORT, got %r" % args.scheduler)
+
+
+def _cmd_campaign(args, usage_error):
+    from . import campaign, campaign_run
+
+    _check_backend(args, usage_error)
     try:
-        camp = campaign.load(args.name, args.set)
+        if args.compare:  # before any run: a bad folder to compare with is bad input
+            from . import results
+            results.read_meta(args.compare)
+        camp = campaign.load(args.name, args.set, gains=args.gains)
         res = campaign_run.run_campaign(camp, args.out, jobs=args.jobs, scheduler=args.scheduler,
                                         resume=args.resume, retry_failed=args.retry_failed,
-                                        progress=not args.quiet, make_report=not args.no_report)
+                                        progress=not args.quiet, make_report=not args.no_report,
+                                        compare=args.compare)
     except campaign.CampaignError as exc:
         raise usage_error(exc) from None
     print("%s: %d runs (%d ok, %d failed, %d error, %d missing; %d run now, %d already done) in %.1f s "
@@ -73,8 +111,31 @@ def _cmd_report(args, usage_error):
         raise usage_error("--jobs must be at least 1")
     try:
         results.write_summary(args.dir)
-        paths = report.build(args.dir, jobs=args.jobs)
+        paths = report.build(args.dir, jobs=args.jobs, compare=args.compare)
     except campaign.CampaignError as exc:
         raise usage_error(exc) from None
     print("report: %s, %s" % (paths["md"], paths["html"]))
     return 0
+
+
+def _cmd_tune(args, usage_error):
+    from . import tune
+
+    _check_backend(args, usage_error)
+    controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
+    try:
+        entries = tune.tune(args.problems, args.out, target=args.target, controllers=controllers, jobs=args.jobs,
+                            scheduler=args.scheduler, sets=args.set)
+    except (tune.TuneError, CampaignError) as exc:
+        raise usage_error(exc) from None
+    info = entries.pop(None)
+    for (problem, controller), e in entries.items():
+        ts = e.get("settling_time")
+        print("%-10s %-7s a = %-10s settling %s s from %s start, %d evaluations: %s"
+              % (problem, controller, "%.6g" % e["time_scale"] if e.get("time_scale") else "-",
+                 "%.4g" % ts if isinstance(ts, float) else "-", e.get("worst_start", "-"), e["evaluations"],
+                 e["status"]))
+    print("tuned %d controller(s) in %.1f s (%d runs, %d rounds, %s) -> %s"
+          % (len(entries), info["wall_s"], info["runs"], info["rounds"], info["backend"],
+             Path(args.out) / "tuned.toml"))
+    return 0 if all(e["status"] == "ok" for e in entries.values()) else 1

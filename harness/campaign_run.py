@@ -284,7 +284,7 @@ def rerun_statuses(resume=False, retry_failed=False):
 
 
 def run_campaign(campaign, out_dir, jobs=None, scheduler=None, resume=False, progress=True,
-                 make_report=True, log=None, retry_failed=False):
+                 make_report=True, log=None, retry_failed=False, compare=None):
     """Run the campaign into out_dir; returns a dict of counts and times.
 
     A fresh folder runs everything; resume runs what is missing and what ended
@@ -358,7 +358,7 @@ def run_campaign(campaign, out_dir, jobs=None, scheduler=None, resume=False, pro
     if make_report:
         from . import report as report_mod
         t_rep = time.perf_counter()
-        report_mod.build(out, jobs=jobs)
+        report_mod.build(out, jobs=jobs, compare=compare)
         report_wall = time.perf_counter() - t_rep
     counts = summary["counts"]
     return dict(counts, ran=len(todo), skipped=len(kept), runs_wall_s=runs_wall, report_wall_s=report_wall,

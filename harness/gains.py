@@ -40,8 +40,15 @@ def time_exponents(declared):
 
 
 def scale(base, exponents, a):
-    """{gain: base[gain] * a^n}: the gains of a loop a times faster."""
-    return {name: float(value) * a ** exponents[name] for name, value in base.items()}
+    """{gain: base[gain] * a^n}: the gains of a loop a times faster (inf where a^n overflows)."""
+    out = {}
+    for name, value in base.items():
+        try:
+            factor = a ** exponents[name]
+        except OverflowError:
+            factor = math.inf
+        out[name] = float(value) * factor
+    return out
 
 
 def apply_time_scale(table, declared):

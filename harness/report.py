@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from . import claims as claims_mod
-from . import figures
+from . import figures, fronts
 from . import kpis as kpi_mod
 from . import results
 from .figures import BOX_KPIS, KPI_INFO, label
@@ -72,10 +72,13 @@ def _groups(runs, meta):
 
     With Monte Carlo samples, the time-series figures show sample 0 (the box plots show all).
     """
-    extra = [a for a in _extra_axes(meta) if a != "sample" and not _is_draw(meta, a)]
+    scale = fronts.axis(meta)  # a fronts campaign: time series of the tuned point only
+    extra = [a for a in _extra_axes(meta) if a != "sample" and a != scale and not _is_draw(meta, a)]
     groups = {}
     for r in runs:
         if "sample" in r.axes and r.axes["sample"] != 0:
+            continue
+        if scale is not None and r.axes.get(scale) != 1.0:
             continue
         key = (r.axes["problem"], r.axes["variant"]) + tuple(r.axes.get(a) for a in extra)
         groups.setdefault(key, []).append(r)
@@ -379,9 +382,14 @@ def _plan_boxes(rows, groups, extra, controllers, fig_dir):
     return jobs_list, boxes
 
 
-def build(out_dir, jobs=None):
-    """Write DIR/report.md, DIR/report.html and DIR/figures/*.png; returns their paths."""
+def build(out_dir, jobs=None, compare=None):
+    """Write DIR/report.md, DIR/report.html and DIR/figures/*.png; returns their paths.
+
+    compare: another campaign's folder (e.g. the thesis-gains study beside a tuned
+    one): each claim's verdict there is shown beside this one's, with what changed.
+    """
     out = Path(out_dir)
+    other = _comparison(compare)
     meta = results.read_meta(out)
     runs = results.load_runs(out, meta)
     rows = results.summary_rows(runs, meta["axes"])
@@ -407,9 +415,11 @@ def build(out_dir, jobs=None):
     doc = Doc()
     _intro(doc, meta, rows, out)
     claims = claims_mod.evaluate(runs)
-    _claims_section(doc, claims)
+    _claims_section(doc, claims, meta, other)
     (out / "claims.json").write_text(json.dumps(claims, indent=2, default=_json_default) + "\n")
     _not_ok_section(doc, rows)
+    if fronts.axis(meta):
+        _fronts_section(doc, out, fig_dir, rows, fronts.axis(meta))
     _kpi_section(doc, rows, problems, controllers)
     if "sample" in meta["axes"]:
         _monte_carlo_section(doc, meta, rows, groups, extra, boxes, drawn)
@@ -435,9 +445,66 @@ def _intro(doc, meta, rows, out):
              steps / 1e6, meta.get("store_decimation", "?"), ", ".join(meta["axes"]), out))
     if meta.get("cli_sets"):
         doc.p("Overrides for every run (--set): %s." % ", ".join("`%s`" % s for s in meta["cli_sets"]))
+    if meta.get("gains"):
+        doc.p("Gains: every controller's from `%s` (a `python -m harness tune` output: tuned to one settling "
+              "time from its worst start), before the runs' own overrides." % meta["gains"])
 
 
-def _claims_section(doc, claims):
+def _fronts_section(doc, out, fig_dir, rows, axis):
+    """fronts.csv, the error-effort plots and the table of who is on each front (harness.fronts)."""
+    front = fronts.rows(rows, axis)
+    _write(out / "fronts.csv", fronts.csv_text(front))
+    doc.h(2, "Error-effort fronts", "fronts")
+    doc.p("Each controller's gains time scaled (`controller.time_scale`, 1 = the campaign's gains, starred) "
+          "from slower to faster: error (int_avg_error) against effort (int_uinf, and the peak max_uinf). A "
+          "point is on the front (ringed) when no point of any controller in the same problem and variant "
+          "has both a lower or equal error and a lower or equal int_uinf, one strictly lower. Points: the "
+          "ok runs with a finite error and effort (fronts.csv); the others are under \"Runs that are not ok\".")
+    table = fronts.summary(front)
+    keys = list(dict.fromkeys((r["problem"], r["variant"]) for r in front))
+    doc.table(["problem", "variant", "on the front: controller (points), range of int_uinf [N.m.s]"],
+              [[p, v, "; ".join("%s (%d): %s to %s" % (label(c), n, _fmt(lo), _fmt(hi)) for c, n, lo, hi in
+                                 table.get((p, v), [])) or NO_DATA] for p, v in keys])
+    if not keys:
+        doc.p("No fronts: no ok run with a finite error and effort.")
+    for p, v in keys:
+        path = fronts.figure(fig_dir / ("fronts-%s-%s.png" % (p, v)), front, p, v)
+        if path is not None:
+            doc.fig(path, "%s, %s: int_avg_error against int_uinf and max_uinf, log-log; star: time_scale = 1, "
+                          "rings: the front." % (p, v))
+
+
+def _comparison(compare):
+    """(name, folder, claims) of the campaign to compare with, or None; CampaignError if unreadable."""
+    if compare is None:
+        return None
+    folder = Path(compare)
+    meta = results.read_meta(folder)
+    return meta["name"], folder, claims_mod.evaluate(results.load_runs(folder, meta))
+
+
+def _gains_label(meta):
+    """How a campaign's gains are named in a comparison: its gains file, or the thesis's."""
+    return "gains of %s" % Path(meta["gains"]).name if meta.get("gains") else "the thesis's gains"
+
+
+def change_sentence(mine, theirs, here, there):
+    """One sentence on what changed in a claim between two campaigns (here: this one, there: the other)."""
+    a, b = theirs["verdict"], mine["verdict"]
+    if theirs["verdict"] == "not evaluated" or mine["verdict"] == "not evaluated":
+        return "Not comparable: the claim is %s with %s and %s with %s." % (a, there, b, here)
+    if a == b:
+        flips = sum(x != y for x, y in zip(theirs.get("flags", []), mine.get("flags", [])))
+        more = ", though %d of its sub-conditions changed" % flips if flips else ""
+        return "Unchanged: it %s with %s as with %s%s." % (_verb(b), here, there, more)
+    return "It %s with %s but %s with %s: %s." % (_verb(a), there, _verb(b), here, mine["evidence"])
+
+
+def _verb(verdict):
+    return {"holds": "holds", "partly": "holds partly", "does not hold": "does not hold"}.get(verdict, verdict)
+
+
+def _claims_section(doc, claims, meta=None, other=None):
     doc.h(2, "Claims of the thesis", "claims")
     doc.p("Each claim of the thesis (../shared/thesis-notes.md, (a)-(f)) against this campaign's runs. The "
           "evidence is computed by harness/claims.py from the runs' KPIs and every-sample window aggregates; "
@@ -446,9 +513,24 @@ def _claims_section(doc, claims):
           "could not be run (error) or is too short). \"no data\": a KPI or window mean the evidence needs "
           "is missing or not finite (a false sub-condition).")
     vclass = {"holds": "holds", "partly": "partly", "does not hold": "nothold", "not evaluated": "na"}
-    doc.table(["", "claim", "scope", "evidence (measured)", "rule", "verdict"],
-              [["(%s)" % c["id"], c["claim"], c["scope"], c["evidence"], c["rule"], c["verdict"]] for c in claims],
-              [[""] * 5 + [vclass.get(c["verdict"], "na")] for c in claims])
+    if other is None:
+        doc.table(["", "claim", "scope", "evidence (measured)", "rule", "verdict"],
+                  [["(%s)" % c["id"], c["claim"], c["scope"], c["evidence"], c["rule"], c["verdict"]]
+                   for c in claims],
+                  [[""] * 5 + [vclass.get(c["verdict"], "na")] for c in claims])
+        return
+    name, folder, theirs = other
+    here, there = _gains_label(meta or {}), _gains_label(results.read_meta(folder))
+    doc.p("Beside each verdict: the verdict of campaign %s (%s, in %s) and what changed." % (name, there, folder))
+    by_id = {c["id"]: c for c in theirs}
+    rows, classes = [], []
+    for c in claims:
+        t = by_id.get(c["id"], {"verdict": "not evaluated", "flags": [], "evidence": ""})
+        rows.append(["(%s)" % c["id"], c["claim"], c["evidence"], c["rule"], c["verdict"], t["verdict"],
+                     change_sentence(c, t, here, there)])
+        classes.append([""] * 4 + [vclass.get(c["verdict"], "na"), vclass.get(t["verdict"], "na"), ""])
+    doc.table(["", "claim", "evidence (measured)", "rule", "verdict, %s" % here, "verdict, %s" % there,
+               "what changed"], rows, classes)
 
 
 def _kpi_section(doc, rows, problems, controllers):

@@ -194,6 +194,9 @@ def tune(problems, out_dir, target=None, controllers=thesis.CONTROLLERS, jobs=No
 
     problems, controllers = list(problems), list(controllers)
     _check(problems, controllers, target)
+    for s in sets:
+        if s.replace(" ", "").startswith("controller.time_scale="):
+            raise TuneError("--set %s: the tuner sets controller.time_scale itself" % s)
     log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
