@@ -13,15 +13,18 @@ the FMU bytes to a temp folder once and each task reads them from there
 dies breaks the pool: the unfinished runs go to a fresh pool, each at most
 MAX_ATTEMPTS times.
 
-Dask: dask.distributed.Client(address). The FMU bytes are scattered to
-every worker once (broadcast) and passed to each task, which stages them in
-a local temp folder, so a worker needs only the package installed. Each
-task is submitted with retries (an exception in the task) and the
-scheduler re-runs a task whose worker died (distributed's allowed-failures,
-3 by default) on another worker; a task the cluster cancels all the same is
-submitted again (its files scattered anew), at most MAX_ATTEMPTS times in all. Run workers with one thread each
-(`dask worker ADDRESS --nthreads 1 --nworkers N`): the FMUs run Python
-code under the GIL, so threads in one process do not run in parallel.
+Dask: dask.distributed.Client(address). Each file is a task of its own
+whose value is the file's bytes (sent to the scheduler once), passed to
+each run's task, which stages them in a local temp folder, so a worker
+needs only the package installed. A worker that dies loses nothing the
+scheduler cannot compute again (scattered data it could not: see
+DaskBackend.run): it re-runs the tasks the worker held or was running on
+another worker (distributed's allowed-failures, 3 by default). Each run is
+submitted with retries (an exception in the task); a run the cluster
+cancels all the same is submitted again, at most MAX_ATTEMPTS times in all.
+Run workers with one thread each (`dask worker ADDRESS --nthreads 1
+--nworkers N`): the FMUs run Python code under the GIL, so threads in one
+process do not run in parallel.
 """
 
 import os
@@ -39,7 +42,24 @@ def make(jobs=None, scheduler=None):
     return LocalBackend(jobs)
 
 
+def _leave_worker():
+    """A pool worker's last exit handler: flush, then os._exit, past pythonfmu 0.7.0's exit-time
+    double free (harness.fmi.exit_process), which aborted a worker as its pool shut down ("corrupted
+    double-linked list", seen once in six shutdowns of a tuning run). atexit runs handlers last in,
+    first out: those registered after this one (the FMU folder's removal) have run; before it is only
+    multiprocessing's own exit function, which the process has already run when it returned."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except Exception:
+            pass
+    os._exit(0)
+
+
 def _init_worker(work_dir=None):
+    import atexit
+
+    atexit.register(_leave_worker)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the client decides what an interrupt stops
     if work_dir is not None:
         from .campaign_run import use_work_dir
@@ -125,6 +145,13 @@ class LocalBackend:
 
 
 class DaskBackend:
+    FILE_PRIORITY = 2 ** 62  # before any run (a run's priority is its step count)
+
+    @staticmethod
+    def _file(data):
+        """The value of a file's task: the file's bytes (see run)."""
+        return data
+
     def __init__(self, address, retries=2, connect_timeout="10s", worker_timeout=120):
         self.address = address
         self.retries = retries
@@ -135,6 +162,17 @@ class DaskBackend:
         return "Dask cluster at %s" % self.address
 
     def run(self, tasks, files, work_dir=None):
+        """Each file is a task of its own whose value is its bytes (_file), not scattered data.
+
+        Scattered data cannot be recomputed: the scheduler's Active Memory Manager
+        (on by default) drops the replicas of a scattered key down to the
+        workers its waiting tasks need, so a dying worker can hold the only
+        copy, and its loss cancels every run that needs the file ("lost
+        dependencies"). A task's value is recomputed from the task (the
+        scheduler keeps its bytes, once per file): a dying worker costs a
+        recomputation, and the scheduler re-runs the runs it held or was
+        running on another worker.
+        """
         from distributed import Client, as_completed
         from distributed.client import FutureCancelledError
 
@@ -151,13 +189,20 @@ class DaskBackend:
             except TimeoutError:
                 raise CampaignError("the Dask scheduler at %s has no workers (waited %s s)"
                                     % (self.address, self.worker_timeout)) from None
-            scattered = client.scatter(dict(files), broadcast=True) if files else {}
             tag = secrets.token_hex(4)
-            futures, attempts = {}, {}
+            stored, stores, futures, attempts = {}, {}, {}, {}
+
+            def store(sha):
+                stores[sha] = stores.get(sha, 0) + 1
+                stored[sha] = client.submit(self._file, files[sha], pure=False, priority=self.FILE_PRIORITY,
+                                            key="armcosim-%s-file-%s-%d" % (tag, sha[:16], stores[sha]))
 
             def submit(t):
                 attempts[t["id"]] = attempts.get(t["id"], 0) + 1
-                payloads = {sha: scattered[sha] for sha in set(t["files"].values())}
+                for sha in set(t["files"].values()):
+                    if sha not in stored or stored[sha].status == "cancelled":
+                        store(sha)
+                payloads = {sha: stored[sha] for sha in set(t["files"].values())}
                 fut = client.submit(run_task, t, payloads, pure=False, retries=self.retries, priority=t["steps"],
                                     key="armcosim-%s-%s-%d" % (tag, t["id"], attempts[t["id"]]))
                 futures[fut.key] = t
@@ -168,14 +213,13 @@ class DaskBackend:
                 t = futures.pop(fut.key)
                 try:
                     result, reason = fut.result(), None
-                except FutureCancelledError as exc:  # the cluster dropped it (a worker died): run it again
+                except FutureCancelledError as exc:
+                    # Not a worker's death (the scheduler re-runs those): something outside this
+                    # client released the run or its files (a scheduler restart, another client
+                    # cancelling): submit it again, with its files if they went too.
                     result, reason = None, "%s: %s" % (type(exc).__name__, exc)
                     if attempts[t["id"]] < MAX_ATTEMPTS:
                         fut.release()
-                        # The dead worker may have held the only copy of the scattered files
-                        # ("lost dependencies"): send them again before resubmitting.
-                        needed = set(t["files"].values())
-                        scattered.update(client.scatter({sha: files[sha] for sha in needed}, broadcast=True))
                         pending.add(submit(t))
                         continue
                 except Exception as exc:  # run_task reports a failing run itself: this is the infrastructure

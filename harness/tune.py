@@ -12,8 +12,10 @@ Settling time is not monotone in a (an overshoot can cross the band's
 edge), so the search is: a sweep of a on a log grid (GRID), all of it in
 parallel on the campaign backend (local pool or Dask), then bisection (in
 log a) inside the bracket with the smallest a whose ends lie on either side
-of the target, the gentlest gains that reach it; the grid grows outward
-while no bracket is found. An evaluation whose run failed or errored is
+of the target, the gentlest gains that reach it. While no bracket is found,
+the search closes in on the point nearest the target from its side (halving
+the gaps to its neighbours, or growing the grid past an edge), where a
+non-monotone curve may dip across the target between two grid points. An evaluation whose run failed or errored is
 kept (tune.csv) and left out of the brackets; a bisection point that fails
 is replaced by the bracket's third points, and a bracket with FAIL_LIMIT
 failures inside is given up for the next. Without any bracket the
@@ -44,7 +46,7 @@ STARTS = ("ideal", "initial")                     # the two starts of each probl
 TOLERANCE = 0.02                                  # relative, on the settling time
 GRID = tuple(2.0 ** (k / 2.0) for k in range(-4, 5))   # 0.25 ... 4, steps of sqrt(2)
 A_RANGE = (2.0 ** -6, 2.0 ** 6)                   # how far the grid may grow
-MAX_EVALUATIONS = 40                              # per controller and problem
+MAX_EVALUATIONS = 30                              # per controller and problem
 FAIL_LIMIT = 3                                    # failed points in a bracket before it is given up
 MIN_RATIO = 1.0 + 1e-4                            # a bracket narrower than this is not split again
 CSV_COLUMNS = ("problem", "controller", "start", "time_scale", "status", "reason", "settling_time") + tuple(
@@ -124,17 +126,28 @@ class Search:
             points = [a for a in points if a not in self.evaluations][:2]
             if points:
                 return points
-        usable = self.usable()
-        if usable and not brackets:
-            slow = all(ev.worst[0] > self.target for _, ev in usable)
-            fast = all(ev.worst[0] < self.target for _, ev in usable)
-            lo, hi = min(self.evaluations), max(self.evaluations)
-            if slow and hi * 2 <= A_RANGE[1]:
-                return [hi * 2]
-            if fast and lo / 2 >= A_RANGE[0]:
-                return [lo / 2]
+        points = self._explore()
+        if points:
+            return points
         self.done = True
         return []
+
+    def _explore(self):
+        """Without a bracket: close in on the usable point nearest the target from its side (the
+        fastest settling if all are too slow, the slowest if all are too fast), halving the gaps to
+        its evaluated neighbours (failed ones included) or growing the grid past an edge. A
+        non-monotone curve can dip across the target between two points on the same side."""
+        usable = self.usable()
+        if not usable:
+            return []
+        slow = all(ev.worst[0] > self.target for _, ev in usable)
+        pick = min if slow else max
+        a = pick(usable, key=lambda p: (p[1].worst[0], -p[0]))[0]  # ties: the faster when slow, and back
+        below = [x for x in self.evaluations if x < a]
+        above = [x for x in self.evaluations if x > a]
+        points = [math.sqrt(a * max(below)) if below else a / 2, math.sqrt(a * min(above)) if above else a * 2]
+        return [x for x in points if A_RANGE[0] <= x <= A_RANGE[1] and x not in self.evaluations
+                and max(x / a, a / x) > MIN_RATIO]
 
     def best(self):
         """The usable evaluation closest to the target (the first hit in the chosen bracket if any)."""

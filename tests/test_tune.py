@@ -130,3 +130,13 @@ def test_shipped_tuned_gains_settle_on_target_from_the_worst_start(tmp_path, fmu
             assert abs(worst - tune.TARGETS[problem]) <= tune.TOLERANCE * tune.TARGETS[problem], \
                 (problem, controller, worst)
             assert worst == e["settling_time"]
+
+
+def test_a_dip_between_two_slow_points_is_found():
+    # the tracking RV-SMC's shape: settling falls with a, then the chattering offset leaves the
+    # band for good (settling near the end of the run): the target lies inside the last gap
+    def curve(a):
+        return 0.327 * (0.5 / a) ** 3 if a < 0.62 else 7.3
+    assert curve(0.5) > 0.25 and curve(0.7071) > 0.25 and curve(0.6) < 0.25
+    s = _search(curve, target=0.25)
+    assert s.hit(s.best()) and 0.5 < s.best().time_scale < 0.62
