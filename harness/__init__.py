@@ -6,7 +6,7 @@ import os as _os
 # machine; the harness does no large linear algebra. Set before numpy loads.
 _os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-_API = ("run_scenario", "load_campaign", "RunResult", "CampaignResult")
+_API = ("run_scenario", "run_campaign", "load_campaign", "RunResult", "CampaignResult")
 __all__ = list(_API)
 
 

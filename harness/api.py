@@ -3,7 +3,7 @@
     import harness
     r = harness.run_scenario("thesis/regulation/ideal/cv_smc", set={"simulation.stop": 0.5})
     r.status, r.kpis["settling_time"], r.series["x"]          # str, float [s], numpy array [m]
-    c = harness.load_campaign("out/thesis")
+    c = harness.load_campaign("out/thesis")      # or harness.run_campaign("thesis", "out/thesis")
     c.counts, c.rows[0]["int_avg_error"], c.runs["tracking/ideal/pid"].timeseries["tau1"]
 
 Bad input raises the same errors the command line reports in one line
@@ -73,6 +73,32 @@ def run_scenario(scenario, set=None, out=None, reference_csv=None):
                      series={k: np.asarray(v) for k, v in table.items()}, scenario=prepared.scenario,
                      out=None if out is None else Path(out), steps=report["steps"],
                      wall_time_s=report["wall_time_s"])
+
+
+def run_campaign(campaign, out, jobs=None, scheduler=None, resume=False, retry_failed=False, sets=(), gains=None,
+                 make_report=True, compare=None, progress=True, log=None):
+    """Run a campaign (a built-in name, a campaign file, or a harness.campaign.Campaign) into
+    folder out and write its report; returns counts by status and times (as `campaign` prints).
+
+    resume / retry_failed: see `python -m harness campaign --help`; sets: --set overrides;
+    gains: a gains file (a `tune` output); compare: another campaign's folder, whose claim
+    verdicts the report shows beside this one's.
+    """
+    import time
+
+    from . import campaign as campaign_mod
+    from . import campaign_run
+    from . import report
+
+    camp = campaign if isinstance(campaign, campaign_mod.Campaign) else campaign_mod.load(campaign, sets, gains)
+    res = campaign_run.run_campaign(camp, out, jobs=jobs, scheduler=scheduler, resume=resume,
+                                    retry_failed=retry_failed, progress=progress, log=log)
+    t0 = time.perf_counter()
+    if make_report:
+        report.build(out, jobs=jobs, compare=compare)
+    res["report_wall_s"] = time.perf_counter() - t0
+    res["wall_s"] += res["report_wall_s"]
+    return res
 
 
 @dataclass

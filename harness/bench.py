@@ -231,7 +231,7 @@ def _measure(campaign, jobs, make_report, keep_dir=None):
     out = Path(keep_dir) if keep_dir else Path(tempfile.mkdtemp(prefix="armcosim-bench-"))
     try:
         with _MemorySampler() as mem:
-            from .campaign_run import run_campaign
+            from .api import run_campaign
 
             res = run_campaign(campaign, out, jobs=jobs, progress=False, make_report=make_report,
                                log=lambda *_: None)

@@ -78,7 +78,7 @@ def _check_backend(args, usage_error):
 
 
 def _cmd_campaign(args, usage_error):
-    from . import campaign, campaign_run
+    from . import api, campaign, campaign_run
 
     _check_backend(args, usage_error)
     try:
@@ -86,10 +86,9 @@ def _cmd_campaign(args, usage_error):
             from . import results
             results.read_meta(args.compare)
         camp = campaign.load(args.name, args.set, gains=args.gains)
-        res = campaign_run.run_campaign(camp, args.out, jobs=args.jobs, scheduler=args.scheduler,
-                                        resume=args.resume, retry_failed=args.retry_failed,
-                                        progress=not args.quiet, make_report=not args.no_report,
-                                        compare=args.compare)
+        res = api.run_campaign(camp, args.out, jobs=args.jobs, scheduler=args.scheduler, resume=args.resume,
+                               retry_failed=args.retry_failed, progress=not args.quiet,
+                               make_report=not args.no_report, compare=args.compare)
     except campaign.CampaignError as exc:
         raise usage_error(exc) from None
     print("%s: %d runs (%d ok, %d failed, %d error, %d missing; %d run now, %d already done) in %.1f s "
@@ -129,6 +128,10 @@ def _cmd_tune(args, usage_error):
     except (tune.TuneError, CampaignError) as exc:
         raise usage_error(exc) from None
     info = entries.pop(None)
+    from . import figures
+    for problem in dict.fromkeys(s.problem for s in info["searches"]):
+        figures.fig_tune(Path(args.out) / ("tune-%s.png" % problem),
+                         [s for s in info["searches"] if s.problem == problem], entries)
     for (problem, controller), e in entries.items():
         ts = e.get("settling_time")
         print("%-10s %-7s a = %-10s settling %s s from %s start, %d evaluations: %s"

@@ -284,7 +284,7 @@ def rerun_statuses(resume=False, retry_failed=False):
 
 
 def run_campaign(campaign, out_dir, jobs=None, scheduler=None, resume=False, progress=True,
-                 make_report=True, log=None, retry_failed=False, compare=None):
+                 log=None, retry_failed=False):
     """Run the campaign into out_dir; returns a dict of counts and times.
 
     A fresh folder runs everything; resume runs what is missing and what ended
@@ -354,13 +354,7 @@ def run_campaign(campaign, out_dir, jobs=None, scheduler=None, resume=False, pro
         if failures_path.is_file() and not failures:
             failures_path.unlink()
         summary = write_summary(out)
-    report_wall = 0.0
-    if make_report:
-        from . import report as report_mod
-        t_rep = time.perf_counter()
-        report_mod.build(out, jobs=jobs, compare=compare)
-        report_wall = time.perf_counter() - t_rep
     counts = summary["counts"]
-    return dict(counts, ran=len(todo), skipped=len(kept), runs_wall_s=runs_wall, report_wall_s=report_wall,
+    return dict(counts, ran=len(todo), skipped=len(kept), runs_wall_s=runs_wall,
                 wall_s=time.perf_counter() - t_start, cpu_s=sum(run_walls), backend=backend.describe(),
                 reasons=group_not_ok(summary["runs"]))

@@ -648,3 +648,37 @@ def render(job):
         return fig_box(job["rows"], job["title"], job["controllers"], job["path"],
                        lambda row: all(row.get(a) == v for a, v in keys.items()))
     raise ValueError("unknown figure kind %r" % kind)
+
+
+def fig_tune(path, searches, entries):
+    """A tuning (harness.tune): settling time against time scale, one panel per controller, the
+    target band shaded, the tuned point starred."""
+    from .tune import STARTS, TOLERANCE
+
+    plt = pyplot()
+    fig, axes = plt.subplots(1, len(searches), figsize=(3.6 * len(searches), 3.3), squeeze=False)
+    for ax, s in zip(axes[0], searches):
+        target = s.target
+        ax.axhspan(target * (1 - TOLERANCE), target * (1 + TOLERANCE), color="0.85", label="target +- 2 %")
+        ax.axhline(target, color="0.5", lw=0.8)
+        for start, marker in zip(STARTS, "ox"):
+            pts = [(a, ev.settling(start)) for a, ev in sorted(s.evaluations.items())]
+            ok = [(a, t) for a, t in pts if t is not None and t != math.inf]
+            if ok:
+                ax.plot(*zip(*ok), marker=marker, ls="-" if start == "ideal" else "--", lw=0.8, ms=4,
+                        color=style(s.controller)["color"], label="start %s" % start)
+            bad = [a for a, t in pts if t is None]
+            if bad:
+                ax.plot(bad, [target] * len(bad), "k^", ms=5, label="failed run" if start == "ideal" else None)
+        e = entries[(s.problem, s.controller)]
+        if e.get("time_scale"):
+            ax.plot([e["time_scale"]], [e["settling_time"] if e["settling_time"] != math.inf else target],
+                    "*", ms=12, color="gold", mec="k", label="tuned (%s)" % e["status"].split(":")[0])
+        ax.set_xscale("log")
+        ax.set_xlabel("time scale a")
+        ax.set_title("%s, %s" % (label(s.controller), s.problem))
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0][0].set_ylabel("settling time of |z| [s]")
+    axes[0][-1].legend(fontsize=7)
+    fig.tight_layout()
+    save(fig, path)

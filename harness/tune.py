@@ -23,8 +23,8 @@ controller's status is "not reached" with the closest a found.
 
 Writes DIR/tuned.toml (one table per problem and controller: time_scale,
 every tunable parameter as set, what was measured), DIR/tune.csv (every run
-of every evaluation), DIR/tune-<problem>.png, and each run's files under
-DIR/runs/ (as a campaign's).
+of every evaluation) and each run's files under DIR/runs/ (as a campaign's);
+`python -m harness tune` adds DIR/tune-<problem>.png (harness.figures.fig_tune).
 """
 
 import csv
@@ -197,10 +197,10 @@ def _outcome(result, error):
 
 def tune(problems, out_dir, target=None, controllers=thesis.CONTROLLERS, jobs=None, scheduler=None, sets=(),
          log=None):
-    """Tune each controller on each problem; writes DIR/tuned.toml, tune.csv, tune-<problem>.png.
+    """Tune each controller on each problem; writes DIR/tuned.toml and DIR/tune.csv.
 
     Returns {(problem, controller): entry} as written into tuned.toml, and
-    the wall time and run count under the key None.
+    the wall time, run count and the Search objects under the key None.
     """
     from . import backends
     from .campaign_run import write_run
@@ -247,7 +247,8 @@ def tune(problems, out_dir, target=None, controllers=thesis.CONTROLLERS, jobs=No
     entries = {(s.problem, s.controller): entry(s) for s in searches}
     write_outputs(out, searches, entries)
     wall = time.perf_counter() - t0
-    entries[None] = {"wall_s": wall, "runs": runs, "rounds": rounds, "backend": backend.describe()}
+    entries[None] = {"wall_s": wall, "runs": runs, "rounds": rounds, "backend": backend.describe(),
+                     "searches": searches}
     return entries
 
 
@@ -291,7 +292,7 @@ def _tunable(controller):
 
 
 def write_outputs(out, searches, entries):
-    """DIR/tuned.toml, DIR/tune.csv and DIR/tune-<problem>.png."""
+    """DIR/tuned.toml and DIR/tune.csv (the figures: harness.figures.fig_tune)."""
     import tomli_w
 
     doc = {}
@@ -314,38 +315,3 @@ def write_outputs(out, searches, entries):
                 row += ["" if run["kpis"].get(k) is None else repr(run["kpis"][k]) for k in CSV_COLUMNS[6:]]
                 w.writerow(row)
     (out / "tune.csv").write_text(buf.getvalue())
-    for problem in dict.fromkeys(s.problem for s in searches):
-        figure(out / ("tune-%s.png" % problem), [s for s in searches if s.problem == problem], entries)
-
-
-def figure(path, searches, entries):
-    """Settling time against time scale, one panel per controller, the target band shaded."""
-    from . import figures
-
-    plt = figures.pyplot()
-    fig, axes = plt.subplots(1, len(searches), figsize=(3.6 * len(searches), 3.3), squeeze=False)
-    for ax, s in zip(axes[0], searches):
-        target = s.target
-        ax.axhspan(target * (1 - TOLERANCE), target * (1 + TOLERANCE), color="0.85", label="target +- 2 %")
-        ax.axhline(target, color="0.5", lw=0.8)
-        for start, marker in zip(STARTS, "ox"):
-            pts = [(a, ev.settling(start)) for a, ev in sorted(s.evaluations.items())]
-            ok = [(a, t) for a, t in pts if t is not None and t != math.inf]
-            if ok:
-                ax.plot(*zip(*ok), marker=marker, ls="-" if start == "ideal" else "--", lw=0.8, ms=4,
-                        color=figures.style(s.controller)["color"], label="start %s" % start)
-            bad = [a for a, t in pts if t is None]
-            if bad:
-                ax.plot(bad, [target] * len(bad), "k^", ms=5, label="failed run" if start == "ideal" else None)
-        e = entries[(s.problem, s.controller)]
-        if e.get("time_scale"):
-            ax.plot([e["time_scale"]], [e["settling_time"] if e["settling_time"] != math.inf else target],
-                    "*", ms=12, color="gold", mec="k", label="tuned (%s)" % e["status"].split(":")[0])
-        ax.set_xscale("log")
-        ax.set_xlabel("time scale a")
-        ax.set_title("%s, %s" % (figures.label(s.controller), s.problem))
-        ax.grid(True, which="both", alpha=0.3)
-    axes[0][0].set_ylabel("settling time of |z| [s]")
-    axes[0][-1].legend(fontsize=7)
-    fig.tight_layout()
-    figures.save(fig, path)

@@ -32,7 +32,7 @@ def small(tmp_path_factory, fmu_dir):
     tmp = tmp_path_factory.mktemp("campaign")
     camp = campaign.load(_write(tmp, small_campaign(0.05)))
     out = tmp / "out"
-    res = campaign_run.run_campaign(camp, out, jobs=2, progress=False, make_report=False)
+    res = campaign_run.run_campaign(camp, out, jobs=2, progress=False)
     return camp, out, res
 
 
@@ -69,13 +69,13 @@ def test_summary_matches_single_runs(small, tmp_path):
 def test_refuses_to_mix_campaigns(small, tmp_path):
     camp, out, _ = small
     with pytest.raises(campaign.CampaignError, match="--resume"):
-        campaign_run.run_campaign(camp, out, jobs=1, progress=False, make_report=False)
+        campaign_run.run_campaign(camp, out, jobs=1, progress=False)
     other = campaign.load(_write(tmp_path, small_campaign(0.04)))
     with pytest.raises(campaign.CampaignError, match="another campaign"):
-        campaign_run.run_campaign(other, out, jobs=1, resume=True, progress=False, make_report=False)
+        campaign_run.run_campaign(other, out, jobs=1, resume=True, progress=False)
     # resume of a complete campaign runs nothing and changes nothing
     before = _files(out)
-    res = campaign_run.run_campaign(camp, out, jobs=1, resume=True, progress=False, make_report=False)
+    res = campaign_run.run_campaign(camp, out, jobs=1, resume=True, progress=False)
     assert res["ran"] == 0 and res["skipped"] == 5
     assert _files(out) == before
 
@@ -93,7 +93,7 @@ store_decimation = 10
 def test_sigkill_and_resume(tmp_path, fmu_dir):
     spec = _write(tmp_path, KILL, "kill.toml")
     ref = tmp_path / "ref"
-    campaign_run.run_campaign(campaign.load(spec), ref, jobs=2, progress=False, make_report=False)
+    campaign_run.run_campaign(campaign.load(spec), ref, jobs=2, progress=False)
     out = tmp_path / "killed"
     cmd = [sys.executable, "-m", "harness", "campaign", str(spec), "--out", str(out), "--jobs", "1", "--no-report"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)

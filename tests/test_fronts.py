@@ -5,7 +5,7 @@ import random
 
 import pytest
 
-from harness import campaign, campaign_run, fronts, report
+from harness import api, campaign, fronts, report
 
 
 def _front_by_sorting(points):
@@ -69,7 +69,7 @@ def test_swept_campaign_writes_fronts_and_its_flags_recompute(tmp_path, fmu_dir)
     spec = tmp_path / "swept.toml"
     spec.write_text(SWEPT)
     out = tmp_path / "out"
-    res = campaign_run.run_campaign(campaign.load(spec), out, jobs=2, progress=False, make_report=True)
+    res = api.run_campaign(campaign.load(spec), out, jobs=2, progress=False)
     assert res["ok"] == 12
     rows = fronts.read_csv(out / "fronts.csv")
     assert len(rows) == 12

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from harness import campaign, campaign_run
+from harness import api, campaign, campaign_run
 from small_campaign import small_campaign
 
 SMALL = small_campaign(0.05, problems=("regulation", "tracking"))
@@ -26,7 +26,7 @@ def done(tmp_path_factory, fmu_dir):
     spec = tmp / "small.toml"
     spec.write_text(SMALL)
     out = tmp / "out"
-    res = campaign_run.run_campaign(campaign.load(spec), out, jobs=2, progress=False, make_report=True)
+    res = api.run_campaign(campaign.load(spec), out, jobs=2, progress=False)
     assert res["failed"] == 2
     return out
 
@@ -288,7 +288,7 @@ def test_a_campaign_whose_runs_all_fail_writes_its_summary_and_report(tmp_path, 
     spec = tmp_path / "failing.toml"
     spec.write_text(FAILING)
     out = tmp_path / "out"
-    res = campaign_run.run_campaign(campaign.load(spec), out, jobs=1, progress=False, make_report=True)
+    res = api.run_campaign(campaign.load(spec), out, jobs=1, progress=False)
     assert res["ok"] == 0 and res["runs"] == 2
     for name in ("summary.csv", "summary.json", "report.md", "report.html", "claims.json"):
         assert (out / name).is_file()

@@ -121,7 +121,7 @@ def test_shipped_tuned_gains_settle_on_target_from_the_worst_start(tmp_path, fmu
     spec = tmp_path / "check.toml"
     spec.write_text('name = "check"\nvariants = ["ideal", "initial"]\ngains = "%s"\n' % TUNED)
     out = tmp_path / "out"
-    campaign_run.run_campaign(campaign.load(spec), out, jobs=2, progress=False, make_report=False)
+    campaign_run.run_campaign(campaign.load(spec), out, jobs=2, progress=False)
     summary = json.loads((out / "summary.json").read_text())
     rows = {(r["problem"], r["variant"], r["controller"]): r for r in summary["runs"]}
     for problem, table in doc.items():
