@@ -485,7 +485,7 @@ def _comparison(compare):
 
 def _gains_label(meta):
     """How a campaign's gains are named in a comparison: its gains file, or the thesis's."""
-    return "gains of %s" % Path(meta["gains"]).name if meta.get("gains") else "the thesis's gains"
+    return "the tuned gains (%s)" % Path(meta["gains"]).name if meta.get("gains") else "the thesis's gains"
 
 
 def change_sentence(mine, theirs, here, there):
@@ -497,7 +497,7 @@ def change_sentence(mine, theirs, here, there):
         flips = sum(x != y for x, y in zip(theirs.get("flags", []), mine.get("flags", [])))
         more = ", though %d of its sub-conditions changed" % flips if flips else ""
         return "Unchanged: it %s with %s as with %s%s." % (_verb(b), here, there, more)
-    return "It %s with %s but %s with %s: %s." % (_verb(a), there, _verb(b), here, mine["evidence"])
+    return "It %s with %s (%s) but %s with %s." % (_verb(a), there, theirs["evidence"], _verb(b), here)
 
 
 def _verb(verdict):
