@@ -1,6 +1,6 @@
 """Where a campaign's runs execute: a local process pool, or an existing Dask cluster.
 
-Both call harness.campaign_run.run_task(task, payloads) in a worker process and
+Both call harness.studies.worker.run_task(task, payloads) in a worker process and
 hand back its result (the run's files as bytes) to the client, which alone
 writes DIR. run() yields (run id, result, error) once per task: result is
 None and error a one-line reason when the infrastructure lost the run
@@ -62,7 +62,7 @@ def _init_worker(work_dir=None):
     atexit.register(_leave_worker)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the client decides what an interrupt stops
     if work_dir is not None:
-        from .campaign_run import use_work_dir
+        from .worker import use_work_dir
         use_work_dir(work_dir)
     if sys.platform.startswith("linux"):
         try:  # die with the client, even if it is SIGKILLed
@@ -102,7 +102,7 @@ class LocalBackend:
         from concurrent.futures import ProcessPoolExecutor, as_completed
         from concurrent.futures.process import BrokenProcessPool
 
-        from .campaign_run import run_task
+        from .worker import run_task
 
         attempts = {}
         pending = list(tasks)
@@ -177,7 +177,7 @@ class DaskBackend:
         from distributed.client import FutureCancelledError
 
         from .campaign import CampaignError
-        from .campaign_run import run_task
+        from .worker import run_task
 
         try:
             client = Client(self.address, timeout=self.connect_timeout, set_as_default=False)

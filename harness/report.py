@@ -464,7 +464,7 @@ def _fronts_section(doc, out, fig_dir, rows, axis):
     keys = list(dict.fromkeys((r["problem"], r["variant"]) for r in front))
     doc.table(["problem", "variant", "on the front: controller (points), range of int_uinf [N.m.s]"],
               [[p, v, "; ".join("%s (%d): %s to %s" % (label(c), n, _fmt(lo), _fmt(hi)) for c, n, lo, hi in
-                                 table.get((p, v), [])) or NO_DATA] for p, v in keys])
+                                 table.get((p, v), [])) or figures.NO_DATA] for p, v in keys])
     if not keys:
         doc.p("No fronts: no ok run with a finite error and effort.")
     for p, v in keys:

@@ -1,7 +1,7 @@
 """The same small campaign on a real Dask cluster (scheduler + 2 workers on 127.0.0.1) as locally.
 
 One of the workers dies (os._exit) in the middle of its first run of
-regulation/ideal/sfc (ARMCOSIM_CRASH_ONCE, a test hook of harness.campaign_run):
+regulation/ideal/sfc (ARMCOSIM_CRASH_ONCE, a test hook of harness.worker):
 the scheduler runs it again on a worker, and the summary still equals the local one.
 """
 

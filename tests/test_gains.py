@@ -1,6 +1,5 @@
 """Time scaling of a controller's gains ([controller] time_scale) and gains files."""
 
-import json
 import subprocess
 import sys
 import zipfile

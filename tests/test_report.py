@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from harness import api, campaign, campaign_run
+from harness import api, campaign
 from small_campaign import small_campaign
 
 SMALL = small_campaign(0.05, problems=("regulation", "tracking"))
