@@ -1,7 +1,7 @@
 """TCP reference shapes in plain Python: p_d(t), its velocity and acceleration.
 
 Each shape maps a time t [s] to (x, y, vx, vy, ax, ay) [m, m/s, m/s^2]. They
-mirror harness.signals (numpy, vectorised) so that the Trajectory FMU gives
+mirror harness.core.signals (numpy, vectorised) so that the Trajectory FMU gives
 a tool the same references the harness injects; a test compares the two.
 """
 

@@ -26,7 +26,7 @@ class Trajectory(ArmSlave):
     description = ("TCP reference source: outputs p_d(t), its velocity and acceleration at the FMU's "
                    "current time (after doStep(t, h): at t + h; after initialization: at the start "
                    "time). shape = point (x, y) | thesis_tracking (the thesis's Figure 5.1 stand-in, "
-                   "harness.signals.thesis_tracking) | circle (center_x, center_y, radius, period, "
+                   "harness.core.signals.thesis_tracking) | circle (center_x, center_y, radius, period, "
                    "phase) | table (not-a-knot cubic spline through a t,x,y CSV: table_file, or the "
                    "shipped thesis_tracking samples every 0.1 s over [0, 7.5] s when empty; a time "
                    "outside the table is an error).")

@@ -7,7 +7,7 @@
     c.counts, c.rows[0]["int_avg_error"], c.runs["tracking/ideal/pid"].timeseries["tau1"]
 
 Bad input raises the same errors the command line reports in one line
-(harness.scenario.ScenarioError, harness.run.RunError, ... all ValueError);
+(harness.core.scenario.ScenarioError, harness.core.run.RunError, ... all ValueError);
 an FMU that fails mid-run is a result with status "failed", not an exception.
 """
 
@@ -46,7 +46,7 @@ def _assignments(sets):
     if sets is None:
         return []
     if isinstance(sets, dict):
-        from .campaign import _toml_value
+        from .studies.campaign import _toml_value
 
         return ["%s=%s" % (key, _toml_value(value)) for key, value in sets.items()]
     return [str(s) for s in sets]
@@ -60,7 +60,7 @@ def run_scenario(scenario, set=None, out=None, reference_csv=None):
     kpis.json, scenario.toml), as `python -m harness run` writes them; None
     keeps nothing on disk. reference_csv: a t,x,y table replacing the reference.
     """
-    from . import run
+    from .core import run
 
     prepared = run.Prepared(scenario, _assignments(set), reference_csv)
     captured = []
@@ -77,7 +77,7 @@ def run_scenario(scenario, set=None, out=None, reference_csv=None):
 
 def run_campaign(campaign, out, jobs=None, scheduler=None, resume=False, retry_failed=False, sets=(), gains=None,
                  make_report=True, compare=None, progress=True, log=None):
-    """Run a campaign (a built-in name, a campaign file, or a harness.campaign.Campaign) into
+    """Run a campaign (a built-in name, a campaign file, or a harness.studies.campaign.Campaign) into
     folder out and write its report; returns counts by status and times (as `campaign` prints).
 
     resume / retry_failed: see `python -m harness campaign --help`; sets: --set overrides;
@@ -86,9 +86,9 @@ def run_campaign(campaign, out, jobs=None, scheduler=None, resume=False, retry_f
     """
     import time
 
-    from . import campaign as campaign_mod
-    from . import campaign_run
-    from . import report
+    from .studies import campaign as campaign_mod
+    from .studies import campaign_run
+    from .report import page as report
 
     camp = campaign if isinstance(campaign, campaign_mod.Campaign) else campaign_mod.load(campaign, sets, gains)
     res = campaign_run.run_campaign(camp, out, jobs=jobs, scheduler=scheduler, resume=resume,
@@ -104,7 +104,7 @@ def run_campaign(campaign, out, jobs=None, scheduler=None, resume=False, retry_f
 @dataclass
 class CampaignResult:
     """A campaign folder: its summary rows (dicts: run, axes, status, reason, KPIs), counts
-    by status, and each run's saved data by run id (harness.series.RunData: .status,
+    by status, and each run's saved data by run id (harness.core.series.RunData: .status,
     .reason, .kpis, .timeseries and .envelope as dicts of numpy arrays, read when asked)."""
 
     name: str
@@ -123,7 +123,7 @@ class CampaignResult:
 
 def load_campaign(out_dir):
     """Read a campaign folder (`python -m harness campaign ... --out DIR`); no simulation."""
-    from . import results
+    from .studies import results
 
     out = Path(out_dir)
     meta = results.read_meta(out)

@@ -41,7 +41,7 @@ SCENARIO = "thesis/tracking/ideal/cv_smc"
 
 
 def _harness_blocks(steps):
-    from . import run
+    from .core import run
 
     prepared = run.Prepared(SCENARIO, ["simulation.stop=%r" % (steps * 1e-4)])
     stamps = []
@@ -55,8 +55,8 @@ def _harness_blocks(steps):
 
 def _floor_blocks(steps, kind):
     """The FMI call sequence of one Gauss-Seidel step, with nothing else."""
-    from . import run, values
-    from .fmi import Instance
+    from .core import run, values
+    from .core.fmi import Instance
 
     prepared = run.Prepared(SCENARIO)
     sc = prepared.scenario
@@ -252,7 +252,7 @@ def bench_campaign(name="thesis", jobs=None, speedup=False, make_report=True, se
     max-RSS of this process and of its largest child, counts, steps, and
     with speedup the jobs=1 wall time and the ratio.
     """
-    from .campaign import load
+    from .studies.campaign import load
 
     campaign = load(name, sets)
     steps = sum(t["steps"] for t in campaign.tasks)
@@ -291,11 +291,11 @@ ENGINE_STEPS = 5000
 
 
 def _time_engine(engine, ssp_path, steps, pin):
-    """µs/step of one engine's stepping loop, in a fresh process (`python -m harness.engines time`)."""
-    cmd = [sys.executable, "-m", "harness.engines", "time", engine, str(ssp_path), "--steps", str(steps)]
+    """µs/step of one engine's stepping loop, in a fresh process (`python -m harness.interop.engines time`)."""
+    cmd = [sys.executable, "-m", "harness.interop.engines", "time", engine, str(ssp_path), "--steps", str(steps)]
     if pin:
         cmd.append("--pin")
-    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=str(Path(__file__).resolve().parent.parent))
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=str(Path(__file__).resolve().parents[1]))
     if proc.returncode != 0:
         raise RuntimeError("%s: %s" % (" ".join(cmd[2:]), (proc.stderr.strip().splitlines() or ["failed"])[-1]))
     return json.loads(proc.stdout.strip().splitlines()[-1])["us_per_step"]
@@ -304,9 +304,9 @@ def _time_engine(engine, ssp_path, steps, pin):
 def bench_engines(repeats=3, steps=ENGINE_STEPS, out=print):
     """Harness (Jacobi) vs libcosim vs Ecos on plant + CV-SMC + trajectory, pinned to CPU 0 and not.
 
-    The loop is SCENARIO as `harness.system` wires it, exported once with
-    `harness.ssp` (h = 1e-4 s, `steps` steps); every engine runs that archive
-    (the harness: its FMUs and start values, through harness.master, Jacobi).
+    The loop is SCENARIO as `harness.interop.system` wires it, exported once with
+    `harness.interop.ssp` (h = 1e-4 s, `steps` steps); every engine runs that archive
+    (the harness: its FMUs and start values, through harness.core.master, Jacobi).
     Each measurement is one fresh process timing the stepping loop only (load
     and initialization excluded); pinned = os.sched_setaffinity({0}) before
     anything is loaded, so the engines' worker threads share the one CPU.
@@ -314,7 +314,7 @@ def bench_engines(repeats=3, steps=ENGINE_STEPS, out=print):
     harness with the same pinning; returns the samples {(engine, pinned):
     [µs/step, ...]}, their medians and the engines skipped (not installed).
     """
-    from . import engines, ssp, system
+    from .interop import engines, ssp, system
 
     sysm = system.from_scenario(SCENARIO, ["simulation.stop=%r" % (steps * 1e-4)])
     names = ["harness"]
@@ -379,8 +379,8 @@ def thread_state_probe(n=20000, repeats=3, out=print):
     and, at the matching Release, destroys a thread state each time. Needs gcc
     (compiles a 20-line C helper); returns {"with": us, "without": us} or None.
     """
-    from . import build
-    from .fmi import Instance
+    from .core import build
+    from .core.fmi import Instance
 
     gcc = shutil.which("gcc")
     plant = build.FMU_DIR / "Manipulator.fmu"

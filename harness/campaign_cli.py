@@ -3,18 +3,18 @@
 import sys
 from pathlib import Path
 
-from .campaign import CampaignError
+from .studies.campaign import CampaignError
 
 
 def add_parsers(sub, usage_error):
     """Register the campaign-related subcommands on the argparse subparsers `sub`."""
-    from .campaign import builtin_names
+    from .studies.campaign import builtin_names
 
     p = sub.add_parser(
         "campaign", help="run a set of scenarios (the thesis matrix, or a campaign TOML file)",
         description="Run a campaign into DIR: DIR/runs/<problem>/<variant>/<controller>/ per run, "
                     "DIR/summary.csv and summary.json, DIR/report.md and report.html. Built-in campaigns: "
-                    "%s. A campaign file is a TOML table (see harness/campaign.py or "
+                    "%s. A campaign file is a TOML table (see harness/studies/campaign.py or "
                     "harness/campaigns/*.toml)." % ", ".join(builtin_names()))
     p.add_argument("name", metavar="NAME", help="built-in campaign name or campaign TOML file")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
@@ -47,8 +47,8 @@ def add_parsers(sub, usage_error):
                    help="each claim's verdict beside the one of the campaign in DIR2, and what changed")
     p.set_defaults(func=lambda args: _cmd_report(args, usage_error))
 
-    from .tune import TARGETS
-    from .thesis import CONTROLLERS
+    from .studies.tune import TARGETS
+    from .core.thesis import CONTROLLERS
     p = sub.add_parser(
         "tune", help="tune every controller to one settling time from its worst start (the thesis's method)",
         description="For each controller, find the time scale a of its gains (every gain times a^n, n its "
@@ -78,12 +78,13 @@ def _check_backend(args, usage_error):
 
 
 def _cmd_campaign(args, usage_error):
-    from . import api, campaign, campaign_run
+    from . import api
+    from .studies import campaign, campaign_run
 
     _check_backend(args, usage_error)
     try:
         if args.compare:  # before any run: a bad folder to compare with is bad input
-            from . import results
+            from .studies import results
             results.read_meta(args.compare)
         camp = campaign.load(args.name, args.set, gains=args.gains)
         res = api.run_campaign(camp, args.out, jobs=args.jobs, scheduler=args.scheduler, resume=args.resume,
@@ -104,7 +105,8 @@ def _cmd_campaign(args, usage_error):
 
 
 def _cmd_report(args, usage_error):
-    from . import campaign, report, results
+    from .studies import campaign, results
+    from .report import page as report
 
     if args.jobs is not None and args.jobs < 1:
         raise usage_error("--jobs must be at least 1")
@@ -118,7 +120,7 @@ def _cmd_report(args, usage_error):
 
 
 def _cmd_tune(args, usage_error):
-    from . import tune
+    from .studies import tune
 
     _check_backend(args, usage_error)
     controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
@@ -128,7 +130,7 @@ def _cmd_tune(args, usage_error):
     except (tune.TuneError, CampaignError) as exc:
         raise usage_error(exc) from None
     info = entries.pop(None)
-    from . import figures
+    from .report import figures
     for problem in dict.fromkeys(s.problem for s in info["searches"]):
         figures.fig_tune(Path(args.out) / ("tune-%s.png" % problem),
                          [s for s in info["searches"] if s.problem == problem], entries)

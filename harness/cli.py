@@ -4,7 +4,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from . import build
+from .core import build
 
 
 class UsageError(Exception):
@@ -17,7 +17,7 @@ def _cmd_build(args):
 
 
 def _cmd_validate(args):
-    from .validate import validate_all
+    from .core.validate import validate_all
 
     problems = validate_all(args.dir)
     if problems:
@@ -27,8 +27,8 @@ def _cmd_validate(args):
 
 
 def _cmd_run(args):
-    from . import run, scenario, signals
-    from .fmi import FmuError
+    from .core import run, scenario, signals
+    from .core.fmi import FmuError
 
     try:
         prepared = run.Prepared(args.scenario, args.set, args.reference_csv)
@@ -53,7 +53,7 @@ def _cmd_run(args):
 
 
 def _cmd_export_ssp(args):
-    from . import ssp, system
+    from .interop import ssp, system
 
     try:
         sysm = system.from_scenario(args.scenario, args.set)
@@ -68,7 +68,8 @@ def _cmd_export_ssp(args):
 
 def _cmd_bench(args):
     if args.engines:
-        from . import bench, system
+        from . import bench
+        from .interop import system
 
         try:
             bench.bench_engines(repeats=args.repeats)
@@ -80,7 +81,7 @@ def _cmd_bench(args):
         return 0
     if args.campaign:
         from . import bench
-        from .campaign import CampaignError
+        from .studies.campaign import CampaignError
 
         try:
             result = bench.bench_campaign(args.campaign, jobs=args.jobs, speedup=args.speedup)
@@ -168,8 +169,8 @@ def main(argv=None):
 
 def console(argv=None):
     """The `arm-cosim` console script and `python -m harness`: main, then leave the process
-    past pythonfmu's exit-time double free (see harness.fmi.exit_process)."""
-    from .fmi import exit_process
+    past pythonfmu's exit-time double free (see harness.core.fmi.exit_process)."""
+    from .core.fmi import exit_process
 
     try:
         code = main(argv)

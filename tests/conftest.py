@@ -2,7 +2,7 @@
 
 import pytest
 
-from harness import build
+from harness.core import build
 
 
 @pytest.fixture(scope="session")
@@ -23,8 +23,8 @@ def pytest_sessionfinish(session, exitstatus):
 def pytest_unconfigure(config):
     # This process loaded pythonfmu FMUs (and the C++ engines' copies of them): leave past
     # pythonfmu 0.7.0's exit-time double free, which can abort a finished session with
-    # exit code 134 (harness.fmi.exit_process says why).
+    # exit code 134 (harness.core.fmi.exit_process says why).
     if "status" in _EXIT:
-        from harness.fmi import exit_process
+        from harness.core.fmi import exit_process
 
         exit_process(_EXIT["status"])

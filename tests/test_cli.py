@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from harness import build
+from harness.core import build
 
 ROOT = Path(__file__).resolve().parent.parent
 SHORT = ["--set", "simulation.stop=0.02"]
@@ -141,7 +141,7 @@ def test_export_ssp_relative_out(user_dir):
     path = user_dir / "archives é" / "cv smc.ssp"
     with zipfile.ZipFile(path) as z:
         assert "SystemStructure.ssd" in z.namelist()
-    from harness import ssp
+    from harness.interop import ssp
 
     assert ssp.validate(path) == []
 

@@ -1,0 +1,1 @@
+"""The co-simulation core: FMUs, the master, scenarios, signals, one run, its KPIs."""

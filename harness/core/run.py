@@ -1,0 +1,214 @@
+"""One closed-loop run: scenario -> master -> timeseries.csv, kpis.json, scenario.toml."""
+
+import json
+import os
+import shutil
+import time as _time
+from pathlib import Path
+
+import numpy as np
+
+from . import gains, kpis, scenario as scn, signals, values
+from .master import Component, ConfigError, Connection, Master
+
+MEASURED = ("theta1", "theta2", "omega1", "omega2")
+REFERENCE = ("x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref")
+BASE_COLUMNS = ("time", "theta1", "theta2", "omega1", "omega2", "x", "y", "x_ref", "y_ref", "tau1", "tau2")
+
+
+class RunError(ValueError):
+    """The scenario cannot be run (bad input); nothing was simulated."""
+
+
+def _fmu_defaults(path):
+    """Start values of an FMU's parameters, by name, typed."""
+    return {name: p.start for name, p in values.parameters(path).items() if p.start is not None}
+
+
+def resolve_scenario(raw, base_dir, unknown_parameters=True):
+    """Resolve, check and fill a scenario: (scenario, plant FMU path, controller FMU path).
+
+    Every value is checked (harness.core.values) before anything runs: ScenarioError
+    or RunError, one line; a parameter the FMU does not have too, unless
+    unknown_parameters is False. harness.studies.campaign checks each run's scenario so.
+    The [plant] and [controller] tables are then filled with the FMUs' start values.
+    """
+    sc = scn.resolve(raw, base_dir)
+    fmus = {section: scn.find_fmu(sc[section]["fmu"], base_dir) for section in ("plant", "controller")}
+    declared = {section: values.parameters(path) for section, path in fmus.items()}
+    problem = values.scenario_problem(sc, declared, unknown_parameters)
+    if problem:
+        raise RunError(problem)
+    # Fill every parameter from the FMUs' start values, so the file says all.
+    for section, path in fmus.items():
+        for key, value in _fmu_defaults(path).items():
+            sc[section].setdefault(key, value)
+    try:
+        gains.apply_time_scale(sc["controller"], declared["controller"])
+    except gains.GainsError as exc:
+        raise RunError(str(exc)) from None
+    return sc, fmus["plant"], fmus["controller"]
+
+
+class Prepared:
+    """A resolved scenario with its signals, ready to simulate."""
+
+    def __init__(self, source, sets=(), reference_csv=None):
+        raw, base_dir = scn.load(source) if not isinstance(source, dict) else (source, Path.cwd())
+        raw = scn.apply_sets(raw, scn.anchor_paths(sets, Path.cwd()))
+        if reference_csv is not None:
+            raw["reference"] = {"type": "csv", "path": str(Path(reference_csv).resolve())}
+        self.base_dir = base_dir
+        sc, self.plant_fmu, self.ctrl_fmu = resolve_scenario(raw, base_dir)
+        sim = sc["simulation"]
+        self.n = scn.n_steps(sim)
+        self.t = sim["start"] + sim["step"] * np.arange(self.n + 1)
+        try:
+            self.ref = signals.reference(sc["reference"], self.t, base_dir)
+            signals.check_reachable(self.ref, sc["plant"]["l1"], sc["plant"]["l2"], self.t)
+            self.tau_d = signals.disturbance(sc["disturbance"], self.t, sc["noise"]["seed"])
+            self.noise = signals.sensor_noise(sc["noise"], self.t, sc["noise"]["seed"])
+        except signals.SignalError as exc:
+            raise RunError(str(exc)) from None
+        self.scenario = sc
+
+    def master(self):
+        sc = self.scenario
+        params = values.fmu_parameters("plant", sc["plant"])
+        cparams = values.fmu_parameters("controller", sc["controller"])
+        plant = Component("plant", self.plant_fmu, params)
+        ctrl = Component("controller", self.ctrl_fmu, cparams)
+        connections = [Connection("plant.%s" % m, "controller.%s" % m, self.noise.get(m)) for m in MEASURED]
+        connections += [Connection("controller.tau1", "plant.tau1"), Connection("controller.tau2", "plant.tau2")]
+        external = {"controller.%s" % k: v for k, v in self.ref.columns().items()}
+        external["plant.tau_d1"], external["plant.tau_d2"] = self.tau_d
+        # The controller first: the thesis's sampled-data loop (see harness.core.master).
+        return Master([ctrl, plant], connections, external, sc["simulation"]["ordering"])
+
+
+def simulate(prepared, on_progress=None, decimation=None):
+    """Run the master; returns (Result, table) where table maps CSV column -> array.
+
+    decimation: the rows that will be stored (default the scenario's); the
+    master reads Boolean outputs only there (and wherever an FMU logged).
+    """
+    sim = prepared.scenario["simulation"]
+    with prepared.master() as master:
+        try:
+            result = master.run(sim["start"], sim["step"], prepared.n, decimation or sim["decimation"],
+                                on_progress)
+        except (ConfigError, KeyError) as exc:
+            raise RunError(str(exc).strip('"')) from None
+    cols = {name: i for i, name in enumerate(result.columns)}
+    rec = result.record
+    rows = len(result.time)
+    table = {"time": result.time}
+    for name in BASE_COLUMNS[1:]:  # the plant's outputs, then the reference and torque at the controller
+        source = "plant." if name in MEASURED + ("x", "y") else "controller."
+        table[name] = rec[:, cols[source + name]]
+    for name in result.columns:
+        comp, _, var = name.partition(".")
+        if comp == "controller" and var not in ("tau1", "tau2") and var not in REFERENCE \
+                and var not in MEASURED and not var.endswith("~noisy"):
+            table[var] = rec[:, cols[name]]
+    for j, name in enumerate(result.bool_columns):
+        table[name.partition(".")[2]] = result.bool_record[:, j]
+    table["tau_d1"] = rec[:, cols["plant.tau_d1"]]
+    table["tau_d2"] = rec[:, cols["plant.tau_d2"]]
+    assert all(len(v) == rows for v in table.values())
+    return result, table
+
+
+def _fail_on_guard(result, table):
+    """A controller that had to guard a singularity did not run its law: the run failed.
+
+    The time series stays complete (what the guarded law did is worth seeing);
+    the reason quotes the controller's own warning.
+    """
+    flag = table.get("singular")
+    if flag is None or not (flag == 1).any():
+        return
+    first = int(np.argmax(flag == 1))
+    warnings = [text for status, text in (result.messages or {}).get("controller", []) if status == 1
+                and "singular" in text]
+    result.status = "failed"
+    result.failed_at = float(table["time"][first])
+    result.reason = ("the controller guarded a singular configuration or an unreachable reference "
+                     "from t = %.6g s (singular = true; [simulation] on_singular = \"warn\" keeps such "
+                     "runs ok): %s" % (result.failed_at, warnings[0] if warnings else "no warning logged"))
+
+
+def compute_kpis(table):
+    if len(table["time"]) < 2:
+        return {name: None for name in kpis.NAMES}
+    return kpis.compute(table["time"], table["x"], table["y"], table["x_ref"], table["y_ref"],
+                        table["tau1"], table["tau2"])
+
+
+def _atomic_write(path, text):
+    tmp = path.with_name("." + path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def write_csv(path, table, decimation=1):
+    """Rows 0, d, 2d, ... and always the last; floats in shortest round-trip form."""
+    rows = len(table["time"])
+    idx = np.arange(0, rows, decimation)
+    if rows and idx[-1] != rows - 1:
+        idx = np.append(idx, rows - 1)
+    names = list(table)
+    cols = []
+    for name in names:
+        col = table[name][idx]
+        cols.append(col.astype(int).tolist() if col.dtype.kind in "iub" else col.tolist())
+    lines = [",".join(names)]
+    lines += [",".join(map(repr, row)) for row in zip(*cols)]
+    _atomic_write(path, "\n".join(lines) + "\n")
+
+
+def execute(prepared, out_dir, on_progress=None, store_decimation=None, on_table=None):
+    """Simulate and write the run's three files into out_dir; returns the kpis.json dict.
+
+    on_table(table), if given, receives the full-rate table (CSV column -> array)
+    before the decimated CSV is written.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    sc = prepared.scenario
+    resolved = dict(sc)
+    if sc["reference"]["type"] == "csv":  # the run folder carries its own copy of the table
+        src = Path(sc["reference"]["path"])
+        src = src if src.is_absolute() else prepared.base_dir / src
+        if src.resolve() != (out_dir / "reference.csv").resolve():
+            shutil.copyfile(src, out_dir / "reference.csv")
+        resolved = dict(sc, reference={"type": "csv", "path": "reference.csv"})
+    for section, path in (("plant", prepared.plant_fmu), ("controller", prepared.ctrl_fmu)):
+        # An FMU given by bare name, or one of the project's, by name (a run folder moves between
+        # machines); one given by a path elsewhere by its absolute path, which runs again from
+        # wherever the written scenario is read.
+        given = Path(sc[section]["fmu"])
+        bare = len(given.parts) == 1 or path.parent == scn.build.FMU_DIR.resolve()
+        resolved[section] = dict(sc[section], fmu=path.name if bare else str(path))
+    _atomic_write(out_dir / "scenario.toml", scn.dump(resolved))
+    wall = _time.perf_counter()
+    dec = store_decimation or sc["simulation"]["decimation"]
+    result, table = simulate(prepared, on_progress, dec)
+    wall = _time.perf_counter() - wall
+    if on_table is not None:
+        on_table(table)
+    write_csv(out_dir / "timeseries.csv", table, dec)
+    if result.status == "ok" and sc["simulation"]["on_singular"] == "fail":
+        _fail_on_guard(result, table)
+    report = {"status": result.status}
+    if result.status != "ok":
+        report["reason"] = result.reason
+        report["failed_at"] = result.failed_at
+    report["name"] = sc.get("name", "")
+    report["steps"] = max(len(table["time"]) - 1, 0)
+    report["kpis"] = compute_kpis(table)
+    report["singular_fraction"] = (float(np.mean(table["singular"][table["singular"] >= 0]))
+                                   if "singular" in table and (table["singular"] >= 0).any() else None)
+    _atomic_write(out_dir / "kpis.json", json.dumps(report, indent=2, allow_nan=False) + "\n")
+    report_wall = wall  # not in kpis.json: the files of two identical runs must be identical
+    return dict(report, wall_time_s=report_wall)

@@ -1,0 +1,205 @@
+"""Scenarios: TOML files (or built-in names) resolved into a complete, checked dict.
+
+Sections: [simulation] start, stop, step [s], ordering, decimation (store
+every n-th communication point), on_singular ("fail": a run in which the
+controller raised `singular` is failed; "warn": it stays ok); [plant] and [controller] the FMUs'
+parameters by their FMU names ([controller] also `type`, and either may
+name its `fmu` file); [reference], [disturbance], [noise] (see
+harness.core.signals). Optional top-level `name` and `description`.
+
+A resolved scenario lists every value the run used, FMU start values
+included, so writing it back (`dump`) and running that file reproduces
+the run bit for bit.
+"""
+
+import copy
+import math
+import tomllib
+from pathlib import Path
+
+from . import build, thesis, values
+
+SECTIONS = ("simulation", "plant", "controller", "reference", "disturbance", "noise")
+TOP_KEYS = ("name", "description")
+SIMULATION = {"start": 0.0, "stop": 1.0, "step": 1e-4, "ordering": "gauss-seidel", "decimation": 1,
+              "on_singular": "fail"}
+CONTROLLER_FMUS = {"cv_smc": "CvSmc.fmu", "rv_smc": "RvSmc.fmu", "sfc": "Sfc.fmu", "pid": "Pid.fmu"}
+PLANT_FMU = "Manipulator.fmu"
+
+
+class ScenarioError(ValueError):
+    """The scenario is malformed; the message names the section and key."""
+
+
+def builtin_names():
+    return thesis.names()
+
+
+def load(source):
+    """A scenario dict from a built-in name (thesis/...) or a TOML file path.
+
+    Returns (scenario, base_dir): relative paths inside resolve against base_dir.
+    """
+    text = str(source)
+    if text.startswith("thesis/") and not Path(text).exists():
+        parts = text.split("/")
+        if len(parts) != 4:
+            raise ScenarioError("built-in scenarios are named thesis/<problem>/<variant>/<controller>, "
+                                "got %r" % text)
+        try:
+            return thesis.scenario(*parts[1:]), Path.cwd()
+        except KeyError:
+            raise ScenarioError(
+                "unknown built-in scenario %r: problem in {%s}, variant in {%s}, controller in {%s}"
+                % (text, ", ".join(thesis.PROBLEMS), ", ".join(thesis.VARIANTS),
+                   ", ".join(thesis.CONTROLLERS))) from None
+    path = Path(text)
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise ScenarioError("cannot read scenario %s: %s (not a file, nor a built-in name "
+                            "thesis/<problem>/<variant>/<controller>)" % (path, exc.strerror or exc)) from None
+    try:
+        scenario = tomllib.loads(data.decode("utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ScenarioError("%s is not valid TOML: %s" % (path, exc)) from None
+    return scenario, path.resolve().parent
+
+
+def parse_set(assignment):
+    """'section.key=value' -> (section, key, value); value in TOML syntax, bare word = string."""
+    lhs, eq, rhs = assignment.partition("=")
+    section, dot, key = lhs.strip().partition(".")
+    if not eq or not dot or not section or not key:
+        raise ScenarioError("--set %r: expected section.key=value" % assignment)
+    rhs = rhs.strip()
+    try:
+        value = tomllib.loads("v = " + rhs)["v"]
+    except tomllib.TOMLDecodeError:
+        value = rhs
+    return section, key, value
+
+
+def apply_sets(scenario, assignments):
+    """A copy of scenario with --set overrides applied."""
+    scenario = copy.deepcopy(scenario)
+    for assignment in assignments:
+        section, key, value = parse_set(assignment)
+        if section not in SECTIONS:
+            raise ScenarioError("--set %s: unknown section %r (sections: %s)"
+                                % (assignment, section, ", ".join(SECTIONS)))
+        if section == "simulation" and key not in SIMULATION:
+            raise ScenarioError("--set %s: [simulation] has no key %r (keys: %s)"
+                                % (assignment, key, ", ".join(SIMULATION)))
+        table = scenario.setdefault(section, {})
+        if section in ("reference", "disturbance") and key == "type" and table.get("type") != value:
+            table.clear()  # another kind of signal: its old keys do not apply
+        table[key] = value
+    return scenario
+
+
+def find_fmu(name, base_dir):
+    """An FMU file: absolute, relative to the scenario, or one of the project's fmus/."""
+    p = Path(name)
+    for candidate in ([p] if p.is_absolute() else [Path(base_dir) / p, build.FMU_DIR / p]):
+        if candidate.is_file():
+            return candidate.resolve()
+    raise ScenarioError("FMU file %r not found (looked in %s and %s; run `python -m harness build`?)"
+                        % (name, base_dir, build.FMU_DIR))
+
+
+def resolve(scenario, base_dir="."):
+    """Check a scenario and fill every default; returns a new dict.
+
+    FMU start values are filled in by harness.core.run once the FMUs are read.
+    """
+    if not isinstance(scenario, dict):
+        raise ScenarioError("a scenario is a TOML table")
+    unknown = sorted(set(scenario) - set(SECTIONS) - set(TOP_KEYS))
+    if unknown:
+        raise ScenarioError("unknown section(s) %s (sections: %s)" % (", ".join(unknown), ", ".join(SECTIONS)))
+    out = {k: scenario[k] for k in TOP_KEYS if k in scenario}
+    problem = values.table_problem(None, out, values.TOP)
+    if problem:
+        raise ScenarioError(problem)
+    for section in SECTIONS:
+        value = scenario.get(section, {})
+        if not isinstance(value, dict):
+            raise ScenarioError("[%s] must be a table" % section)
+        out[section] = copy.deepcopy(value)
+
+    sim = out["simulation"]
+    bad = sorted(set(sim) - set(SIMULATION))
+    if bad:
+        raise ScenarioError("[simulation] unknown key(s) %s (keys: %s)" % (", ".join(bad), ", ".join(SIMULATION)))
+    for key, default in SIMULATION.items():
+        sim.setdefault(key, default)
+    problem = values.simulation_problem(sim)
+    if problem:
+        raise ScenarioError(problem)
+    for key in ("start", "stop", "step"):
+        sim[key] = float(sim[key])
+    if sim["stop"] <= sim["start"]:
+        raise ScenarioError("[simulation] stop = %r must be after start = %r" % (sim["stop"], sim["start"]))
+    n = (sim["stop"] - sim["start"]) / sim["step"]
+    if not math.isfinite(n) or abs(n - round(n)) > 1e-9 * max(1.0, n):  # inf: 1e308 - -1e308
+        raise ScenarioError("[simulation] (stop - start) / step = %.12g is not a whole number of steps" % n)
+
+    ctrl = out["controller"]
+    if "type" not in ctrl:
+        raise ScenarioError("[controller] type is missing: it must be %s"
+                            % values.alternatives(tuple(CONTROLLER_FMUS)))
+    problem = values.key_problem("controller", "type", ctrl["type"], values.Choice(tuple(CONTROLLER_FMUS)))
+    if problem:
+        raise ScenarioError(problem)
+    ctrl.setdefault("fmu", CONTROLLER_FMUS[ctrl["type"]])
+    out["plant"].setdefault("fmu", PLANT_FMU)
+    for section in ("plant", "controller"):
+        problem = values.key_problem(section, "fmu", out[section]["fmu"], values.PATH)
+        if problem:
+            raise ScenarioError(problem)
+        find_fmu(out[section]["fmu"], base_dir)
+    out["reference"].setdefault("type", values.default_type("reference"))
+    out["disturbance"].setdefault("type", values.default_type("disturbance"))
+    out["noise"].setdefault("seed", 0)
+    return out
+
+
+def n_steps(sim):
+    return int(round((sim["stop"] - sim["start"]) / sim["step"]))
+
+
+def dump(scenario):
+    """The scenario as TOML text (floats written exactly)."""
+    import tomli_w
+
+    ordered = {k: scenario[k] for k in TOP_KEYS if k in scenario}
+    ordered.update({k: scenario[k] for k in SECTIONS if k in scenario})
+    return tomli_w.dumps(ordered)
+
+
+# Scenario keys whose value is a file path (a relative one is relative to the scenario file).
+PATH_KEYS = (("reference", "path"), ("plant", "fmu"), ("controller", "fmu"))
+
+
+def anchor_paths(assignments, base_dir):
+    """--set assignments with relative file paths made absolute against base_dir.
+
+    A path a user types on the command line is relative to the current folder,
+    one written in a campaign file relative to that file, whatever scenario the
+    assignment lands in. An FMU given by bare name (no folder) stays a name:
+    it is looked up next to the scenario and in the project's fmus/.
+    """
+    out = []
+    for assignment in assignments:
+        section, key, value = parse_set(assignment)
+        if (section, key) in PATH_KEYS and isinstance(value, str) and value:
+            p = Path(value)
+            bare_fmu = key == "fmu" and len(p.parts) == 1
+            if not p.is_absolute() and not bare_fmu:
+                import tomli_w
+
+                value = str((Path(base_dir) / p).resolve())
+                assignment = "%s.%s=%s" % (section, key, tomli_w.dumps({"v": value}).strip()[4:])
+        out.append(assignment)
+    return out

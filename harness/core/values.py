@@ -1,0 +1,406 @@
+"""What every value of a scenario must be: one checker, run before anything runs.
+
+`harness run`, `export-ssp` (both through harness.core.run.resolve_scenario) and
+`campaign` (every run's scenario, when the campaign is expanded) call
+`scenario_problem`; scenario.resolve and harness.core.signals use the same
+tables for the sections they read. Each returns or raises one line,
+
+    [section] key = <value as TOML> must be <what it must be>
+
+(choices: `... is not <a or b>` / `is not one of <a, b, c>`), which the
+callers raise as their own error class, so the command line prints it and
+exits with code 2.
+
+The kinds of the harness's own keys are the tables below. [plant] and
+[controller] parameters are typed by their FMU's model description: Real
+(a finite int or float, within min and max where declared), Integer (an
+int, not a float or a bool; 32-bit), Boolean, String; the allowed values of
+a String parameter come from the FMU's own annotation (a ScalarVariable's
+<Annotations><Tool name="arm-cosim"><Choices><Item value=.../>, written by
+plant_fmu.fmu_base.tool_annotation), so the FMU declaration stays their
+only home.
+"""
+
+import dataclasses
+import functools
+import math
+import re
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree
+
+ANNOTATION_TOOL = "arm-cosim"  # the Tool name of the project's annotations in modelDescription.xml
+INT32 = (-2 ** 31, 2 ** 31 - 1)  # fmi2Integer is a C int
+_BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")  # a TOML key that needs no quotes
+
+
+# --- kinds of value ------------------------------------------------------------
+
+def _is_number(value):
+    """A finite int or float (a bool is not a number here, whatever Python says)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    try:
+        return math.isfinite(value)
+    except OverflowError:  # an int too large for a float
+        return False
+
+
+def _is_integer(value):
+    """An int, not a bool."""
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+@dataclasses.dataclass(frozen=True)
+class Kind:
+    """A kind of value: its test and what the refusal says it must be."""
+
+    must: str
+    test: object  # value -> bool
+
+    def problem(self, value):
+        """The refusal's predicate ("must be ...") for value, or None if value is of this kind."""
+        return None if self.test(value) else "must be " + self.must
+
+
+@dataclasses.dataclass(frozen=True)
+class Choice:
+    """One of a fixed set of strings."""
+
+    options: tuple
+
+    def problem(self, value):
+        """The refusal's predicate ("is not ...") for value, or None if it is one of the options."""
+        if isinstance(value, str) and value in self.options:
+            return None
+        return "is not " + alternatives(self.options)
+
+
+def alternatives(options):
+    """'a or b', or 'one of a, b, c'."""
+    if len(options) == 2:
+        return "%s or %s" % tuple(options)
+    return "one of " + ", ".join(options)
+
+
+NUMBER = Kind("a finite number", _is_number)
+POSITIVE = Kind("positive (a finite number > 0)", lambda v: _is_number(v) and v > 0)
+NON_NEGATIVE = Kind("a finite number >= 0", lambda v: _is_number(v) and v >= 0)
+STD = Kind("a standard deviation: a finite number >= 0", NON_NEGATIVE.test)
+SEED = Kind("a seed: an integer >= 0", lambda v: _is_integer(v) and v >= 0)
+COUNT = Kind("a positive integer", lambda v: _is_integer(v) and v >= 1)
+PATH = Kind("a file name (a non-empty string)", lambda v: isinstance(v, str) and v != "")
+TEXT = Kind("a string", lambda v: isinstance(v, str))
+
+
+# --- the harness's own keys ------------------------------------------------------
+
+TOP = {"name": TEXT, "description": TEXT}  # a scenario's top-level keys
+SIMULATION = {"start": NUMBER, "stop": NUMBER, "step": POSITIVE, "ordering": Choice(("gauss-seidel", "jacobi")),
+              "decimation": COUNT, "on_singular": Choice(("fail", "warn"))}
+
+
+@dataclasses.dataclass(frozen=True)
+class Key:
+    """A key of a signal table: its kind, and whether the table must give it."""
+
+    kind: object
+    required: bool = False
+
+
+# The keys of [plant] and [controller] that are not FMU parameters: which FMU, which
+# controller, and the time scaling of its gains (harness.core.gains).
+STRUCTURAL = {"plant": ("fmu",), "controller": ("fmu", "type", "time_scale", "base_gains")}
+CONTROLLER = {"time_scale": POSITIVE}
+
+
+def fmu_parameters(section, table):
+    """The FMU parameters of a [plant] or [controller] table: its keys less the structural ones."""
+    return {k: v for k, v in table.items() if k not in STRUCTURAL[section]}
+
+
+# [reference] and [disturbance]: type -> {key: Key}; the first type is the default.
+SIGNALS = {
+    "reference": {
+        "point": {"x": Key(NUMBER, True), "y": Key(NUMBER, True)},
+        "thesis_tracking": {},
+        # radius >= 0 as the Trajectory FMU declares it (export-ssp hands it there)
+        "circle": {"center_x": Key(NUMBER, True), "center_y": Key(NUMBER, True),
+                   "radius": Key(NON_NEGATIVE, True), "period": Key(POSITIVE, True), "phase": Key(NUMBER)},
+        "csv": {"path": Key(PATH, True)},
+    },
+    "disturbance": {
+        "none": {},
+        "constant": {"tau1": Key(NUMBER), "tau2": Key(NUMBER)},
+        "step": {"tau1": Key(NUMBER), "tau2": Key(NUMBER), "time": Key(NUMBER, True)},
+        "sine": {"tau1": Key(NUMBER), "tau2": Key(NUMBER), "frequency": Key(NUMBER, True),
+                 "phase": Key(NUMBER)},
+        "white": {"std1": Key(STD), "std2": Key(STD), "seed": Key(SEED)},
+    },
+}
+# [noise]: a std per measured channel, in SI units or (`<channel>_deg`) in degrees
+NOISE_CHANNELS = {"theta1": "rad", "theta2": "rad", "omega1": "rad/s", "omega2": "rad/s"}
+NOISE = dict({"seed": Key(SEED)},
+             **{name: Key(STD) for c in NOISE_CHANNELS for name in (c, c + "_deg")})
+
+
+def default_type(section):
+    """The signal type of a [reference] or [disturbance] table without `type`."""
+    return next(iter(SIGNALS[section]))
+
+
+# --- messages --------------------------------------------------------------------
+
+def as_toml(value):
+    """value as written in TOML, on one line (floats exactly, nan and inf as TOML spells them).
+
+    A value TOML has no spelling for (None, from a scenario dict) is shown by its repr.
+    """
+    if isinstance(value, (list, tuple)):
+        return "[%s]" % ", ".join(as_toml(v) for v in value)
+    if isinstance(value, dict):
+        return "{%s}" % ", ".join("%s = %s" % (k if _BARE_KEY.match(str(k)) else as_toml(k), as_toml(v))
+                                  for k, v in value.items())
+    import tomli_w
+
+    try:
+        return tomli_w.dumps({"v": value})[len("v = "):].strip()
+    except TypeError:
+        return repr(value)
+
+
+def refusal(section, key, value, predicate):
+    """'[section] key = <value> <predicate>': the one line every malformed value gets.
+
+    section None: a top-level key.
+    """
+    where = "" if section is None else "[%s] " % section
+    return "%s%s = %s %s" % (where, key, as_toml(value), predicate)
+
+
+def key_problem(section, key, value, kind, note=""):
+    """The refusal of one value of a kind (Kind or Choice), or None; note is appended."""
+    predicate = kind.problem(value)
+    if predicate is None:
+        return None
+    return refusal(section, key, value, predicate + note)
+
+
+# --- sections --------------------------------------------------------------------
+
+def table_problem(section, table, kinds):
+    """The first malformed value of a table's keys in kinds (others are not looked at), or None."""
+    for key, kind in kinds.items():
+        if key in table:
+            problem = key_problem(section, key, table[key], kind)
+            if problem:
+                return problem
+    return None
+
+
+def simulation_problem(sim):
+    """The first malformed value of a [simulation] table (known keys only), or None."""
+    return table_problem("simulation", sim, SIMULATION)
+
+
+def _keys_problem(section, spec, keys, what):
+    """Unknown, missing or malformed keys of a signal table, in that order; or None.
+
+    what: the table's `type = ...` for [reference] and [disturbance], None for [noise].
+    """
+    allowed = (["type"] if what else []) + list(keys)
+    unknown = [k for k in spec if k not in allowed]
+    if unknown:
+        return "[%s] unknown key(s)%s: %s (allowed: %s)" % (section, " for " + what if what else "",
+                                                             ", ".join(unknown), ", ".join(allowed))
+    required = [k for k, key in keys.items() if key.required]
+    missing = [k for k in required if k not in spec]
+    if missing:
+        return "[%s] %s needs %s; missing: %s" % (section, what, ", ".join(required), ", ".join(missing))
+    for k, key in keys.items():
+        if k in spec:
+            problem = key_problem(section, k, spec[k], key.kind)
+            if problem:
+                return problem
+    return None
+
+
+def signal_problem(section, spec):
+    """The first problem of a [reference], [disturbance] or [noise] table, or None."""
+    if not isinstance(spec, dict):
+        return "[%s] must be a table" % section
+    if section == "noise":
+        problem = _keys_problem(section, spec, NOISE, None)
+        for channel in NOISE_CHANNELS:
+            if problem is None and channel in spec and channel + "_deg" in spec:
+                problem = "[noise] give %s or %s_deg, not both" % (channel, channel)
+        return problem
+    types = SIGNALS[section]
+    kind = spec.get("type", default_type(section))
+    problem = key_problem(section, "type", kind, Choice(tuple(types)))
+    if problem:
+        return problem
+    return _keys_problem(section, spec, types[kind], "type = " + as_toml(kind))
+
+
+# --- FMU parameters ------------------------------------------------------------------
+
+@dataclasses.dataclass(frozen=True)
+class Parameter:
+    """A parameter as an FMU's model description declares it."""
+
+    name: str
+    type: str            # Real, Integer, Enumeration, Boolean, String
+    fmu: str             # the FMU's file name, for messages
+    start: object = None   # the start value, typed (None if the FMU gives none)
+    minimum: float = None
+    maximum: float = None
+    choices: tuple = None  # allowed String values, from the FMU's annotation
+    time_exponent: int = None  # a gain's n: it scales by a^n for a loop a times faster (annotation)
+    variability: str = None    # fixed or tunable
+
+    def declaration(self):
+        """How the FMU declares it, for messages: 'CvSmc.fmu: Real, min = 0'."""
+        parts = [self.type]
+        if self.minimum is not None:
+            parts.append("min = %s" % as_toml(self.minimum))
+        if self.maximum is not None:
+            parts.append("max = %s" % as_toml(self.maximum))
+        return "%s: %s" % (self.fmu, ", ".join(parts))
+
+    def kind(self):
+        """The Kind (or Choice) of this parameter's values."""
+        if self.type == "String":
+            if self.choices is not None:
+                return Choice(self.choices)
+            return TEXT
+        if self.type == "Boolean":
+            return Kind("true or false", lambda v: isinstance(v, bool))
+        lo, hi = self.minimum, self.maximum
+        if self.type == "Real":
+            return Kind("a finite number" + _bounds(lo, hi),
+                        lambda v: _is_number(v) and (lo is None or v >= lo) and (hi is None or v <= hi))
+        lo = INT32[0] if lo is None else max(lo, INT32[0])
+        hi = INT32[1] if hi is None else min(hi, INT32[1])
+        return Kind("an integer" + _bounds(lo, hi), lambda v: _is_integer(v) and lo <= v <= hi)
+
+    def problem(self, section, value):
+        """The refusal of value for this parameter, or None."""
+        return key_problem(section, self.name, value, self.kind(), " (%s)" % self.declaration())
+
+
+def _bounds(lo, hi):
+    if lo is not None and hi is not None:
+        return " in [%s, %s]" % (as_toml(lo), as_toml(hi))
+    if lo is not None:
+        return " >= %s" % as_toml(lo)
+    if hi is not None:
+        return " <= %s" % as_toml(hi)
+    return ""
+
+
+def _start(variable):
+    """A variable's start value as its type's Python value, or None."""
+    text = variable.start
+    if text is None:
+        return None
+    if variable.type == "Real":
+        return float(text)
+    if variable.type == "Boolean":
+        return text in (True, "true", "1")
+    if variable.type in ("Integer", "Enumeration"):
+        return int(text)
+    return str(text)
+
+
+def _bound(variable, attribute):
+    """A variable's min or max as a number (its own, else its declared type's), or None."""
+    text = getattr(variable, attribute, None)
+    if text is None and variable.declaredType is not None:
+        text = getattr(variable.declaredType, attribute, None)
+    if text is None:
+        return None
+    return int(text) if variable.type in ("Integer", "Enumeration") else float(text)
+
+
+def _annotations(path):
+    """{variable name: {"choices": (...), "time_exponent": n}} from the project's annotations in
+    modelDescription.xml (plant_fmu.fmu_base.tool_annotation); fmpy does not read them."""
+    with zipfile.ZipFile(path) as archive:
+        root = ElementTree.fromstring(archive.read("modelDescription.xml"))
+    out = {}
+    for variable in root.iter("ScalarVariable"):
+        for tool in variable.findall("Annotations/Tool"):
+            if tool.get("name") != ANNOTATION_TOOL:
+                continue
+            entry = out.setdefault(variable.get("name"), {})
+            listing = tool.find("Choices")
+            if listing is not None:
+                entry["choices"] = tuple(item.get("value") for item in listing.findall("Item"))
+            scaling = tool.find("TimeScaling")
+            if scaling is not None:
+                entry["time_exponent"] = int(scaling.get("exponent"))
+    return out
+
+
+@functools.lru_cache(maxsize=64)
+def _read_parameters(path, _stamp):
+    """parameters() of one file version; _stamp (mtime, size) only keys the cache."""
+    from fmpy import read_model_description
+
+    notes = _annotations(path)
+    out = {}
+    for v in read_model_description(path).modelVariables:
+        if v.causality == "parameter":
+            note = notes.get(v.name, {})
+            out[v.name] = Parameter(v.name, v.type, Path(path).name, _start(v), _bound(v, "min"),
+                                    _bound(v, "max"), note.get("choices"), note.get("time_exponent"),
+                                    v.variability)
+    return out
+
+
+def parameters(fmu_path):
+    """{name: Parameter} of an FMU file's parameters, from its model description.
+
+    Read once per file version (a rebuilt FMU is read again); shared: do not modify.
+    """
+    path = Path(fmu_path).resolve()
+    stat = path.stat()
+    return _read_parameters(str(path), (stat.st_mtime_ns, stat.st_size))
+
+
+def parameters_problem(section, table, declared, unknown=True):
+    """The first unknown or malformed parameter of a [plant] or [controller] table, or None.
+
+    declared: {name: Parameter} of the section's FMU; unknown: whether a
+    name the FMU does not declare is a problem (else its value goes unchecked).
+    The structural keys (which FMU, which controller) are scenario.resolve's.
+    """
+    structural = STRUCTURAL[section]
+    for key in table:
+        if unknown and key not in structural and key not in declared:
+            fmu = Path(table["fmu"]).name
+            return ("[%s] %s: %s has no parameter %r (parameters: %s)"
+                    % (section, key, fmu, key, ", ".join(sorted(declared))))
+    for key, value in table.items():
+        if key in declared and key not in structural:
+            problem = declared[key].problem(section, value)
+            if problem:
+                return problem
+    return None
+
+
+# --- the whole scenario ------------------------------------------------------------------
+
+def scenario_problem(scenario, declared, unknown=True):
+    """The first malformed value of a resolved scenario, as one line; None if all are well-formed.
+
+    declared: {"plant": {name: Parameter}, "controller": {...}} of the
+    scenario's FMUs (see `parameters`); unknown: see `parameters_problem`.
+    """
+    problem = table_problem(None, scenario, TOP) or simulation_problem(scenario["simulation"])
+    for section in ("reference", "disturbance", "noise"):
+        problem = problem or signal_problem(section, scenario[section])
+    for section in ("plant", "controller"):
+        problem = problem or parameters_problem(section, scenario[section], declared[section], unknown)
+    return problem or table_problem("controller", scenario["controller"], CONTROLLER)

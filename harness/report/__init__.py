@@ -1,0 +1,1 @@
+"""The report: figures, the thesis's claims, error-effort fronts, the page."""

@@ -1,0 +1,1 @@
+"""Studies: campaigns of runs, where they run (a pool, Dask), their results, tuning."""

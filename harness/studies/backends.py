@@ -1,0 +1,233 @@
+"""Where a campaign's runs execute: a local process pool, or an existing Dask cluster.
+
+Both call harness.studies.worker.run_task(task, payloads) in a worker process and
+hand back its result (the run's files as bytes) to the client, which alone
+writes DIR. run() yields (run id, result, error) once per task: result is
+None and error a one-line reason when the infrastructure lost the run
+(a worker process that kept dying), which is not the run's own failure.
+
+Local: concurrent.futures.ProcessPoolExecutor (spawned processes, sized
+to os.cpu_count() or --jobs); the client writes the campaign's snapshot of
+the FMU bytes to a temp folder once and each task reads them from there
+(an FMU rebuilt during the campaign does not leak into it). A worker that
+dies breaks the pool: the unfinished runs go to a fresh pool, each at most
+MAX_ATTEMPTS times.
+
+Dask: dask.distributed.Client(address). Each file is a task of its own
+whose value is the file's bytes (sent to the scheduler once), passed to
+each run's task, which stages them in a local temp folder, so a worker
+needs only the package installed. A worker that dies loses nothing the
+scheduler cannot compute again (scattered data it could not: see
+DaskBackend.run): it re-runs the tasks the worker held or was running on
+another worker (distributed's allowed-failures, 3 by default). Each run is
+submitted with retries (an exception in the task); a run the cluster
+cancels all the same is submitted again, at most MAX_ATTEMPTS times in all.
+Run workers with one thread each (`dask worker ADDRESS --nthreads 1
+--nworkers N`): the FMUs run Python code under the GIL, so threads in one
+process do not run in parallel.
+"""
+
+import os
+import secrets
+import signal
+import sys
+from pathlib import Path
+
+MAX_ATTEMPTS = 3
+
+
+def make(jobs=None, scheduler=None):
+    if scheduler:
+        return DaskBackend(scheduler)
+    return LocalBackend(jobs)
+
+
+def _leave_worker():
+    """A pool worker's last exit handler: flush, then os._exit, past pythonfmu 0.7.0's exit-time
+    double free (harness.core.fmi.exit_process), which aborted a worker as its pool shut down ("corrupted
+    double-linked list", seen once in six shutdowns of a tuning run). atexit runs handlers last in,
+    first out: those registered after this one (the FMU folder's removal) have run; before it is only
+    multiprocessing's own exit function, which the process has already run when it returned."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except Exception:
+            pass
+    os._exit(0)
+
+
+def _init_worker(work_dir=None):
+    import atexit
+
+    atexit.register(_leave_worker)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the client decides what an interrupt stops
+    if work_dir is not None:
+        from .worker import use_work_dir
+        use_work_dir(work_dir)
+    if sys.platform.startswith("linux"):
+        try:  # die with the client, even if it is SIGKILLed
+            import ctypes
+            ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+
+
+class LocalBackend:
+    def __init__(self, jobs=None):
+        if jobs is not None and jobs < 1:
+            raise ValueError("--jobs must be at least 1")
+        self.jobs = jobs or os.cpu_count() or 1
+
+    def describe(self):
+        return "local process pool, %d worker(s)" % self.jobs
+
+    def run(self, tasks, files, work_dir=None):
+        """files: sha256 -> bytes. Local workers read them from a snapshot folder of this client,
+        DIR/.work-*/ (with their staging and FMU extraction folders), removed at the end."""
+        import shutil
+        import tempfile
+
+        work = Path(tempfile.mkdtemp(prefix=".work-", dir=None if work_dir is None else Path(work_dir).resolve()))
+        try:
+            payloads = {}
+            for sha, data in files.items():
+                (work / sha).write_bytes(data)
+                payloads[sha] = ("path", str(work / sha))
+            yield from self._run(tasks, payloads, str(work))
+        finally:
+            shutil.rmtree(work, ignore_errors=True)
+
+    def _run(self, tasks, payloads, work):
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+        from concurrent.futures.process import BrokenProcessPool
+
+        from .worker import run_task
+
+        attempts = {}
+        pending = list(tasks)
+        ctx = multiprocessing.get_context("spawn")
+        while pending:
+            pool = ProcessPoolExecutor(min(self.jobs, len(pending)), mp_context=ctx, initializer=_init_worker,
+                                       initargs=(work,))
+            clean = False
+            try:
+                futures = {}
+                for t in pending:
+                    futures[pool.submit(run_task, t, {sha: payloads[sha] for sha in set(t["files"].values())})] = t
+                pending = []
+                for fut in as_completed(futures):
+                    t = futures[fut]
+                    try:
+                        result = fut.result()
+                    except BrokenProcessPool:
+                        attempts[t["id"]] = attempts.get(t["id"], 0) + 1
+                        if attempts[t["id"]] >= MAX_ATTEMPTS:
+                            yield t["id"], None, ("the worker process died %d times running it (a crash in an FMU?)"
+                                                  % attempts[t["id"]])
+                        else:
+                            pending.append(t)
+                        continue
+                    except Exception as exc:  # e.g. a result that cannot be sent back
+                        yield t["id"], None, "%s: %s" % (type(exc).__name__, exc)
+                        continue
+                    yield t["id"], result, None
+                clean = True
+            finally:
+                if clean:
+                    pool.shutdown(wait=True)
+                else:  # interrupted or the consumer stopped: stop the workers now
+                    pool.shutdown(wait=False, cancel_futures=True)
+                    for p in list(getattr(pool, "_processes", {}).values()):
+                        p.terminate()
+            order = {t["id"]: i for i, t in enumerate(tasks)}
+            pending.sort(key=lambda t: order[t["id"]])
+
+
+class DaskBackend:
+    FILE_PRIORITY = 2 ** 62  # before any run (a run's priority is its step count)
+
+    @staticmethod
+    def _file(data):
+        """The value of a file's task: the file's bytes (see run)."""
+        return data
+
+    def __init__(self, address, retries=2, connect_timeout="10s", worker_timeout=120):
+        self.address = address
+        self.retries = retries
+        self.connect_timeout = connect_timeout
+        self.worker_timeout = worker_timeout
+
+    def describe(self):
+        return "Dask cluster at %s" % self.address
+
+    def run(self, tasks, files, work_dir=None):
+        """Each file is a task of its own whose value is its bytes (_file), not scattered data.
+
+        Scattered data cannot be recomputed: the scheduler's Active Memory Manager
+        (on by default) drops the replicas of a scattered key down to the
+        workers its waiting tasks need, so a dying worker can hold the only
+        copy, and its loss cancels every run that needs the file ("lost
+        dependencies"). A task's value is recomputed from the task (the
+        scheduler keeps its bytes, once per file): a dying worker costs a
+        recomputation, and the scheduler re-runs the runs it held or was
+        running on another worker.
+        """
+        from distributed import Client, as_completed
+        from distributed.client import FutureCancelledError
+
+        from .campaign import CampaignError
+        from .worker import run_task
+
+        try:
+            client = Client(self.address, timeout=self.connect_timeout, set_as_default=False)
+        except (OSError, TimeoutError) as exc:
+            raise CampaignError("cannot connect to the Dask scheduler at %s: %s" % (self.address, exc)) from None
+        try:
+            try:
+                client.wait_for_workers(1, timeout=self.worker_timeout)
+            except TimeoutError:
+                raise CampaignError("the Dask scheduler at %s has no workers (waited %s s)"
+                                    % (self.address, self.worker_timeout)) from None
+            tag = secrets.token_hex(4)
+            stored, stores, futures, attempts = {}, {}, {}, {}
+
+            def store(sha):
+                stores[sha] = stores.get(sha, 0) + 1
+                stored[sha] = client.submit(self._file, files[sha], pure=False, priority=self.FILE_PRIORITY,
+                                            key="armcosim-%s-file-%s-%d" % (tag, sha[:16], stores[sha]))
+
+            def submit(t):
+                attempts[t["id"]] = attempts.get(t["id"], 0) + 1
+                for sha in set(t["files"].values()):
+                    if sha not in stored or stored[sha].status == "cancelled":
+                        store(sha)
+                payloads = {sha: stored[sha] for sha in set(t["files"].values())}
+                fut = client.submit(run_task, t, payloads, pure=False, retries=self.retries, priority=t["steps"],
+                                    key="armcosim-%s-%s-%d" % (tag, t["id"], attempts[t["id"]]))
+                futures[fut.key] = t
+                return fut
+
+            pending = as_completed([submit(t) for t in tasks], loop=client.loop)
+            for fut in pending:
+                t = futures.pop(fut.key)
+                try:
+                    result, reason = fut.result(), None
+                except FutureCancelledError as exc:
+                    # Not a worker's death (the scheduler re-runs those): something outside this
+                    # client released the run or its files (a scheduler restart, another client
+                    # cancelling): submit it again, with its files if they went too.
+                    result, reason = None, "%s: %s" % (type(exc).__name__, exc)
+                    if attempts[t["id"]] < MAX_ATTEMPTS:
+                        fut.release()
+                        pending.add(submit(t))
+                        continue
+                except Exception as exc:  # run_task reports a failing run itself: this is the infrastructure
+                    result, reason = None, "%s: %s" % (type(exc).__name__, exc)
+                fut.release()
+                if reason is None:
+                    yield t["id"], result, None
+                else:
+                    yield t["id"], None, "lost on the Dask cluster: %s" % reason
+        finally:
+            client.close()

@@ -1,0 +1,317 @@
+"""Tuning every controller to one settling time: the thesis's method (chapter 5), as a command.
+
+The thesis tunes "all the gains of each strategy to have approximately the
+same settling time for the worst initial condition" (0.3 s in regulation,
+0.25 s in tracking). Here the one knob is the time scale a of the
+controller's gains (harness.core.gains): for each controller, find a such that
+the settling time of |z| (the `settling_time` KPI) from the worse of the
+problem's two starts (the `ideal` variant's and the `initial` one's) is the
+target within TOLERANCE.
+
+Settling time is not monotone in a (an overshoot can cross the band's
+edge), so the search is: a sweep of a on a log grid (GRID), all of it in
+parallel on the campaign backend (local pool or Dask), then bisection (in
+log a) inside the bracket with the smallest a whose ends lie on either side
+of the target, the gentlest gains that reach it. While no bracket is found,
+the search closes in on the point nearest the target from its side (halving
+the gaps to its neighbours, or growing the grid past an edge), where a
+non-monotone curve may dip across the target between two grid points. An evaluation whose run failed or errored is
+kept (tune.csv) and left out of the brackets; a bisection point that fails
+is replaced by the bracket's third points, and a bracket with FAIL_LIMIT
+failures inside is given up for the next. Without any bracket the
+controller's status is "not reached" with the closest a found.
+
+Writes DIR/tuned.toml (one table per problem and controller: time_scale,
+every tunable parameter as set, what was measured), DIR/tune.csv (every run
+of every evaluation) and each run's files under DIR/runs/ (as a campaign's);
+`python -m harness tune` adds DIR/tune-<problem>.png (harness.report.figures.fig_tune).
+"""
+
+import csv
+import io
+import json
+import math
+import sys
+import time
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..core import kpis as kpi_mod
+from ..core import thesis
+from .campaign import Campaign, CampaignError, normalize
+
+TARGETS = {"regulation": 0.3, "tracking": 0.25}   # s, the thesis's (chapter 5)
+STARTS = ("ideal", "initial")                     # the two starts of each problem
+TOLERANCE = 0.02                                  # relative, on the settling time
+GRID = tuple(2.0 ** (k / 2.0) for k in range(-4, 5))   # 0.25 ... 4, steps of sqrt(2)
+A_RANGE = (2.0 ** -6, 2.0 ** 6)                   # how far the grid may grow
+MAX_EVALUATIONS = 30                              # per controller and problem
+FAIL_LIMIT = 3                                    # failed points in a bracket before it is given up
+MIN_RATIO = 1.0 + 1e-4                            # a bracket narrower than this is not split again
+CSV_COLUMNS = ("problem", "controller", "start", "time_scale", "status", "reason", "settling_time") + tuple(
+    k for k in kpi_mod.NAMES if k != "settling_time")
+
+
+class TuneError(ValueError):
+    """Bad input to the tuner (one line)."""
+
+
+@dataclass
+class Evaluation:
+    """One time scale of one controller: a run from each start."""
+
+    time_scale: float
+    runs: dict = field(default_factory=dict)   # start -> {"status", "reason", "kpis", "controller"}
+
+    def settling(self, start):
+        """The start's settling time [s]; inf if it never settled; None if the run was not ok."""
+        run = self.runs.get(start)
+        if run is None or run["status"] != "ok":
+            return None
+        ts = kpi_mod.finite(run["kpis"].get("settling_time"))
+        return math.inf if ts is None else ts
+
+    @property
+    def ok(self):
+        return all(self.settling(s) is not None for s in STARTS)
+
+    @property
+    def worst(self):
+        """(settling time [s], start) of the worse start; None if a run was not ok."""
+        if not self.ok:
+            return None
+        return max((self.settling(s), s) for s in STARTS)
+
+
+class Search:
+    """The search of one controller's time scale on one problem."""
+
+    def __init__(self, problem, controller, target):
+        self.problem, self.controller, self.target = problem, controller, target
+        self.evaluations = {}   # time scale -> Evaluation
+        self.done = False
+
+    def hit(self, ev):
+        return ev.ok and abs(ev.worst[0] - self.target) <= TOLERANCE * self.target
+
+    def usable(self):
+        return sorted((a, ev) for a, ev in self.evaluations.items() if ev.ok)
+
+    def _brackets(self):
+        """Adjacent usable points on either side of the target, smallest a first."""
+        pts = self.usable()
+        out = []
+        for (a0, e0), (a1, e1) in zip(pts, pts[1:]):
+            if (e0.worst[0] - self.target) * (e1.worst[0] - self.target) < 0:
+                failed = sum(1 for a, ev in self.evaluations.items() if a0 < a < a1 and not ev.ok)
+                if failed < FAIL_LIMIT and a1 / a0 > MIN_RATIO:
+                    out.append((a0, a1, failed))
+        return out
+
+    def next_points(self):
+        """The time scales to evaluate next; [] when the search is over."""
+        if self.done or any(self.hit(ev) for ev in self.evaluations.values()) \
+                or len(self.evaluations) >= MAX_EVALUATIONS:
+            self.done = True
+            return []
+        brackets = self._brackets()
+        if brackets:
+            a0, a1, failed = brackets[0]
+            if failed == 0:
+                points = [math.sqrt(a0 * a1)]
+            else:  # the midpoint failed: its third points (then thirds of thirds) instead
+                k = 3 ** failed
+                points = [a0 * (a1 / a0) ** (i / k) for i in range(1, k) if i % 3]
+            points = [a for a in points if a not in self.evaluations][:2]
+            if points:
+                return points
+        points = self._explore()
+        if points:
+            return points
+        self.done = True
+        return []
+
+    def _explore(self):
+        """Without a bracket: close in on the usable point nearest the target from its side (the
+        fastest settling if all are too slow, the slowest if all are too fast), halving the gaps to
+        its evaluated neighbours (failed ones included) or growing the grid past an edge. A
+        non-monotone curve can dip across the target between two points on the same side."""
+        usable = self.usable()
+        if not usable:
+            return []
+        slow = all(ev.worst[0] > self.target for _, ev in usable)
+        pick = min if slow else max
+        a = pick(usable, key=lambda p: (p[1].worst[0], -p[0]))[0]  # ties: the faster when slow, and back
+        below = [x for x in self.evaluations if x < a]
+        above = [x for x in self.evaluations if x > a]
+        points = [math.sqrt(a * max(below)) if below else a / 2, math.sqrt(a * min(above)) if above else a * 2]
+        return [x for x in points if A_RANGE[0] <= x <= A_RANGE[1] and x not in self.evaluations
+                and max(x / a, a / x) > MIN_RATIO]
+
+    def best(self):
+        """The usable evaluation closest to the target (the first hit in the chosen bracket if any)."""
+        usable = self.usable()
+        if not usable:
+            return None
+        return min(usable, key=lambda p: (abs(p[1].worst[0] - self.target), p[0]))[1]
+
+
+def _check(problems, controllers, target):
+    for p in problems:
+        if p not in thesis.PROBLEMS:
+            raise TuneError("problem %r is not one of %s" % (p, ", ".join(thesis.PROBLEMS)))
+    if len(set(problems)) != len(problems) or not problems:
+        raise TuneError("name each problem once: %s" % ", ".join(problems))
+    for c in controllers:
+        if c not in thesis.CONTROLLERS:
+            raise TuneError("controller %r is not one of %s" % (c, ", ".join(thesis.CONTROLLERS)))
+    if not controllers or len(set(controllers)) != len(controllers):
+        raise TuneError("--controllers: name each controller once, from %s" % ", ".join(thesis.CONTROLLERS))
+    if target is not None and (isinstance(target, bool) or not isinstance(target, (int, float))
+                               or not math.isfinite(target) or target <= 0):
+        raise TuneError("--target = %r must be a positive number of seconds" % (target,))
+
+
+def _campaign(search, points, sets):
+    """A campaign of one controller's evaluations at `points`: both starts, a sweep of time_scale."""
+    raw = {"name": "tune", "problems": [search.problem], "variants": list(STARTS),
+           "controllers": [search.controller],
+           "sweep": [{"key": "controller.time_scale", "values": [float(a) for a in points],
+                      "name": "time_scale"}]}
+    try:
+        return Campaign(normalize(raw, Path.cwd(), "tune"), "tune", sets)
+    except CampaignError as exc:
+        raise TuneError(str(exc)) from None
+
+
+def _outcome(result, error):
+    """{"status", "reason", "kpis", "controller"} of a backend's answer for one run."""
+    if error is not None:
+        return {"status": "error", "reason": error, "kpis": {}, "controller": {}}
+    report = json.loads(result["files"]["kpis.json"])
+    sc = tomllib.loads(result["files"]["scenario.toml"].decode()) if "scenario.toml" in result["files"] else {}
+    return {"status": report.get("status"), "reason": report.get("reason", ""), "kpis": report.get("kpis") or {},
+            "controller": sc.get("controller", {})}
+
+
+def tune(problems, out_dir, target=None, controllers=thesis.CONTROLLERS, jobs=None, scheduler=None, sets=(),
+         log=None):
+    """Tune each controller on each problem; writes DIR/tuned.toml and DIR/tune.csv.
+
+    Returns {(problem, controller): entry} as written into tuned.toml, and
+    the wall time, run count and the Search objects under the key None.
+    """
+    from . import backends
+    from .campaign_run import write_run
+
+    problems, controllers = list(problems), list(controllers)
+    _check(problems, controllers, target)
+    for s in sets:
+        if s.replace(" ", "").startswith("controller.time_scale="):
+            raise TuneError("--set %s: the tuner sets controller.time_scale itself" % s)
+    log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    searches = [Search(p, c, TARGETS[p] if target is None else float(target)) for p in problems for c in controllers]
+    backend = backends.make(jobs=jobs, scheduler=scheduler)
+    todo = {id(s): list(GRID) for s in searches}
+    rounds = runs = 0
+    while todo:
+        rounds += 1
+        tasks, blobs, owner = [], {}, {}
+        for s in searches:
+            if id(s) not in todo:
+                continue
+            camp = _campaign(s, todo[id(s)], sets)
+            blobs.update(camp.blobs)
+            for t in camp.tasks:   # ids: <problem>/<start>/<controller>/time_scale=<a>
+                owner[t["id"]] = (s, t)
+                tasks.append(t)
+        for run_id, result, error in backend.run(sorted(tasks, key=lambda t: -t["steps"]), blobs, work_dir=out):
+            s, task = owner[run_id]
+            a, start = task["axes"]["time_scale"], task["axes"]["variant"]
+            s.evaluations.setdefault(a, Evaluation(a)).runs[start] = _outcome(result, error)
+            if result is not None:
+                write_run(out, run_id, result["files"], replace=True)
+            runs += 1
+        todo = {}
+        for s in searches:
+            points = s.next_points()
+            if points:
+                todo[id(s)] = points
+        log("tune round %d: %d runs so far; %s" % (rounds, runs, ", ".join(
+            "%s/%s %s" % (s.problem, s.controller, "done" if s.done else "%d points" % len(todo[id(s)]))
+            for s in searches)))
+    entries = {(s.problem, s.controller): entry(s) for s in searches}
+    write_outputs(out, searches, entries)
+    wall = time.perf_counter() - t0
+    entries[None] = {"wall_s": wall, "runs": runs, "rounds": rounds, "backend": backend.describe(),
+                     "searches": searches}
+    return entries
+
+
+def entry(search):
+    """The tuned.toml table of one search."""
+    best = search.best()
+    n = len(search.evaluations)
+    if best is None:
+        return {"time_scale": None, "target": search.target, "evaluations": n,
+                "status": "not reached: no evaluation ran ok (see tune.csv)"}
+    ts, worst_start = best.worst
+    run = best.runs[worst_start]
+    gains = {k: v for k, v in run["controller"].items() if k in _tunable(run["controller"])}
+    out = {"time_scale": best.time_scale}
+    out.update(gains)
+    out.update(settling_time=ts, worst_start=worst_start, target=search.target)
+    for s in STARTS:
+        out["settling_time_" + s] = best.settling(s)
+    out["evaluations"] = n
+    if search.hit(best):
+        out["status"] = "ok"
+    else:
+        out["status"] = ("not reached: the closest is a = %.6g with a settling time of %s from its %s start "
+                         "(target %g s +- %g %%)" % (best.time_scale, _seconds(ts), worst_start, search.target,
+                                                      100 * TOLERANCE))
+    return out
+
+
+def _seconds(ts):
+    return "never (no settling)" if ts == math.inf else "%.4g s" % ts
+
+
+def _tunable(controller):
+    """The names of a resolved [controller] table's gains: the time-scaled ones and the rest
+    of the FMU's tunable parameters (eps, tau_max), read from its model description."""
+    from ..core import scenario as scn
+    from ..core import values
+
+    path = scn.find_fmu(controller["fmu"], Path.cwd())
+    return [name for name, p in values.parameters(path).items() if p.variability == "tunable"]
+
+
+def write_outputs(out, searches, entries):
+    """DIR/tuned.toml and DIR/tune.csv (the figures: harness.report.figures.fig_tune)."""
+    import tomli_w
+
+    doc = {}
+    for (problem, controller), e in entries.items():
+        doc.setdefault(problem, {})[controller] = {k: (v if v != math.inf else "never") for k, v in e.items()
+                                                  if v is not None}
+    header = ("# Gains tuned by `python -m harness tune` to one settling time from the worst start\n"
+              "# (time_scale: the factor on the thesis's gains; every tunable parameter as set).\n")
+    (out / "tuned.toml").write_text(header + tomli_w.dumps(doc))
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(CSV_COLUMNS)
+    for s in searches:
+        for a in sorted(s.evaluations):
+            for start in STARTS:
+                run = s.evaluations[a].runs.get(start)
+                if run is None:
+                    continue
+                row = [s.problem, s.controller, start, repr(a), run["status"], run["reason"] or ""]
+                row += ["" if run["kpis"].get(k) is None else repr(run["kpis"][k]) for k in CSV_COLUMNS[6:]]
+                w.writerow(row)
+    (out / "tune.csv").write_text(buf.getvalue())

@@ -1,0 +1,178 @@
+"""`python -m harness run`: outputs, determinism, reproduction, and every error path."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from harness.core import run
+
+SHORT = ["--set", "simulation.stop=0.02"]
+
+
+def cli(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "harness", *map(str, args)], capture_output=True,
+                          text=True, cwd=cwd)
+
+
+def read_csv(path):
+    with open(path) as f:
+        header = f.readline().strip().split(",")
+    return header, np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+
+
+def test_run_writes_the_three_files(fmu_dir, tmp_path):
+    out = tmp_path / "r"
+    proc = cli("run", "thesis/regulation/ideal/cv_smc", "--out", out, *SHORT)
+    assert proc.returncode == 0, proc.stderr
+    header, data = read_csv(out / "timeseries.csv")
+    assert header[:11] == ["time", "theta1", "theta2", "omega1", "omega2", "x", "y", "x_ref", "y_ref",
+                           "tau1", "tau2"]
+    assert {"sigma_re", "sigma_im", "singular"} <= set(header)
+    assert data.shape[0] == 201 and data[0, 0] == 0.0 and data[-1, 0] == pytest.approx(0.02)
+    report = json.loads((out / "kpis.json").read_text())
+    assert report["status"] == "ok"
+    assert set(report["kpis"]) >= {"int_avg_error", "int_einf", "max_uinf", "int_uinf", "settling_time",
+                                   "overshoot_x", "overshoot_y", "final_error", "rms_error", "chattering"}
+    assert (out / "scenario.toml").read_text().count("[controller]") == 1
+
+
+def test_kpis_come_from_every_sample_whatever_the_decimation(fmu_dir, tmp_path):
+    full, dec = tmp_path / "full", tmp_path / "dec"
+    assert cli("run", "thesis/regulation/ideal/pid", "--out", full, *SHORT).returncode == 0
+    assert cli("run", "thesis/regulation/ideal/pid", "--out", dec, *SHORT,
+               "--set", "simulation.decimation=7").returncode == 0
+    assert json.loads((full / "kpis.json").read_text())["kpis"] == json.loads((dec / "kpis.json").read_text())["kpis"]
+    _, data = read_csv(dec / "timeseries.csv")
+    assert data.shape[0] == 30  # rows 0, 7, ..., 196 and the last (200)
+    assert data[-1, 0] == pytest.approx(0.02)
+
+
+def test_noisy_run_is_deterministic_and_reproducible(fmu_dir, tmp_path):
+    a, b, c = tmp_path / "a", tmp_path / "b", tmp_path / "c"
+    for out in (a, b):
+        assert cli("run", "thesis/regulation/noise/cv_smc", "--out", out, *SHORT).returncode == 0
+    assert cli("run", a / "scenario.toml", "--out", c).returncode == 0
+    for name in ("timeseries.csv", "kpis.json", "scenario.toml"):
+        assert (a / name).read_bytes() == (b / name).read_bytes(), name
+        assert (a / name).read_bytes() == (c / name).read_bytes(), name
+    # the noise really reaches the controller: the ideal run differs
+    ideal = tmp_path / "ideal"
+    assert cli("run", "thesis/regulation/ideal/cv_smc", "--out", ideal, *SHORT).returncode == 0
+    assert (ideal / "timeseries.csv").read_bytes() != (a / "timeseries.csv").read_bytes()
+
+
+def test_set_overrides_reach_the_fmus(fmu_dir, tmp_path):
+    out = tmp_path / "r"
+    assert cli("run", "thesis/regulation/ideal/sfc", "--out", out, *SHORT, "--set", "plant.m1=2.25",
+               "--set", "controller.K11=200").returncode == 0
+    text = (out / "scenario.toml").read_text()
+    assert "m1 = 2.25" in text and "K11 = 200" in text
+
+
+def test_reference_csv_is_splined_and_copied(fmu_dir, tmp_path):
+    t = np.linspace(0.0, 0.05, 11)
+    table = tmp_path / "ref.csv"
+    table.write_text("t,x,y\n" + "".join("%r,%r,%r\n" % (ti, 0.1 + 0.2 * ti, 0.2 - 0.1 * ti ** 2) for ti in t.tolist()))
+    out = tmp_path / "r"
+    proc = cli("run", "thesis/regulation/ideal/pid", "--out", out, *SHORT, "--reference-csv", table)
+    assert proc.returncode == 0, proc.stderr
+    header, data = read_csv(out / "timeseries.csv")
+    tt = data[:, 0]
+    assert np.allclose(data[:, header.index("x_ref")], 0.1 + 0.2 * tt, atol=1e-12)
+    assert np.allclose(data[:, header.index("y_ref")], 0.2 - 0.1 * tt ** 2, atol=1e-12)
+    assert (out / "reference.csv").read_text() == table.read_text()
+    again = tmp_path / "again"
+    assert cli("run", out / "scenario.toml", "--out", again).returncode == 0
+    assert (again / "timeseries.csv").read_bytes() == (out / "timeseries.csv").read_bytes()
+
+
+@pytest.mark.parametrize("args, message", [
+    (["thesis/regulation/ideal/nope"], "unknown built-in scenario"),
+    (["no/such/file.toml"], "cannot read scenario"),
+    (["thesis/regulation/ideal/pid", "--set", "simulation.step=0"], "step = 0 must be positive"),
+    (["thesis/regulation/ideal/pid", "--set", "simulation.step=-1e-4"], "must be positive"),
+    (["thesis/regulation/ideal/pid", "--set", "simulation.stop=0"], "must be after start"),
+    (["thesis/regulation/ideal/pid", "--set", "plant.mass=3"], "has no parameter 'mass'"),
+    (["thesis/regulation/ideal/pid", "--set", "controller.lam=1"], "has no parameter 'lam'"),
+    (["thesis/regulation/ideal/pid", "--set", "simulation.speed=2"], "has no key 'speed'"),
+    (["thesis/regulation/ideal/pid", "--set", "bogus"], "expected section.key=value"),
+    (["thesis/regulation/ideal/pid", "--set", "plant.fmu=Missing.fmu"], "FMU file 'Missing.fmu' not found"),
+    (["thesis/regulation/ideal/pid", "--set", "reference.x=0.5"], "leaves the reachable annulus"),
+    (["thesis/regulation/ideal/pid", "--set", "controller.type=lqr"], "is not one of"),
+])
+def test_bad_input_is_one_line_exit_2(fmu_dir, tmp_path, args, message):
+    proc = cli("run", *args, "--out", tmp_path / "r")
+    assert proc.returncode == 2, proc.stderr
+    assert message in proc.stderr
+    assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_toml_syntax_error(fmu_dir, tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[simulation\nstop = 1\n")
+    proc = cli("run", bad, "--out", tmp_path / "r")
+    assert proc.returncode == 2 and "not valid TOML" in proc.stderr and "Traceback" not in proc.stderr
+
+
+@pytest.mark.parametrize("content, message", [
+    ("t,x,y\n0,0.1,0.2\n0.01,0.1,0.2\n0.005,0.1,0.2\n0.03,0.1,0.2\n", "not strictly increasing"),
+    ("t,x,y\n0,0.1,0.2\n0.01,abc,0.2\n", "not numeric"),
+    ("t,x,y\n0,0.1,0.2\n0.005,0.1,0.2\n0.008,0.1,0.2\n0.01,0.1,0.2\n", "covers [0, 0.01] s"),
+    ("time,x,y\n0,0.1,0.2\n0.01,0.1,0.2\n", "header must be 't,x,y'"),
+])
+def test_bad_reference_tables(fmu_dir, tmp_path, content, message):
+    table = tmp_path / "ref.csv"
+    table.write_text(content)
+    proc = cli("run", "thesis/regulation/ideal/pid", "--out", tmp_path / "r", *SHORT, "--reference-csv", table)
+    assert proc.returncode == 2 and message in proc.stderr, proc.stderr
+    assert "Traceback" not in proc.stderr
+    proc = cli("run", "thesis/regulation/ideal/pid", "--out", tmp_path / "r", *SHORT,
+               "--reference-csv", tmp_path / "missing.csv")
+    assert proc.returncode == 2 and "cannot read reference table" in proc.stderr
+
+
+def test_fmu_failure_mid_run_keeps_partial_results(fmu_dir, tmp_path):
+    """The equivalent-control CV-SMC from the study's start runs through the stretched-arm
+    singularity; a huge gain on a tiny plant makes the plant's state overflow. Either way the
+    run fails at a time, keeps its time series so far and says why (exit 1)."""
+    out = tmp_path / "r"
+    proc = cli("run", "thesis/regulation/ideal/pid", "--out", out, "--set", "controller.Kp1=1e200",
+               "--set", "simulation.stop=0.05")
+    assert proc.returncode == 1, proc.stderr
+    report = json.loads((out / "kpis.json").read_text())
+    assert report["status"] == "failed" and report["failed_at"] is not None
+    assert "non-finite" in report["reason"] or "not finite" in report["reason"]
+    _, data = read_csv(out / "timeseries.csv")
+    assert 0 < data.shape[0] < 501
+    assert np.isfinite(data).all()
+    assert data[-1, 0] <= report["failed_at"] + 1e-12
+
+
+def test_run_api_reports_status_without_raising(fmu_dir, tmp_path):
+    prepared = run.Prepared("thesis/regulation/ideal/pid", ["simulation.stop=0.01", "controller.Kp1=1e200"])
+    report = run.execute(prepared, tmp_path / "r")
+    assert report["status"] == "failed"
+
+
+def test_equivalent_cv_smc_through_the_singularity_is_a_failed_run(fmu_dir, tmp_path):
+    """The notes: from the study's start pose the equivalent-control CV-SMC drives theta2
+    through the stretched-arm singularity within about 11 ms. The guarded law stays finite,
+    but it is not the law there: the run is reported failed, with the guard's own message."""
+    out = tmp_path / "eq"
+    proc = cli("run", "thesis/regulation/ideal/cv_smc", "--out", out, "--set", "controller.law=equivalent",
+               "--set", "simulation.stop=0.05")
+    assert proc.returncode == 1
+    report = json.loads((out / "kpis.json").read_text())
+    assert report["status"] == "failed"
+    assert 0.008 < report["failed_at"] < 0.013
+    assert "near-singular Jacobian" in report["reason"]
+    header, data = read_csv(out / "timeseries.csv")
+    assert data.shape[0] == 501 and np.isfinite(data).all()  # the whole series is kept
+    k = header.index("singular")
+    assert data[int(round(report["failed_at"] / 1e-4)), k] == 1
+    kept = tmp_path / "warn"
+    assert cli("run", "thesis/regulation/ideal/cv_smc", "--out", kept, "--set", "controller.law=equivalent",
+               "--set", "simulation.stop=0.05", "--set", "simulation.on_singular=warn").returncode == 0

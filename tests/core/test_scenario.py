@@ -1,0 +1,77 @@
+"""Scenarios: built-in matrix, --set parsing, resolution and the exact TOML round trip."""
+
+import math
+import tomllib
+
+import pytest
+
+from harness.core import scenario as scn, thesis
+
+
+def test_the_thesis_matrix_has_40_resolvable_cells(fmu_dir):
+    names = scn.builtin_names()
+    assert len(names) == 40 == len(set(names))
+    for name in names:
+        raw, base = scn.load(name)
+        resolved = scn.resolve(raw, base)
+        assert resolved["controller"]["type"] == name.split("/")[-1]
+
+
+def test_matrix_values_follow_the_notes():
+    reg = thesis.scenario("regulation", "ideal", "cv_smc")
+    assert (reg["controller"]["lam"], reg["controller"]["k"]) == (0.05, 750.0)
+    assert reg["plant"]["theta1_0"] == 8 * math.pi / 9 and reg["plant"]["theta2_0"] == math.pi / 12
+    assert reg["reference"]["x"] == pytest.approx(0.1 * math.cos(math.pi / 6), abs=1e-15)
+    assert reg["reference"]["y"] == pytest.approx(0.25, abs=1e-15)
+    trk = thesis.scenario("tracking", "ideal", "sfc")
+    assert trk["simulation"]["stop"] == 7.5 and trk["controller"]["Ki1"] == -5000.0
+    assert thesis.scenario("tracking", "disturbance", "pid")["disturbance"] == {
+        "type": "constant", "tau1": 0.5, "tau2": -0.5}
+    unc = thesis.scenario("regulation", "uncertainty", "rv_smc")
+    assert unc["plant"]["m1"] == 2.25 and unc["plant"]["m2"] == 1.0 and "m1" not in unc["controller"]
+    assert thesis.scenario("regulation", "noise", "pid")["noise"]["theta2_deg"] == 0.0286
+    ini = thesis.scenario("tracking", "initial", "cv_smc")["plant"]
+    assert (ini["theta1_0"], ini["theta2_0"]) == (3 * math.pi / 4, math.pi / 6)
+
+
+@pytest.mark.parametrize("text, expected", [
+    ("plant.m1=2.25", ("plant", "m1", 2.25)),
+    ("controller.law=equivalent", ("controller", "law", "equivalent")),
+    ("controller.law='equivalent'", ("controller", "law", "equivalent")),
+    ("simulation.decimation=10", ("simulation", "decimation", 10)),
+    ("noise.seed = 3", ("noise", "seed", 3)),
+    ("reference.path=/tmp/a b.csv", ("reference", "path", "/tmp/a b.csv")),
+])
+def test_parse_set(text, expected):
+    assert scn.parse_set(text) == expected
+
+
+def test_changing_a_signal_type_drops_its_old_keys():
+    raw = thesis.scenario("regulation", "disturbance", "pid")
+    out = scn.apply_sets(raw, ["disturbance.type=sine", "disturbance.tau1=1.0", "disturbance.frequency=2"])
+    assert out["disturbance"] == {"type": "sine", "tau1": 1.0, "frequency": 2}
+    assert raw["disturbance"]["type"] == "constant"  # the input is not modified
+
+
+def test_dump_round_trips_exactly(fmu_dir):
+    resolved = scn.resolve(thesis.scenario("regulation", "initial", "cv_smc"))
+    again = tomllib.loads(scn.dump(resolved))
+    assert again == resolved
+
+
+@pytest.mark.parametrize("sets, message", [
+    (["simulation.stop=1.00005"], "not a whole number of steps"),
+    (["simulation.decimation=0"], "positive integer"),
+    (["simulation.ordering=parallel"], "gauss-seidel or jacobi"),
+    (["simulation.start=nan"], "finite number"),
+])
+def test_resolve_rejects(fmu_dir, sets, message):
+    with pytest.raises(scn.ScenarioError, match=message):
+        scn.resolve(scn.apply_sets(thesis.scenario("regulation", "ideal", "pid"), sets))
+
+
+def test_unknown_section():
+    with pytest.raises(scn.ScenarioError, match="unknown section"):
+        scn.resolve({"plnt": {}})
+    with pytest.raises(scn.ScenarioError, match="unknown section"):
+        scn.apply_sets({}, ["plnt.m1=1"])

@@ -1,0 +1,149 @@
+"""Independent engines run our exported SSP archives and agree with the harness's Jacobi run.
+
+libcosim (libcosimpy), Ecos (ecospy) and FMPy's fmpy.ssp load the archive
+of `harness.interop.ssp` with their own FMI code; the TCP trajectory (plant x, y)
+must equal the harness's run of the same FMUs with the same scheme
+(`harness.core.master`, ordering "jacobi") to 1e-9 m. fmpy.ssp starts every
+connection at 0 (see harness.interop.engines): it is compared with the harness run
+configured so (`harness_fmpy_convention`), and its difference from the
+plain Jacobi run is shown too. Short runs: 0.3 s at h = 1e-3 s.
+
+The figures are printed at the end of the session (a terminal summary
+section, also under `pytest -q`), with the reason of any engine skipped.
+"""
+
+import numpy as np
+import pytest
+
+from harness.interop import engines, ssp, system as hs
+
+SHORT = ["simulation.step=1e-3", "simulation.stop=0.3"]
+TOL = 1e-9  # m
+CASES = {
+    "cv_smc": "thesis/tracking/ideal/cv_smc",
+    "rv_smc": "thesis/tracking/ideal/rv_smc",
+    "sfc": "thesis/tracking/ideal/sfc",
+    "pid": "thesis/tracking/ideal/pid",
+    "cv_smc, sensor noise": "thesis/tracking/noise/cv_smc",        # + the SensorNoise FMU
+    "pid, disturbance": "thesis/regulation/disturbance/pid",       # + tau_d start values, point reference
+}
+OBSERVED = engines.OBSERVED
+_FIGURES = {}   # (engine, case) -> dict of figures, or the skip reason
+_SCHEME = {}    # case -> max |Gauss-Seidel - Jacobi| in the harness
+
+
+def _max_diff(a, b, rows):
+    return max(float(np.max(np.abs(a[v] - b[v][rows]))) for v in OBSERVED)
+
+
+class _Summary:
+    """Prints the agreement table at the end of the session (pytest_terminal_summary)."""
+
+    def pytest_terminal_summary(self, terminalreporter):
+        if not _FIGURES:
+            return
+        tr = terminalreporter
+        tr.write_sep("=", "engines vs the harness: max |TCP difference| over plant x, y [m], 0.3 s at h = 1e-3 s")
+        tr.write_line("%-22s %-9s %14s %20s" % ("case", "engine", "vs reference", "vs harness Jacobi"))
+        for case in CASES:
+            for engine in engines.ENGINES:
+                f = _FIGURES.get((engine, case))
+                if f is None:
+                    continue
+                if isinstance(f, str):
+                    tr.write_line("%-22s %-9s SKIPPED: %s" % (case, engine, f))
+                    continue
+                tr.write_line("%-22s %-9s %14.3g %20.3g%s" % (case, engine, f["error"], f["vs_jacobi"],
+                                                             "" if f["ok"] else "   > %g: FAILED" % TOL))
+            if case in _SCHEME:
+                tr.write_line("%-22s %-9s %14s %20.3g   (harness Gauss-Seidel: another scheme)"
+                              % (case, "", "", _SCHEME[case]))
+        tr.write_line("reference: the harness's Jacobi run; for fmpy.ssp the harness's Jacobi run with every "
+                      "connection at 0 for the first step, as fmpy.ssp starts.")
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _summary(request):
+    manager = request.config.pluginmanager
+    if not manager.has_plugin("armcosim-engine-agreement"):
+        manager.register(_Summary(), "armcosim-engine-agreement")
+
+
+class Case:
+    def __init__(self, name, scenario, folder):
+        self.system = hs.from_scenario(scenario, SHORT)
+        self.ssp = ssp.export(self.system, folder / (name.replace(", ", "_").replace(" ", "_") + ".ssp"))
+        self.jacobi = hs.run(self.system, "jacobi")
+        self._fmpy = None
+
+    @property
+    def fmpy_convention(self):
+        if self._fmpy is None:
+            self._fmpy = engines.harness_fmpy_convention(self.system)
+        return self._fmpy
+
+
+@pytest.fixture(scope="module")
+def cases(fmu_dir, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("ssp")
+    return {name: Case(name, scenario, folder) for name, scenario in CASES.items()}
+
+
+def test_cases_move_and_schemes_differ(cases):
+    """The comparison can tell: the arm moves, and another scheme is far more than 1e-9 m away."""
+    for name, c in cases.items():
+        assert c.system.n_steps == 300 and len(c.jacobi["time"]) == 301
+        for v in OBSERVED:
+            assert np.ptp(c.jacobi[v]) > 1e-3, (name, v)
+        gs = hs.run(c.system, "gauss-seidel")
+        _SCHEME[name] = _max_diff(gs, c.jacobi, np.arange(301))
+        assert _SCHEME[name] > 1e-5, name
+
+
+@pytest.mark.parametrize("case", list(CASES))
+@pytest.mark.parametrize("engine", engines.ENGINES)
+def test_engine_agrees_with_harness(engine, case, cases):
+    why = engines.missing(engine)
+    if why:
+        _FIGURES[(engine, case)] = why
+        pytest.skip(why)
+    c = cases[case]
+    out = engines.run(engine, c.ssp)
+    n = c.system.n_steps
+    steps = out["step"]
+    if engine == "fmpy.ssp":  # records after each step: t_1 .. t_N
+        assert (steps == np.arange(1, n + 1)).all()
+        reference = c.fmpy_convention
+    else:
+        assert (steps == np.arange(n + 1)).all()
+        reference = c.jacobi
+    # Each engine's own clock is the harness's grid to round-off (libcosim: ns / 1e9; Ecos and
+    # fmpy.ssp: accumulated sums).
+    assert np.max(np.abs(out["time"] - c.jacobi["time"][steps])) < 1e-12
+    error = _max_diff(out, reference, steps)
+    vs_jacobi = _max_diff(out, c.jacobi, steps)
+    _FIGURES[(engine, case)] = {"error": error, "vs_jacobi": vs_jacobi, "ok": error <= TOL}
+    assert error <= TOL, "%s on %s: %.3g m from the harness" % (engine, case, error)
+    if engine == "fmpy.ssp":
+        # Its zero start is a real difference, which the configured reference accounts for.
+        assert vs_jacobi > 1e-5
+
+
+def test_harness_fmpy_convention_zeroes_the_first_inputs(cases):
+    """Configured like fmpy.ssp, the plant gets no torque over the first step, and then the loop's."""
+    c = cases["pid, disturbance"]
+    z = c.fmpy_convention
+    h = c.system.step
+    plant = c.system.component("plant")  # its tau_d start values (unconnected inputs) still apply
+    alone = hs.run(hs.System("plant, no torque", [plant], [], c.system.start, c.system.start + h, h))
+    for v in OBSERVED:
+        assert z[v][0] == c.jacobi[v][0]
+        assert z[v][1] == alone[v][1] != c.jacobi[v][1]
+
+
+def test_an_engine_not_installed_is_named_with_its_package(monkeypatch):
+    monkeypatch.setitem(engines.MODULES, "libcosim", "no_such_libcosimpy")
+    assert engines.missing("libcosim") == ("libcosim needs the Python package no_such_libcosimpy "
+                                           "(pip install -e '.[test]')")
+    monkeypatch.setitem(engines.MODULES, "fmpy.ssp", "no_such_fmpy.ssp")
+    assert "no_such_fmpy" in engines.missing("fmpy.ssp")

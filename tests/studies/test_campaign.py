@@ -1,0 +1,204 @@
+"""Campaigns on the local process pool: summary vs single runs, failures, resume after SIGKILL."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from harness.studies import campaign, campaign_run, results
+from harness.core import kpis, run
+from small_campaign import small_campaign
+
+
+def _write(tmp, text, name="small.toml"):
+    path = Path(tmp) / name
+    path.write_text(text)
+    return path
+
+
+def _files(out):
+    """{relative path: bytes} of every run file under out/runs."""
+    root = Path(out) / "runs"
+    return {str(p.relative_to(root)): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()}
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory, fmu_dir):
+    tmp = tmp_path_factory.mktemp("campaign")
+    camp = campaign.load(_write(tmp, small_campaign(0.05)))
+    out = tmp / "out"
+    res = campaign_run.run_campaign(camp, out, jobs=2, progress=False)
+    return camp, out, res
+
+
+def test_summary_matches_single_runs(small, tmp_path):
+    camp, out, res = small
+    assert (res["runs"], res["ok"], res["failed"], res["missing"]) == (5, 4, 1, 0)
+    summary = json.loads((out / "summary.json").read_text())
+    rows = {r["run"]: r for r in summary["runs"]}
+    assert [r["run"] for r in summary["runs"]] == ["regulation/ideal/%s" % c for c in
+                                                   ("cv_smc", "rv_smc", "sfc", "pid", "pid_unstable")]
+    for c in ("cv_smc", "rv_smc", "sfc", "pid"):
+        single = tmp_path / c
+        report = run.execute(run.Prepared("thesis/regulation/ideal/%s" % c, ["simulation.stop=0.05"]), single,
+                             store_decimation=5)
+        d = out / "runs" / "regulation" / "ideal" / c
+        for name in ("kpis.json", "timeseries.csv", "scenario.toml"):  # bit for bit the run command's files
+            assert (d / name).read_bytes() == (single / name).read_bytes(), (c, name)
+        row = rows["regulation/ideal/%s" % c]
+        assert row["status"] == "ok" and row["reason"] == ""
+        assert (row["problem"], row["variant"], row["controller"]) == ("regulation", "ideal", c)
+        for k in kpis.NAMES:
+            assert row[k] == report["kpis"][k], (c, k)
+        # the envelope's running integrals end on the KPIs (both from every sample)
+        env = np.genfromtxt(d / "envelope.csv", delimiter=",", names=True)
+        assert env["cum_eavg"][-1] == pytest.approx(report["kpis"]["int_avg_error"], rel=1e-8)
+        assert env["cum_uinf"][-1] == pytest.approx(report["kpis"]["int_uinf"], rel=1e-8)
+    bad = rows["regulation/ideal/pid_unstable"]
+    assert bad["status"] == "failed" and "non-finite" in bad["reason"] and bad["failed_at"] < 0.05
+    csv_text = (out / "summary.csv").read_text().splitlines()
+    assert csv_text[0].startswith("run,problem,variant,controller,status,reason,failed_at")
+    assert len(csv_text) == 6
+
+
+def test_refuses_to_mix_campaigns(small, tmp_path):
+    camp, out, _ = small
+    with pytest.raises(campaign.CampaignError, match="--resume"):
+        campaign_run.run_campaign(camp, out, jobs=1, progress=False)
+    other = campaign.load(_write(tmp_path, small_campaign(0.04)))
+    with pytest.raises(campaign.CampaignError, match="another campaign"):
+        campaign_run.run_campaign(other, out, jobs=1, resume=True, progress=False)
+    # resume of a complete campaign runs nothing and changes nothing
+    before = _files(out)
+    res = campaign_run.run_campaign(camp, out, jobs=1, resume=True, progress=False)
+    assert res["ran"] == 0 and res["skipped"] == 5
+    assert _files(out) == before
+
+
+KILL = """
+name = "kill"
+problems = ["regulation"]
+variants = ["ideal", "disturbance"]
+controllers = ["sfc", "pid", "rv_smc"]
+set = ["simulation.stop=0.25"]
+store_decimation = 10
+"""
+
+
+def test_sigkill_and_resume(tmp_path, fmu_dir):
+    spec = _write(tmp_path, KILL, "kill.toml")
+    ref = tmp_path / "ref"
+    campaign_run.run_campaign(campaign.load(spec), ref, jobs=2, progress=False)
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "harness", "campaign", str(spec), "--out", str(out), "--jobs", "1", "--no-report"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            done = list((out / "runs").rglob("kpis.json")) if (out / "runs").is_dir() else []
+            if len(done) >= 2:
+                break
+            assert proc.poll() is None, "the campaign ended before it could be killed"
+            time.sleep(0.02)
+        os.killpg(proc.pid, signal.SIGKILL)  # the client and its worker processes, mid-campaign
+        proc.wait(10)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    done = sorted(p.parent for p in (out / "runs").rglob("kpis.json"))
+    assert 2 <= len(done) < 6, "kill came too late to test a resume"
+    for d in (out / "runs").rglob("*"):  # a final run folder is complete or absent
+        if d.is_dir() and ".tmp-" not in d.name and len(d.relative_to(out / "runs").parts) == 3:
+            assert sorted(p.name for p in d.iterdir()) == ["envelope.csv", "kpis.json", "scenario.toml",
+                                                          "timeseries.csv"]
+    kept = {str(d): (d / "kpis.json").stat().st_mtime_ns for d in done}
+    res = subprocess.run(cmd + ["--resume", "--quiet"], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert "resuming: %d of 6 runs already done" % len(done) in res.stderr
+    assert {str(d): (d / "kpis.json").stat().st_mtime_ns for d in done} == kept  # finished runs untouched
+    assert not list((out / "runs").rglob("*.tmp-*"))
+    assert _files(out) == _files(ref)
+    a = json.loads((out / "summary.json").read_text())
+    b = json.loads((ref / "summary.json").read_text())
+    assert a == b
+    ids = [r["run"] for r in a["runs"]]
+    assert len(ids) == len(set(ids)) == 6 and all(r["status"] == "ok" for r in a["runs"])
+
+
+def test_definitions_and_monte_carlo(tmp_path, fmu_dir):
+    text = """
+name = "mc"
+problems = ["regulation"]
+variants = ["heavy"]
+controllers = ["pid", "sfc"]
+[variant.heavy]
+from = "disturbance"
+set = ["plant.m2=2.5"]
+[[sweep]]
+key = "controller.Kd1"
+name = "Kd1"
+values = [40.0, 50.0]
+[monte_carlo]
+samples = 3
+seed = 5
+[[monte_carlo.draw]]
+key = "plant.m1"
+dist = "uniform"
+spread = 0.2
+[[monte_carlo.draw]]
+key = "plant.m2"
+dist = "normal"
+rel_std = 0.1
+[[monte_carlo.draw]]
+key = "noise.seed"
+dist = "seed"
+"""
+    camp = campaign.load(_write(tmp_path, text, "mc.toml"))
+    assert len(camp.tasks) == 2 * 2 * 3
+    assert camp.axes == ["problem", "variant", "controller", "Kd1", "sample", "plant.m1", "plant.m2", "noise.seed"]
+    t = camp.tasks[0]
+    assert t["id"] == "regulation/heavy/pid/Kd1=40.0,sample=0000"
+    assert t["scenario"]["disturbance"] == {"type": "constant", "tau1": 0.5, "tau2": -0.5}
+    assert t["scenario"]["controller"]["Kd1"] == 40.0
+    m1 = [x["axes"]["plant.m1"] for x in camp.tasks]
+    assert all(1.2 <= v <= 1.8 for v in m1)               # m1 nominal 1.5 kg (FMU start value) +- 20 %
+    # common random numbers: sample i draws the same values for every controller and sweep value
+    by_sample = {}
+    for x in camp.tasks:
+        by_sample.setdefault(x["axes"]["sample"], set()).add((x["axes"]["plant.m1"], x["axes"]["plant.m2"],
+                                                              x["axes"]["noise.seed"]))
+    assert all(len(v) == 1 for v in by_sample.values()) and len(by_sample) == 3
+    again = campaign.load(_write(tmp_path, text, "mc.toml"))
+    assert again.fingerprint == camp.fingerprint and again.tasks == camp.tasks
+    for bad, msg in (('name = "x"\nfoo = 1\n', "unknown campaign key"),
+                     ('variants = ["windy"]\n', "not a thesis variant"),
+                     ('controllers = ["pid"]\n[controller.x]\nfrom = "pid"\n', "not listed"),
+                     ('set = ["plant"]\n', "section.key=value"),
+                     ('[monte_carlo]\nsamples = 2\n[[monte_carlo.draw]]\nkey = "plant.m1"\ndist = "beta"\n',
+                      "uniform, normal, seed")):
+        with pytest.raises(campaign.CampaignError, match=msg):
+            campaign.load(_write(tmp_path, bad, "bad.toml"))
+    assert set(campaign.builtin_names()) >= {"thesis", "robustness", "smoke"}
+    thesis = campaign.load("thesis")
+    assert len(thesis.tasks) == 40 and sum(x["steps"] for x in thesis.tasks) == 20 * 10000 + 20 * 75000
+    assert thesis.tasks[0]["scenario"]["name"] == "thesis/regulation/ideal/cv_smc"
+
+
+def test_monte_carlo_statistics():
+    rows = [{"problem": "p", "variant": "v", "controller": c, "sample": i, "status": "ok" if i != 3 else "failed",
+             **{k: (float(i + 1) if c == "a" else None) for k in kpis.NAMES}}
+            for c in ("a", "b") for i in range(5)]
+    stats = results.mc_stats(rows, ["problem", "variant", "controller", "sample"])
+    a = next(s for s in stats if s["controller"] == "a" and s["kpi"] == "int_avg_error")
+    vals = np.array([1.0, 2.0, 3.0, 5.0])
+    assert (a["runs"], a["failed"], a["n"]) == (5, 1, 4)
+    assert a["mean"] == pytest.approx(vals.mean()) and a["std"] == pytest.approx(vals.std(ddof=1))
+    assert (a["p5"], a["p50"], a["p95"]) == tuple(np.percentile(vals, [5, 50, 95]))
+    b = next(s for s in stats if s["controller"] == "b" and s["kpi"] == "int_avg_error")
+    assert b["n"] == 0 and b["mean"] is None and b["n_missing"] == 4

@@ -1,0 +1,142 @@
+"""The tuner: its search on synthetic settling-time curves, and on the real loops."""
+
+import json
+import math
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import pytest
+
+from harness.studies import campaign, campaign_run, tune
+
+TUNED = Path(tune.__file__).resolve().parents[1] / "campaigns" / "thesis-tuned-gains.toml"
+
+
+def _search(curve, target=0.3, fail=lambda a: False):
+    """Run a Search against a synthetic worst-start settling curve T(a); returns it when done."""
+    s = tune.Search("regulation", "pid", target)
+    points = list(tune.GRID)
+    while points:
+        for a in points:
+            ev = tune.Evaluation(a)
+            for start in tune.STARTS:
+                if fail(a):
+                    ev.runs[start] = {"status": "failed", "reason": "synthetic", "kpis": {}, "controller": {}}
+                else:
+                    t = curve(a) * (1.0 if start == "ideal" else 0.9)
+                    ev.runs[start] = {"status": "ok", "reason": "", "controller": {},
+                                      "kpis": {"settling_time": None if t == math.inf else t}}
+            s.evaluations[a] = ev
+        points = s.next_points()
+    return s
+
+
+def test_bisection_reaches_the_target_on_a_smooth_curve():
+    s = _search(lambda a: 0.2 / a)
+    best = s.best()
+    assert s.hit(best) and best.worst[1] == "ideal"
+    assert abs(best.time_scale - 0.2 / 0.3) / (0.2 / 0.3) < 0.03
+    assert len(s.evaluations) <= len(tune.GRID) + 8
+
+
+def test_non_monotone_curve_takes_the_gentlest_bracket():
+    # T dips below the target around a = 0.5 and comes back above it before its last crossing
+    def curve(a):
+        return 0.2 / a - 0.25 * math.exp(-((math.log(a / 0.5)) / 0.1) ** 2)
+    assert curve(0.5) < 0.3 < curve(0.6) and curve(0.7) < 0.3
+    s = _search(curve)
+    best = s.best()
+    assert s.hit(best) and best.time_scale < 0.5   # the first crossing, not the one near a = 0.67
+
+
+def test_a_jump_across_the_band_is_not_reached():
+    # settling time jumps over the target band (a peak leaves the band at a = 0.6): no a within 2 %
+    s = _search(lambda a: 0.45 if a < 0.6 else 0.2)
+    e = tune.entry(s)
+    assert e["status"].startswith("not reached: the closest is a = ")
+    assert e["settling_time"] in (0.45, 0.2) and abs(e["time_scale"] - 0.6) < 0.01
+
+
+def test_failed_midpoints_are_worked_around():
+    bad = set()
+
+    def fail(a):  # the first bisection midpoint fails
+        if not bad and a not in tune.GRID:
+            bad.add(a)
+        return a in bad
+    s = _search(lambda a: 0.2 / a, fail=fail)
+    assert bad and not s.evaluations[next(iter(bad))].ok
+    assert s.hit(s.best())
+
+
+def test_unreachable_target_is_not_reached_with_the_closest():
+    s = _search(lambda a: 0.5 + 0.0 * a)   # never faster than 0.5 s
+    e = tune.entry(s)
+    assert e["status"].startswith("not reached") and "closest" in e["status"]
+    assert max(s.evaluations) == tune.A_RANGE[1]  # the grid grew as far as allowed
+
+
+def test_never_settling_counts_as_slow():
+    s = _search(lambda a: math.inf if a < 0.5 else 0.25 / a)
+    assert s.hit(s.best()) and 0.8 < s.best().time_scale < 0.86
+
+
+@pytest.mark.parametrize("args, text", [
+    (["tune", "regulation", "--target", "0"], "--target"),
+    (["tune", "regulation", "--target", "nan"], "--target"),
+    (["tune", "regulation", "--target", "-0.3"], "--target"),
+    (["tune", "hovering"], "problem 'hovering'"),
+    (["tune", "regulation", "--controllers", "pid,lqr"], "controller 'lqr'"),
+    (["tune", "regulation", "--set", "controller.time_scale=0"], "time_scale"),
+])
+def test_bad_input_one_line_exit_2(tmp_path, args, text, fmu_dir):
+    res = subprocess.run([sys.executable, "-m", "harness", *args, "--out", str(tmp_path / "o")],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2, res.stderr
+    assert res.stderr.count("\n") == 1 and text in res.stderr and "Traceback" not in res.stderr
+
+
+def test_tune_regulation_pid_and_sfc(tmp_path, fmu_dir):
+    res = subprocess.run([sys.executable, "-m", "harness", "tune", "regulation", "--controllers", "pid,sfc",
+                          "--out", "t"], capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    doc = tomllib.loads((tmp_path / "t" / "tuned.toml").read_text())
+    for c in ("pid", "sfc"):
+        e = doc["regulation"][c]
+        assert e["status"] == "ok" and abs(e["settling_time"] - 0.3) <= 0.02 * 0.3
+        assert e["settling_time"] == max(e["settling_time_ideal"], e["settling_time_initial"])
+        assert e["worst_start"] in ("ideal", "initial")
+    rows = (tmp_path / "t" / "tune.csv").read_text().splitlines()
+    assert rows[0].startswith("problem,controller,start,time_scale,status,reason,settling_time,int_avg_error")
+    assert len(rows) - 1 == 2 * (doc["regulation"]["pid"]["evaluations"] + doc["regulation"]["sfc"]["evaluations"])
+    assert (tmp_path / "t" / "tune-regulation.png").stat().st_size > 10000
+
+
+def test_shipped_tuned_gains_settle_on_target_from_the_worst_start(tmp_path, fmu_dir):
+    """Each controller of the shipped thesis-tuned gains, run on its own from both starts,
+    settles in the target +- 2 % from the worse one."""
+    doc = tomllib.loads(TUNED.read_text())
+    spec = tmp_path / "check.toml"
+    spec.write_text('name = "check"\nvariants = ["ideal", "initial"]\ngains = "%s"\n' % TUNED)
+    out = tmp_path / "out"
+    campaign_run.run_campaign(campaign.load(spec), out, jobs=2, progress=False)
+    summary = json.loads((out / "summary.json").read_text())
+    rows = {(r["problem"], r["variant"], r["controller"]): r for r in summary["runs"]}
+    for problem, table in doc.items():
+        for controller, e in table.items():
+            worst = max(rows[(problem, s, controller)]["settling_time"] for s in tune.STARTS)
+            assert abs(worst - tune.TARGETS[problem]) <= tune.TOLERANCE * tune.TARGETS[problem], \
+                (problem, controller, worst)
+            assert worst == e["settling_time"]
+
+
+def test_a_dip_between_two_slow_points_is_found():
+    # the tracking RV-SMC's shape: settling falls with a, then the chattering offset leaves the
+    # band for good (settling near the end of the run): the target lies inside the last gap
+    def curve(a):
+        return 0.327 * (0.5 / a) ** 3 if a < 0.62 else 7.3
+    assert curve(0.5) > 0.25 and curve(0.7071) > 0.25 and curve(0.6) < 0.25
+    s = _search(curve, target=0.25)
+    assert s.hit(s.best()) and 0.5 < s.best().time_scale < 0.62
