@@ -300,3 +300,40 @@ def test_a_campaign_whose_runs_all_fail_writes_its_summary_and_report(tmp_path, 
     assert "regulation/ideal/cv_smc" in section and "regulation/ideal/pid" in section
     assert "reachable annulus" in section
     assert not list((out / "figures").glob("*.png")) and "![" not in md
+
+
+def _claim(verdict, flags, evidence="e"):
+    return {"id": "a", "verdict": verdict, "flags": flags, "evidence": evidence}
+
+
+def test_change_sentence():
+    from harness.report import page
+
+    here, there = "the tuned gains (t.toml)", "the thesis's gains"
+    s = page.change_sentence(_claim("holds", [True, True]), _claim("partly", [True, False], "old numbers"),
+                             here, there)
+    assert s == "It holds partly with the thesis's gains (old numbers) but holds with the tuned gains (t.toml)."
+    s = page.change_sentence(_claim("partly", [False, True]), _claim("partly", [True, False]), here, there)
+    assert s.startswith("Unchanged: it holds partly") and "2 of its sub-conditions changed" in s
+    s = page.change_sentence(_claim("not evaluated", []), _claim("holds", [True]), here, there)
+    assert s.startswith("Not comparable")
+
+
+def test_report_compare_puts_both_verdicts_side_by_side(done, tmp_path):
+    other = tmp_path / "other"
+    shutil.copytree(done, other)
+    res = subprocess.run([sys.executable, "-m", "harness", "report", str(done), "--compare", str(other)],
+                         capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    md = (done / "report.md").read_text()
+    assert "| verdict, the thesis's gains | verdict, the thesis's gains | what changed |" in md
+    claims = md[md.index("## Claims of the thesis"):md.index("## Runs that are not ok")]
+    rows = [line for line in claims.splitlines() if line.startswith("| (")]
+    assert len(rows) == 6 and all("Unchanged" in r or "Not comparable" in r for r in rows)
+    bad = subprocess.run([sys.executable, "-m", "harness", "report", str(done), "--compare", str(tmp_path / "none")],
+                         capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "not a campaign folder" in bad.stderr
+    # the report without --compare has its single verdict column again
+    assert subprocess.run([sys.executable, "-m", "harness", "report", str(done)], capture_output=True,
+                          timeout=300).returncode == 0
+    assert "| verdict |" in (done / "report.md").read_text()

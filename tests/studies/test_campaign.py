@@ -202,3 +202,42 @@ def test_monte_carlo_statistics():
     assert (a["p5"], a["p50"], a["p95"]) == tuple(np.percentile(vals, [5, 50, 95]))
     b = next(s for s in stats if s["controller"] == "b" and s["kpi"] == "int_avg_error")
     assert b["n"] == 0 and b["mean"] is None and b["n_missing"] == 4
+
+
+@pytest.mark.parametrize("gains, text", [
+    ('[regulation.pid]\nKp1 = 400.0\nKx = 1.0\n', "Pid.fmu has no parameter 'Kx'"),
+    ('[regulation.lqr]\nK = 1.0\n[regulation.pid]\nKp1 = 400.0\n', "[regulation.lqr] is not a controller of this campaign"),
+    ('[hovering.pid]\nKp1 = 400.0\n[regulation.pid]\nKp1 = 400.0\n', "[hovering] is not a problem of this campaign"),
+    ('[regulation.pid]\nKp1 = 400.0\n', "has no [regulation.sfc]"),
+    ('[regulation.pid]\nKp1 = 400.0\nstatus = "not reached: ..."\n', "was not tuned"),
+    ('[regulation.pid]\nKp1 = "fast"\n', "Kp1"),
+    ('regulation = 1\n', "one table per controller"),
+])
+def test_gains_file_refusals(tmp_path, fmu_dir, gains, text):
+    (tmp_path / "g.toml").write_text(gains)
+    controllers = '["pid", "sfc"]' if "regulation.sfc]" in text else '["pid"]'
+    (tmp_path / "c.toml").write_text('problems = ["regulation"]\nvariants = ["ideal"]\ncontrollers = %s\n'
+                                     'gains = "g.toml"\n' % controllers)
+    res = subprocess.run([sys.executable, "-m", "harness", "campaign", "c.toml", "--out", "o"], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2, res.stderr
+    assert res.stderr.count("\n") == 1 and text in res.stderr and "Traceback" not in res.stderr
+    assert not (tmp_path / "o" / "runs").exists()
+
+
+def test_gains_file_sets_the_base_gains(tmp_path, fmu_dir):
+    (tmp_path / "g.toml").write_text('[regulation.pid]\nKp1 = 400.0\nKd1 = 40.0\ntime_scale = 0.9\n'
+                                     'settling_time = 0.3\nstatus = "ok"\n')
+    (tmp_path / "c.toml").write_text('problems = ["regulation"]\nvariants = ["ideal"]\ncontrollers = ["pid"]\n'
+                                     'gains = "g.toml"\nset = ["controller.Kd1=41.0"]\n')
+    camp = campaign.load(tmp_path / "c.toml")
+    (task,) = camp.tasks
+    ctrl = task["scenario"]["controller"]
+    # the file's gains, then the campaign's own set; the tuner's record (time_scale, ...) is not set
+    assert ctrl["Kp1"] == 400.0 and ctrl["Kd1"] == 41.0 and "time_scale" not in ctrl
+    assert task["scenario"]["name"] == "c/regulation/ideal/pid"  # not the thesis cell's name: other gains
+    assert camp.meta()["gains"] == str((tmp_path / "g.toml").resolve())
+    # --gains (relative to the current folder) replaces the file's
+    (tmp_path / "h.toml").write_text('[regulation.pid]\nKp1 = 300.0\n')
+    other = campaign.load(tmp_path / "c.toml", gains=tmp_path / "h.toml")
+    assert other.tasks[0]["scenario"]["controller"]["Kp1"] == 300.0 and other.fingerprint != camp.fingerprint
