@@ -238,11 +238,14 @@ def test_the_table_covers_every_key():
     assert {k for s, _, k in keys if s == "noise"} == {"seed"} | {c + u for c in channels for u in ("", "_deg")}
 
 
-@pytest.mark.parametrize("case", CASES, ids=_case_id)
+# a top-level key (name, description) has no --set and is no campaign override: the
+# scenario-file test covers it
+SECTIONED = [c for c in CASES if c[2] is not None]
+
+
+@pytest.mark.parametrize("case", SECTIONED, ids=_case_id)
 def test_run_set_refuses(case, capsys, tmp_path, nothing_runs):
     label, _, section, key, _, value = case
-    if section is None:
-        pytest.skip("a top-level key has no --set (the scenario-file test covers it)")
     name, sets = _hosts()[label]
     argv = ["run", name, "--out", tmp_path / "r"]
     for s in sets + [_set(section, key, value)]:
@@ -262,11 +265,9 @@ def test_run_scenario_file_refuses(case, capsys, tmp_path, nothing_runs):
     _refused(capsys, ["run", path, "--out", tmp_path / "r"], section, key, value)
 
 
-@pytest.mark.parametrize("case", list(FIRST.values()), ids=_case_id)
+@pytest.mark.parametrize("case", [c for c in FIRST.values() if c[2] is not None], ids=_case_id)
 def test_export_ssp_refuses(case, capsys, tmp_path, nothing_runs):
     label, _, section, key, _, value = case
-    if section is None:
-        pytest.skip("a top-level key has no --set")
     name, sets = _hosts()[label]
     argv = ["export-ssp", name, tmp_path / "x.ssp"]
     for s in sets + [_set(section, key, value)]:
@@ -287,11 +288,9 @@ def _campaign_file(tmp_path, label, extra):
 
 
 @pytest.mark.parametrize("where", ["--set", "set", "sweep"])
-@pytest.mark.parametrize("case", list(FIRST.values()), ids=_case_id)
+@pytest.mark.parametrize("case", [c for c in FIRST.values() if c[2] is not None], ids=_case_id)
 def test_campaign_refuses(case, where, capsys, tmp_path, nothing_runs):
     label, _, section, key, _, value = case
-    if section is None:
-        pytest.skip("a top-level key is not a campaign override")
     assignment = _set(section, key, value)
     extra = {"set": [assignment]} if where == "set" else {}
     if where == "sweep":
