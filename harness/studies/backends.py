@@ -117,7 +117,7 @@ class LocalBackend:
                     futures[pool.submit(run_task, t, {sha: payloads[sha] for sha in set(t["files"].values())})] = t
                 pending = []
                 for fut in as_completed(futures):
-                    t = futures[fut]
+                    t = futures.pop(fut)  # the result is the consumer's once yielded: hold no copy
                     try:
                         result = fut.result()
                     except BrokenProcessPool:

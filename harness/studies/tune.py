@@ -49,6 +49,7 @@ A_RANGE = (2.0 ** -6, 2.0 ** 6)                   # how far the grid may grow
 MAX_EVALUATIONS = 30                              # per controller and problem
 FAIL_LIMIT = 3                                    # failed points in a bracket before it is given up
 MIN_RATIO = 1.0 + 1e-4                            # a bracket narrower than this is not split again
+STORE_DECIMATION = 10                             # runs' stored time series at 1 ms, as the thesis campaign's
 CSV_COLUMNS = ("problem", "controller", "start", "time_scale", "status", "reason", "settling_time") + tuple(
     k for k in kpi_mod.NAMES if k != "settling_time")
 
@@ -176,7 +177,7 @@ def _check(problems, controllers, target):
 def _campaign(search, points, sets):
     """A campaign of one controller's evaluations at `points`: both starts, a sweep of time_scale."""
     raw = {"name": "tune", "problems": [search.problem], "variants": list(STARTS),
-           "controllers": [search.controller],
+           "controllers": [search.controller], "store_decimation": STORE_DECIMATION,
            "sweep": [{"key": "controller.time_scale", "values": [float(a) for a in points],
                       "name": "time_scale"}]}
     try:
