@@ -1,9 +1,11 @@
 """The campaign report: DIR/report.md (figures in DIR/figures/) and a self-contained DIR/report.html.
 
-Built from the saved runs only (DIR/campaign.json, DIR/runs/, DIR/failures.json),
+Built from the saved runs only (DIR/campaign.json, DIR/runs/; DIR/failures.json of older folders),
 so `python -m harness report DIR` redraws it without simulating. Contents:
 
-* the claims table of the thesis (harness.report.claims: evidence computed from the runs, verdicts);
+* the claims table of the thesis (harness.report.claims: evidence computed from the runs, verdicts),
+  with --compare DIR2 beside the other campaign's verdicts and what changed;
+* error-effort fronts (harness.report.fronts) for a campaign that sweeps controller.time_scale;
 * the runs that are not ok (failed, error, missing), grouped by status and reason;
 * KPI tables, controllers x variants, per problem;
 * Monte Carlo statistics and box plots (campaigns with samples);

@@ -49,8 +49,8 @@ file) names one scenario as the base; `problem` labels it (default: the file
 name), and variants and controllers are then only those defined by tables
 (defaults: one variant `base`, one controller named by the base's type).
 
-The order of overrides on a run: its variant's `set`, its controller's
-`set`, the campaign's `set` (then --set of the command line), the sweep
+The order of overrides on a run: the gains file's gains, its variant's `set`,
+its controller's `set`, the campaign's `set` (then --set of the command line), the sweep
 values, the Monte Carlo draws. A draw's nominal is the value the run's
 scenario has after the others (for plant and controller parameters not in
 the scenario, the FMU's start value). Each draw has its own random stream
@@ -61,18 +61,25 @@ Layout of DIR:
     campaign.json           the definition as resolved: axes, runs, fingerprint
     runs/<problem>/<variant>/<controller>[/<extra axes>]/
                             scenario.toml, timeseries.csv (decimated), kpis.json
-                            (from every sample), envelope.csv (harness.core.series)
+                            (from every sample), envelope.csv (harness.core.series);
+                            a run the harness could not run, or lost, has its
+                            scenario.toml and a kpis.json with status "error"
     summary.csv, summary.json   one row per run: axes, status, reason, KPIs
     summary_mc.csv          Monte Carlo statistics (if the campaign has samples)
-    failures.json           runs lost to the infrastructure (a worker that kept dying)
+    fronts.csv              error-effort fronts (a sweep of controller.time_scale)
     report.md, report.html, figures/   (harness.report.page)
 
-Each run is simulated in a worker process (harness.studies.backends), which returns
-the bytes of the run's files; the client writes them into
-runs/.../<c>.tmp-<random>/ and renames that to the final name, so a run
-folder is complete or absent. --resume skips runs whose folder holds a
-kpis.json. Results are independent of the backend: the worker does the same
-thing everywhere, from the FMU bytes it was sent.
+A `gains = "file.toml"` (a `tune` output, relative to the campaign file) sets
+each run's controller gains first, before every other override; it must cover
+every problem and controller of the campaign.
+
+Each run is simulated in a worker process (harness.studies.worker, on a
+harness.studies.backends backend), which returns the bytes of the run's files;
+the client writes them into runs/.../<c>.tmp-<random>/ and renames that to the
+final name, so a run folder is complete or absent. --resume runs the runs
+that are missing or ended in "error", --retry-failed also the "failed" ones
+(harness.studies.results.STATUSES). Results are independent of the backend:
+the worker does the same thing everywhere, from the FMU bytes it was sent.
 """
 
 import copy
