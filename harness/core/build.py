@@ -44,6 +44,7 @@ _CONTROL = _PLANT + ("controller_fmus/__init__.py", "controller_fmus/laws.py",
 
 SPECS = [
     FmuSpec("Manipulator", "plant_fmu.manipulator", _PLANT + ("plant_fmu/manipulator.py",)),
+    FmuSpec("Manipulator3", "plant_fmu.manipulator3", _PLANT + ("plant_fmu/manipulator3.py",)),
     FmuSpec("CvSmc", "controller_fmus.cv_smc", _CONTROL + ("controller_fmus/cv_smc.py",)),
     FmuSpec("RvSmc", "controller_fmus.rv_smc", _CONTROL + ("controller_fmus/rv_smc.py",)),
     FmuSpec("Sfc", "controller_fmus.sfc", _CONTROL + ("controller_fmus/sfc.py",)),

@@ -27,6 +27,7 @@ SI = {
     "rad/(m.s2)": {"rad": 1, "m": -1, "s": -2}, "rad/(m.s3)": {"rad": 1, "m": -1, "s": -3},
 }
 POSITIVE = {"Manipulator": ("m1", "m2", "l1", "l2", "max_step"),
+            "Manipulator3": ("m1", "m2", "m3", "l1", "l2", "l3", "max_step"),
             **{c: ("m1", "m2", "l1", "l2") for c in CONTROLLERS},
             "Trajectory": ("period",)}
 
