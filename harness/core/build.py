@@ -41,12 +41,16 @@ class FmuSpec:
 _PLANT = ("plant_fmu/__init__.py", "plant_fmu/physics.py", "plant_fmu/fmu_base.py")
 _CONTROL = _PLANT + ("controller_fmus/__init__.py", "controller_fmus/laws.py",
                      "controller_fmus/references.py", "controller_fmus/controller_base.py")
+# the 3-joint controllers: the chain laws and base on top of the 2-link controllers' modules they import
+_CONTROL3 = _CONTROL + ("controller_fmus/laws_chain.py", "controller_fmus/chain_base.py")
 
 SPECS = [
     FmuSpec("Manipulator", "plant_fmu.manipulator", _PLANT + ("plant_fmu/manipulator.py",)),
     FmuSpec("Manipulator3", "plant_fmu.manipulator3", _PLANT + ("plant_fmu/manipulator3.py",)),
     FmuSpec("CvSmc", "controller_fmus.cv_smc", _CONTROL + ("controller_fmus/cv_smc.py",)),
     FmuSpec("RvSmc", "controller_fmus.rv_smc", _CONTROL + ("controller_fmus/rv_smc.py",)),
+    FmuSpec("CvSmc3", "controller_fmus.cv_smc3", _CONTROL3 + ("controller_fmus/cv_smc3.py",)),
+    FmuSpec("RvSmc3", "controller_fmus.rv_smc3", _CONTROL3 + ("controller_fmus/rv_smc3.py",)),
     FmuSpec("Sfc", "controller_fmus.sfc", _CONTROL + ("controller_fmus/sfc.py",)),
     FmuSpec("Pid", "controller_fmus.pid", _CONTROL + ("controller_fmus/pid.py",)),
     FmuSpec("Trajectory", "controller_fmus.trajectory",

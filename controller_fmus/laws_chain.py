@@ -1,0 +1,163 @@
+"""The sliding-mode laws for an n-joint planar chain (issue 12), as pure functions.
+
+Plain Python (math, cmath) like laws.py. Every law takes the controller's
+NOMINAL model `p` (physics.ChainParams, no friction), its gains, the measured
+state q, w (n-sequences [rad], [rad/s]) and the TCP reference, and returns
+(tau [N.m] as an n-tuple, diagnostics..., flags), flags as in laws.py
+(GUARD_JACOBIAN / GUARD_REACH). Conventions from the notes: sign(0) = 0,
+gamma = 0 when sigma = 0.
+
+With J the real 2 x n Jacobian [Re xi; Im xi] (thesis-notes: the n-link xi),
+J+ = J^T (J J^T)^-1 its right pseudo-inverse and N = I - J+ J the projector
+onto its null space (the self-motion that leaves the TCP still). For n = 2,
+away from singularity, J+ = J^-1 and N = 0, and the laws are laws.cv_smc
+(simplified) and laws.rv_smc_cartesian (a test checks it to 1e-12).
+
+Guard (GUARD_JACOBIAN): J+ becomes damped least squares J^T (J J^T + mu^2 I)^-1
+when 1/cond(J) = s_min / s_max < laws.RHO_MIN, with laws.jacobian_inverse's
+variable damping mu^2 = s0^2 - s_min^2, s0 = RHO_MIN s_max (continuous at the
+threshold, bounded gain at the singularity).
+"""
+
+import math
+
+from plant_fmu import physics
+
+from .laws import GUARD_JACOBIAN, GUARD_REACH, RHO_MIN, sgn
+
+__all__ = ["chain_reach", "chain_reach_flag", "pseudo_inverse", "null_projector", "null_motion",
+           "cv_smc_chain", "rv_smc_chain"]
+
+
+def chain_reach(p):
+    """Reachable annulus (r_min, r_max) [m] of the chain's TCP.
+
+    r_max = sum l_i; r_min = max(0, 2 max l_i - sum l_i) (|l1 - l2| for n = 2).
+    """
+    total = sum(p.lengths)
+    return max(0.0, 2.0 * max(p.lengths) - total), total
+
+
+def chain_reach_flag(p, x_d, y_d):
+    """GUARD_REACH if (x_d, y_d) [m] lies outside the annulus the nominal chain reaches, else 0."""
+    r2 = x_d * x_d + y_d * y_d
+    lo, hi = chain_reach(p)
+    return GUARD_REACH if (r2 > hi * hi or r2 < lo * lo) else 0
+
+
+def pseudo_inverse(jr, ji):
+    """J+ of the real 2 x n Jacobian J = [jr; ji] [m/rad], guarded; returns (rows, guarded).
+
+    rows: n pairs (J+_{k1}, J+_{k2}) [rad/m].
+    # issue 12: J+ = J^T (J J^T)^-1, damped least squares (today's guard) when 1/cond(J) < RHO_MIN
+    """
+    a11 = a12 = a22 = 0.0          # J J^T (2 x 2, symmetric): its eigenvalues are s_max^2, s_min^2
+    for r, i in zip(jr, ji):
+        a11 += r * r
+        a12 += r * i
+        a22 += i * i
+    det = a11 * a22 - a12 * a12     # s_max^2 s_min^2
+    fro2 = a11 + a22                # s_max^2 + s_min^2
+    smax2 = 0.5 * (fro2 + math.sqrt(max(fro2 * fro2 - 4.0 * det, 0.0)))
+    smin2 = det / smax2
+    s02 = RHO_MIN * RHO_MIN * smax2
+    guarded = smin2 < s02
+    if guarded:
+        # damped least squares: J^T (J J^T + mu^2 I)^-1, mu^2 = s0^2 - s_min^2 (laws.jacobian_inverse)
+        mu2 = s02 - smin2
+        a11 += mu2
+        a22 += mu2
+        det = a11 * a22 - a12 * a12
+    b11, b12, b22 = a22 / det, -a12 / det, a11 / det      # (J J^T [+ mu^2 I])^-1
+    return tuple((r * b11 + i * b12, r * b12 + i * b22) for r, i in zip(jr, ji)), guarded
+
+
+def null_projector(jp, jr, ji):
+    """N = I - J+ J (n rows) from J+ (pseudo_inverse's rows) and J = [jr; ji].
+
+    # issue 12: N = I - J+ J, the null-space projector
+    """
+    n = len(jr)
+    return tuple(tuple((1.0 if a == b else 0.0) - (jp[a][0] * jr[b] + jp[a][1] * ji[b]) for b in range(n))
+                 for a in range(n))
+
+
+def null_motion(jp, jr, ji, w):
+    """N w = w - J+ (J w) [rad/s]: the self-motion part of the joint rates w."""
+    vx = vy = 0.0
+    for r, i, wk in zip(jr, ji, w):
+        vx += r * wk
+        vy += i * wk
+    return tuple(wk - (a * vx + b * vy) for wk, (a, b) in zip(w, jp))
+
+
+def cv_smc_chain(p, lam, k, eps, d_null, q, w, z_d, zdot_d):
+    """Complex-valued SMC of an n-joint chain. Returns (tau [N.m] n-tuple, sigma [m, complex], flags).
+
+    lam [s] > 0, k [N] >= 0, eps [m] >= 0 (0: the pure unit-vector law),
+    d_null [N.m.s/rad] >= 0 (0: no null-space damping); z_d, zdot_d: complex
+    TCP reference [m, m/s]. With d_null = 0 the law inverts nothing, needs no
+    guard and flags only an unreachable z_d (GUARD_REACH), as laws.cv_smc's
+    simplified law; with d_null > 0 it uses J+ and flags GUARD_JACOBIAN too.
+    """
+    xi = physics.chain_xi(p, q)
+    z = -1j * xi[0]                     # thesis-notes: xi_1 = j z_n (xi_k = j sum_{i>=k} l_i e^{j phi_i})
+    zdot = 0j
+    for x, wk in zip(xi, w):            # thesis-notes: zdot = xi^T w
+        zdot += x * wk
+    # thesis-notes: CV-SMC sigma = (z - z_d) + lam (zdot - zdot_d)
+    sigma = (z - z_d) + lam * (zdot - zdot_d)
+    # issue 12: gamma = Re(conj(sigma) xi) / max(|sigma|, eps), an n-vector; gamma = 0 when sigma = 0
+    mag = abs(sigma)
+    if mag < eps:
+        mag = eps
+    if mag > 0.0:
+        u = sigma.conjugate() * (-k / mag)     # tau = -k gamma = Re(u xi)
+        tau = [(u * x).real for x in xi]
+    else:
+        tau = [0.0] * len(xi)
+    flags = chain_reach_flag(p, z_d.real, z_d.imag)
+    if d_null != 0.0:
+        # issue 12: CV-SMC tau = -k gamma - d_null N w (N = I - J+ J, J = [Re xi; Im xi])
+        jr = [x.real for x in xi]
+        ji = [x.imag for x in xi]
+        jp, guarded = pseudo_inverse(jr, ji)
+        nw = null_motion(jp, jr, ji, w)
+        tau = [t - d_null * v for t, v in zip(tau, nw)]
+        if guarded:
+            flags |= GUARD_JACOBIAN
+    return tuple(tau), sigma, flags
+
+
+def rv_smc_chain(p, lam, k, eps, d_null, q, w, x_d, y_d, vx_d, vy_d, ax_d, ay_d):
+    """Real-valued Cartesian SMC of an n-joint chain. Returns (tau [N.m] n-tuple, sigma1, sigma2 [m], flags).
+
+    lam [s] > 0, k [m/s] >= 0, eps [m] >= 0 (0: sign law), d_null [1/s] >= 0
+    (0: no null-space damping). With the exact model, sigmadot = -k sgn(sigma).
+    flags: GUARD_JACOBIAN when J+ is damped (as laws.rv_smc_cartesian).
+    """
+    xi = physics.chain_xi(p, q)
+    zt = physics.chain_zeta(p, q, w)    # thesis-notes: Jdot w = (Re zeta, Im zeta)
+    jr = [x.real for x in xi]           # thesis-notes: J = [Re xi; Im xi], pdot = J w
+    ji = [x.imag for x in xi]
+    vx = vy = 0.0
+    for r, i, wk in zip(jr, ji, w):
+        vx += r * wk
+        vy += i * wk
+    evx, evy = vx - vx_d, vy - vy_d
+    # issue 12: e = p - p_d, sigma = e + lam (pdot - pdot_d); p = (x, y) = (Im xi_1, -Re xi_1)
+    s1 = (ji[0] - x_d) + lam * evx
+    s2 = (-jr[0] - y_d) + lam * evy
+    # issue 12: Psi = (pdot - pdot_d) + lam (Jdot w - pdd_d); r = Psi + k sgn(sigma)
+    r1 = evx + lam * (zt.real - ax_d) + k * sgn(s1, eps)
+    r2 = evy + lam * (zt.imag - ay_d) + k * sgn(s2, eps)
+    jp, guarded = pseudo_inverse(jr, ji)
+    # issue 12: qdd_cmd = -J+ (Psi + k sgn(sigma)) / lam - d_null N w
+    qdd = [-(a * r1 + b * r2) / lam for a, b in jp]
+    if d_null != 0.0:
+        nw = null_motion(jp, jr, ji, w)
+        qdd = [v - d_null * x for v, x in zip(qdd, nw)]
+    # issue 12: tau = M qdd_cmd + C w + G (nominal model)
+    mm, cw, gv = physics.chain_model_terms(p, q, w)
+    tau = tuple(sum(mij * v for mij, v in zip(row, qdd)) + c + g for row, c, g in zip(mm, cw, gv))
+    return tau, s1, s2, GUARD_JACOBIAN if guarded else 0
