@@ -3,7 +3,7 @@
 Inputs theta1..thetaN [rad], omega1..omegaN [rad/s] and the TCP reference
 (references.SIGNALS); outputs tau1..tauN [N.m], the subclass's DIAGNOSTICS
 and a Boolean `singular`; the controller's own nominal model m1..mN, l1..lN,
-g (defaults: the 3-link plant's, plant_fmu.manipulator3); tunable GAINS
+g (defaults: the 3-link plant's, physics.THREE_LINK_MASSES and _LENGTHS); tunable GAINS
 (controller_base.Gain, with their time exponents) and tau_max. Sampled-data
 semantics, validation, torque limit, error and guard reporting are the
 2-link controllers' (controller_base.ControllerSlave, SEMANTICS), for N
@@ -15,7 +15,7 @@ torques. A subclass declares GAINS and DIAGNOSTICS, checks its gains in
 import operator
 
 from plant_fmu import physics
-from plant_fmu.fmu_base import ArmSlave, DefaultExperiment, attribute_setter
+from plant_fmu.fmu_base import ArmSlave, DefaultExperiment, angle_origin, attribute_setter
 
 from . import laws, references
 from .controller_base import SEMANTICS, Gain, smc_gain_error
@@ -25,18 +25,11 @@ __all__ = ["ChainControllerSlave", "Gain", "SEMANTICS", "smc_gain_error", "N", "
 
 N = 3
 JOINTS = tuple(range(1, N + 1))
-# The 3-link plant's defaults (plant_fmu.manipulator3.MASSES, LENGTHS; a test checks they agree),
-# written here so the controller FMUs need not ship the plant's module.
-MASSES = (1.5, 1.0, 1.0)   # kg (issue 12)
-LENGTHS = (0.1, 0.1, 0.1)  # m (issue 12)
-
-
-def _relative(i):
-    return "from +x" if i == 1 else "relative to link %d" % (i - 1)
+MASSES, LENGTHS = physics.THREE_LINK_MASSES, physics.THREE_LINK_LENGTHS  # the 3-link plant's defaults
 
 
 INPUTS = (
-    tuple(("theta%d" % i, "rad", "measured angle of joint %d, %s" % (i, _relative(i))) for i in JOINTS)
+    tuple(("theta%d" % i, "rad", "measured angle of joint %d, %s" % (i, angle_origin(i))) for i in JOINTS)
     + tuple(("omega%d" % i, "rad/s", "measured rate of joint %d" % i) for i in JOINTS)
     + references.SIGNALS
 )
@@ -101,8 +94,11 @@ class ChainControllerSlave(ArmSlave):
         raise NotImplementedError
 
     def validate_gains(self):
-        """Error message for invalid gains, or None."""
-        return None
+        """Error message for invalid gains, or None: the sliding-mode gains lam, k, eps and the
+        null-space damping d_null that both 3-joint laws have."""
+        if self.d_null < 0.0:
+            return "d_null = %r must not be negative (0 = no null-space damping)" % self.d_null
+        return smc_gain_error(self.lam, self.k, self.eps)
 
     def measured(self):
         """(q, w): the measured joint angles and rates as N-tuples."""

@@ -1,7 +1,7 @@
 """The CvSmc3 FMU: the complex-valued sliding mode controller of a 3-joint planar chain (issue 12)."""
 
 from . import laws_chain
-from .chain_base import SEMANTICS, ChainControllerSlave, Gain, smc_gain_error
+from .chain_base import SEMANTICS, ChainControllerSlave, Gain
 
 
 class CvSmc3(ChainControllerSlave):
@@ -29,11 +29,6 @@ class CvSmc3(ChainControllerSlave):
         ("sigma_re", "m", "sliding surface sigma, real part"),
         ("sigma_im", "m", "sliding surface sigma, imaginary part"),
     )
-
-    def validate_gains(self):
-        if self.d_null < 0.0:
-            return "d_null = %r must not be negative (0 = no null-space damping)" % self.d_null
-        return smc_gain_error(self.lam, self.k, self.eps)
 
     def evaluate(self):
         q, w = self.measured()

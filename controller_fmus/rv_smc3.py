@@ -1,7 +1,7 @@
 """The RvSmc3 FMU: the real-valued Cartesian sliding mode controller of a 3-joint planar chain (issue 12)."""
 
 from . import laws_chain
-from .chain_base import SEMANTICS, ChainControllerSlave, Gain, smc_gain_error
+from .chain_base import SEMANTICS, ChainControllerSlave, Gain
 
 
 class RvSmc3(ChainControllerSlave):
@@ -30,11 +30,6 @@ class RvSmc3(ChainControllerSlave):
         ("sigma1", "m", "sliding surface, x component"),
         ("sigma2", "m", "sliding surface, y component"),
     )
-
-    def validate_gains(self):
-        if self.d_null < 0.0:
-            return "d_null = %r must not be negative (0 = no null-space damping)" % self.d_null
-        return smc_gain_error(self.lam, self.k, self.eps)
 
     def evaluate(self):
         q, w = self.measured()

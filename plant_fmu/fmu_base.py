@@ -69,6 +69,11 @@ def base_unit(unit):
     return {k: v for k, v in exps.items() if v}
 
 
+def angle_origin(joint):
+    """What joint `joint`'s angle (1-based) is measured from, for variable descriptions."""
+    return "from +x" if joint == 1 else "relative to link %d" % (joint - 1)
+
+
 def attribute_setter(names):
     """store(obj, values): one unpacking assignment of values into obj's attributes `names`.
 

@@ -8,16 +8,11 @@ state and error behaviour; the dynamics are physics.chain_integrate's.
 import math
 
 from . import physics
-from .fmu_base import ArmSlave, DefaultExperiment
+from .fmu_base import ArmSlave, DefaultExperiment, angle_origin
 
 N = 3
 JOINTS = tuple(range(1, N + 1))
-MASSES = (1.5, 1.0, 1.0)   # kg (issue 12)
-LENGTHS = (0.1, 0.1, 0.1)  # m (issue 12)
-
-
-def _relative(i):
-    return "from +x" if i == 1 else "relative to link %d" % (i - 1)
+MASSES, LENGTHS = physics.THREE_LINK_MASSES, physics.THREE_LINK_LENGTHS
 
 
 # name, unit, description, nominal value, physical minimum
@@ -29,7 +24,7 @@ PHYSICAL = (
     + tuple(("b%d" % i, "N.m.s/rad", "viscous friction of joint %d" % i, 0.0, 0.0) for i in JOINTS)
 )
 INITIAL_STATE = (
-    tuple(("theta%d_0" % i, "rad", "initial angle of joint %d, %s" % (i, _relative(i)), 0.0, None)
+    tuple(("theta%d_0" % i, "rad", "initial angle of joint %d, %s" % (i, angle_origin(i)), 0.0, None)
           for i in JOINTS)
     + tuple(("omega%d_0" % i, "rad/s", "initial rate of joint %d" % i, 0.0, None) for i in JOINTS)
 )
@@ -42,7 +37,7 @@ STATE_NAMES = tuple("theta%d" % i for i in JOINTS) + tuple("omega%d" % i for i i
 _TCP_DEPENDS = tuple("l%d" % i for i in JOINTS) + tuple("theta%d_0" % i for i in JOINTS)
 # name, unit, description, what its initial value depends on
 OUTPUTS = (
-    tuple(("theta%d" % i, "rad", "angle of joint %d, %s" % (i, _relative(i)), ("theta%d_0" % i,))
+    tuple(("theta%d" % i, "rad", "angle of joint %d, %s" % (i, angle_origin(i)), ("theta%d_0" % i,))
           for i in JOINTS)
     + tuple(("omega%d" % i, "rad/s", "rate of joint %d" % i, ("omega%d_0" % i,)) for i in JOINTS)
     + (("x", "m", "TCP position, x", _TCP_DEPENDS),

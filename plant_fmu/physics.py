@@ -351,8 +351,13 @@ __all__ += [
     "ChainParams", "chain_model_terms", "chain_mass_matrix", "chain_coriolis",
     "chain_gravity", "chain_friction", "solve_spd", "chain_forward_dynamics",
     "chain_integrate", "chain_tcp", "chain_xi", "chain_zeta", "chain_jacobian",
-    "chain_jdot_w",
+    "chain_jdot_w", "THREE_LINK_MASSES", "THREE_LINK_LENGTHS",
 ]
+
+
+# The 3-link arm's nominal parameters (issue 12): the plant's defaults and its controllers' model.
+THREE_LINK_MASSES = (1.5, 1.0, 1.0)   # kg
+THREE_LINK_LENGTHS = (0.1, 0.1, 0.1)  # m: with theta3 = 0 the 2-link arm's TCP (l2 = 0.2 m)
 
 
 class ChainParams:
@@ -506,7 +511,12 @@ def solve_spd(a, r):
             for k in range(j):
                 s -= li[k] * lj[k] * d[k]
             li[j] = s / d[j]
-    x = list(r)
+    return _ldl_substitute(low, d, list(r))
+
+
+def _ldl_substitute(low, d, x):
+    """Solve L D L^T y = x in place (L unit lower triangular, rows `low`; D diagonal `d`); returns x."""
+    n = len(x)
     for i in range(n):
         li = low[i]
         s = x[i]
@@ -599,19 +609,7 @@ def _chain_qdd(p, q, w, u):
             for k in range(j):
                 s -= li[k] * lj[k] * d[k]
             li[j] = s / d[j]
-    x = rhs
-    for i in range(n):
-        li = low[i]
-        s = x[i]
-        for k in range(i):
-            s -= li[k] * x[k]
-        x[i] = s
-    for i in range(n - 1, -1, -1):
-        s = x[i] / d[i]
-        for k in range(i + 1, n):
-            s -= low[k][i] * x[k]
-        x[i] = s
-    return x
+    return _ldl_substitute(low, d, rhs)
 
 
 def chain_forward_dynamics(p, q, w, tau, tau_d=None):

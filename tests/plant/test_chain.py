@@ -8,7 +8,6 @@ centres of mass, and numpy.linalg.solve.
 
 import functools
 import math
-import time
 
 import numpy as np
 import pytest
