@@ -46,9 +46,9 @@ def _assignments(sets):
     if sets is None:
         return []
     if isinstance(sets, dict):
-        from .studies.campaign import _toml_value
+        from .core.scenario import setting
 
-        return ["%s=%s" % (key, _toml_value(value)) for key, value in sets.items()]
+        return [setting(key, value) for key, value in sets.items()]
     return [str(s) for s in sets]
 
 

@@ -80,6 +80,11 @@ def parse_set(assignment):
     return section, key, value
 
 
+def setting(key, value):
+    """The --set assignment 'section.key=<value as TOML>' of a Python value (parse_set reads it back)."""
+    return "%s=%s" % (key, values.as_toml(value))
+
+
 def apply_sets(scenario, assignments):
     """A copy of scenario with --set overrides applied."""
     scenario = copy.deepcopy(scenario)
@@ -197,9 +202,6 @@ def anchor_paths(assignments, base_dir):
             p = Path(value)
             bare_fmu = key == "fmu" and len(p.parts) == 1
             if not p.is_absolute() and not bare_fmu:
-                import tomli_w
-
-                value = str((Path(base_dir) / p).resolve())
-                assignment = "%s.%s=%s" % (section, key, tomli_w.dumps({"v": value}).strip()[4:])
+                assignment = setting("%s.%s" % (section, key), str((Path(base_dir) / p).resolve()))
         out.append(assignment)
     return out

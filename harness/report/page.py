@@ -477,12 +477,12 @@ def _fronts_section(doc, out, fig_dir, rows, axis):
 
 
 def _comparison(compare):
-    """(name, folder, claims) of the campaign to compare with, or None; CampaignError if unreadable."""
+    """(meta, folder, claims) of the campaign to compare with, or None; CampaignError if unreadable."""
     if compare is None:
         return None
     folder = Path(compare)
     meta = results.read_meta(folder)
-    return meta["name"], folder, claims_mod.evaluate(results.load_runs(folder, meta))
+    return meta, folder, claims_mod.evaluate(results.load_runs(folder, meta))
 
 
 def _gains_label(meta):
@@ -521,8 +521,9 @@ def _claims_section(doc, claims, meta=None, other=None):
                    for c in claims],
                   [[""] * 5 + [vclass.get(c["verdict"], "na")] for c in claims])
         return
-    name, folder, theirs = other
-    here, there = _gains_label(meta or {}), _gains_label(results.read_meta(folder))
+    other_meta, folder, theirs = other
+    name = other_meta["name"]
+    here, there = _gains_label(meta or {}), _gains_label(other_meta)
     doc.p("Beside each verdict: the verdict of campaign %s (%s, in %s) and what changed." % (name, there, folder))
     by_id = {c["id"]: c for c in theirs}
     rows, classes = [], []

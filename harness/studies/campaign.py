@@ -117,12 +117,6 @@ def builtin_names():
     return sorted(p.stem for p in BUILTIN_DIR.glob("*.toml"))
 
 
-def _toml_value(value):
-    # one line that parses back to value (an inline table too), so a malformed sweep value
-    # reaches the run's check as it was written
-    return values.as_toml(value)
-
-
 def _safe(text):
     out = re.sub(r"[^A-Za-z0-9_.+=-]", "_", str(text))
     return out or "_"
@@ -488,7 +482,7 @@ class Campaign:
         entry = self.gains.get((problem, ctrl["name"]), self.gains.get((problem, ctrl["from"])))
         if entry is None:
             return []
-        return ["controller.%s=%s" % (k, _toml_value(v)) for k, v in entry.items()]
+        return [scn.setting("controller." + k, v) for k, v in entry.items()]
 
     def _check_gain_names(self, problem, ctrl, path):
         """A gains file's gain the controller FMU lacks: CampaignError."""
@@ -522,7 +516,9 @@ class Campaign:
         for sw, i in zip(spec["sweeps"], combo):
             value = sw["values"][i]
             axes[sw["name"]] = value
-            sets.append("%s=%s" % (sw["key"], _toml_value(value)))
+            # one line that parses back to the value (an inline table too), so a malformed
+            # sweep value reaches the run's check as it was written
+            sets.append(scn.setting(sw["key"], value))
             extra.append("%s=%s" % (_safe(sw["name"]), _safe(_fmt_axis(value))))
         rid = "%s/%s/%s" % (problem, variant["name"], ctrl["name"])
         where = "run %s" % (rid + ("/" + ",".join(extra) if extra else ""))
@@ -554,7 +550,7 @@ class Campaign:
                                             % (where, d["key"], nominal))
                 value = _draw_value(d, variates[d["key"]][sample], nominal)
                 axes[d["name"]] = value
-                draw_sets.append("%s=%s" % (d["key"], _toml_value(value)))
+                draw_sets.append(scn.setting(d["key"], value))
             extra.append("sample=%04d" % sample)
             where = "run %s/%s" % (rid, ",".join(extra))
             try:

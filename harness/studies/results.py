@@ -52,10 +52,6 @@ def run_status(out_dir, run_id):
     return status if status in STATUSES else "error"
 
 
-def is_complete(out_dir, run_id):
-    return (run_dir(out_dir, run_id) / "kpis.json").is_file()
-
-
 def _failed_report(name, reason, status="failed"):
     return {"status": status, "reason": reason, "failed_at": None, "name": name, "steps": 0,
             "kpis": {k: None for k in kpi_mod.NAMES}, "singular_fraction": None}
