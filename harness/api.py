@@ -114,12 +114,6 @@ class CampaignResult:
     runs: dict
     out: Path
 
-    def frame(self):
-        """The summary rows as a pandas DataFrame (pandas is not a dependency: install it to use this)."""
-        import pandas
-
-        return pandas.DataFrame(self.rows)
-
 
 def load_campaign(out_dir):
     """Read a campaign folder (`python -m harness campaign ... --out DIR`); no simulation."""
