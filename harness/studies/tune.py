@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..core import kpis as kpi_mod
+from ..core import scenario as scn
 from ..core import thesis
 from .campaign import Campaign, CampaignError, normalize
 
@@ -209,7 +210,11 @@ def tune(problems, out_dir, target=None, controllers=thesis.CONTROLLERS, jobs=No
     problems, controllers = list(problems), list(controllers)
     _check(problems, controllers, target)
     for s in sets:
-        if s.replace(" ", "").startswith("controller.time_scale="):
+        try:
+            section, key, _ = scn.parse_set(s)
+        except scn.ScenarioError as exc:
+            raise TuneError(str(exc)) from None
+        if (section, key) == ("controller", "time_scale"):
             raise TuneError("--set %s: the tuner sets controller.time_scale itself" % s)
     log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
     out = Path(out_dir)
@@ -285,7 +290,6 @@ def _seconds(ts):
 def _tunable(controller):
     """The names of a resolved [controller] table's gains: the time-scaled ones and the rest
     of the FMU's tunable parameters (eps, tau_max), read from its model description."""
-    from ..core import scenario as scn
     from ..core import values
 
     path = scn.find_fmu(controller["fmu"], Path.cwd())
