@@ -1,9 +1,9 @@
 """Base of the n-joint controller FMUs (issue 12): controller_base.py's interface for N joints.
 
 Inputs theta1..thetaN [rad], omega1..omegaN [rad/s] and the TCP reference
-(references.SIGNALS); outputs tau1..tauN [N.m], the subclass's DIAGNOSTICS
-and a Boolean `singular`; the controller's own nominal model m1..mN, l1..lN,
-g (defaults: the 3-link plant's, physics.THREE_LINK_MASSES and _LENGTHS); tunable GAINS
+(references.SIGNALS); outputs tau1..tauN [N.m], the subclass's DIAGNOSTICS,
+`null_speed` (the self-motion's joint speed |N w|) and a Boolean `singular`;
+the controller's own nominal model m1..mN, l1..lN, g (defaults: the 3-link plant's, physics.THREE_LINK_MASSES and _LENGTHS); tunable GAINS
 (controller_base.Gain, with their time exponents) and tau_max. Sampled-data
 semantics, validation, torque limit, error and guard reporting are the
 2-link controllers' (controller_base.ControllerSlave, SEMANTICS), for N
@@ -17,7 +17,7 @@ import operator
 from plant_fmu import physics
 from plant_fmu.fmu_base import ArmSlave, DefaultExperiment, angle_origin, attribute_setter
 
-from . import laws, references
+from . import laws, laws_chain, references
 from .controller_base import SEMANTICS, Gain, smc_gain_error
 
 __all__ = ["ChainControllerSlave", "Gain", "SEMANTICS", "smc_gain_error", "N", "JOINTS",
@@ -42,6 +42,9 @@ NOMINAL = (
              LENGTHS[i - 1], 0.0) for i in JOINTS)
     + (("g", "m/s2", "gravitational acceleration in the controller's model, along -y", 9.81, None),)
 )
+# A diagnostic of every N-joint controller: how fast the arm moves in its self-motion.
+NULL_SPEED = ("null_speed", "rad/s", "|N w|, the 2-norm of the self-motion part of the measured joint "
+                                     "rates (N = I - J+ J of the nominal chain): joint speed that leaves the TCP still")
 _THETAS = tuple("theta%d" % i for i in JOINTS)
 _OMEGAS = tuple("omega%d" % i for i in JOINTS)
 _TAUS = tuple("tau%d" % i for i in JOINTS)
@@ -65,7 +68,7 @@ class ChainControllerSlave(ArmSlave):
             self.declare(name, "input", 0.0, unit, text)
         for i in JOINTS:
             self.declare("tau%d" % i, "output", 0.0, "N.m", "torque command of joint %d, held over the step" % i)
-        for name, unit, text in self.DIAGNOSTICS:
+        for name, unit, text in self.DIAGNOSTICS + (NULL_SPEED,):
             self.declare(name, "output", 0.0, unit, text)
         self.declare("singular", "output", False, None,
                      "true while the law had to guard a near-singular configuration or an "
@@ -78,7 +81,7 @@ class ChainControllerSlave(ArmSlave):
         self.declare("tau_max", "parameter", 0.0, "N.m",
                      "torque limit per joint, |tau_i| <= tau_max (0 = no limit)",
                      variability="tunable", minimum=0.0)
-        self._diag_names = tuple(d[0] for d in self.DIAGNOSTICS)
+        self._diag_names = tuple(d[0] for d in self.DIAGNOSTICS + (NULL_SPEED,))
         self._store_diagnostics = attribute_setter(self._diag_names)
         self._store_taus = attribute_setter(_TAUS)
         self._get_q = operator.attrgetter(*_THETAS)
@@ -156,6 +159,7 @@ class ChainControllerSlave(ArmSlave):
     def _publish(self, t):
         """Evaluate the law on the current inputs; check, limit and publish the outputs."""
         tau, flags, diag = self.evaluate()
+        diag += (laws_chain.null_speed(self.chain, *self.measured()),)
         check = sum(tau) + sum(diag)   # NaN or inf if any is (or, harmlessly, at ~1e308)
         if check - check != 0.0:
             return self.fail("%s: the law gave a non-finite or overflowing result (%s, %s) for the inputs %s; "

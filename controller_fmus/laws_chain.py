@@ -26,7 +26,7 @@ from plant_fmu import physics
 from .laws import GUARD_JACOBIAN, GUARD_REACH, RHO_MIN, sgn
 
 __all__ = ["chain_reach", "chain_reach_flag", "pseudo_inverse", "null_projector", "null_motion",
-           "cv_smc_chain", "rv_smc_chain"]
+           "null_speed", "cv_smc_chain", "rv_smc_chain"]
 
 
 def chain_reach(p):
@@ -89,6 +89,18 @@ def null_motion(jp, jr, ji, w):
         vx += r * wk
         vy += i * wk
     return tuple(wk - (a * vx + b * vy) for wk, (a, b) in zip(w, jp))
+
+
+def null_speed(p, q, w):
+    """|N w| [rad/s]: the 2-norm of the self-motion part of the joint rates w at q (0 for n = 2).
+
+    The joint speed that moves the chain without moving its TCP; J+ guarded as in pseudo_inverse.
+    """
+    xi = physics.chain_xi(p, q)
+    jr = [x.real for x in xi]
+    ji = [x.imag for x in xi]
+    jp, _ = pseudo_inverse(jr, ji)
+    return math.sqrt(sum(v * v for v in null_motion(jp, jr, ji, w)))
 
 
 def cv_smc_chain(p, lam, k, eps, d_null, q, w, z_d, zdot_d):

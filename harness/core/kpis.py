@@ -1,7 +1,7 @@
 """Key performance indicators of one run, from every communication point.
 
 Notation: t_k the communication points, e = p - p_d the TCP error [m],
-u = (tau1, tau2) the torque held over [t_k, t_k+1) [N.m]. Integrals use
+u = (tau1, ..., tauN) the joint torques held over [t_k, t_k+1) [N.m]. Integrals use
 the trapezoid rule over the communication points. A KPI that does not
 exist for a run (a settling time that never comes) is None; so is one
 that cannot be computed (no sample, or a value that is not finite).
@@ -45,14 +45,19 @@ def int_einf(t, ex, ey):
     return _trapz(np.maximum(np.abs(ex), np.abs(ey)), t)
 
 
-def max_uinf(u1, u2):
-    """Peak control effort, max_k max(|tau1|, |tau2|) [N.m] (thesis)."""
-    return float(np.max(np.maximum(np.abs(u1), np.abs(u2)))) if len(u1) else 0.0
+def uinf(*taus):
+    """||u||_inf = max_i |tau_i| per sample [N.m]."""
+    return np.max(np.abs(np.vstack(taus)), axis=0)
 
 
-def int_uinf(t, u1, u2):
-    """Integral of the infinity norm of the input, int max(|tau1|, |tau2|) dt [N.m.s] (thesis)."""
-    return _trapz(np.maximum(np.abs(u1), np.abs(u2)), t)
+def max_uinf(*taus):
+    """Peak control effort, max_k max_i |tau_i| [N.m] (thesis)."""
+    return float(np.max(uinf(*taus))) if len(taus[0]) else 0.0
+
+
+def int_uinf(t, *taus):
+    """Integral of the infinity norm of the input, int max_i |tau_i| dt [N.m.s] (thesis)."""
+    return _trapz(uinf(*taus), t)
 
 
 def settling_time(t, x, y, x_ref, y_ref):
@@ -99,12 +104,12 @@ def rms_error(t, ex, ey, t_settle):
     return float(np.sqrt(np.mean(ex[after] ** 2 + ey[after] ** 2)))
 
 
-def chattering(t, u1, u2):
-    """Total variation of u per second, sum_k (|dtau1| + |dtau2|) / duration [N.m/s]."""
+def chattering(t, *taus):
+    """Total variation of u per second, sum_k sum_i |dtau_i| / duration [N.m/s]."""
     duration = t[-1] - t[0]
     if duration <= 0:
         return 0.0
-    return float((np.abs(np.diff(u1)).sum() + np.abs(np.diff(u2)).sum()) / duration)
+    return float(sum(np.abs(np.diff(u)).sum() for u in taus) / duration)
 
 
 def finite_prefix(*signals):
@@ -118,30 +123,30 @@ def finite_prefix(*signals):
     return [a[:n] for a in arrays]
 
 
-def compute(t, x, y, x_ref, y_ref, tau1, tau2):
-    """Every KPI, as a dict keyed by NAMES (all None without a finite sample)."""
-    t, x, y, x_ref, y_ref, tau1, tau2 = finite_prefix(t, x, y, x_ref, y_ref, tau1, tau2)
+def compute(t, x, y, x_ref, y_ref, *taus):
+    """Every KPI, as a dict keyed by NAMES (all None without a finite sample); taus: tau1, ..., tauN."""
+    t, x, y, x_ref, y_ref, *taus = finite_prefix(t, x, y, x_ref, y_ref, *taus)
     if not len(t):
         return {name: None for name in NAMES}
     with np.errstate(over="ignore", invalid="ignore"):  # an overflow becomes None below, not a warning
-        out = _all(t, x, y, x_ref, y_ref, tau1, tau2)
+        out = _all(t, x, y, x_ref, y_ref, taus)
     # finite inputs can still overflow (an integral of 1e308 N.m): kpis.json holds no NaN or inf
     return {k: finite(v) for k, v in out.items()}
 
 
-def _all(t, x, y, x_ref, y_ref, tau1, tau2):
+def _all(t, x, y, x_ref, y_ref, taus):
     """Every KPI of finite signals (SI units), before the non-finite ones become None."""
     ex, ey = x - x_ref, y - y_ref
     ts = settling_time(t, x, y, x_ref, y_ref)
     return {
         "int_avg_error": int_avg_error(t, ex, ey),
         "int_einf": int_einf(t, ex, ey),
-        "max_uinf": max_uinf(tau1, tau2),
-        "int_uinf": int_uinf(t, tau1, tau2),
+        "max_uinf": max_uinf(*taus),
+        "int_uinf": int_uinf(t, *taus),
         "settling_time": ts,
         "overshoot_x": overshoot(x, x_ref),
         "overshoot_y": overshoot(y, y_ref),
         "final_error": final_error(ex, ey),
         "rms_error": rms_error(t, ex, ey, ts),
-        "chattering": chattering(t, tau1, tau2),
+        "chattering": chattering(t, *taus),
     }

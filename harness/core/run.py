@@ -11,9 +11,26 @@ import numpy as np
 from . import gains, kpis, scenario as scn, signals, values
 from .master import Component, ConfigError, Connection, Master
 
-MEASURED = ("theta1", "theta2", "omega1", "omega2")
 REFERENCE = ("x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref")
-BASE_COLUMNS = ("time", "theta1", "theta2", "omega1", "omega2", "x", "y", "x_ref", "y_ref", "tau1", "tau2")
+
+
+def measured(links=2):
+    """The plant outputs the controller measures: theta1..thetaN [rad], omega1..omegaN [rad/s]."""
+    return tuple("theta%d" % i for i in range(1, links + 1)) + tuple("omega%d" % i for i in range(1, links + 1))
+
+
+def torques(links=2):
+    """tau1..tauN, the controller's torque outputs and the plant's inputs [N.m]."""
+    return tuple("tau%d" % i for i in range(1, links + 1))
+
+
+def base_columns(links=2):
+    """The first columns of timeseries.csv, in order (a controller's other outputs follow)."""
+    return ("time",) + measured(links) + ("x", "y", "x_ref", "y_ref") + torques(links)
+
+
+MEASURED = measured()  # the 2-link arm's
+MAX_LINKS = values.MAX_JOINTS
 
 
 class RunError(ValueError):
@@ -36,7 +53,8 @@ def resolve_scenario(raw, base_dir, unknown_parameters=True):
     sc = scn.resolve(raw, base_dir)
     fmus = {section: scn.find_fmu(sc[section]["fmu"], base_dir) for section in ("plant", "controller")}
     declared = {section: values.parameters(path) for section, path in fmus.items()}
-    problem = values.scenario_problem(sc, declared, unknown_parameters)
+    problem = (values.scenario_problem(sc, declared, unknown_parameters)
+               or values.links_problem(sc["plant"]["links"], fmus))
     if problem:
         raise RunError(problem)
     # Fill every parameter from the FMUs' start values, so the file says all.
@@ -65,8 +83,9 @@ class Prepared:
         self.t = sim["start"] + sim["step"] * np.arange(self.n + 1)
         try:
             self.ref = signals.reference(sc["reference"], self.t, base_dir)
-            signals.check_reachable(self.ref, sc["plant"]["l1"], sc["plant"]["l2"], self.t)
-            self.tau_d = signals.disturbance(sc["disturbance"], self.t, sc["noise"]["seed"])
+            self.links = sc["plant"]["links"]
+            signals.check_reachable(self.ref, [sc["plant"]["l%d" % i] for i in range(1, self.links + 1)], self.t)
+            self.tau_d = signals.disturbance(sc["disturbance"], self.t, sc["noise"]["seed"], self.links)
             self.noise = signals.sensor_noise(sc["noise"], self.t, sc["noise"]["seed"])
         except signals.SignalError as exc:
             raise RunError(str(exc)) from None
@@ -78,10 +97,11 @@ class Prepared:
         cparams = values.fmu_parameters("controller", sc["controller"])
         plant = Component("plant", self.plant_fmu, params)
         ctrl = Component("controller", self.ctrl_fmu, cparams)
-        connections = [Connection("plant.%s" % m, "controller.%s" % m, self.noise.get(m)) for m in MEASURED]
-        connections += [Connection("controller.tau1", "plant.tau1"), Connection("controller.tau2", "plant.tau2")]
+        connections = [Connection("plant.%s" % m, "controller.%s" % m, self.noise.get(m))
+                       for m in measured(self.links)]
+        connections += [Connection("controller." + tau, "plant." + tau) for tau in torques(self.links)]
         external = {"controller.%s" % k: v for k, v in self.ref.columns().items()}
-        external["plant.tau_d1"], external["plant.tau_d2"] = self.tau_d
+        external.update({"plant.tau_d%d" % (i + 1): d for i, d in enumerate(self.tau_d)})
         # The controller first: the thesis's sampled-data loop (see harness.core.master).
         return Master([ctrl, plant], connections, external, sc["simulation"]["ordering"])
 
@@ -102,19 +122,21 @@ def simulate(prepared, on_progress=None, decimation=None):
     cols = {name: i for i, name in enumerate(result.columns)}
     rec = result.record
     rows = len(result.time)
+    links = prepared.links
+    plant_side = measured(links) + ("x", "y")
     table = {"time": result.time}
-    for name in BASE_COLUMNS[1:]:  # the plant's outputs, then the reference and torque at the controller
-        source = "plant." if name in MEASURED + ("x", "y") else "controller."
+    for name in base_columns(links)[1:]:  # the plant's outputs, then the reference and torque at the controller
+        source = "plant." if name in plant_side else "controller."
         table[name] = rec[:, cols[source + name]]
     for name in result.columns:
         comp, _, var = name.partition(".")
-        if comp == "controller" and var not in ("tau1", "tau2") and var not in REFERENCE \
-                and var not in MEASURED and not var.endswith("~noisy"):
+        if comp == "controller" and var not in torques(links) and var not in REFERENCE \
+                and var not in plant_side and not var.endswith("~noisy"):
             table[var] = rec[:, cols[name]]
     for j, name in enumerate(result.bool_columns):
         table[name.partition(".")[2]] = result.bool_record[:, j]
-    table["tau_d1"] = rec[:, cols["plant.tau_d1"]]
-    table["tau_d2"] = rec[:, cols["plant.tau_d2"]]
+    for i in range(1, links + 1):
+        table["tau_d%d" % i] = rec[:, cols["plant.tau_d%d" % i]]
     assert all(len(v) == rows for v in table.values())
     return result, table
 
@@ -141,8 +163,8 @@ def _fail_on_guard(result, table):
 def compute_kpis(table):
     if len(table["time"]) < 2:
         return {name: None for name in kpis.NAMES}
-    return kpis.compute(table["time"], table["x"], table["y"], table["x_ref"], table["y_ref"],
-                        table["tau1"], table["tau2"])
+    taus = [table[name] for name in torques(MAX_LINKS) if name in table]
+    return kpis.compute(table["time"], table["x"], table["y"], table["x_ref"], table["y_ref"], *taus)
 
 
 def _atomic_write(path, text):

@@ -3,7 +3,8 @@
 Sections: [simulation] start, stop, step [s], ordering, decimation (store
 every n-th communication point), on_singular ("fail": a run in which the
 controller raised `singular` is failed; "warn": it stays ok); [plant] and [controller] the FMUs'
-parameters by their FMU names ([controller] also `type`, and either may
+parameters by their FMU names ([plant] also `links`, 2 (default) or 3, which
+picks the plant and controller FMUs; [controller] also `type`; either may
 name its `fmu` file); [reference], [disturbance], [noise] (see
 harness.core.signals). Optional top-level `name` and `description`.
 
@@ -23,8 +24,15 @@ SECTIONS = ("simulation", "plant", "controller", "reference", "disturbance", "no
 TOP_KEYS = ("name", "description")
 SIMULATION = {"start": 0.0, "stop": 1.0, "step": 1e-4, "ordering": "gauss-seidel", "decimation": 1,
               "on_singular": "fail"}
-CONTROLLER_FMUS = {"cv_smc": "CvSmc.fmu", "rv_smc": "RvSmc.fmu", "sfc": "Sfc.fmu", "pid": "Pid.fmu"}
-PLANT_FMU = "Manipulator.fmu"
+# The project's FMUs by number of links ([plant] links) and controller type.
+PLANT_FMUS = {2: "Manipulator.fmu", 3: "Manipulator3.fmu"}
+CONTROLLER_FMUS = {2: {"cv_smc": "CvSmc.fmu", "rv_smc": "RvSmc.fmu", "sfc": "Sfc.fmu", "pid": "Pid.fmu"},
+                   3: {"cv_smc": "CvSmc3.fmu", "rv_smc": "RvSmc3.fmu"}}
+CONTROLLER_TYPES = tuple(CONTROLLER_FMUS[2])
+# Why a type has no FMU for more links (README, "The 3-link arm").
+NOT_BUILT = {"sfc": "it feedback-linearises the joint coordinates of a unique inverse kinematics, which a "
+                    "redundant arm does not have",
+             "pid": "it controls joint angles from a unique inverse kinematics, which a redundant arm does not have"}
 
 
 class ScenarioError(ValueError):
@@ -150,15 +158,25 @@ def resolve(scenario, base_dir="."):
     if not math.isfinite(n) or abs(n - round(n)) > 1e-9 * max(1.0, n):  # inf: 1e308 - -1e308
         raise ScenarioError("[simulation] (stop - start) / step = %.12g is not a whole number of steps" % n)
 
-    ctrl = out["controller"]
-    if "type" not in ctrl:
-        raise ScenarioError("[controller] type is missing: it must be %s"
-                            % values.alternatives(tuple(CONTROLLER_FMUS)))
-    problem = values.key_problem("controller", "type", ctrl["type"], values.Choice(tuple(CONTROLLER_FMUS)))
+    plant = out["plant"]
+    plant.setdefault("links", values.LINKS[0])
+    problem = values.table_problem("plant", plant, values.PLANT) or values.joint_problem(out, plant["links"])
     if problem:
         raise ScenarioError(problem)
-    ctrl.setdefault("fmu", CONTROLLER_FMUS[ctrl["type"]])
-    out["plant"].setdefault("fmu", PLANT_FMU)
+    links = plant["links"]
+    ctrl = out["controller"]
+    if "type" not in ctrl:
+        raise ScenarioError("[controller] type is missing: it must be %s" % values.alternatives(CONTROLLER_TYPES))
+    problem = values.key_problem("controller", "type", ctrl["type"], values.Choice(CONTROLLER_TYPES))
+    if problem:
+        raise ScenarioError(problem)
+    if "fmu" not in ctrl:
+        if ctrl["type"] not in CONTROLLER_FMUS[links]:
+            raise ScenarioError("[controller] type = %s has no %d-link FMU: %s (%d-link controllers: %s)"
+                                % (values.as_toml(ctrl["type"]), links, NOT_BUILT[ctrl["type"]], links,
+                                   ", ".join(CONTROLLER_FMUS[links])))
+        ctrl["fmu"] = CONTROLLER_FMUS[links][ctrl["type"]]
+    plant.setdefault("fmu", PLANT_FMUS[links])
     for section in ("plant", "controller"):
         problem = values.key_problem(section, "fmu", out[section]["fmu"], values.PATH)
         if problem:

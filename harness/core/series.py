@@ -23,6 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
+from . import kpis
+
 ENVELOPE_ROWS = 1000
 ENVELOPE_FILE = "envelope.csv"
 
@@ -61,10 +63,10 @@ def envelope(table, window=None):
     from scipy.integrate import cumulative_trapezoid  # here: the report's processes need not load scipy
 
     out = {"time": t[idx]}
-    tau1, tau2 = np.asarray(table["tau1"], float), np.asarray(table["tau2"], float)
-    for name, a in (("tau1", tau1), ("tau2", tau2)):
+    taus = [(name, np.asarray(table[name], float)) for name in TORQUES if name in table]
+    for name, a in taus:
         out[name + "_min"], out[name + "_max"], out[name + "_mean"] = mn(a), mx(a), mean(a)
-    uinf = np.maximum(np.abs(tau1), np.abs(tau2))
+    uinf = kpis.uinf(*(a for _, a in taus))
     ex = np.asarray(table["x"], float) - np.asarray(table["x_ref"], float)
     ey = np.asarray(table["y"], float) - np.asarray(table["y_ref"], float)
     eavg = 0.5 * (np.abs(ex) + np.abs(ey))
@@ -123,7 +125,8 @@ def read_csv_columns(path):
 
 
 # The columns series.envelope reads.
-ENVELOPE_INPUTS = ("time", "x", "y", "x_ref", "y_ref", "tau1", "tau2")
+TORQUES = ("tau1", "tau2", "tau3")   # those a run has (2-link: tau1, tau2)
+ENVELOPE_INPUTS = ("time", "x", "y", "x_ref", "y_ref", "tau1", "tau2")  # and tau3 if the arm has it
 
 
 class RunData:

@@ -13,7 +13,7 @@ import numpy as np
 
 from . import values
 
-__all__ = ["SignalError", "Reference", "reference", "disturbance", "sensor_noise", "check_reachable"]
+__all__ = ["SignalError", "Reference", "reference", "disturbance", "sensor_noise", "reach", "check_reachable"]
 
 
 class SignalError(ValueError):
@@ -143,44 +143,52 @@ def reference(spec, t, base_dir="."):
     return table(t, p if p.is_absolute() else Path(base_dir) / p)
 
 
-def check_reachable(ref, l1, l2, t):
-    """Refuse a reference leaving the annulus |l1 - l2| <= |p| <= l1 + l2."""
+def reach(lengths):
+    """The annulus (r_min, r_max) [m] a planar chain's TCP reaches: r_max = sum l_i,
+    r_min = max(0, 2 max l_i - sum l_i) (|l1 - l2| for two links)."""
+    total = float(sum(lengths))
+    return max(0.0, 2.0 * max(lengths) - total), total
+
+
+def check_reachable(ref, lengths, t):
+    """Refuse a reference leaving the annulus the chain of link lengths [m] reaches."""
     r = np.hypot(ref.x, ref.y)
-    lo, hi = abs(l1 - l2), l1 + l2
+    lo, hi = reach(lengths)
     bad = (r > hi * (1 + 1e-12)) | (r < lo * (1 - 1e-12))
     if bad.any():
         i = int(np.argmax(bad))
         raise SignalError("the reference leaves the reachable annulus %.6g m <= |p| <= %.6g m "
-                          "(plant l1 = %g m, l2 = %g m): |p| = %.6g m at t = %.6g s (x = %.6g, y = %.6g)"
-                          % (lo, hi, l1, l2, r[i], t[i], ref.x[i], ref.y[i]))
+                          "(plant %s): |p| = %.6g m at t = %.6g s (x = %.6g, y = %.6g)"
+                          % (lo, hi, ", ".join("l%d = %g m" % (i + 1, v) for i, v in enumerate(lengths)),
+                             r[i], t[i], ref.x[i], ref.y[i]))
 
 
 # --- disturbance torques -------------------------------------------------------------
 
-def disturbance(spec, t, seed):
-    """Disturbance torques (tau_d1, tau_d2) [N.m] from a scenario's [disturbance] table.
+def disturbance(spec, t, seed, links=2):
+    """Disturbance torques (tau_d1, ..., tau_dN) [N.m], N = links, from a scenario's [disturbance] table.
 
-    type: none | constant (tau1, tau2) | step (tau1, tau2 from `time` on) |
-    sine (tau1, tau2 amplitudes, frequency [Hz], phase [rad]) |
-    white (std1, std2 [N.m], Gaussian, one draw per communication step; `seed`).
-    Keys and their kinds: harness.core.values.SIGNALS.
+    type: none | constant (tau1, tau2, tau3) | step (tau<i> from `time` on) |
+    sine (tau<i> amplitudes, frequency [Hz], phase [rad]) |
+    white (std<i> [N.m], Gaussian, one draw per communication step; `seed`).
+    A joint's key defaults to 0. Keys and their kinds: harness.core.values.SIGNALS.
     """
     kind = _checked("disturbance", spec).get("type", values.default_type("disturbance"))
-    zero = np.zeros_like(t)
+    joints = range(1, links + 1)
     if kind == "none":
-        return zero, zero.copy()
+        return tuple(np.zeros_like(t) for _ in joints)
     if kind == "constant":
-        return np.full_like(t, _num(spec, "tau1", 0.0)), np.full_like(t, _num(spec, "tau2", 0.0))
+        return tuple(np.full_like(t, _num(spec, "tau%d" % i, 0.0)) for i in joints)
     if kind == "step":
         on = t >= _num(spec, "time") - 1e-12
-        return on * _num(spec, "tau1", 0.0), on * _num(spec, "tau2", 0.0)
+        return tuple(on * _num(spec, "tau%d" % i, 0.0) for i in joints)
     if kind == "sine":
         s = np.sin(2.0 * math.pi * _num(spec, "frequency") * t + _num(spec, "phase", 0.0))
-        return _num(spec, "tau1", 0.0) * s, _num(spec, "tau2", 0.0) * s
-    std1, std2 = _num(spec, "std1", 0.0), _num(spec, "std2", 0.0)  # kind == "white"
+        return tuple(_num(spec, "tau%d" % i, 0.0) * s for i in joints)
+    # kind == "white": row i of the draws is joint i's, whatever the number of joints
     rng = np.random.Generator(np.random.PCG64([spec.get("seed", seed), 1]))
-    draws = rng.standard_normal((2, t.size))
-    return std1 * draws[0], std2 * draws[1]
+    draws = rng.standard_normal((links, t.size))
+    return tuple(_num(spec, "std%d" % i, 0.0) * draws[i - 1] for i in joints)
 
 
 # --- sensor noise ----------------------------------------------------------------
@@ -193,7 +201,7 @@ def noise_std(spec):
 
     Keys: `<channel>` = std in the channel's SI unit, or for angles and rates
     `<channel>_deg` = std in deg (deg/s); `seed` (int). Channels: theta1,
-    theta2, omega1, omega2 (harness.core.values.NOISE).
+    theta2, omega1, omega2, and for the 3-link arm theta3, omega3 (harness.core.values.NOISE).
     """
     _checked("noise", spec)
     out = {}

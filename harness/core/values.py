@@ -108,9 +108,12 @@ class Key:
     required: bool = False
 
 
-# The keys of [plant] and [controller] that are not FMU parameters: which FMU, which
-# controller, and the time scaling of its gains (harness.core.gains).
-STRUCTURAL = {"plant": ("fmu",), "controller": ("fmu", "type", "time_scale", "base_gains")}
+# The keys of [plant] and [controller] that are not FMU parameters: which FMU and how many
+# links, which controller, and the time scaling of its gains (harness.core.gains).
+STRUCTURAL = {"plant": ("fmu", "links"), "controller": ("fmu", "type", "time_scale", "base_gains")}
+LINKS = (2, 3)  # the planar arms the project builds (plant_fmu.manipulator, plant_fmu.manipulator3)
+MAX_JOINTS = max(LINKS)
+PLANT = {"links": Kind("2 or 3 (the number of links of the planar arm)", lambda v: _is_integer(v) and v in LINKS)}
 CONTROLLER = {"time_scale": POSITIVE}
 
 
@@ -120,6 +123,7 @@ def fmu_parameters(section, table):
 
 
 # [reference] and [disturbance]: type -> {key: Key}; the first type is the default.
+_TORQUES = {"tau%d" % i: Key(NUMBER) for i in range(1, MAX_JOINTS + 1)}  # a disturbance per joint [N.m]
 SIGNALS = {
     "reference": {
         "point": {"x": Key(NUMBER, True), "y": Key(NUMBER, True)},
@@ -131,15 +135,16 @@ SIGNALS = {
     },
     "disturbance": {
         "none": {},
-        "constant": {"tau1": Key(NUMBER), "tau2": Key(NUMBER)},
-        "step": {"tau1": Key(NUMBER), "tau2": Key(NUMBER), "time": Key(NUMBER, True)},
-        "sine": {"tau1": Key(NUMBER), "tau2": Key(NUMBER), "frequency": Key(NUMBER, True),
-                 "phase": Key(NUMBER)},
-        "white": {"std1": Key(STD), "std2": Key(STD), "seed": Key(SEED)},
+        "constant": dict(_TORQUES),
+        "step": dict(_TORQUES, time=Key(NUMBER, True)),
+        "sine": dict(_TORQUES, frequency=Key(NUMBER, True), phase=Key(NUMBER)),
+        "white": dict({"std%d" % i: Key(STD) for i in range(1, MAX_JOINTS + 1)}, seed=Key(SEED)),
     },
 }
-# [noise]: a std per measured channel, in SI units or (`<channel>_deg`) in degrees
-NOISE_CHANNELS = {"theta1": "rad", "theta2": "rad", "omega1": "rad/s", "omega2": "rad/s"}
+# [noise]: a std per measured channel, in SI units or (`<channel>_deg`) in degrees. Joint 3's
+# channels come last: each channel's random stream is seeded by its place here.
+NOISE_CHANNELS = {"theta1": "rad", "theta2": "rad", "omega1": "rad/s", "omega2": "rad/s",
+                  "theta3": "rad", "omega3": "rad/s"}
 NOISE = dict({"seed": Key(SEED)},
              **{name: Key(STD) for c in NOISE_CHANNELS for name in (c, c + "_deg")})
 
@@ -390,6 +395,53 @@ def parameters_problem(section, table, declared, unknown=True):
     return None
 
 
+# --- joints --------------------------------------------------------------------------
+
+_JOINT_KEY = re.compile(r"^(?:theta|omega|m|l|b|tau|std)([0-9]+)(?:_0|_deg)?$")  # theta3_0, m3, tau3, ...
+
+
+def joint_problem(scenario, links):
+    """A key of the scenario naming a joint the arm of `links` links does not have, as one line; or None."""
+    for section in ("plant", "controller", "disturbance", "noise"):
+        for key in scenario.get(section) or {}:
+            match = _JOINT_KEY.match(key)
+            if match and int(match.group(1)) > links:
+                return ("[%s] %s: a %d-link arm has no joint %s (%s)"
+                        % (section, key, links, match.group(1),
+                           "set [plant] links = %d for the %d-link arm" % (MAX_JOINTS, MAX_JOINTS)
+                           if int(match.group(1)) <= MAX_JOINTS else "joints: 1 to %d" % links))
+    return None
+
+
+@functools.lru_cache(maxsize=64)
+def _read_torques(path, _stamp):
+    from fmpy import read_model_description
+
+    return tuple((v.name, v.causality) for v in read_model_description(path).modelVariables
+                 if v.type == "Real" and re.match(r"^tau[0-9]+$", v.name))
+
+
+def torques(fmu_path, causality):
+    """The names of an FMU's joint torques tau1, tau2, ... of a causality (input: a plant, output: a controller)."""
+    path = Path(fmu_path).resolve()
+    stat = path.stat()
+    return tuple(name for name, c in _read_torques(str(path), (stat.st_mtime_ns, stat.st_size)) if c == causality)
+
+
+def links_problem(links, fmus):
+    """The plant or controller FMU that does not have `links` joints, as one line; or None.
+
+    fmus: {"plant": path, "controller": path}.
+    """
+    for section, causality, what in (("plant", "input", "a %d-link plant (inputs %s)"),
+                                     ("controller", "output", "a controller of %d joints (outputs %s)")):
+        names = torques(fmus[section], causality)
+        if len(names) != links:
+            return ("[plant] links = %d, but [%s] fmu = %s is %s" % (links, section, Path(fmus[section]).name,
+                                                                    what % (len(names), ", ".join(names) or "none")))
+    return None
+
+
 # --- the whole scenario ------------------------------------------------------------------
 
 def scenario_problem(scenario, declared, unknown=True):
@@ -401,6 +453,8 @@ def scenario_problem(scenario, declared, unknown=True):
     problem = table_problem(None, scenario, TOP) or simulation_problem(scenario["simulation"])
     for section in ("reference", "disturbance", "noise"):
         problem = problem or signal_problem(section, scenario[section])
+    problem = problem or table_problem("plant", scenario["plant"], PLANT)
+    problem = problem or joint_problem(scenario, scenario["plant"].get("links", LINKS[0]))
     for section in ("plant", "controller"):
         problem = problem or parameters_problem(section, scenario[section], declared[section], unknown)
     return problem or table_problem("controller", scenario["controller"], CONTROLLER)

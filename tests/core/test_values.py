@@ -48,6 +48,13 @@ EXTRA_HOSTS = {
     "noise in SI": ("thesis/regulation/ideal/pid", ["noise.theta1=0.0005", "noise.theta2=0.0005",
                                                     "noise.omega1=0.01", "noise.omega2_deg=0.5"]),
     "noise, rates": ("thesis/regulation/ideal/pid", ["noise.omega1_deg=0.5", "noise.omega2=0.01"]),
+    # the 3-link arm: its plant and both its controllers, joint 3's disturbance and noise keys
+    "3-link cv_smc": ("thesis/regulation/ideal/cv_smc", ["plant.links=3", "disturbance.type=white",
+                                                         "disturbance.std3=0.1", "noise.theta3=0.0005",
+                                                         "noise.omega3_deg=0.5"]),
+    "3-link rv_smc": ("thesis/regulation/ideal/rv_smc", ["plant.links=3", "disturbance.type=constant",
+                                                         "disturbance.tau3=0.25", "noise.theta3_deg=0.03",
+                                                         "noise.omega3=0.01"]),
 }
 
 # What the harness's own keys must be (an independent statement of harness.core.values' tables).
@@ -69,9 +76,11 @@ HARNESS_KINDS = {
     ("disturbance", "time"): ("number",), ("disturbance", "frequency"): ("number",),
     ("disturbance", "phase"): ("number",), ("disturbance", "std1"): ("non-negative",),
     ("disturbance", "std2"): ("non-negative",), ("disturbance", "seed"): ("seed",),
+    ("disturbance", "tau3"): ("number",), ("disturbance", "std3"): ("non-negative",),
     ("noise", "seed"): ("seed",),
-    **{("noise", c + unit): ("non-negative",) for c in ("theta1", "theta2", "omega1", "omega2")
+    **{("noise", c + unit): ("non-negative",) for c in ("theta1", "theta2", "omega1", "omega2", "theta3", "omega3")
        for unit in ("", "_deg")},
+    ("plant", "links"): ("links",),
 }
 
 NOT_A_NUMBER = ["abc", True, [1.0], "", {"a": 1}, NAN, INF, -INF]
@@ -83,6 +92,7 @@ MALFORMED = {
     "seed": [1.5, 1.0, -1, NAN, "x", True, "", [1]],
     "path": [3, True, "", ["a.fmu"]],
     "text": [3, True, ["x"]],
+    "links": [1, 4, 2.0, 3.0, "3", True, "", [3]],
 }
 
 
@@ -164,7 +174,7 @@ def _cases():
             key_id = _key_id(sc, section, key) if section else (None, None, key)
             if key_id in seen:
                 continue
-            if section in ("plant", "controller") and key not in ("fmu", "type"):
+            if section in ("plant", "controller") and key not in ("fmu", "type", "links"):
                 kind = _fmu_kinds(sc[section]["fmu"])[key]
             else:
                 kind = HARNESS_KINDS[(section, key)]
@@ -227,14 +237,15 @@ def test_the_table_covers_every_key():
     print("\n%d malformed-value cases over %d keys" % (N_CASES, len(keys)))
     assert N_CASES >= 700 and len(keys) >= 95, (N_CASES, len(keys))
     # every parameter of every controller and of the plant, as its FMU declares them
-    for fmu in ("Manipulator.fmu", "CvSmc.fmu", "RvSmc.fmu", "Sfc.fmu", "Pid.fmu"):
-        structural = {"fmu"} if fmu == "Manipulator.fmu" else {"fmu", "type"}
+    for fmu in ("Manipulator.fmu", "CvSmc.fmu", "RvSmc.fmu", "Sfc.fmu", "Pid.fmu",
+                "Manipulator3.fmu", "CvSmc3.fmu", "RvSmc3.fmu"):
+        structural = {"fmu", "links"} if fmu.startswith("Manipulator") else {"fmu", "type"}
         assert {k for _, f, k in keys if f == fmu} == set(_fmu_kinds(fmu)) | structural, fmu
     # every signal kind's keys, as a host scenario of each has them
     assert {(s, f) for s, f, _ in keys if s in ("reference", "disturbance")} == {
         ("reference", t) for t in ("point", "thesis_tracking", "circle", "csv")} | {
         ("disturbance", t) for t in ("none", "constant", "step", "sine", "white")}
-    channels = ("theta1", "theta2", "omega1", "omega2")
+    channels = ("theta1", "theta2", "omega1", "omega2", "theta3", "omega3")
     assert {k for s, _, k in keys if s == "noise"} == {"seed"} | {c + u for c in channels for u in ("", "_deg")}
 
 
