@@ -222,6 +222,37 @@ def test_n3_null_space_damping_is_invisible_at_the_tcp():
 
 # --- guard ------------------------------------------------------------------------------
 
+
+def test_null_speed_is_the_norm_of_the_rates_projection_on_the_jacobians_null_space():
+    # independent: the null space of J from numpy's SVD, J by central differences of the TCP
+    np = pytest.importorskip("numpy")
+    rnd = random.Random(5)
+    for _ in range(20):
+        q = [rnd.uniform(-2.5, 2.5) for _ in range(3)]
+        w = [rnd.uniform(-3, 3) for _ in range(3)]
+        h = 1e-6
+        jac = np.zeros((2, 3))
+        for k in range(3):
+            up, dn = list(q), list(q)
+            up[k] += h
+            dn[k] -= h
+            dz = physics.chain_tcp(CHAIN3, up) - physics.chain_tcp(CHAIN3, dn)
+            jac[:, k] = (dz.real / (2 * h), dz.imag / (2 * h))
+        _, sv, vt = np.linalg.svd(jac)
+        if sv[1] / sv[0] < 0.05:
+            continue
+        null = vt[2]                          # the unit vector J maps to zero
+        want = abs(float(null @ np.array(w)))
+        assert lc.null_speed(CHAIN3, q, w) == pytest.approx(want, rel=1e-7, abs=1e-9)
+    # self-motion only: all of w; a TCP motion only (w = J+ v): none
+    q = (0.4, 1.1, -0.7)
+    xi = physics.chain_xi(CHAIN3, q)
+    jp, _ = lc.pseudo_inverse([x.real for x in xi], [x.imag for x in xi])
+    w_tcp = [a * 0.3 + b * -0.2 for a, b in jp]
+    assert lc.null_speed(CHAIN3, q, w_tcp) < 1e-14
+    assert lc.null_speed(ARM2, (0.4, 1.1), (2.0, -3.0)) < 1e-13  # two joints: no self-motion
+
+
 @pytest.mark.parametrize("q", [(0.3, 0.0, 0.0), (0.3, 1e-4, -2e-4), (1.0, 0.0, math.pi), (-0.5, math.pi, 0.0)])
 def test_near_singular_jacobian_is_guarded_finite_and_flagged(q):
     w = (0.4, -0.3, 0.2)

@@ -55,10 +55,10 @@ def _law(ident, params, values):
         tau, sigma, flags = laws_chain.cv_smc_chain(
             CHAIN3, g["lam"], g["k"], g["eps"], g["d_null"], q, w,
             values["x_ref"] + 1j * values["y_ref"], values["vx_ref"] + 1j * values["vy_ref"])
-        return list(tau) + [sigma.real, sigma.imag], flags
+        return list(tau) + [sigma.real, sigma.imag, laws_chain.null_speed(CHAIN3, q, w)], flags
     tau, s1, s2, flags = laws_chain.rv_smc_chain(CHAIN3, g["lam"], g["k"], g["eps"], g["d_null"], q, w,
                                                  *(values[n] for n in REF))
-    return list(tau) + [s1, s2], flags
+    return list(tau) + [s1, s2, laws_chain.null_speed(CHAIN3, q, w)], flags
 
 
 # --- interface ----------------------------------------------------------------
@@ -81,7 +81,7 @@ def test_model_description(fmu_dir, ident):
         assert phrase in description, phrase
     by = {c: [n for n, v in variables.items() if v.get("causality") == c] for c in ("input", "output", "parameter")}
     assert by["input"] == list(INPUTS)
-    assert by["output"] == ["tau1", "tau2", "tau3", *DIAGNOSTICS[ident], "singular"]
+    assert by["output"] == ["tau1", "tau2", "tau3", *DIAGNOSTICS[ident], "null_speed", "singular"]
     assert by["parameter"] == [*NOMINAL, *GAINS[ident], "tau_max"]
     assert variables["singular"].find("Boolean") is not None
     declared = {u.get("name") for u in root.iter("Unit")}
@@ -117,7 +117,7 @@ def test_outputs_are_the_law_of_the_inputs_at_t(fmu_dir, ident):
     rnd = random.Random(21)
     params = dict(eps=0.005, d_null=1.5)
     s = Slave(fmu_dir, ident, None, params, REGULAR)
-    outs = ("tau1", "tau2", "tau3") + DIAGNOSTICS[ident]
+    outs = ("tau1", "tau2", "tau3") + DIAGNOSTICS[ident] + ("null_speed",)
     try:
         want, _ = _law(ident, params, REGULAR)
         assert s.get(*outs) == want                          # after initialization

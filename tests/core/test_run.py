@@ -176,3 +176,90 @@ def test_equivalent_cv_smc_through_the_singularity_is_a_failed_run(fmu_dir, tmp_
     kept = tmp_path / "warn"
     assert cli("run", "thesis/regulation/ideal/cv_smc", "--out", kept, "--set", "controller.law=equivalent",
                "--set", "simulation.stop=0.05", "--set", "simulation.on_singular=warn").returncode == 0
+
+
+# --- the 3-link arm ([plant] links = 3) ------------------------------------------------------
+
+L3 = ["--set", "plant.links=3"]
+
+
+@pytest.mark.parametrize("args, message", [
+    (["thesis/regulation/ideal/cv_smc", "--set", "plant.links=4"],
+     "[plant] links = 4 must be 2 or 3 (the number of links of the planar arm)"),
+    (["thesis/regulation/ideal/cv_smc", "--set", 'plant.links="3"'], '[plant] links = "3" must be 2 or 3'),
+    (["thesis/regulation/ideal/cv_smc", "--set", "plant.links=3.0"], "[plant] links = 3.0 must be 2 or 3"),
+    (["thesis/regulation/ideal/cv_smc", "--set", "plant.theta3_0=0.1"],
+     "[plant] theta3_0: a 2-link arm has no joint 3 (set [plant] links = 3 for the 3-link arm)"),
+    (["thesis/regulation/ideal/cv_smc", "--set", "plant.m3=1.0"], "[plant] m3: a 2-link arm has no joint 3"),
+    (["thesis/regulation/ideal/cv_smc", "--set", "disturbance.type=constant", "--set", "disturbance.tau3=1"],
+     "[disturbance] tau3: a 2-link arm has no joint 3"),
+    (["thesis/regulation/ideal/cv_smc", "--set", "noise.theta3_deg=0.03"], "[noise] theta3_deg: a 2-link arm"),
+    (["thesis/regulation/ideal/cv_smc", *L3, "--set", "plant.theta4_0=0.1"],
+     "[plant] theta4_0: a 3-link arm has no joint 4 (joints: 1 to 3)"),
+    (["thesis/regulation/ideal/pid", *L3], "[controller] type = \"pid\" has no 3-link FMU: it controls joint "
+                                           "angles from a unique inverse kinematics"),
+    (["thesis/regulation/ideal/sfc", *L3], "[controller] type = \"sfc\" has no 3-link FMU"),
+    (["thesis/regulation/ideal/cv_smc", *L3, "--set", "plant.fmu=Manipulator.fmu"],
+     "[plant] links = 3, but [plant] fmu = Manipulator.fmu is a 2-link plant (inputs tau1, tau2)"),
+    (["thesis/regulation/ideal/cv_smc", "--set", "plant.fmu=Manipulator3.fmu"],
+     "[plant] links = 2, but [plant] fmu = Manipulator3.fmu is a 3-link plant (inputs tau1, tau2, tau3)"),
+    (["thesis/regulation/ideal/cv_smc", *L3, "--set", "controller.fmu=CvSmc.fmu"],
+     "[plant] links = 3, but [controller] fmu = CvSmc.fmu is a controller of 2 joints (outputs tau1, tau2)"),
+    (["thesis/regulation/ideal/cv_smc", *L3, "--set", "reference.x=0.31", "--set", "reference.y=0"],
+     "leaves the reachable annulus 0 m <= |p| <= 0.3 m (plant l1 = 0.1 m, l2 = 0.1 m, l3 = 0.1 m)"),
+    (["thesis/regulation/ideal/cv_smc", *L3, "--set", "controller.d_null=-1"],
+     "[controller] d_null = -1 must be a finite number >= 0.0 (CvSmc3.fmu: Real, min = 0.0)"),
+])
+def test_bad_3_link_input_is_one_line_exit_2(fmu_dir, tmp_path, args, message):
+    proc = cli("run", *args, "--out", tmp_path / "r")
+    assert proc.returncode == 2, proc.stderr
+    assert message in proc.stderr
+    assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "r").exists()
+
+
+def test_a_3_link_run_wires_every_joint_and_reproduces(fmu_dir, tmp_path):
+    out, again = tmp_path / "r", tmp_path / "again"
+    proc = cli("run", "thesis/regulation/disturbance/rv_smc", *L3, "--set", "disturbance.tau3=0.25",
+               "--set", "noise.theta3_deg=0.0286", "--set", "noise.theta1_deg=0.0286",
+               "--set", "controller.d_null=20.0", "--set", "simulation.stop=0.05", "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    header, data = read_csv(out / "timeseries.csv")
+    col = {name: data[:, i] for i, name in enumerate(header)}
+    assert header[:15] == ["time", "theta1", "theta2", "theta3", "omega1", "omega2", "omega3", "x", "y",
+                           "x_ref", "y_ref", "tau1", "tau2", "tau3", "sigma1"]
+    assert {"sigma2", "null_speed", "singular", "tau_d1", "tau_d2", "tau_d3"} <= set(header)
+    assert (col["tau_d1"] == 0.5).all() and (col["tau_d2"] == -0.5).all() and (col["tau_d3"] == 0.25).all()
+    # the thesis's start carries over as (theta1, theta2, 0): the 2-link arm's TCP
+    z0 = 0.1 * np.exp(1j * col["theta1"][0]) + 0.1 * (np.exp(1j * (col["theta1"][0] + col["theta2"][0]))
+                                                        + np.exp(1j * (col["theta1"][0] + col["theta2"][0]
+                                                                       + col["theta3"][0])))
+    assert col["theta3"][0] == 0.0 and (z0.real, z0.imag) == pytest.approx((col["x"][0], col["y"][0]), abs=1e-15)
+    assert (col["null_speed"] >= 0).all() and np.ptp(col["tau3"]) > 0
+    sc = (out / "scenario.toml").read_text()
+    assert "links = 3" in sc and 'fmu = "Manipulator3.fmu"' in sc and 'fmu = "RvSmc3.fmu"' in sc
+    assert cli("run", out / "scenario.toml", "--out", again).returncode == 0
+    assert (again / "timeseries.csv").read_bytes() == (out / "timeseries.csv").read_bytes()
+    report = json.loads((out / "kpis.json").read_text())
+    # effort over the three torques (the thesis's infinity norm)
+    assert report["kpis"]["max_uinf"] == pytest.approx(np.abs(data[:, 11:14]).max(), rel=1e-12)
+
+
+@pytest.mark.parametrize("controller, d_null", [("cv_smc", 1.0), ("rv_smc", 20.0)])
+def test_each_3_link_controller_regulates_and_tracks_the_thesis_problems(fmu_dir, controller, d_null):
+    """Issue 12: |e(1 s)| < 2 mm from the thesis's regulation start; RMS after settling < 5 mm on the
+    stand-in (the thesis's gains; 2-link figures with them: CV-SMC 0.5 mm, RV-SMC 3.9 mm)."""
+    sets = ["plant.links=3", "controller.d_null=%r" % d_null]
+    reg = run.Prepared("thesis/regulation/ideal/%s" % controller, sets)
+    _, table = run.simulate(reg)
+    final = float(np.hypot(table["x"][-1] - table["x_ref"][-1], table["y"][-1] - table["y_ref"][-1]))
+    trk = run.Prepared("thesis/tracking/ideal/%s" % controller, sets)
+    result, table = run.simulate(trk)
+    k = run.compute_kpis(table)
+    print("3-link %s (d_null %g): |e(1 s)| = %.3g mm regulating; tracking RMS %.3g mm after %.3g s, "
+          "theta3 in [%.3g, %.3g] rad, max null_speed after settling %.3g rad/s"
+          % (controller, d_null, 1e3 * final, 1e3 * k["rms_error"], k["settling_time"], table["theta3"].min(),
+             table["theta3"].max(), table["null_speed"][table["time"] >= k["settling_time"]].max()))
+    assert result.status == "ok"
+    assert final < 2e-3
+    assert k["settling_time"] is not None and k["rms_error"] < 5e-3

@@ -36,15 +36,51 @@ def test_thesis_tracking_stand_in_follows_the_notes():
     assert r.min() == pytest.approx(0.15, abs=1e-3)
     phi0 = math.atan2(ref.y[0], ref.x[0])
     assert phi0 == pytest.approx(math.atan2(0.2, 0.1), abs=1e-12)
-    signals.check_reachable(ref, 0.1, 0.2, T)  # inside the 0.1 .. 0.3 m annulus
+    signals.check_reachable(ref, (0.1, 0.2), T)  # inside the 0.1 .. 0.3 m annulus
 
 
 def test_unreachable_reference_is_refused_with_time_and_radius():
     ref = signals.point(T[:10], 0.31, 0.0)
     with pytest.raises(signals.SignalError, match=r"\|p\| = 0.31 m at t = 0 s"):
-        signals.check_reachable(ref, 0.1, 0.2, T[:10])
+        signals.check_reachable(ref, (0.1, 0.2), T[:10])
     with pytest.raises(signals.SignalError, match="annulus"):
-        signals.check_reachable(signals.point(T[:10], 0.05, 0.0), 0.1, 0.2, T[:10])
+        signals.check_reachable(signals.point(T[:10], 0.05, 0.0), (0.1, 0.2), T[:10])
+
+
+def test_the_reach_of_a_chain_is_its_annulus():
+    assert signals.reach((0.1, 0.2)) == pytest.approx((0.1, 0.3), abs=1e-15)
+    assert signals.reach((0.1, 0.1, 0.1)) == pytest.approx((0.0, 0.3), abs=1e-15)  # reaches its base
+    assert signals.reach((0.1, 0.5, 0.1)) == pytest.approx((0.3, 0.7), abs=1e-15)
+    # brute force: the TCP radii of a grid of poses span the annulus
+    q = np.linspace(-np.pi, np.pi, 61)
+    q2, q3 = np.meshgrid(q, q)
+    for lengths in ((0.1, 0.1, 0.1), (0.1, 0.5, 0.1)):
+        r = np.abs(lengths[0] + lengths[1] * np.exp(1j * q2) + lengths[2] * np.exp(1j * (q2 + q3)))
+        lo, hi = signals.reach(lengths)
+        assert r.min() >= lo - 1e-12 and r.max() <= hi + 1e-12
+        assert r.min() == pytest.approx(lo, abs=2e-3) and r.max() == pytest.approx(hi, abs=1e-12)
+    with pytest.raises(signals.SignalError, match=r"l1 = 0.1 m, l2 = 0.1 m, l3 = 0.1 m\): \|p\| = 0.31 m"):
+        signals.check_reachable(signals.point(T[:10], 0.31, 0.0), (0.1, 0.1, 0.1), T[:10])
+    signals.check_reachable(signals.point(T[:10], 0.0, 0.0), (0.1, 0.1, 0.1), T[:10])  # the base itself
+
+
+def test_disturbances_of_three_joints_extend_those_of_two():
+    t = np.linspace(0.0, 1.0, 1001)
+    for spec in ({"type": "none"}, {"type": "constant", "tau1": 0.5, "tau2": -0.5, "tau3": 0.25},
+                 {"type": "step", "tau1": 2.0, "tau3": 1.0, "time": 0.5},
+                 {"type": "sine", "tau2": 1.0, "tau3": 0.5, "frequency": 2.0},
+                 {"type": "white", "std1": 0.2, "std2": 0.1, "std3": 0.3, "seed": 7}):
+        two = signals.disturbance({k: v for k, v in spec.items() if not k.endswith("3")}, t, 0)
+        three = signals.disturbance(spec, t, 0, links=3)
+        assert len(two) == 2 and len(three) == 3
+        # joints 1 and 2 see the same samples whether or not the arm has a third
+        assert all(np.array_equal(a, b) for a, b in zip(two, three)), spec
+        value = spec.get("tau3", 0.0)
+        if spec["type"] == "constant":
+            assert (three[2] == value).all()
+        if spec["type"] == "white":
+            assert three[2].std() == pytest.approx(0.3, rel=0.1)
+            assert abs(np.corrcoef(three[0], three[2])[0, 1]) < 0.1
 
 
 def test_csv_table_spline_is_c2_and_exact_on_a_cubic(tmp_path):
