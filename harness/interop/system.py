@@ -7,9 +7,9 @@ form that SSP export (`harness.interop.ssp`) writes and that every engine, ours
 included, can run:
 
     trajectory.{x,y,vx,vy,ax,ay}_ref -> controller.*_ref
-    plant.{theta,omega}{1,2}         -> controller.*            (no noise)
-    plant.* -> noise.* ; noise.*_meas -> controller.*         (with [noise])
-    controller.tau{1,2}              -> plant.tau{1,2}
+    plant.{theta,omega}{1..N}        -> controller.*            (no noise)
+    plant.* -> noise.* ; noise.*_meas -> controller.*         (with [noise]; 2-link only)
+    controller.tau{1..N}             -> plant.tau{1..N}
 
 A constant disturbance becomes the start values of the plant's tau_d inputs;
 other disturbances have no FMU and are refused. The sensor noise FMU draws
@@ -117,14 +117,15 @@ def from_scenario(source, sets=()):
     except (scn.ScenarioError, _run.RunError) as exc:
         raise SystemError(str(exc)) from None
     sc = prepared.scenario
+    links = prepared.links
+    measured = _run.measured(links)
     dist = sc["disturbance"]
     plant = values.fmu_parameters("plant", sc["plant"])
     if dist["type"] == "constant":
-        plant["tau_d1"] = float(dist.get("tau1", 0.0))
-        plant["tau_d2"] = float(dist.get("tau2", 0.0))
+        plant.update({"tau_d%d" % i: float(dist.get("tau%d" % i, 0.0)) for i in range(1, links + 1)})
     elif dist["type"] != "none":
         raise SystemError("disturbance.type = %r cannot be expressed with FMUs: only none and constant "
-                          "(start values of the plant's tau_d1, tau_d2 inputs) can" % dist["type"])
+                          "(start values of the plant's tau_d inputs) can" % dist["type"])
     ref = dict(sc["reference"])
     if ref["type"] == "csv":
         ref["path"] = str((prepared.base_dir / ref["path"]).resolve())
@@ -141,12 +142,15 @@ def from_scenario(source, sets=()):
     connections = [Connection("trajectory.%s" % r, "controller.%s" % r) for r in REFERENCE]
     noise = _noise_parameters(sc["noise"])
     if noise is None:
-        connections += [Connection("plant.%s" % m, "controller.%s" % m) for m in MEASURED]
+        connections += [Connection("plant.%s" % m, "controller.%s" % m) for m in measured]
+    elif links != 2:
+        raise SystemError("[noise] cannot be expressed with FMUs for a %d-link arm: %s measures the "
+                          "2-link arm's channels %s only" % (links, NOISE_FMU, ", ".join(MEASURED)))
     else:
         components.insert(0, Component("noise", project_fmu(NOISE_FMU), noise))
-        connections += [Connection("plant.%s" % m, "noise.%s" % m) for m in MEASURED]
-        connections += [Connection("noise.%s_meas" % m, "controller.%s" % m) for m in MEASURED]
-    connections += [Connection("controller.tau%d" % i, "plant.tau%d" % i) for i in (1, 2)]
+        connections += [Connection("plant.%s" % m, "noise.%s" % m) for m in measured]
+        connections += [Connection("noise.%s_meas" % m, "controller.%s" % m) for m in measured]
+    connections += [Connection("controller." + tau, "plant." + tau) for tau in _run.torques(links)]
     for component in components:
         _check_start_values(component)
     sim = sc["simulation"]

@@ -54,6 +54,31 @@ def test_gauss_seidel_run_equals_the_harness_run(fmu_dir, name, tol):
     assert np.ptp(table["x"]) > 1e-3  # the arm moved
 
 
+@pytest.mark.parametrize("name, sets", [
+    ("thesis/regulation/disturbance/cv_smc", ["plant.links=3", "disturbance.tau3=0.25", "controller.d_null=1.0"]),
+    ("thesis/tracking/ideal/rv_smc", ["plant.links=3", "controller.d_null=20.0"])])
+def test_a_3_link_system_is_wired_per_joint_and_equals_the_harness_run(fmu_dir, name, sets):
+    s = system.from_scenario(name, SHORT + sets)
+    wires = {(c.src, c.dst) for c in s.connections}
+    assert {("plant.theta3", "controller.theta3"), ("plant.omega3", "controller.omega3"),
+            ("controller.tau3", "plant.tau3")} <= wires and len(wires) == 6 + 6 + 3
+    controller = "CvSmc3.fmu" if name.endswith("cv_smc") else "RvSmc3.fmu"
+    assert [c.path.name for c in s.components[:2]] == [controller, "Manipulator3.fmu"]
+    if "disturbance" in name:
+        plant = s.component("plant").parameters
+        assert (plant["tau_d1"], plant["tau_d2"], plant["tau_d3"]) == (0.5, -0.5, 0.25)
+    out = system.run(s, "gauss-seidel")
+    _, table = run.simulate(run.Prepared(name, SHORT + sets))
+    for var in ("x", "y", "theta3", "omega3", "tau3"):
+        key = ("controller." if var == "tau3" else "plant.") + var
+        assert np.max(np.abs(out[key] - table[var])) <= 1e-12 * max(1.0, np.abs(table[var]).max()), var
+
+
+def test_3_link_sensor_noise_is_refused_naming_the_fmu(fmu_dir):
+    with pytest.raises(system.SystemError, match="for a 3-link arm: SensorNoise.fmu measures the 2-link"):
+        system.from_scenario("thesis/regulation/noise/cv_smc", SHORT + ["plant.links=3"])
+
+
 def test_jacobi_differs_by_the_one_sample_delay(fmu_dir):
     s = system.from_scenario("thesis/regulation/ideal/pid", SHORT)
     gs, jac = system.run(s, "gauss-seidel"), system.run(s, "jacobi")
