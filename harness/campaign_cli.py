@@ -59,8 +59,12 @@ def add_parsers(sub, usage_error):
     p.add_argument("problems", nargs="+", metavar="PROBLEM", help="regulation and/or tracking")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.add_argument("--target", type=float, metavar="S", help="settling time to reach [s] (default: the thesis's)")
-    p.add_argument("--controllers", default=",".join(CONTROLLERS), metavar="LIST",
-                   help="comma-separated (default: %s)" % ",".join(CONTROLLERS))
+    p.add_argument("--controllers", metavar="LIST",
+                   help="comma-separated (default: %s, or the campaign's)" % ",".join(CONTROLLERS))
+    p.add_argument("--campaign", metavar="NAME",
+                   help="tune the controllers of this campaign (built-in name or file) as it runs them: "
+                        "its set, its controllers' and its ideal and initial variants' (e.g. redundant, "
+                        "the 3-link arm)")
     p.add_argument("--jobs", type=int, metavar="N", help="local worker processes (default: one per CPU)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask scheduler instead")
     p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
@@ -123,10 +127,10 @@ def _cmd_tune(args, usage_error):
     from .studies import tune
 
     _check_backend(args, usage_error)
-    controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
+    controllers = None if args.controllers is None else [c.strip() for c in args.controllers.split(",") if c.strip()]
     try:
         entries = tune.tune(args.problems, args.out, target=args.target, controllers=controllers, jobs=args.jobs,
-                            scheduler=args.scheduler, sets=args.set)
+                            scheduler=args.scheduler, sets=args.set, campaign=args.campaign)
     except (tune.TuneError, CampaignError) as exc:
         raise usage_error(exc) from None
     info = entries.pop(None)

@@ -7,7 +7,8 @@ chattering. So the campaign also writes envelope.csv, computed from every
 sample: the time axis cut into windows of W steps (about ENVELOPE_ROWS
 windows per run), and per window the min / max / mean of the torques and
 the sliding surfaces, the mean and max of the thesis's error and effort
-measures, and their running integrals (trapezoid rule over every sample,
+measures (for the 3-link arm also the range of theta3 and the mean and max
+of the controller's null_speed), and their running integrals (trapezoid rule over every sample,
 so the last value of a running integral is the run's KPI).
 
 Row i of envelope.csv belongs to the window [k_i, k_{i+1}) of sample
@@ -78,6 +79,12 @@ def envelope(table, window=None):
     out["cum_eavg"] = cumulative_trapezoid(eavg, t, initial=0.0)[idx]
     out["cum_einf"] = cumulative_trapezoid(einf, t, initial=0.0)[idx]
     out["cum_uinf"] = cumulative_trapezoid(uinf, t, initial=0.0)[idx]
+    if "theta3" in table:  # the redundant arm's self-motion: how far joint 3 goes, how fast the null space moves
+        a = np.asarray(table["theta3"], float)
+        out["theta3_min"], out["theta3_max"] = mn(a), mx(a)
+    if "null_speed" in table:
+        a = np.asarray(table["null_speed"], float)
+        out["null_speed_max"], out["null_speed_mean"] = mx(a), mean(a)
     for cx, cy in SIGMA_COLUMNS:
         if cx in table and cy in table:
             sx, sy = np.asarray(table[cx], float), np.asarray(table[cy], float)
@@ -132,18 +139,17 @@ ENVELOPE_INPUTS = ("time", "x", "y", "x_ref", "y_ref", "tau1", "tau2")  # and ta
 class RunData:
     """One saved run: its axes, kpis.json and (lazily) its time series and envelope.
 
-    Tests may build one directly with `series=` / `envelope=` dicts instead of a path.
+    Tests may build one directly with `timeseries=` / `envelope=` / `scenario=` dicts instead of a path.
     """
 
-    def __init__(self, run_id, axes, report, path=None, timeseries=None, envelope=None):
+    def __init__(self, run_id, axes, report, path=None, timeseries=None, envelope=None, scenario=None):
         self.id = run_id
         self.axes = dict(axes)
         self.report = report or {}
         self.path = Path(path) if path is not None else None
-        if timeseries is not None:
-            self.__dict__["timeseries"] = timeseries
-        if envelope is not None:
-            self.__dict__["envelope"] = envelope
+        for name, value in (("timeseries", timeseries), ("envelope", envelope), ("scenario", scenario)):
+            if value is not None:
+                self.__dict__[name] = value
 
     @property
     def status(self):

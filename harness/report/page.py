@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from . import claims as claims_mod
-from . import figures, fronts
+from . import figures, fronts, redundancy
 from ..core import kpis as kpi_mod
 from ..studies import results
 from .figures import BOX_KPIS, KPI_INFO, label
@@ -417,8 +417,14 @@ def build(out_dir, jobs=None, compare=None):
     doc = Doc()
     _intro(doc, meta, rows, out)
     claims = claims_mod.evaluate(runs)
-    _claims_section(doc, claims, meta, other)
+    statements = redundancy.evaluate(runs)
+    if statements:
+        _redundancy_section(doc, statements, all(redundancy.is_redundant(r) for r in runs))
+    if not statements or not all(redundancy.is_redundant(r) for r in runs):
+        _claims_section(doc, claims, meta, other)
     (out / "claims.json").write_text(json.dumps(claims, indent=2, default=_json_default) + "\n")
+    if statements:
+        _write(out / "redundancy.json", json.dumps(statements, indent=2, default=_json_default) + "\n")
     _not_ok_section(doc, rows)
     if fronts.axis(meta):
         _fronts_section(doc, out, fig_dir, rows, fronts.axis(meta))
@@ -534,6 +540,19 @@ def _claims_section(doc, claims, meta=None, other=None):
         classes.append([""] * 4 + [vclass.get(c["verdict"], "na"), vclass.get(t["verdict"], "na"), ""])
     doc.table(["", "claim", "evidence (measured)", "rule", "verdict, %s" % here, "verdict, %s" % there,
                "what changed"], rows, classes)
+
+
+def _redundancy_section(doc, statements, only):
+    """The 3-link arm's statements (harness.report.redundancy), computed from the runs."""
+    doc.h(2, "The redundant arm: what the runs show", "redundant")
+    doc.p("The 3-link arm ([plant] links = 3) has one degree of self-motion: joint motion that leaves the TCP "
+          "still. Each statement is worded from the runs by harness/report/redundancy.py (redundancy.json): "
+          "tracking error, effort, the self-motion each controller lets through (the range of theta3 and the "
+          "null-space joint speed |N w|, the controllers' null_speed output, from every sample) and regulation."
+          + (" The thesis's claims (a)-(f) compare four controllers of the 2-link arm and are not evaluated "
+             "here: PID and SFC are not built for 3 links (README, \"The 3-link arm\")." if only else ""))
+    doc.table(["", "statement (measured)", "scope", "evidence"],
+              [[s["id"], s["statement"], s["scope"], s["evidence"]] for s in statements])
 
 
 def _kpi_section(doc, rows, problems, controllers):

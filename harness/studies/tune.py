@@ -159,32 +159,65 @@ class Search:
         return min(usable, key=lambda p: (abs(p[1].worst[0] - self.target), p[0]))[1]
 
 
-def _check(problems, controllers, target):
+def _check(problems, controllers, target, study=None):
+    known = thesis.CONTROLLERS if study is None else tuple(c["name"] for c in study["controllers"])
     for p in problems:
         if p not in thesis.PROBLEMS:
             raise TuneError("problem %r is not one of %s" % (p, ", ".join(thesis.PROBLEMS)))
+        if study is not None and p not in study["problems"]:
+            raise TuneError("problem %r is not one of campaign %s's (%s)" % (p, study["name"],
+                                                                          ", ".join(study["problems"])))
     if len(set(problems)) != len(problems) or not problems:
         raise TuneError("name each problem once: %s" % ", ".join(problems))
+    where = "" if study is None else " of campaign %s" % study["name"]
     for c in controllers:
-        if c not in thesis.CONTROLLERS:
-            raise TuneError("controller %r is not one of %s" % (c, ", ".join(thesis.CONTROLLERS)))
+        if c not in known:
+            raise TuneError("controller %r is not one%s of %s" % (c, where, ", ".join(known)))
     if not controllers or len(set(controllers)) != len(controllers):
-        raise TuneError("--controllers: name each controller once, from %s" % ", ".join(thesis.CONTROLLERS))
+        raise TuneError("--controllers: name each controller once, from %s" % ", ".join(known))
     if target is not None and (isinstance(target, bool) or not isinstance(target, (int, float))
                                or not math.isfinite(target) or target <= 0):
         raise TuneError("--target = %r must be a positive number of seconds" % (target,))
 
 
-def _campaign(search, points, sets):
-    """A campaign of one controller's evaluations at `points`: both starts, a sweep of time_scale."""
+def _campaign(search, points, sets, study=None):
+    """A campaign of one controller's evaluations at `points`: both starts, a sweep of time_scale.
+
+    study: a normalized campaign whose controller, starts and `set` the evaluations take
+    (its gains file aside: the tuner starts from the gains the campaign sets on top of the thesis's).
+    """
     raw = {"name": "tune", "problems": [search.problem], "variants": list(STARTS),
            "controllers": [search.controller], "store_decimation": STORE_DECIMATION,
            "sweep": [{"key": "controller.time_scale", "values": [float(a) for a in points],
                       "name": "time_scale"}]}
+    base_dir = Path.cwd()
+    if study is not None:
+        base_dir = Path(study["dir"])
+        raw["set"] = list(study["set"])
+        ctrl = next(c for c in study["controllers"] if c["name"] == search.controller)
+        raw["controller"] = {ctrl["name"]: {"from": ctrl["from"], "set": ctrl["set"]}}
+        raw["variant"] = {v["name"]: {"from": v["from"], "set": v["set"]} for v in study["variants"]
+                          if v["name"] in STARTS}
+        raw["variant"].update({v: {} for v in STARTS if v not in raw["variant"]})
     try:
-        return Campaign(normalize(raw, Path.cwd(), "tune"), "tune", sets)
+        return Campaign(normalize(raw, base_dir, "tune"), "tune", sets)
     except CampaignError as exc:
         raise TuneError(str(exc)) from None
+
+
+def study_of(name):
+    """The normalized definition of a campaign to tune the controllers of (a built-in name or a file)."""
+    from .campaign import read_definition
+
+    try:
+        raw, base_dir, _, stem = read_definition(name)
+        spec = normalize(raw, base_dir, stem)
+    except CampaignError as exc:
+        raise TuneError("--campaign: %s" % exc) from None
+    if spec["base"] is not None:
+        raise TuneError("--campaign %s: its runs come from a scenario file (base = ...); the tuner tunes "
+                        "campaigns of the thesis matrix, whose ideal and initial starts it uses" % name)
+    return spec
 
 
 def _outcome(result, error):
@@ -197,18 +230,24 @@ def _outcome(result, error):
             "controller": sc.get("controller", {})}
 
 
-def tune(problems, out_dir, target=None, controllers=thesis.CONTROLLERS, jobs=None, scheduler=None, sets=(),
-         log=None):
+def tune(problems, out_dir, target=None, controllers=None, jobs=None, scheduler=None, sets=(),
+         log=None, campaign=None):
     """Tune each controller on each problem; writes DIR/tuned.toml and DIR/tune.csv.
 
+    controllers: default the thesis's four, or with `campaign` (a built-in name or a
+    campaign file) that campaign's, run as it runs them (its `set`, its controllers'
+    and its ideal and initial variants' `set`: `[plant] links = 3`, a d_null, ...).
     Returns {(problem, controller): entry} as written into tuned.toml, and
     the wall time, run count and the Search objects under the key None.
     """
     from . import backends
     from .campaign_run import write_run
 
+    study = None if campaign is None else study_of(campaign)
+    if controllers is None:
+        controllers = thesis.CONTROLLERS if study is None else [c["name"] for c in study["controllers"]]
     problems, controllers = list(problems), list(controllers)
-    _check(problems, controllers, target)
+    _check(problems, controllers, target, study)
     for s in sets:
         try:
             section, key, _ = scn.parse_set(s)
@@ -230,7 +269,7 @@ def tune(problems, out_dir, target=None, controllers=thesis.CONTROLLERS, jobs=No
         for s in searches:
             if id(s) not in todo:
                 continue
-            camp = _campaign(s, todo[id(s)], sets)
+            camp = _campaign(s, todo[id(s)], sets, study)
             blobs.update(camp.blobs)
             for t in camp.tasks:   # ids: <problem>/<start>/<controller>/time_scale=<a>
                 owner[t["id"]] = (s, t)
