@@ -91,7 +91,11 @@ def _cmd_bench(args):
         return 0
     from . import bench
 
+    if args.links:
+        bench.bench_links(rounds=args.rounds)
+        return 0
     bench.bench_steps(rounds=args.rounds)
+    bench.bench_links(rounds=args.rounds)
     return 0
 
 
@@ -127,12 +131,17 @@ def make_parser():
     p.add_argument("--reference-csv", metavar="PATH", help="replace the reference by a t,x,y CSV table")
     p.set_defaults(func=_cmd_run)
 
-    p = sub.add_parser("bench", help="measure the co-simulation step against the raw FMI floor, "
-                                     "or a whole campaign (--campaign thesis)")
+    p = sub.add_parser("bench", help="measure the co-simulation step against the raw FMI floor and the "
+                                     "3-link arm's against the 2-link's, or a whole campaign (--campaign thesis)")
     p.add_argument("--campaign", metavar="NAME", help="time a whole campaign instead (e.g. thesis)")
     p.add_argument("--jobs", type=int, default=None, help="worker processes for --campaign")
     p.add_argument("--speedup", action="store_true", help="with --campaign: also time --jobs 1 and report the ratio")
-    p.add_argument("--rounds", type=int, default=5, help="alternating rounds of 10 000 steps each")
+    p.add_argument("--rounds", type=int, default=5,
+                   help="alternating rounds (harness vs floor: 10 000 steps each; --links: 5000 steps per "
+                        "controller and arm)")
+    p.add_argument("--links", action="store_true",
+                   help="only the 3-link arm against the 2-link (CV-SMC and RV-SMC: the master's loop, and "
+                        "each FMU's doStep alone), which the default output also ends with")
     p.add_argument("--engines", action="store_true",
                    help="instead: harness (Jacobi) vs libcosim vs Ecos on the same exported loop, pinned "
                         "to one CPU and not, each run in its own process")
