@@ -55,8 +55,19 @@ def _axis(cells, index, **fixed):
     return list(dict.fromkeys(k[index] for k in keep))
 
 
-def _shown(run, value, fmt):
-    return fmt(value) if run.ok else run.status
+def _per_variant(cells, problem, measure, show):
+    """(numbers, evidence parts) of one problem: per variant, per controller, measure(run) of an ok run
+    (None otherwise) and its text show(value), or the run's status."""
+    numbers, parts = {}, []
+    for v in _axis(cells, 1, problem=problem):
+        row, shown = {}, []
+        for c in _axis(cells, 2, problem=problem, variant=v):
+            r = cells[(problem, v, c)]
+            row[c] = measure(r) if r.ok else None
+            shown.append("%s %s" % (_label(c), show(row[c]) if r.ok else r.status))
+        numbers[v] = row
+        parts.append("%s: %s" % (v, ", ".join(shown)))
+    return numbers, parts
 
 
 def _comparison(per_variant, better, what):
@@ -81,16 +92,13 @@ def _comparison(per_variant, better, what):
     return "%s %s in %d of %d variants" % (_label(lead), better, wins[lead], counted)
 
 
+def _of(numbers, key):
+    """{variant: {controller: value[key] or None}} of per-variant dicts."""
+    return {v: {c: (x or {}).get(key) for c, x in row.items()} for v, row in numbers.items()}
+
+
 def _tracking(cells):
-    numbers, parts = {}, []
-    for v in _axis(cells, 1, problem="tracking"):
-        row = {}
-        for c in _axis(cells, 2, problem="tracking", variant=v):
-            r = cells[("tracking", v, c)]
-            row[c] = claims.rms_error(r, CONVERGED_FROM) if r.ok else None
-        numbers[v] = row
-        parts.append("%s: %s" % (v, ", ".join("%s %s" % (_label(c), _shown(cells[("tracking", v, c)], row[c], _mm))
-                                             for c in row)))
+    numbers, parts = _per_variant(cells, "tracking", lambda r: claims.rms_error(r, CONVERGED_FROM), _mm)
     return {"id": "tracking", "scope": "tracking, every variant",
             "statement": "Tracking: %s (RMS |e| over t >= %g s)." % (
                 _comparison(numbers, "tracks better", "error"), CONVERGED_FROM),
@@ -98,24 +106,12 @@ def _tracking(cells):
 
 
 def _effort(cells):
-    numbers, parts, ratios = {}, [], []
-    for v in _axis(cells, 1, problem="tracking"):
-        row = {}
-        for c in _axis(cells, 2, problem="tracking", variant=v):
-            r = cells[("tracking", v, c)]
-            row[c] = {"int_uinf": _kpi(r, "int_uinf"), "max_uinf": _kpi(r, "max_uinf")}
-        numbers[v] = row
-        pair = [row.get(c, {}).get("int_uinf") for c in PAIR]
-        ratio = _ratio(*pair) if None not in pair else None
-        if ratio is not None:
-            ratios.append(ratio)
-        parts.append("%s: %s" % (v, ", ".join(
-            "%s %s" % (_label(c), "%s (peak %s)" % (_num(x["int_uinf"], "N.m.s", "%.4g"),
-                                                    _num(x["max_uinf"], "N.m", "%.4g"))
-                       if cells[("tracking", v, c)].ok else cells[("tracking", v, c)].status)
-            for c, x in row.items())))
-    lower = {v: {c: x["int_uinf"] for c, x in row.items()} for v, row in numbers.items()}
-    text = _comparison(lower, "needs less effort", "effort")
+    numbers, parts = _per_variant(
+        cells, "tracking", lambda r: {"int_uinf": _kpi(r, "int_uinf"), "max_uinf": _kpi(r, "max_uinf")},
+        lambda x: "%s (peak %s)" % (_num(x["int_uinf"], "N.m.s", "%.4g"), _num(x["max_uinf"], "N.m", "%.4g")))
+    effort = _of(numbers, "int_uinf")
+    ratios = [r for r in (_ratio(row.get(PAIR[0]), row.get(PAIR[1])) for row in effort.values()) if r is not None]
+    text = _comparison(effort, "needs less effort", "effort")
     if ratios:
         text += "; %s / %s integral of ||u||_inf from %.3g to %.3g" % (
             _label(PAIR[0]), _label(PAIR[1]), min(ratios), max(ratios))
@@ -127,7 +123,7 @@ def _effort(cells):
 def _self_motion_of(run, problem):
     """{theta3_range [rad], null_mean, null_max [rad/s]} of one run (None where it has no data)."""
     out = {"theta3_range": None, "null_mean": None, "null_max": None}
-    env = run.envelope if run.ok else None
+    env = run.envelope
     if not env or "time" not in env:
         return out
     if "theta3_min" in env and "theta3_max" in env:
@@ -143,47 +139,33 @@ def _self_motion_of(run, problem):
 
 
 def _self_motion(cells):
-    numbers, parts, ranges = {}, [], {}
+    numbers, parts = {}, []
     for p in _axis(cells, 0):
-        for v in _axis(cells, 1, problem=p):
-            row = {}
-            for c in _axis(cells, 2, problem=p, variant=v):
-                row[c] = _self_motion_of(cells[(p, v, c)], p)
-            numbers["%s/%s" % (p, v)] = row
-            ranges["%s/%s" % (p, v)] = {c: x["theta3_range"] for c, x in row.items()}
-            parts.append("%s/%s: %s" % (p, v, ", ".join(
-                "%s theta3 over %s, |N w| mean %s, peak %s" % (
-                    _label(c), _num(x["theta3_range"], "rad"), _num(x["null_mean"], "rad/s"),
-                    _num(x["null_max"], "rad/s"))
-                if cells[(p, v, c)].ok else "%s %s" % (_label(c), cells[(p, v, c)].status)
-                for c, x in row.items())))
-    speeds = {k: {c: x["null_mean"] for c, x in row.items()} for k, row in numbers.items()}
+        per, text = _per_variant(cells, p, lambda r, p=p: _self_motion_of(r, p), lambda x: (
+            "theta3 over %s, |N w| mean %s, peak %s" % (_num(x["theta3_range"], "rad"),
+                                                        _num(x["null_mean"], "rad/s"), _num(x["null_max"], "rad/s"))))
+        numbers.update({"%s/%s" % (p, v): row for v, row in per.items()})
+        parts += ["%s/%s" % (p, t) for t in text]
     return {"id": "self-motion", "scope": "every problem and variant",
             "statement": "Self-motion: %s (range of theta3); %s (mean |N w| once converged: t >= %g s in "
                          "tracking, the last %d %% of a regulation run)." % (
-                             _comparison(ranges, "lets joint 3 wander less", "theta3 range"),
-                             _comparison(speeds, "moves slower in the null space", "null-space speed"),
+                             _comparison(_of(numbers, "theta3_range"), "lets joint 3 wander less", "theta3 range"),
+                             _comparison(_of(numbers, "null_mean"), "moves slower in the null space",
+                                         "null-space speed"),
                              CONVERGED_FROM, 100 * STEADY_FRACTION),
             "evidence": "; ".join(parts), "numbers": numbers}
 
 
 def _regulation(cells):
-    numbers, parts = {}, []
-    for v in _axis(cells, 1, problem="regulation"):
-        row = {}
-        for c in _axis(cells, 2, problem="regulation", variant=v):
-            r = cells[("regulation", v, c)]
-            row[c] = {"settling_time": _kpi(r, "settling_time"), "final_error": _kpi(r, "final_error")}
-        numbers[v] = row
-        parts.append("%s: %s" % (v, ", ".join(
-            "%s settles in %s to %s" % (_label(c), _num(x["settling_time"], "s"), _mm(x["final_error"]))
-            if cells[("regulation", v, c)].ok else "%s %s" % (_label(c), cells[("regulation", v, c)].status)
-            for c, x in row.items())))
-    reached = [(v, c) for v, row in numbers.items() for c, x in row.items() if x["settling_time"] is not None]
+    numbers, parts = _per_variant(
+        cells, "regulation", lambda r: {"settling_time": _kpi(r, "settling_time"),
+                                        "final_error": _kpi(r, "final_error")},
+        lambda x: "settles in %s to %s" % (_num(x["settling_time"], "s"), _mm(x["final_error"])))
+    settled = sum(1 for row in _of(numbers, "settling_time").values() for ts in row.values() if ts is not None)
     total = sum(len(row) for row in numbers.values())
     return {"id": "regulation", "scope": "regulation, every variant",
             "statement": "Regulation: %d of %d runs settle (|z| within %g %% of |z_d| for good)." % (
-                len(reached), total, 100 * claims.TARGET_BAND),
+                settled, total, 100 * claims.TARGET_BAND),
             "evidence": "; ".join(parts), "numbers": numbers}
 
 

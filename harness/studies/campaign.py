@@ -49,9 +49,10 @@ file) names one scenario as the base; `problem` labels it (default: the file
 name), and variants and controllers are then only those defined by tables
 (defaults: one variant `base`, one controller named by the base's type).
 
-The order of overrides on a run: the gains file's gains, its variant's `set`,
-its controller's `set`, the campaign's `set` (then --set of the command line), the sweep
-values, the Monte Carlo draws. A draw's nominal is the value the run's
+The order of overrides on a run: its controller's `set` (what the controller
+is: a law, a d_null), the gains file's gains (tuned for that controller: `tune
+--campaign` tunes it so), its variant's `set`, the campaign's `set` (then --set
+of the command line), the sweep values, the Monte Carlo draws. A draw's nominal is the value the run's
 scenario has after the others (for plant and controller parameters not in
 the scenario, the FMU's start value). Each draw has its own random stream
 (PCG64 seeded with [seed, crc32(key)]), and sample i uses the same standard
@@ -507,11 +508,13 @@ class Campaign:
             base_dir = Path(spec["base"]["dir"])
             plain = False
         axes = {"problem": problem, "variant": variant["name"], "controller": ctrl["name"]}
-        # The gains file's gains are the controller's base: every set after them overrides them.
+        # A controller is its thesis type and its set; the gains file's gains were tuned for that
+        # controller, and every set after them overrides them.
         # Paths in the campaign file are relative to it; those of --set were anchored at the cwd.
         tuned = self._gain_sets(problem, ctrl)
         plain = plain and not tuned
-        sets = tuned + scn.anchor_paths(variant["set"] + ctrl["set"] + spec["set"], spec["dir"]) + self.cli_sets
+        sets = (scn.anchor_paths(ctrl["set"], spec["dir"]) + tuned
+                + scn.anchor_paths(variant["set"] + spec["set"], spec["dir"]) + self.cli_sets)
         extra = []
         for sw, i in zip(spec["sweeps"], combo):
             value = sw["values"][i]

@@ -12,6 +12,7 @@ import pytest
 from harness.studies import campaign, campaign_run, tune
 
 TUNED = Path(tune.__file__).resolve().parents[1] / "campaigns" / "thesis-tuned-gains.toml"
+REDUNDANT = TUNED.with_name("redundant-gains.toml")
 
 
 def _search(curve, target=0.3, fail=lambda a: False):
@@ -90,12 +91,48 @@ def test_never_settling_counts_as_slow():
     (["tune", "hovering"], "problem 'hovering'"),
     (["tune", "regulation", "--controllers", "pid,lqr"], "controller 'lqr'"),
     (["tune", "regulation", "--set", "controller.time_scale=0"], "time_scale"),
+    (["tune", "regulation", "--campaign", "redundant", "--controllers", "pid"],
+     "controller 'pid' is not one of campaign redundant of cv_smc, rv_smc"),
+    (["tune", "regulation", "--campaign", "no-such"], "--campaign: no campaign 'no-such'"),
 ])
 def test_bad_input_one_line_exit_2(tmp_path, args, text, fmu_dir):
     res = subprocess.run([sys.executable, "-m", "harness", *args, "--out", str(tmp_path / "o")],
                          capture_output=True, text=True, timeout=120)
     assert res.returncode == 2, res.stderr
     assert res.stderr.count("\n") == 1 and text in res.stderr and "Traceback" not in res.stderr
+
+
+def test_a_campaigns_controllers_are_tuned_as_it_runs_them(tmp_path, fmu_dir):
+    """--campaign: the evaluations take the campaign's set, its controller's set and its starts."""
+    study = tune.study_of("redundant")
+    for controller, d_null in (("cv_smc", 1.0), ("rv_smc", 20.0)):
+        camp = tune._campaign(tune.Search("tracking", controller, 0.25), [0.5, 2.0], [], study)
+        assert [t["id"] for t in camp.tasks] == ["tracking/%s/%s/time_scale=%s" % (v, controller, a)
+                                                for v in tune.STARTS for a in ("0.5", "2.0")]
+        for t in camp.tasks:
+            sc = t["scenario"]
+            assert sc["plant"]["links"] == 3 and sc["controller"]["d_null"] == d_null
+            assert sc["controller"]["fmu"] == {"cv_smc": "CvSmc3.fmu", "rv_smc": "RvSmc3.fmu"}[controller]
+            assert sc["plant"]["fmu"] == "Manipulator3.fmu"
+    # a campaign of a scenario file has no ideal and initial starts to tune from
+    base = tmp_path / "s.toml"
+    base.write_text('[controller]\ntype = "pid"\n')
+    (tmp_path / "c.toml").write_text('base = "s.toml"\n')
+    with pytest.raises(tune.TuneError, match="tunes campaigns of the thesis matrix"):
+        tune.study_of(str(tmp_path / "c.toml"))
+
+
+def test_tuned_gains_come_after_the_controllers_set_so_a_run_is_as_tuned(tmp_path, fmu_dir):
+    """A gains file tuned with a controller's set (d_null = 1, time scaled to a x 1) is not undone by it."""
+    gains = tmp_path / "g.toml"
+    gains.write_text("[regulation.cv_smc]\nlam = 0.1\nk = 200.0\neps = 0.0\nd_null = 0.5\ntau_max = 0.0\n")
+    spec = tmp_path / "c.toml"
+    spec.write_text('problems = ["regulation"]\nvariants = ["ideal"]\ncontrollers = ["cv_smc"]\n'
+                    'set = ["plant.links=3"]\ngains = "g.toml"\n'
+                    '[controller.cv_smc]\nset = ["controller.d_null=1.0", "controller.eps=0.001"]\n')
+    (task,) = campaign.load(spec).tasks
+    ctrl = task["scenario"]["controller"]
+    assert (ctrl["lam"], ctrl["k"], ctrl["d_null"], ctrl["eps"]) == (0.1, 200.0, 0.5, 0.0)
 
 
 def test_tune_regulation_pid_and_sfc(tmp_path, fmu_dir):
@@ -130,6 +167,26 @@ def test_shipped_tuned_gains_settle_on_target_from_the_worst_start(tmp_path, fmu
             assert abs(worst - tune.TARGETS[problem]) <= tune.TOLERANCE * tune.TARGETS[problem], \
                 (problem, controller, worst)
             assert worst == e["settling_time"]
+
+
+def test_shipped_redundant_gains_settle_on_target_from_the_worst_start(tmp_path, fmu_dir):
+    """The redundant campaign's gains file is the tuner's output: each 3-link controller, run from
+    both starts as the campaign runs it, settles in the target +- 2 % from the worse one."""
+    doc = tomllib.loads(REDUNDANT.read_text())
+    camp = campaign.load("redundant")
+    tasks = [t for t in camp.tasks if t["axes"]["variant"] in tune.STARTS]
+    assert len(tasks) == 8
+    camp.tasks = tasks
+    out = tmp_path / "out"
+    campaign_run.run_campaign(camp, out, jobs=2, progress=False)
+    rows = {(r["problem"], r["variant"], r["controller"]): r
+            for r in json.loads((out / "summary.json").read_text())["runs"]}
+    for problem, table in doc.items():
+        for controller, e in table.items():
+            assert e["status"] == "ok"
+            worst = max(rows[(problem, s, controller)]["settling_time"] for s in tune.STARTS)
+            assert worst == e["settling_time"], (problem, controller, worst)
+            assert abs(worst - tune.TARGETS[problem]) <= tune.TOLERANCE * tune.TARGETS[problem]
 
 
 def test_a_dip_between_two_slow_points_is_found():
