@@ -21,21 +21,47 @@ def _cmd_validate(args):
 
     problems = validate_all(args.dir)
     if problems:
-        print("%d problem(s)" % problems, file=sys.stderr)
+        print(f"{problems} problem(s)", file=sys.stderr)
         return 1
     return 0
+
+
+def _animation_path(given):
+    """--animate's FILE.gif as an absolute path (a relative one from the current folder)."""
+    if given is None:
+        return None
+    path = Path(given)
+    if path.suffix.lower() != ".gif":
+        raise UsageError(f"--animate {given}: the animation is a GIF, give a FILE.gif")
+    return path.resolve()
+
+
+def _write_animation(path, table, prepared, name):
+    """Write the arm's GIF of the run's full-rate table (link lengths from the scenario's [plant]); print the path."""
+    from .report import arm
+
+    plant = prepared.scenario["plant"]
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        frames = arm.animate(path, table, arm.plant_lengths(plant),
+                             title=f"{name}, {plant['links']} links")
+    except (OSError, ValueError) as exc:
+        raise UsageError(f"--animate {path}: {exc}") from None
+    print(f"animation: {frames} frames -> {path}")
 
 
 def _cmd_run(args):
     from .core import run, scenario, signals
     from .core.fmi import FmuError
 
+    gif = _animation_path(args.animate)  # a bad suffix is refused before anything runs
     try:
         prepared = run.Prepared(args.scenario, args.set, args.reference_csv)
     except (scenario.ScenarioError, run.RunError, signals.SignalError) as exc:
         raise UsageError(exc) from None
+    tables = []
     try:
-        report = run.execute(prepared, args.out)
+        report = run.execute(prepared, args.out, on_table=tables.append if gif else None)
     except run.RunError as exc:
         raise UsageError(exc) from None
     except (OSError, FmuError) as exc:  # loading or initializing an FMU failed
@@ -43,13 +69,15 @@ def _cmd_run(args):
     k = report["kpis"]
     name = report.get("name") or args.scenario
     if report["status"] == "ok":
-        print("%s: ok, %d steps in %.2f s; int_avg_error %.4g m.s, max_uinf %.4g N.m, final_error %.3g m -> %s"
-              % (name, report["steps"], report["wall_time_s"], k["int_avg_error"], k["max_uinf"],
-                 k["final_error"], args.out))
-        return 0
-    print("%s: FAILED at t = %s s: %s (results so far in %s)"
-          % (name, report.get("failed_at"), report["reason"], args.out), file=sys.stderr)
-    return 1
+        print(f"{name}: ok, {report['steps']} steps in {report['wall_time_s']:.2f} s; int_avg_error "
+              f"{k['int_avg_error']:.4g} m.s, max_uinf {k['max_uinf']:.4g} N.m, final_error "
+              f"{k['final_error']:.3g} m -> {args.out}")
+    else:
+        print(f"{name}: FAILED at t = {report.get('failed_at')} s: {report['reason']} (results so far in "
+              f"{args.out})", file=sys.stderr)
+    if gif is not None:  # a failed run too: the GIF shows what ran
+        _write_animation(gif, tables[0], prepared, name)
+    return 0 if report["status"] == "ok" else 1
 
 
 def _cmd_export_ssp(args):
@@ -60,9 +88,9 @@ def _cmd_export_ssp(args):
         out = ssp.export(sysm, args.out)
     except (system.SystemError, ssp.SspError, OSError) as exc:
         raise UsageError(exc) from None
-    print("%s -> %s: components %s, %d connections, %g s to %g s, fixed step %g s"
-          % (sysm.name, out, ", ".join(c.name for c in sysm.components), len(sysm.connections),
-             sysm.start, sysm.stop, sysm.step))
+    names = ", ".join(c.name for c in sysm.components)
+    print(f"{sysm.name} -> {out}: components {names}, {len(sysm.connections)} connections, {sysm.start:g} s "
+          f"to {sysm.stop:g} s, fixed step {sysm.step:g} s")
     return 0
 
 
@@ -76,7 +104,7 @@ def _cmd_bench(args):
         except system.SystemError as exc:
             raise UsageError(exc) from None
         except RuntimeError as exc:  # an engine's timing process failed
-            print("error: %s" % exc, file=sys.stderr)
+            print(f"error: {exc}", file=sys.stderr)
             return 1
         return 0
     if args.campaign:
@@ -129,6 +157,9 @@ def make_parser():
     p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="override a scenario value (TOML syntax; a bare word is a string); repeatable")
     p.add_argument("--reference-csv", metavar="PATH", help="replace the reference by a t,x,y CSV table")
+    p.add_argument("--animate", metavar="FILE.gif",
+                   help="also write an animated GIF of the arm (its TCP trail and the reference), "
+                        "also of a failed run")
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("bench", help="measure the co-simulation step against the raw FMI floor and the "
@@ -169,7 +200,7 @@ def main(argv=None):
     try:
         return args.func(args)
     except UsageError as exc:
-        print("error: %s" % exc, file=sys.stderr)
+        print(f"error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
