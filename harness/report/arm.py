@@ -222,3 +222,27 @@ def animate(path, table, lengths, fps=25, duration=None, title=None):
                                                                   dpi=GIF_DPI)
     plt.close(fig)
     return len(frames)
+
+
+def fig_run_snapshots(job):
+    """A report's snapshot job ({"runs": [(id, axes, folder)], "title", "path"}): fig_snapshots of the
+    saved runs (controllers in the report's order), lengths from their scenario.toml; returns the path,
+    or None if no run has a time series of its arm to draw."""
+    from ..core import series
+
+    drawable = []
+    for rid, axes, folder in job["runs"]:
+        run = series.load_run(folder, rid, axes)
+        ts, plant = run.timeseries, run.scenario.get("plant") or {}
+        if ts is None or len(ts.get("time", ())) < 2 or "theta1" not in ts:
+            continue
+        try:
+            drawable.append((axes["controller"], ts, plant_lengths(plant)))
+        except (KeyError, TypeError, ValueError):  # a scenario without its lengths: nothing to draw to scale
+            continue
+    if not drawable:
+        return None
+    # one figure draws one arm: the runs of the group share their plant's lengths (variants of masses only)
+    lengths = drawable[0][2]
+    runs = [(name, ts) for name, ts, ls in drawable if ls == lengths]
+    return fig_snapshots(job["path"], runs, lengths, title=job["title"])

@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from . import claims as claims_mod
-from . import figures, fronts, redundancy
+from . import arm, figures, fronts, redundancy
 from ..core import kpis as kpi_mod
 from ..studies import results
 from .figures import BOX_KPIS, KPI_INFO, label
@@ -355,6 +355,24 @@ def _plan_groups(groups, extra, fig_dir):
     return jobs_list, group_figs
 
 
+def _plan_snapshots(groups, extra, fig_dir):
+    """Stick-figure jobs (harness.report.arm): per problem, the arm of each controller's run of its
+    first variant (ideal in the thesis's order) at a few instants; problem -> (path, caption)."""
+    jobs_list, snapshots = [], {}
+    for key, members in groups.items():
+        if extra or key[0] in snapshots:
+            continue
+        job_runs = [(r.id, r.axes, str(r.path)) for r in figures._ordered(members) if r.path is not None]
+        if not job_runs:
+            continue
+        path = fig_dir / ("%s-arm.png" % _slug(key))
+        title = _group_title(key, extra)
+        jobs_list.append({"kind": "snapshots", "runs": job_runs, "title": title, "path": str(path)})
+        snapshots[key[0]] = (path, "%s: the arm at five instants over the reference (thin grey) and the TCP "
+                                   "path, one panel per controller; darker = later." % title)
+    return jobs_list, snapshots
+
+
 def _plan_overviews(rows, problems, controllers, fig_dir):
     """Figure jobs of the per-problem KPI bars, and problem -> path."""
     jobs_list, overview = [], {}
@@ -409,6 +427,8 @@ def build(out_dir, jobs=None, compare=None):
     if not extra and "sample" not in meta["axes"]:
         more, overview = _plan_overviews(rows, problems, controllers, fig_dir)
         jobs_list += more
+    more, snapshots = _plan_snapshots(groups, extra, fig_dir)
+    jobs_list += more
     if "sample" in meta["axes"]:
         more, boxes = _plan_boxes(rows, groups, extra, controllers, fig_dir)
         jobs_list += more
@@ -431,7 +451,7 @@ def build(out_dir, jobs=None, compare=None):
     _kpi_section(doc, rows, problems, controllers)
     if "sample" in meta["axes"]:
         _monte_carlo_section(doc, meta, rows, groups, extra, boxes, drawn)
-    _figures_section(doc, meta, runs, problems, groups, extra, group_figs, overview, drawn)
+    _figures_section(doc, meta, runs, problems, groups, extra, group_figs, overview, drawn, snapshots)
     md = out / "report.md"
     page = out / "report.html"
     _write(md, doc.markdown(out))
@@ -602,7 +622,7 @@ def _monte_carlo_section(doc, meta, rows, groups, extra, boxes, drawn):
                   [["", "", "num"] + ["num"] * 6 for _ in trs])
 
 
-def _figures_section(doc, meta, runs, problems, groups, extra, group_figs, overview, drawn):
+def _figures_section(doc, meta, runs, problems, groups, extra, group_figs, overview, drawn, snapshots=None):
     doc.h(2, "Figures", "figures")
     if not any(str(path) in drawn for figs in group_figs.values() for _, path, _, _ in figs) \
             and not any(str(path) in drawn for path in overview.values()):
@@ -619,6 +639,8 @@ def _figures_section(doc, meta, runs, problems, groups, extra, group_figs, overv
             else:
                 doc.p("No KPI overview: no run of this problem has a positive finite KPI value to draw on "
                       "its log scales.")
+        if p in (snapshots or {}) and str(snapshots[p][0]) in drawn:
+            doc.fig(*snapshots[p])
         for key, figs in group_figs.items():
             if key[0] != p:
                 continue
@@ -650,11 +672,16 @@ def _write(path, text):
     os.replace(tmp, path)
 
 
+def _render(job):
+    """Draw one figure job: the arm's (harness.report.arm) or any other (harness.report.figures)."""
+    return arm.fig_run_snapshots(job) if job["kind"] == "snapshots" else figures.render(job)
+
+
 def _render_all(jobs_list, jobs):
     """Draw the figure jobs (in a process pool if jobs > 1); returns the paths (str) of those drawn."""
     n = min(jobs or os.cpu_count() or 1, len(jobs_list))
     if n <= 1:
-        return {p for p in map(figures.render, jobs_list) if p is not None}
+        return {p for p in map(_render, jobs_list) if p is not None}
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
@@ -663,4 +690,4 @@ def _render_all(jobs_list, jobs):
     # heavy jobs first, so the pool ends together
     ordered = sorted(jobs_list, key=lambda j: -sum(1 for _ in j.get("runs", ())))
     with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn"), initializer=_init_worker) as pool:
-        return {p for p in pool.map(figures.render, ordered) if p is not None}
+        return {p for p in pool.map(_render, ordered) if p is not None}
