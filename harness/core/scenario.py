@@ -176,7 +176,9 @@ def resolve(scenario, base_dir="."):
                                 % (values.as_toml(ctrl["type"]), links, NOT_BUILT[ctrl["type"]], links,
                                    ", ".join(CONTROLLER_FMUS[links])))
         ctrl["fmu"] = CONTROLLER_FMUS[links][ctrl["type"]]
-    plant.setdefault("fmu", PLANT_FMUS[links])
+    # the structural keys first, in one order however the scenario was put together
+    out["plant"] = plant = dict({"fmu": plant.get("fmu", PLANT_FMUS[links]), "links": links},
+                                **{k: v for k, v in plant.items() if k not in ("fmu", "links")})
     for section in ("plant", "controller"):
         problem = values.key_problem(section, "fmu", out[section]["fmu"], values.PATH)
         if problem:

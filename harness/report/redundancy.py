@@ -85,7 +85,7 @@ def _comparison(per_variant, better, what):
         if a != b:
             wins[PAIR[0] if a < b else PAIR[1]] += 1
     if not counted:
-        return "no variant has both controllers' %s" % what
+        return "no variant has the %s of both controllers" % what
     lead = max(PAIR, key=lambda c: wins[c])
     if wins[PAIR[0]] == wins[PAIR[1]]:
         return "neither %s: each is %s in %d of %d variants" % (better, better, wins[lead], counted)

@@ -52,8 +52,9 @@ def test_report_files(done):
     md = (done / "report.md").read_text()
     html = (done / "report.html").read_text()
     figures = sorted((done / "figures").glob("*.png"))
-    # per group (2 problems): response, inputs, surfaces, KPI curves; per problem: overview
-    assert len(figures) == 2 * 4 + 2
+    # per group (2 problems): response, inputs, surfaces, KPI curves; per problem: overview, the arm
+    assert len(figures) == 2 * 4 + 2 + 2
+    assert {p.name for p in figures} >= {"regulation-ideal-arm.png", "tracking-ideal-arm.png"}
     linked = re.findall(r"!\[[^\]]*\]\((figures/[^)]+\.png)\)", md)
     assert sorted(linked) == sorted("figures/" + p.name for p in figures)
     imgs = _images(html)
@@ -69,6 +70,32 @@ def test_report_files(done):
         assert "Claims of the thesis" in text and "KPI tables" in text
         assert "regulation/ideal/pid_unstable" in text and "non-finite" in text  # failed run and its reason
     assert html.count("not evaluated") >= 2   # the short runs cannot speak for claims (e), (f)
+
+
+def test_a_3_link_campaigns_report_states_what_the_redundant_arm_shows(tmp_path, fmu_dir):
+    """The redundant campaign's own section, its statements from the runs (redundancy.json), the arm drawn;
+    the thesis's four-controller claims are not evaluated on it."""
+    spec = tmp_path / "r.toml"
+    spec.write_text('name = "r"\nproblems = ["regulation", "tracking"]\nvariants = ["ideal", "disturbance"]\n'
+                    'controllers = ["cv_smc", "rv_smc"]\nset = ["plant.links=3", "simulation.stop=1.2"]\n'
+                    'store_decimation = 10\n[variant.disturbance]\nset = ["disturbance.tau3=0.25"]\n'
+                    '[controller.cv_smc]\nset = ["controller.d_null=1.0"]\n'
+                    '[controller.rv_smc]\nset = ["controller.d_null=20.0"]\n')
+    out = tmp_path / "out"
+    res = api.run_campaign(campaign.load(spec), out, jobs=2, progress=False)
+    assert res["failed"] == 0 and res["ok"] == 8
+    html = (out / "report.html").read_text()
+    import json
+    statements = json.loads((out / "redundancy.json").read_text())
+    assert [s["id"] for s in statements] == ["tracking", "effort", "self-motion", "regulation"]
+    assert "The redundant arm: what the runs show" in html and "Claims of the thesis" not in html
+    import html as html_mod
+    for s in statements:
+        assert s["statement"] in html_mod.unescape(html) and "no variant" not in s["statement"]
+    assert "theta3 over" in statements[2]["evidence"] and "|N w| mean" in statements[2]["evidence"]
+    arm = out / "figures" / "tracking-ideal-arm.png"
+    _check_png(arm.read_bytes())
+    assert len(_images(html)) == len(list((out / "figures").glob("*.png")))
 
 
 def test_report_command_rebuilds_without_simulating(done, tmp_path):
