@@ -201,3 +201,16 @@ def test_cli_missing_fmu_is_one_line(fmu_dir, tmp_path):
     assert proc.returncode == 2
     assert proc.stderr.count("\n") == 1 and proc.stderr.startswith("error: ") and "NoSuch.fmu" in proc.stderr
     assert "Traceback" not in proc.stderr and not (tmp_path / "x.ssp").exists()
+
+
+def test_a_3_link_scenario_exports_valid_and_with_every_joint(fmu_dir, tmp_path):
+    out = tmp_path / "r3.ssp"
+    proc = _cli("thesis/tracking/disturbance/rv_smc", str(out), "--set", "plant.links=3",
+                "--set", "disturbance.tau3=0.25", "--set", "controller.d_null=20", "--set", "simulation.stop=0.1")
+    assert proc.returncode == 0, proc.stderr
+    assert ssp.validate(out) == []
+    with zipfile.ZipFile(out) as z:
+        names = set(z.namelist())
+    assert {"resources/Manipulator3.fmu", "resources/RvSmc3.fmu"} <= names
+    ssd = etree.tostring(_ssd(out)).decode()
+    assert 'startConnector="tau3"' in ssd and 'startConnector="theta3"' in ssd
