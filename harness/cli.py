@@ -12,7 +12,12 @@ class UsageError(Exception):
 
 
 def _cmd_build(args):
+    from .core import native
+
     build.build_all(force=args.force)
+    if args.force:
+        native.library_path().unlink(missing_ok=True)
+    native.build()   # the native stepping loop, if a C compiler is there; never required
     return 0
 
 
@@ -69,12 +74,12 @@ def _cmd_run(args):
     k = report["kpis"]
     name = report.get("name") or args.scenario
     if report["status"] == "ok":
-        print(f"{name}: ok, {report['steps']} steps in {report['wall_time_s']:.2f} s; int_avg_error "
+        print(f"{name}: ok, {report['steps']} steps in {report['wall_time_s']:.2f} s ({report['loop']} loop); int_avg_error "
               f"{k['int_avg_error']:.4g} m.s, max_uinf {k['max_uinf']:.4g} N.m, final_error "
               f"{k['final_error']:.3g} m -> {args.out}")
     else:
-        print(f"{name}: FAILED at t = {report.get('failed_at')} s: {report['reason']} (results so far in "
-              f"{args.out})", file=sys.stderr)
+        print(f"{name}: FAILED at t = {report.get('failed_at')} s ({report['loop']} loop): {report['reason']} "
+              f"(results so far in {args.out})", file=sys.stderr)
     if gif is not None:  # a failed run too: the GIF shows what ran
         _write_animation(gif, tables[0], prepared, name)
     return 0 if report["status"] == "ok" else 1

@@ -24,6 +24,19 @@ _EXTRACTED = {}
 _ROUTES = {}  # instance name -> its message list (see the logger in Instance)
 
 
+class Log(list):
+    """An instance's log messages, [(status, text)], with their count in a C long (`count`), which the
+    native loop (harness.core.native) reads to see that a component logged. Only append adds to it."""
+
+    def __init__(self):
+        super().__init__()
+        self.count = ctypes.c_long(0)
+
+    def append(self, item):
+        super().append(item)
+        self.count.value += 1
+
+
 class FmuError(Exception):
     """An FMU call failed; carries the instance name, time and log messages."""
 
@@ -137,7 +150,7 @@ class Instance:
         if self.md.coSimulation is None:
             raise ValueError("%s is not a co-simulation FMU" % self.path)
         self.variables = {v.name: v for v in self.md.modelVariables}
-        self.messages = []
+        self.messages = Log()
         _ROUTES[name] = self.messages
         self._live = False
         unzip = _extract(self.path)
@@ -185,6 +198,10 @@ class Instance:
         f = self._lib[name]  # indexing makes a new function object; attribute access shares one
         f.restype = c_int
         return f
+
+    def address(self, name):
+        """The address of FMI function `name` in the FMU's library, for the native loop."""
+        return ctypes.cast(self._lib[name], c_void_p).value
 
     @staticmethod
     def _fn(lib, name, argtypes):

@@ -29,6 +29,7 @@ from ctypes import byref, c_double, c_int, c_size_t, c_uint, c_void_p
 
 import numpy as np
 
+from . import native
 from .fmi import FmuError, Instance
 
 ORDERINGS = ("gauss-seidel", "jacobi")
@@ -66,6 +67,26 @@ class Result:
     reason: str = ""
     failed_at: float = None
     messages: dict = None   # component -> [(status, text)] of its FMU log
+    loop: str = None        # the stepping loop that ran: "native" or "python" (harness.core.native)
+
+
+@dataclasses.dataclass
+class Wiring:
+    """How one component's inputs and outputs sit in the record row (offsets in doubles from the row's
+    start; a source stepping later is read from the row before), as both loops use it."""
+
+    inst: object          # harness.core.fmi.Instance
+    comp: int             # its fmi2Component
+    shift: int            # 1: publishes into the next row (a plant); 0: into this one (a sampled controller)
+    n_in: int             # inputs set each step
+    in_vrs: object        # their value references (c_uint array)
+    direct: bool          # the inputs are one contiguous run of the row, from in_rel
+    in_rel: int
+    gather: list          # else (input index, offset) each
+    noisy: list           # (destination offset, source offset, noise per row): row[dst] = row[src] + noise[k]
+    n_out: int
+    out_vrs: object
+    out_rel: int          # the outputs' first column, plus shift rows
 
 
 class ConfigError(ValueError):
@@ -82,9 +103,13 @@ def _split(ref):
 class Master:
     """Load, wire and step FMU components; see the module docstring."""
 
-    def __init__(self, components, connections=(), external=None, ordering="gauss-seidel"):
+    def __init__(self, components, connections=(), external=None, ordering="gauss-seidel", loop="auto"):
         if ordering not in ORDERINGS:
             raise ConfigError("ordering %r is not one of %s" % (ordering, ", ".join(ORDERINGS)))
+        if loop not in native.LOOPS:
+            raise ConfigError("loop %r is not one of %s" % (loop, ", ".join(native.LOOPS)))
+        self.loop = loop
+        self.loop_ran = None   # "native" or "python", once run() chose
         self.components = list(components)
         self.connections = list(connections)
         self.external = dict(external or {})
@@ -240,6 +265,10 @@ class Master:
         """Initialize and step n_steps times; returns a Result (never raises on FMU failure)."""
         if not step > 0:
             raise ConfigError("step must be positive, got %r" % step)
+        try:
+            self.loop_ran = native.choose(self.loop)
+        except native.NativeError as exc:
+            raise ConfigError(str(exc)) from None
         self.load()
         columns, col, plans = self._layout()
         rows = n_steps + 1
@@ -263,7 +292,7 @@ class Master:
                 v.name for v in inst.md.modelVariables if v.causality == "output" and v.type == "Boolean"]
             bool_cols += [(c.name, n) for n in names]
         brec = np.full((rows, len(bool_cols)), -1, dtype=np.int8)
-        result = Result(columns, rec, ["%s.%s" % bc for bc in bool_cols], brec, time)
+        result = Result(columns, rec, ["%s.%s" % bc for bc in bool_cols], brec, time, loop=self.loop_ran)
         gc_was_enabled = gc.isenabled()
         try:
             self._initialize(start, plans, rec, col)
@@ -320,8 +349,75 @@ class Master:
                 if plan["shift"] == 1:
                     rec[0, plan["out_col"]:plan["out_col"] + len(vals)] = vals
 
+    def _wiring(self, c, plan, rec):
+        """Where component c's inputs and outputs sit in the record row (Wiring), for either loop."""
+        inst = self.instances[c.name]
+        ncol = rec.shape[1]
+        n_in = len(plan["inputs"])
+        # Inputs driven by a constant signal were set in initialization; when they
+        # end the input list, the per-step fmi2SetReal leaves them out.
+        while n_in and plan["entries"][plan["inputs"][n_in - 1]][0] == "ext" and \
+                np.ptp(rec[:, plan["srcs"][n_in - 1][0]]) == 0.0:
+            n_in -= 1
+        n_out = len(plan["outputs"])
+        shift = plan["shift"]
+        return Wiring(
+            inst=inst, comp=inst.component, shift=shift, n_in=n_in,
+            in_vrs=(c_uint * max(n_in, 1))(*[inst.vr(v) for v in plan["inputs"][:n_in]]),
+            direct=plan["direct"], in_rel=plan["srcs"][0][0] if plan["direct"] else None,
+            gather=[(i, src + off * ncol) for i, (src, off) in enumerate(plan["srcs"][:n_in])],
+            noisy=[(dst, src + off * ncol, np.ascontiguousarray(noise, dtype=float))
+                   for dst, src, off, noise in plan["noisy"]],
+            n_out=n_out, out_vrs=(c_uint * max(n_out, 1))(*[inst.vr(v) for v in plan["outputs"]]),
+            out_rel=plan["out_col"] + shift * ncol if n_out else None)
+
+    def _fail(self, inst, shift, what, status, k, t):
+        """Raise the FmuError of a failed call at step k (t [s]), with how many rows are complete."""
+        exc = FmuError(inst.name, what, status, t, [m for s, m in inst.messages if s > 1] or
+                       [m for s, m in inst.messages])
+        # Row k is complete unless a component publishing into it (a sampled
+        # controller, Gauss-Seidel) failed before it did.
+        exc.rows_done = k + 1 if (self.ordering == "jacobi" or shift == 1) else k
+        raise exc
+
+    def _bool_reads(self, plans, bool_cols):
+        """(instance, value reference, column, shift) of each Boolean output, and the logs of their components."""
+        reads = [(self.instances[cname], self.instances[cname].vr(name), j, plans[cname]["shift"])
+                 for j, (cname, name) in enumerate(bool_cols)]
+        logs = [self.instances[cname].messages for cname in dict.fromkeys(c for c, _ in bool_cols)]
+        return reads, logs
+
     def _loop(self, t0, h, n_steps, decimation, plans, rec, brec, bool_cols, on_progress):
-        """Step n_steps times; returns the number of complete rows. Raises FmuError."""
+        """Step n_steps times in the loop self.loop names; returns the number of complete rows. Raises FmuError."""
+        wirings = [self._wiring(c, plans[c.name], rec) for c in self.components]
+        bools, logs = self._bool_reads(plans, bool_cols)
+        if self.loop_ran == "native":
+            return self._native_loop(t0, h, n_steps, decimation, wirings, rec, brec, bools, logs, on_progress)
+        return self._python_loop(t0, h, n_steps, decimation, wirings, rec, brec, bools, logs, on_progress)
+
+    def _native_loop(self, t0, h, n_steps, decimation, wirings, rec, brec, bools, logs, on_progress):
+        """harness.core.native's C loop, in blocks of _CHECK_EVERY steps with the Python loop's checks between."""
+        loop = native.Loop(wirings, rec, brec, bools, logs, t0, h, n_steps, decimation, self.ordering == "jacobi")
+        k = 0
+        while k <= n_steps:
+            k_to = min((k // _CHECK_EVERY + 1) * _CHECK_EVERY, n_steps) + 1  # through the next checked step
+            rc = loop.run(k, k_to)
+            if rc == native.FAILED:
+                kf, index, what, status = loop.failure()
+                self._fail(wirings[index].inst, wirings[index].shift, what, status, kf, t0 + kf * h)
+            if rc == native.END:
+                return n_steps + 1
+            k = k_to - 1
+            if k % _CHECK_EVERY == 0 and k:
+                if on_progress is not None:
+                    on_progress(k, n_steps)
+                if not np.isfinite(rec[k - _CHECK_EVERY:k + 1]).all():
+                    return k + 1  # the caller pinpoints the first bad row
+            k += 1
+        return n_steps + 1
+
+    def _python_loop(self, t0, h, n_steps, decimation, wirings, rec, brec, bools, logs, on_progress):
+        """The loop in Python: the reference the native loop equals bit for bit."""
         ncol = rec.shape[1]
         flat = rec.reshape(-1)
         addr = flat.ctypes.data  # rec is C-contiguous and outlives the loop
@@ -331,36 +427,20 @@ class Master:
         # machine; the hot calls instead take ready-made ctypes objects (pointers
         # and times updated in place), through function pointers without argtypes.
         t_c, h_c, true_c = c_double(t0), c_double(h), c_int(1)
+        fail = self._fail
 
-        def fail(inst, shift, what, status, k, t):
-            exc = FmuError(inst.name, what, status, t, [m for s, m in inst.messages if s > 1] or
-                           [m for s, m in inst.messages])
-            # Row k is complete unless a component publishing into it (a sampled
-            # controller, Gauss-Seidel) failed before it did.
-            exc.rows_done = k + 1 if (jacobi or shift == 1) else k
-            raise exc
-
-        def component(inst, plan):
+        def component(w):
             """(set_inputs, do_step, get_outputs, shift) closures of one component."""
-            n_in = len(plan["inputs"])
-            # Inputs driven by a constant signal were set in initialization; when they
-            # end the input list, the per-step fmi2SetReal leaves them out.
-            while n_in and plan["entries"][plan["inputs"][n_in - 1]][0] == "ext" and \
-                    np.ptp(rec[:, plan["srcs"][n_in - 1][0]]) == 0.0:
-                n_in -= 1
-            comp = c_void_p(inst.component)
+            inst, n_in, in_vrs, shift = w.inst, w.n_in, w.in_vrs, w.shift
+            comp = c_void_p(w.comp)
             set_real, get_real, do_step = inst.hot("fmi2SetReal"), inst.hot("fmi2GetReal"), inst.hot("fmi2DoStep")
-            in_vrs = (c_uint * max(n_in, 1))(*[inst.vr(v) for v in plan["inputs"][:n_in]])
             n_in_c, in_ptr, scratch = c_size_t(n_in), c_void_p(), (c_double * max(n_in, 1))()
-            direct = plan["direct"]
-            in_off = addr + plan["srcs"][0][0] * 8 if direct else None
-            gather = [(i, src + off * ncol) for i, (src, off) in enumerate(plan["srcs"][:n_in])]
-            noisy = [(dst, src + off * ncol, list(map(float, noise))) for dst, src, off, noise in plan["noisy"]]
-            n_out = len(plan["outputs"])
-            out_vrs = (c_uint * max(n_out, 1))(*[inst.vr(v) for v in plan["outputs"]])
+            direct, gather = w.direct, w.gather
+            in_off = addr + w.in_rel * 8 if direct else None
+            noisy = [(dst, src, noise.tolist()) for dst, src, noise in w.noisy]
+            n_out, out_vrs = w.n_out, w.out_vrs
             n_out_c, out_ptr = c_size_t(n_out), c_void_p()
-            shift = plan["shift"]
-            out_off = addr + (plan["out_col"] + shift * ncol) * 8 if n_out else None
+            out_off = addr + w.out_rel * 8 if n_out else None
 
             def set_inputs(k, base, t):
                 if not n_in:
@@ -391,16 +471,12 @@ class Master:
 
             return set_inputs, step, get_outputs, shift
 
-        comps = [component(self.instances[c.name], plans[c.name]) for c in self.components]
-        bool_reads = []
-        for j, (cname, name) in enumerate(bool_cols):
-            inst = self.instances[cname]
-            bool_reads.append((inst.get_bool_raw, inst.component, (c_uint * 1)(inst.vr(name)), j,
-                               plans[cname]["shift"]))
+        comps = [component(w) for w in wirings]
+        bool_reads = [(inst.get_bool_raw, inst.component, (c_uint * 1)(vr), j, shift)
+                      for inst, vr, j, shift in bools]
         bval = c_int()
         # Booleans are read at stored rows, and also at any step in which a
         # component logged: a guard's warning marks the first guarded sample.
-        logs = [self.instances[cname].messages for cname in {c for c, _ in bool_cols}]
         seen = sum(map(len, logs))
         log = logs[0] if len(logs) == 1 else None
         n_logged = (lambda: len(log)) if log is not None else (lambda: sum(map(len, logs)))

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import gains, kpis, scenario as scn, signals, values
+from . import gains, kpis, native, scenario as scn, signals, values
 from .master import Component, ConfigError, Connection, Master
 
 REFERENCE = ("x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref")
@@ -57,6 +57,10 @@ def resolve_scenario(raw, base_dir, unknown_parameters=True):
                or values.links_problem(sc["plant"]["links"], fmus))
     if problem:
         raise RunError(problem)
+    try:
+        native.choose(sc["simulation"]["loop"])   # "native" asked for and not built: refused here
+    except native.NativeError as exc:
+        raise RunError(str(exc)) from None
     # Fill every parameter from the FMUs' start values, so the file says all.
     for section, path in fmus.items():
         for key, value in _fmu_defaults(path).items():
@@ -103,7 +107,7 @@ class Prepared:
         external = {"controller.%s" % k: v for k, v in self.ref.columns().items()}
         external.update({"plant.tau_d%d" % (i + 1): d for i, d in enumerate(self.tau_d)})
         # The controller first: the thesis's sampled-data loop (see harness.core.master).
-        return Master([ctrl, plant], connections, external, sc["simulation"]["ordering"])
+        return Master([ctrl, plant], connections, external, sc["simulation"]["ordering"], sc["simulation"]["loop"])
 
 
 def simulate(prepared, on_progress=None, decimation=None):
@@ -232,5 +236,5 @@ def execute(prepared, out_dir, on_progress=None, store_decimation=None, on_table
     report["singular_fraction"] = (float(np.mean(table["singular"][table["singular"] >= 0]))
                                    if "singular" in table and (table["singular"] >= 0).any() else None)
     _atomic_write(out_dir / "kpis.json", json.dumps(report, indent=2, allow_nan=False) + "\n")
-    report_wall = wall  # not in kpis.json: the files of two identical runs must be identical
-    return dict(report, wall_time_s=report_wall)
+    # not in kpis.json: the files of two identical runs must be identical, whichever loop ran
+    return dict(report, wall_time_s=wall, loop=result.loop)

@@ -2,7 +2,8 @@
 
 Sections: [simulation] start, stop, step [s], ordering, decimation (store
 every n-th communication point), on_singular ("fail": a run in which the
-controller raised `singular` is failed; "warn": it stays ok); [plant] and [controller] the FMUs'
+controller raised `singular` is failed; "warn": it stays ok), loop (the stepping loop:
+"auto", "native", "python"; harness.core.native); [plant] and [controller] the FMUs'
 parameters by their FMU names ([plant] also `links`, 2 (default) or 3, which
 picks the plant and controller FMUs; [controller] also `type`; either may
 name its `fmu` file); [reference], [disturbance], [noise] (see
@@ -23,7 +24,7 @@ from . import build, thesis, values
 SECTIONS = ("simulation", "plant", "controller", "reference", "disturbance", "noise")
 TOP_KEYS = ("name", "description")
 SIMULATION = {"start": 0.0, "stop": 1.0, "step": 1e-4, "ordering": "gauss-seidel", "decimation": 1,
-              "on_singular": "fail"}
+              "on_singular": "fail", "loop": "auto"}
 # The project's FMUs by number of links ([plant] links) and controller type.
 PLANT_FMUS = {2: "Manipulator.fmu", 3: "Manipulator3.fmu"}
 CONTROLLER_FMUS = {2: {"cv_smc": "CvSmc.fmu", "rv_smc": "RvSmc.fmu", "sfc": "Sfc.fmu", "pid": "Pid.fmu"},

@@ -97,7 +97,8 @@ TEXT = Kind("a string", lambda v: isinstance(v, str))
 
 TOP = {"name": TEXT, "description": TEXT}  # a scenario's top-level keys
 SIMULATION = {"start": NUMBER, "stop": NUMBER, "step": POSITIVE, "ordering": Choice(("gauss-seidel", "jacobi")),
-              "decimation": COUNT, "on_singular": Choice(("fail", "warn"))}
+              "decimation": COUNT, "on_singular": Choice(("fail", "warn")),
+              "loop": Choice(("auto", "native", "python"))}  # harness.core.native.LOOPS
 
 
 @dataclasses.dataclass(frozen=True)

@@ -64,6 +64,7 @@ HARNESS_KINDS = {
     ("simulation", "step"): ("positive",), ("simulation", "decimation"): ("count",),
     ("simulation", "ordering"): ("choice", ("gauss-seidel", "jacobi")),
     ("simulation", "on_singular"): ("choice", ("fail", "warn")),
+    ("simulation", "loop"): ("choice", ("auto", "native", "python")),
     ("plant", "fmu"): ("path",), ("controller", "fmu"): ("path",),
     ("controller", "type"): ("choice", ("cv_smc", "rv_smc", "sfc", "pid")),
     ("reference", "type"): ("choice", ("point", "thesis_tracking", "circle", "csv")),

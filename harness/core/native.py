@@ -1,0 +1,209 @@
+"""The master's stepping loop in C (native_loop.c, issue 13): built when a C compiler is there, never required.
+
+`python -m harness build` compiles native_loop.c with the system's C compiler
+(`$CC`, else Python's own, else `cc`, `gcc`, `clang`) into
+build/native/armloop-<hash of the source>.so: a changed source is a library
+that is not there yet, never a stale one. Without a compiler, or if the
+compile fails, the build says so in one line and the Python loop runs.
+
+Which loop runs: `[simulation] loop` = "auto" (default: native if built),
+"native" (refused in one line if not built) or "python"; the environment
+variable ARMCOSIM_LOOP (same values) overrides it for the whole process.
+Both loops make the same FMI calls in the same order on the same record
+array, so every value is the same bit for bit (tests/core/test_native.py).
+
+The library is loaded with ctypes.PyDLL: the GIL stays held while it runs,
+and pythonfmu's own PyGILState_Ensure inside each FMI call finds it held.
+"""
+
+import ctypes
+import functools
+import hashlib
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+from ctypes import Structure, c_double, c_int64, c_uint, c_void_p
+from pathlib import Path
+
+from .build import ROOT
+
+SOURCE = Path(__file__).with_name("native_loop.c")
+LIB_DIR = ROOT / "build" / "native"
+ENV = "ARMCOSIM_LOOP"
+LOOPS = ("auto", "native", "python")
+DONE, FAILED, END = 0, 1, 2
+CALLS = ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal")  # the C loop's fail_call, by index
+CFLAGS = ("-O2", "-shared", "-fPIC", "-std=c99", "-Wall", "-Werror")
+
+
+class NativeError(ValueError):
+    """The native loop was asked for and cannot run (one line)."""
+
+
+def library_path():
+    """Where the library of the current source is (or would be) built."""
+    digest = hashlib.sha256(SOURCE.read_bytes()).hexdigest()[:12]
+    return LIB_DIR / ("armloop-%s%s" % (digest, ".dylib" if sys.platform == "darwin" else ".so"))
+
+
+def compiler():
+    """The C compiler to use: $CC, Python's own if it is there, else cc, gcc or clang; None if none."""
+    candidates = [os.environ.get("CC"), (sysconfig.get_config_var("CC") or "").split()[:1]]
+    candidates = [c if isinstance(c, str) else (c[0] if c else None) for c in candidates]
+    for name in candidates + ["cc", "gcc", "clang"]:
+        if name and shutil.which(name):
+            return shutil.which(name)
+    return None
+
+
+def build(out=print):
+    """Compile the library if it is not built yet; returns its path, or None (the Python loop runs)."""
+    path = library_path()
+    if path.is_file():
+        out("up to date  %s" % path.relative_to(ROOT))
+        return path
+    cc = compiler()
+    if cc is None:
+        out("skipped     native loop: no C compiler ($CC, cc, gcc, clang); the Python loop runs")
+        return None
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(".%s.%d.tmp" % (path.name, os.getpid()))
+    proc = subprocess.run([cc, *CFLAGS, "-o", str(tmp), str(SOURCE)], capture_output=True, text=True)
+    if proc.returncode != 0:
+        tmp.unlink(missing_ok=True)
+        first = (proc.stderr.strip().splitlines() or ["exit %d" % proc.returncode])[0]
+        out("skipped     native loop: %s failed (%s); the Python loop runs" % (Path(cc).name, first))
+        return None
+    os.replace(tmp, path)
+    for old in path.parent.glob("armloop-*"):   # libraries of earlier sources
+        if old != path:
+            old.unlink(missing_ok=True)
+    out("built       %s" % path.relative_to(ROOT))
+    return path
+
+
+@functools.lru_cache(maxsize=None)
+def _load(path):
+    lib = ctypes.PyDLL(path)
+    for name in ("arm_run", "arm_floor"):
+        fn = getattr(lib, name)
+        fn.argtypes = [c_void_p, c_int64, c_int64]
+        fn.restype = ctypes.c_int
+    return lib
+
+
+def library():
+    """The loaded library, or None if it is not built (for the current source)."""
+    path = library_path()
+    return _load(str(path)) if path.is_file() else None
+
+
+def choose(requested="auto"):
+    """The loop that runs ("native" or "python") for a scenario's `loop`, after ARMCOSIM_LOOP.
+
+    NativeError if either names "native" and it is not built, or the variable has another value.
+    """
+    env = os.environ.get(ENV, "")
+    if env and env not in LOOPS:
+        raise NativeError("%s = %r is not one of %s" % (ENV, env, ", ".join(LOOPS)))
+    wanted = env or requested
+    if wanted == "python":
+        return "python"
+    if library() is not None:
+        return "native"
+    if wanted == "native":
+        raise NativeError("the native loop is asked for (%s) but not built for this source: run `python -m "
+                          "harness build` with a C compiler, or use loop = \"python\""
+                          % ("%s=native" % ENV if env else "[simulation] loop = \"native\""))
+    return "python"
+
+
+# --- the structures of native_loop.c ---------------------------------------------------
+
+class _Comp(Structure):
+    _fields_ = [("comp", c_void_p), ("set_real", c_void_p), ("get_real", c_void_p), ("do_step", c_void_p),
+                ("n_in", c_int64), ("in_vrs", c_void_p), ("direct", c_int64), ("in_rel", c_int64),
+                ("gather", c_void_p), ("scratch", c_void_p), ("n_noisy", c_int64), ("noisy_dst", c_void_p),
+                ("noisy_src", c_void_p), ("noise", c_void_p), ("n_out", c_int64), ("out_vrs", c_void_p),
+                ("out_rel", c_int64), ("shift", c_int64)]
+
+
+class _Bool(Structure):
+    _fields_ = [("get_bool", c_void_p), ("comp", c_void_p), ("vr", c_uint), ("column", c_int64),
+                ("shift", c_int64)]
+
+
+class _Loop(Structure):
+    _fields_ = [("comps", c_void_p), ("n_comps", c_int64), ("rec", c_void_p), ("n_cols", c_int64),
+                ("brec", c_void_p), ("n_bools", c_int64), ("bools", c_void_p), ("logs", c_void_p),
+                ("n_logs", c_int64), ("t0", c_double), ("h", c_double), ("n_steps", c_int64),
+                ("decimation", c_int64), ("jacobi", c_int64), ("seen", c_int64), ("fail_k", c_int64),
+                ("fail_comp", c_int64), ("fail_call", c_int64), ("fail_status", c_int64)]
+
+
+def _array(ctype, values):
+    values = list(values)
+    return (ctype * max(len(values), 1))(*values)
+
+
+class Loop:
+    """The C loop over a master's wiring (harness.core.master.Wiring per component).
+
+    rec, brec: the record arrays (C order, float64 / int8), kept alive by the caller;
+    bools: (instance, value reference, column, shift) per Boolean output; logs: the
+    fmi.Log of each component with Booleans.
+    """
+
+    def __init__(self, wirings, rec, brec, bools, logs, t0, h, n_steps, decimation, jacobi):
+        self.lib = library()
+        keep = []   # every ctypes array the C side points into lives as long as this object
+
+        def ptr(obj):
+            keep.append(obj)
+            return ctypes.addressof(obj)
+
+        comps = (_Comp * len(wirings))()
+        for c, w in zip(comps, wirings):
+            c.comp, c.shift = w.comp, w.shift
+            c.set_real = w.inst.address("fmi2SetReal")
+            c.do_step = w.inst.address("fmi2DoStep")
+            c.get_real = w.inst.address("fmi2GetReal")
+            c.n_in, c.in_vrs, c.direct, c.in_rel = w.n_in, ptr(w.in_vrs), int(w.direct), w.in_rel or 0
+            c.gather = ptr(_array(c_int64, (rel for _, rel in w.gather)))
+            c.scratch = ptr((c_double * max(w.n_in, 1))())
+            c.n_noisy = len(w.noisy)
+            c.noisy_dst = ptr(_array(c_int64, (dst for dst, _, _ in w.noisy)))
+            c.noisy_src = ptr(_array(c_int64, (src for _, src, _ in w.noisy)))
+            keep.extend(noise for _, _, noise in w.noisy)
+            c.noise = ptr(_array(c_void_p, (noise.ctypes.data for _, _, noise in w.noisy)))
+            c.n_out, c.out_vrs, c.out_rel = w.n_out, ptr(w.out_vrs), w.out_rel or 0
+        table = (_Bool * max(len(bools), 1))()
+        for b, (inst, vr, column, shift) in zip(table, bools):
+            b.get_bool, b.comp, b.vr, b.column, b.shift = inst.address("fmi2GetBoolean"), inst.component, vr, \
+                column, shift
+        counters = _array(c_void_p, (ctypes.addressof(log.count) for log in logs))
+        keep.extend(logs)
+        self.state = _Loop(comps=ptr(comps), n_comps=len(wirings), rec=rec.ctypes.data, n_cols=rec.shape[1],
+                           brec=brec.ctypes.data, n_bools=len(bools), bools=ptr(table), logs=ptr(counters),
+                           n_logs=len(logs), t0=t0, h=h, n_steps=n_steps, decimation=decimation,
+                           jacobi=int(jacobi), seen=sum(log.count.value for log in logs))
+        self._keep = keep
+        self._arg = ctypes.addressof(self.state)
+
+    def run(self, k_from, k_to):
+        """Steps k_from .. k_to - 1: DONE, FAILED (see failure) or END (Jacobi's last row)."""
+        return self.lib.arm_run(self._arg, k_from, k_to)
+
+    def floor(self, k_from, k_to):
+        """The same set / step / get calls and nothing else (bench)."""
+        return self.lib.arm_floor(self._arg, k_from, k_to)
+
+    def failure(self):
+        """(step k, component index, FMI function name, status) of the failed call."""
+        s = self.state
+        return s.fail_k, s.fail_comp, CALLS[s.fail_call], s.fail_status
+
+
+__all__ = ["NativeError", "Loop", "build", "choose", "library", "library_path", "LOOPS", "ENV"]

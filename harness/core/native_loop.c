@@ -1,0 +1,184 @@
+/* The master's stepping loop in C (harness.core.master, issue 13): the same FMI calls, in the
+ * same order, on the same record array as the Python loop, so every value it writes is the
+ * Python loop's bit for bit. No Python API: the library is loaded with ctypes.PyDLL, so the
+ * GIL stays held across a call, and a pythonfmu FMU's own PyGILState_Ensure finds it held.
+ *
+ * The Python side (harness.core.native) lays out the structures below from the master's plan
+ * and calls arm_run once per block of steps; between blocks it reports progress and checks
+ * that the block's rows are finite, as the Python loop does every 1000 steps.
+ */
+#include <stddef.h>
+#include <stdint.h>
+
+typedef int (*set_real_fn)(void *, const unsigned int *, size_t, const double *);
+typedef int (*get_real_fn)(void *, const unsigned int *, size_t, double *);
+typedef int (*do_step_fn)(void *, double, double, int);
+typedef int (*get_bool_fn)(void *, const unsigned int *, size_t, int *);
+
+/* One component: where its inputs and outputs sit in a record row (offsets in doubles from the
+ * row's start; an offset may reach into the row before, for a source that steps later). */
+typedef struct {
+    void *comp;
+    set_real_fn set_real;
+    get_real_fn get_real;
+    do_step_fn do_step;
+    int64_t n_in;               /* inputs set each step (trailing constant signals left out) */
+    const unsigned int *in_vrs;
+    int64_t direct;             /* the inputs are one contiguous run of the row, from in_rel */
+    int64_t in_rel;
+    const int64_t *gather;      /* else: n_in offsets, copied into scratch */
+    double *scratch;
+    int64_t n_noisy;            /* noisy connections: row[dst] = row[src] + noise[k] */
+    const int64_t *noisy_dst;
+    const int64_t *noisy_src;
+    const double *const *noise;
+    int64_t n_out;
+    const unsigned int *out_vrs;
+    int64_t out_rel;            /* the outputs' first column, plus shift rows */
+    int64_t shift;              /* 1: publishes into the next row (a plant); 0: into this one */
+} arm_comp;
+
+/* A Boolean output read at stored rows and after a log message. */
+typedef struct {
+    get_bool_fn get_bool;
+    void *comp;
+    unsigned int vr;
+    int64_t column;
+    int64_t shift;
+} arm_bool;
+
+typedef struct {
+    arm_comp *comps;
+    int64_t n_comps;
+    double *rec;                /* (n_steps + 1) x n_cols, C order */
+    int64_t n_cols;
+    int8_t *brec;               /* (n_steps + 1) x n_bools */
+    int64_t n_bools;
+    arm_bool *bools;
+    const long *const *logs;    /* message counters of the components with Booleans */
+    int64_t n_logs;
+    double t0, h;
+    int64_t n_steps, decimation, jacobi;
+    int64_t seen;               /* messages counted at the last Boolean read */
+    /* a failed call: step, component, which call (0 set, 1 step, 2 get), its status */
+    int64_t fail_k, fail_comp, fail_call, fail_status;
+} arm_loop;
+
+enum { ARM_DONE = 0, ARM_FAILED = 1, ARM_END = 2 };
+enum { CALL_SET = 0, CALL_STEP = 1, CALL_GET = 2 };
+
+static int fail(arm_loop *L, int64_t k, int64_t c, int64_t call, int status)
+{
+    L->fail_k = k;
+    L->fail_comp = c;
+    L->fail_call = call;
+    L->fail_status = status;
+    return ARM_FAILED;
+}
+
+static int set_inputs(arm_comp *c, double *row, int64_t k)
+{
+    if (!c->n_in)
+        return 0;
+    for (int64_t i = 0; i < c->n_noisy; i++)
+        row[c->noisy_dst[i]] = row[c->noisy_src[i]] + c->noise[i][k];
+    if (c->direct)
+        return c->set_real(c->comp, c->in_vrs, (size_t)c->n_in, row + c->in_rel);
+    for (int64_t i = 0; i < c->n_in; i++)
+        c->scratch[i] = row[c->gather[i]];
+    return c->set_real(c->comp, c->in_vrs, (size_t)c->n_in, c->scratch);
+}
+
+static int get_outputs(arm_comp *c, double *row)
+{
+    if (!c->n_out)
+        return 0;
+    return c->get_real(c->comp, c->out_vrs, (size_t)c->n_out, row + c->out_rel);
+}
+
+static int64_t logged(const arm_loop *L)
+{
+    int64_t n = 0;
+    for (int64_t i = 0; i < L->n_logs; i++)
+        n += *L->logs[i];
+    return n;
+}
+
+static void read_bools(arm_loop *L, int64_t k)
+{
+    for (int64_t j = 0; j < L->n_bools; j++) {
+        arm_bool *b = &L->bools[j];
+        int value = 0;
+        if (k + b->shift <= L->n_steps && b->get_bool(b->comp, &b->vr, 1, &value) < 2)
+            L->brec[(k + b->shift) * L->n_bools + b->column] = value ? 1 : 0;
+    }
+}
+
+/* Steps k_from .. k_to - 1 of the master's loop. ARM_DONE, ARM_FAILED (see fail_*) or ARM_END
+ * (Jacobi reached the last row, which it does not step). */
+int arm_run(arm_loop *L, int64_t k_from, int64_t k_to)
+{
+    int st;
+    for (int64_t k = k_from; k < k_to; k++) {
+        double t = L->t0 + (double)k * L->h;
+        double *row = L->rec + k * L->n_cols;
+        int last = k == L->n_steps;
+        int read;
+        if (L->jacobi) {
+            if (last)
+                return ARM_END;
+            for (int64_t c = 0; c < L->n_comps; c++)
+                if ((st = set_inputs(&L->comps[c], row, k)) > 1)
+                    return fail(L, k, c, CALL_SET, st);
+            for (int64_t c = 0; c < L->n_comps; c++)
+                if ((st = L->comps[c].do_step(L->comps[c].comp, t, L->h, 1)) > 1)
+                    return fail(L, k, c, CALL_STEP, st);
+            for (int64_t c = 0; c < L->n_comps; c++)
+                if ((st = get_outputs(&L->comps[c], row)) > 1)
+                    return fail(L, k, c, CALL_GET, st);
+            read = k % L->decimation == 0 || k == L->n_steps - 1;
+        } else {
+            for (int64_t c = 0; c < L->n_comps; c++) {
+                arm_comp *p = &L->comps[c];
+                if (last && p->shift == 1)
+                    continue;   /* a plant's state at t_N is already in the last row */
+                if ((st = set_inputs(p, row, k)) > 1)
+                    return fail(L, k, c, CALL_SET, st);
+                if ((st = p->do_step(p->comp, t, L->h, 1)) > 1)
+                    return fail(L, k, c, CALL_STEP, st);
+                if ((st = get_outputs(p, row)) > 1)
+                    return fail(L, k, c, CALL_GET, st);
+            }
+            read = k % L->decimation == 0 || last;
+        }
+        if (L->n_bools && (read || logged(L) != L->seen)) {
+            read_bools(L, k);
+            L->seen = logged(L);
+        }
+    }
+    return ARM_DONE;
+}
+
+/* The floor: the same set / step / get calls for steps k_from .. k_to - 1, nothing else (no
+ * noise, no Booleans, no status checks, no time but t0 + k h), for `python -m harness bench`. */
+int arm_floor(arm_loop *L, int64_t k_from, int64_t k_to)
+{
+    for (int64_t k = k_from; k < k_to; k++) {
+        double t = L->t0 + (double)k * L->h;
+        double *row = L->rec + k * L->n_cols;
+        for (int64_t c = 0; c < L->n_comps; c++) {
+            arm_comp *p = &L->comps[c];
+            if (p->n_in && p->direct)
+                p->set_real(p->comp, p->in_vrs, (size_t)p->n_in, row + p->in_rel);
+            else if (p->n_in) {
+                for (int64_t i = 0; i < p->n_in; i++)
+                    p->scratch[i] = row[p->gather[i]];
+                p->set_real(p->comp, p->in_vrs, (size_t)p->n_in, p->scratch);
+            }
+            p->do_step(p->comp, t, L->h, 1);
+            if (p->n_out)
+                p->get_real(p->comp, p->out_vrs, (size_t)p->n_out, row + p->out_rel);
+        }
+    }
+    return ARM_DONE;
+}
