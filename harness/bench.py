@@ -4,12 +4,15 @@ Four figures, printed from one invocation:
 
 * harness: the master's loop on plant + CV-SMC (thesis/tracking/ideal/cv_smc),
   timed per block of 1000 steps (the master's progress callback), median
-  over the blocks, in microseconds per step;
-* floor: the same sequence of FMI calls on the same two FMUs in a minimal
-  ctypes loop (no layout, no signals, no recording, no checks), likewise
-  per block of 1000 steps, three ways: ctypes.PyDLL with ready-made ctypes
-  arguments (as the master calls), PyDLL with argtypes conversion, and
-  ctypes.CDLL with argtypes (as fmpy calls: GIL released per call);
+  over the blocks, in microseconds per step, with the native stepping loop
+  (harness.core.native, if built) and with the Python loop;
+* floors: the same sequence of FMI calls on the same two FMUs with nothing
+  else (no signals, no recording, no checks), likewise per block of 1000
+  steps: in C (native_loop.c's arm_floor, GIL held, on the master's own
+  layout), and in a minimal Python ctypes loop three ways: ctypes.PyDLL with
+  ready-made ctypes arguments (as the Python loop calls), PyDLL with
+  argtypes conversion, and ctypes.CDLL with argtypes (as fmpy calls: GIL
+  released per call);
 * a whole `python -m harness run` of the 75 000-step tracking scenario in
   a subprocess: wall time including interpreter start and FMU load, and
   its peak resident memory;
@@ -28,8 +31,9 @@ Harness and floor blocks alternate in one process, so machine noise hits
 both alike. `bench_engines` (`--engines`) times the same loop, exported as
 SSP, in the harness (Jacobi), libcosim and Ecos, pinned to one CPU and not.
 `bench_campaign` times a whole campaign (`--campaign thesis`): wall time of
-the runs and of the report, peak memory of the process tree, and the
-speed-up over one worker.
+the runs and of the report, peak memory of the process tree, the speed-up
+over one worker (`--speedup`) and of the native loop over the Python one
+(`--loops`).
 """
 
 import ctypes
@@ -173,27 +177,61 @@ def _whole_run():
 
 
 FLOORS = ("PyDLL, ready-made arguments", "PyDLL", "CDLL")
+LOOPS = ("native", "python")
+
+
+def _c_floor_blocks(steps):
+    """µs/step of native_loop.c's floor (the master's FMI calls in a plain C loop, GIL held) per block."""
+    from .core import run
+
+    prepared = run.Prepared(SCENARIO, ["simulation.stop=%r" % (steps * 1e-4)])
+    with prepared.master() as master:
+        return master.native_floor(0.0, 1e-4, prepared.n, BLOCK, prepared.scenario["simulation"]["decimation"])
 
 
 def bench_steps(rounds=5, steps=10000, out=print):
-    """Print and return the per-step figures (see the module docstring)."""
-    harness, floors = [], {kind: [] for kind in FLOORS}
+    """Print and return the per-step figures (see the module docstring).
+
+    Each round runs, in one process and in turn, the master's native loop and its Python loop,
+    the C floor (if the native loop is built) and the three Python ctypes floors.
+    """
+    from .core import native
+
+    built = native.library() is not None
+    loops = {loop: [] for loop in (LOOPS if built else ("python",))}
+    c_floor, floors = [], {kind: [] for kind in FLOORS}
     for _ in range(rounds):
-        harness += _harness_blocks(steps)
+        for loop in loops:
+            loops[loop] += _harness_blocks(steps, sets=["simulation.loop=" + loop])
+        if built:
+            c_floor += _c_floor_blocks(steps)
         for kind in FLOORS:
             floors[kind] += _floor_blocks(steps, kind)
-    h = statistics.median(harness)
+    med_loop = {loop: statistics.median(v) for loop, v in loops.items()}
     med = {kind: statistics.median(v) for kind, v in floors.items()}
+    c_med = statistics.median(c_floor) if c_floor else None
+    h = med_loop.get("native", med_loop["python"])
     wall, peak_mb, n = _whole_run()
-    res = {"harness_us_per_step": h, "floors_us_per_step": med,
-           "ratio_to_floor": {kind: h / v for kind, v in med.items()},
+    res = {"harness_us_per_step": h, "loops_us_per_step": med_loop, "c_floor_us_per_step": c_med,
+           "floors_us_per_step": med, "ratio_to_floor": {kind: h / v for kind, v in med.items()},
            "tracking_run_wall_s": wall, "tracking_run_steps": n, "tracking_run_peak_mb": peak_mb,
-           "blocks": len(harness)}
+           "blocks": len(loops["python"])}
     out("plant + CV-SMC, Gauss-Seidel, h = 1e-4 s; medians over %d blocks of %d steps, one process:"
-        % (len(harness), BLOCK))
-    out("  harness                               %6.2f us/step" % h)
+        % (len(loops["python"]), BLOCK))
+    if not built:
+        out("  (the native loop is not built: `python -m harness build` with a C compiler)")
+    for loop, v in med_loop.items():
+        line = "  harness, %-6s loop                          %6.2f us/step" % (loop, v)
+        if c_med:
+            line += "   / C floor = %.3f" % (v / c_med)
+        if loop == "native":
+            line += "   python loop / native loop = %.3f" % (med_loop["python"] / v)
+        out(line)
+    if c_med:
+        out("  floor, C (native_loop.c arm_floor)            %6.2f us/step" % c_med)
     for kind in FLOORS:
-        out("  floor, %-30s %6.2f us/step   harness / floor = %.3f" % (kind, med[kind], h / med[kind]))
+        out("  floor, Python ctypes, %-26s %6.2f us/step   python loop / floor = %.3f"
+            % (kind, med[kind], med_loop["python"] / med[kind]))
     out("%s (%d steps) via `python -m harness run`: %.2f s wall including start-up and FMU load, "
         "peak RSS %.0f MB" % (SCENARIO, n, wall, peak_mb))
     return res
@@ -423,16 +461,25 @@ def _measure(campaign, jobs, make_report, keep_dir=None):
             shutil.rmtree(out, ignore_errors=True)
 
 
-def bench_campaign(name="thesis", jobs=None, speedup=False, make_report=True, sets=(), out_dir=None):
+def bench_campaign(name="thesis", jobs=None, speedup=False, make_report=True, sets=(), out_dir=None, loops=False):
     """Time the whole campaign (fresh output folder); with speedup, also with jobs=1.
 
     Returns wall times [s] (total, runs, report), the summed RSS peak of the
     process tree [MiB] (psutil, sampled every 50 ms) and getrusage's
     max-RSS of this process and of its largest child, counts, steps, and
-    with speedup the jobs=1 wall time and the ratio.
+    with speedup the jobs=1 wall time and the ratio. With loops, the campaign
+    runs once with the Python stepping loop ("python loop") and then once with
+    the native one (as "parallel"), and the ratio of their wall times.
     """
     from .studies.campaign import load
 
+    if loops:
+        slow = _measure(load(name, list(sets) + ["simulation.loop=python"]), jobs, make_report)
+        result = bench_campaign(name, jobs, speedup, make_report, list(sets) + ["simulation.loop=native"], out_dir)
+        result["python loop"] = slow
+        result["loop_speedup"] = slow["wall_s"] / result["parallel"]["wall_s"]
+        result["loop_speedup_runs"] = slow["runs_wall_s"] / result["parallel"]["runs_wall_s"]
+        return result
     campaign = load(name, sets)
     steps = sum(t["steps"] for t in campaign.tasks)
     result = {"campaign": campaign.name, "runs": len(campaign.tasks), "steps": steps,
@@ -447,11 +494,13 @@ def bench_campaign(name="thesis", jobs=None, speedup=False, make_report=True, se
 def format_campaign_bench(result):
     """Human-readable lines of a bench_campaign() result."""
     lines = []
-    for label in ("parallel", "serial"):
+    for label in ("python loop", "parallel", "serial"):
         r = result.get(label)
         if not r:
             continue
-        lines.append("%s campaign, %d runs, %.2f M steps, --jobs %d on %d CPUs: %.1f s wall "
+        lines.append(("%s loop: " % ("python" if label == "python loop" else "native")
+                      if "python loop" in result else "") +
+                     "%s campaign, %d runs, %.2f M steps, --jobs %d on %d CPUs: %.1f s wall "
                      "(runs %.1f s, report %.1f s; %.0f run-seconds of CPU, %.1f us/step); "
                      "peak memory of the process tree %.0f MiB (largest single process %.0f MiB); "
                      "%d ok, %d failed"
@@ -461,6 +510,9 @@ def format_campaign_bench(result):
                         max(r["maxrss_self_mb"], r["maxrss_largest_child_mb"]), r["ok"], r["failed"]))
     if "speedup" in result:
         lines.append("speed-up over --jobs 1: %.2fx (runs only: %.2fx)" % (result["speedup"], result["speedup_runs"]))
+    if "loop_speedup" in result:
+        lines.append("native loop over python loop, end to end: %.2fx (runs only: %.2fx)"
+                     % (result["loop_speedup"], result["loop_speedup_runs"]))
     return "\n".join(lines)
 
 
@@ -478,6 +530,13 @@ def _time_engine(engine, ssp_path, steps, pin):
     if proc.returncode != 0:
         raise RuntimeError("%s: %s" % (" ".join(cmd[2:]), (proc.stderr.strip().splitlines() or ["failed"])[-1]))
     return json.loads(proc.stdout.strip().splitlines()[-1])["us_per_step"]
+
+
+def _loop_name():
+    """The stepping loop a run here gets by default (harness.core.native.choose)."""
+    from .core import native
+
+    return native.choose("auto")
 
 
 def bench_engines(repeats=3, steps=ENGINE_STEPS, out=print):
@@ -513,7 +572,8 @@ def bench_engines(repeats=3, steps=ENGINE_STEPS, out=print):
                     samples[(engine, pin)].append(_time_engine(engine, path, steps, pin))
     med = {key: statistics.median(v) for key, v in samples.items()}
     out("%s as FMUs (plant + CV-SMC + trajectory), Jacobi, h = 1e-4 s, %d steps; median of %d runs, "
-        "each in its own process, stepping loop only; %d CPUs:" % (SCENARIO, steps, repeats, os.cpu_count()))
+        "each in its own process, stepping loop only; %d CPUs; the harness's %s loop:"
+        % (SCENARIO, steps, repeats, os.cpu_count(), _loop_name()))
     out("  %-10s %14s %10s %16s %10s %18s" % ("engine", "pinned us/step", "/ harness", "unpinned us/step",
                                               "/ harness", "unpinned / pinned"))
     for engine in names:

@@ -117,7 +117,7 @@ def _cmd_bench(args):
         from .studies.campaign import CampaignError
 
         try:
-            result = bench.bench_campaign(args.campaign, jobs=args.jobs, speedup=args.speedup)
+            result = bench.bench_campaign(args.campaign, jobs=args.jobs, speedup=args.speedup, loops=args.loops)
         except CampaignError as exc:
             raise UsageError(exc) from None
         print(bench.format_campaign_bench(result))
@@ -172,6 +172,8 @@ def make_parser():
     p.add_argument("--campaign", metavar="NAME", help="time a whole campaign instead (e.g. thesis)")
     p.add_argument("--jobs", type=int, default=None, help="worker processes for --campaign")
     p.add_argument("--speedup", action="store_true", help="with --campaign: also time --jobs 1 and report the ratio")
+    p.add_argument("--loops", action="store_true",
+                   help="with --campaign: time it with the Python stepping loop, then the native one, and the ratio")
     p.add_argument("--rounds", type=int, default=5,
                    help="alternating rounds (harness vs floor: 10 000 steps each; --links: 5000 steps per "
                         "controller and arm)")

@@ -52,3 +52,36 @@ def test_bench_links_times_both_arms_per_controller(fmu_dir):
     assert sum("plant doStep" in line for line in lines) == 2
     with pytest.raises(ValueError, match="at least"):
         bench.bench_links(rounds=1, steps=bench.BLOCK)
+
+
+def test_bench_steps_times_both_loops_and_both_floors(fmu_dir, monkeypatch):
+    from harness.core import native
+
+    monkeypatch.setattr(bench, "_whole_run", lambda: (1.0, 70.0, 75000))   # the subprocess run is not the point
+    lines = []
+    res = bench.bench_steps(rounds=1, steps=3 * bench.BLOCK, out=lines.append)
+    built = native.library() is not None
+    assert set(res["loops_us_per_step"]) == ({"native", "python"} if built else {"python"})
+    assert res["harness_us_per_step"] == res["loops_us_per_step"]["native" if built else "python"]
+    assert set(res["floors_us_per_step"]) == set(bench.FLOORS)
+    values = list(res["loops_us_per_step"].values()) + list(res["floors_us_per_step"].values())
+    if built:
+        values.append(res["c_floor_us_per_step"])
+        assert any("C floor" in line and "python loop / native loop" in line for line in lines)
+        assert any(line.strip().startswith("floor, C (native_loop.c arm_floor)") for line in lines)
+    assert all(math.isfinite(v) and v > 0 for v in values)
+    assert res["blocks"] == 2   # 3000 steps: the progress callback at 1000, 2000, 3000
+
+
+def test_the_c_floor_makes_the_masters_calls_on_its_layout(fmu_dir):
+    from harness.core import native, run
+
+    if native.library() is None:
+        pytest.skip("the native loop is not built here")
+    prepared = run.Prepared(bench.SCENARIO, ["simulation.stop=0.3"])
+    with prepared.master() as master:
+        blocks = master.native_floor(0.0, 1e-4, prepared.n, 1000, 10)
+        x = master.instances["plant"].get_reals(["x"])[0]
+    assert len(blocks) == 3 and all(b > 0 for b in blocks)
+    _, table = run.simulate(prepared)
+    assert x == pytest.approx(table["x"][-1], abs=1e-12)   # the floor drove the same loop to the same place

@@ -320,6 +320,30 @@ class Master:
         result.time = time[:done]
         return result
 
+    def native_floor(self, start, step, n_steps, block, decimation=1):
+        """µs per step of the native loop's floor (native_loop.c arm_floor: the same FMI calls, no
+        harness logic) per block of `block` steps, after the same initialization (bench)."""
+        import time
+
+        self.load()
+        columns, col, plans = self._layout()
+        rec = np.zeros((n_steps + 1, len(columns)))
+        for ref, values in self.external.items():
+            rec[:, col[ref]] = values
+        self._initialize(start, plans, rec, col)
+        bool_cols = [(c.name, v.name) for c in self.components for v in self.instances[c.name].md.modelVariables
+                     if v.causality == "output" and v.type == "Boolean"]
+        bools, logs = self._bool_reads(plans, bool_cols)
+        brec = np.zeros((n_steps + 1, max(len(bools), 1)), dtype=np.int8)
+        wirings = [self._wiring(c, plans[c.name], rec) for c in self.components]
+        loop = native.Loop(wirings, rec, brec, bools, logs, start, step, n_steps, decimation, False)
+        out = []
+        for k in range(0, n_steps - block + 1, block):
+            t0 = time.perf_counter()
+            loop.floor(k, k + block)
+            out.append((time.perf_counter() - t0) / block * 1e6)
+        return out
+
     def _initialize(self, start, plans, rec, col):
         for c in self.components:
             inst = self.instances[c.name]

@@ -159,8 +159,8 @@ int arm_run(arm_loop *L, int64_t k_from, int64_t k_to)
     return ARM_DONE;
 }
 
-/* The floor: the same set / step / get calls for steps k_from .. k_to - 1, nothing else (no
- * noise, no Booleans, no status checks, no time but t0 + k h), for `python -m harness bench`. */
+/* The floor: the same set / step / get calls for steps k_from .. k_to - 1 and the Booleans at
+ * stored rows, nothing else (no noise, no status checks, no log counts), for `harness bench`. */
 int arm_floor(arm_loop *L, int64_t k_from, int64_t k_to)
 {
     for (int64_t k = k_from; k < k_to; k++) {
@@ -179,6 +179,11 @@ int arm_floor(arm_loop *L, int64_t k_from, int64_t k_to)
             if (p->n_out)
                 p->get_real(p->comp, p->out_vrs, (size_t)p->n_out, row + p->out_rel);
         }
+        if (k % L->decimation == 0)
+            for (int64_t j = 0; j < L->n_bools; j++) {
+                int value;
+                L->bools[j].get_bool(L->bools[j].comp, &L->bools[j].vr, 1, &value);
+            }
     }
     return ARM_DONE;
 }
