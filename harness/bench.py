@@ -270,7 +270,7 @@ class _Stepper:
             if inputs:
                 self.inst.set_values(inputs)
             self.inst.exit_initialization()
-            self._step = self.inst.hot("fmi2DoStep")
+            self._step = self.inst.hot("do_step")
             self._args = (c_void_p(self.inst.component), c_double(0.0), c_double(1e-4), c_int(1))
             self.inst.check(self._step(*self._args), "fmi2DoStep", 0.0)  # once with a status check
             self._args[1].value += 1e-4

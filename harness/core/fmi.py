@@ -136,12 +136,35 @@ def _extract(path):
     return _EXTRACTED[key]
 
 
+# The value types of FMI 3.0 by the FMI 2.0 names the harness uses (what a variable holds, for messages
+# and wiring): a Float64 is a Real, an Int32 an Integer.
+VALUE_TYPES = {"Float64": "Real", "Float32": "Real", "Int32": "Integer", "Int64": "Integer",
+               "Int16": "Integer", "Int8": "Integer", "UInt32": "Integer", "UInt64": "Integer",
+               "UInt16": "Integer", "UInt8": "Integer"}
+
+
+def value_type(variable):
+    """A model variable's type by its FMI 2.0 name: Real, Integer, Enumeration, Boolean or String."""
+    return VALUE_TYPES.get(variable.type, variable.type)
+
+
+# The calls of the hot loop by what they do, per FMI version.
+HOT = {2: {"set_real": "fmi2SetReal", "get_real": "fmi2GetReal", "do_step": "fmi2DoStep",
+           "get_boolean": "fmi2GetBoolean"},
+       3: {"set_real": "fmi3SetFloat64", "get_real": "fmi3GetFloat64", "do_step": "fmi3DoStep",
+           "get_boolean": "fmi3GetBoolean"}}
+
+
 class Instance:
-    """One FMU instance: variables by name, captured log, raw FMI calls."""
+    """One FMU instance (FMI 2.0 or 3.0 co-simulation): variables by name, captured log, raw FMI calls.
+
+    The two versions differ here only where the standards do: the function names
+    (HOT), FMI 3.0's value count after every value array and its doStep's four
+    out-arguments, its C bool Booleans, and how an instance is made. `version` says which.
+    """
 
     def __init__(self, path, name):
         from fmpy import read_model_description
-        from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 
         self.path, self.name = Path(path), name
         if not self.path.is_file():
@@ -149,11 +172,35 @@ class Instance:
         self.md = read_model_description(str(self.path))
         if self.md.coSimulation is None:
             raise ValueError("%s is not a co-simulation FMU" % self.path)
+        self.version = 3 if str(self.md.fmiVersion).startswith("3") else 2
         self.variables = {v.name: v for v in self.md.modelVariables}
         self.messages = Log()
         _ROUTES[name] = self.messages
         self._live = False
         unzip = _extract(self.path)
+        if self.version == 3:
+            self._instantiate3(unzip)
+        else:
+            self._instantiate2(unzip)
+        self._live = True
+        lib = ctypes.PyDLL(self.fmu.dll._name)
+        self.component = self.fmu.component
+        if not isinstance(self.component, int):
+            self.component = ctypes.cast(self.component, c_void_p).value
+        self._lib = lib
+        names = HOT[self.version]
+        # Value arrays go as plain addresses (c_void_p), so the master can point
+        # straight into its record array without building ctypes objects.
+        count = [c_size_t] if self.version == 3 else []
+        self.get_real_raw = self._fn(lib, names["get_real"], [c_void_p, POINTER(c_uint), c_size_t, c_void_p] + count)
+        self.get_bool_raw = self._fn(lib, names["get_boolean"], [c_void_p, POINTER(c_uint), c_size_t, c_void_p] + count)
+        self.do_step_raw = self._fn(lib, names["do_step"], [c_void_p, c_double, c_double, c_int] if self.version == 2
+                                    else [c_void_p, c_double, c_double, ctypes.c_bool] + [c_void_p] * 4)
+
+    def _instantiate2(self, unzip):
+        from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+
+        name = self.name
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=unzip,
                              modelIdentifier=self.md.coSimulation.modelIdentifier,
                              instanceName=name)
@@ -179,29 +226,34 @@ class Instance:
         except Exception:  # the proxy only formats printf varargs; messages still arrive
             pass
         self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
-        self._live = True
-        lib = ctypes.PyDLL(self.fmu.dll._name)
-        self.component = self.fmu.component
-        # Value arrays go as plain addresses (c_void_p), so the master can point
-        # straight into its record array without building ctypes objects.
-        self.get_real_raw = self._fn(lib, "fmi2GetReal", [c_void_p, POINTER(c_uint), c_size_t, c_void_p])
-        self.get_bool_raw = self._fn(lib, "fmi2GetBoolean", [c_void_p, POINTER(c_uint), c_size_t, c_void_p])
-        self.do_step_raw = self._fn(lib, "fmi2DoStep", [c_void_p, c_double, c_double, c_int])
-        self._lib = lib
 
-    def hot(self, name):
-        """A fresh pointer to FMI function `name` without argtypes, for the master's loop.
+    def _instantiate3(self, unzip):
+        from fmpy.fmi3 import FMU3Slave
+
+        self.fmu = FMU3Slave(guid=self.md.instantiationToken, unzipDirectory=unzip,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=self.name)
+        messages = self.messages
+
+        def logger(env, status, category, message):
+            # FMI 3.0's callback names no instance; pythonfmu3 logs through each instance's own.
+            messages.append((status, message.decode("utf-8", "replace") if message else ""))
+
+        self.fmu.instantiate(loggingOn=True, logMessage=logger)
+
+    def hot(self, what):
+        """A fresh pointer to the FMI function that does `what` (HOT: set_real, get_real, do_step,
+        get_boolean) without argtypes, for the master's loop.
 
         The caller passes ctypes objects of the exact C types (c_void_p,
         c_size_t, c_double, c_int, arrays); nothing is converted.
         """
-        f = self._lib[name]  # indexing makes a new function object; attribute access shares one
+        f = self._lib[HOT[self.version][what]]  # indexing makes a new function object; attribute access shares one
         f.restype = c_int
         return f
 
-    def address(self, name):
-        """The address of FMI function `name` in the FMU's library, for the native loop."""
-        return ctypes.cast(self._lib[name], c_void_p).value
+    def address(self, what):
+        """The address of the FMI function that does `what` (HOT) in the FMU's library, for the native loop."""
+        return ctypes.cast(self._lib[HOT[self.version][what]], c_void_p).value
 
     @staticmethod
     def _fn(lib, name, argtypes):
@@ -232,34 +284,67 @@ class Instance:
         """Set variables by name, each with the setter of its type."""
         for name, value in values.items():
             v = self.var(name)
-            vr = (c_uint * 1)(v.valueReference)
-            if v.type == "Real":
+            kind = value_type(v)
+            if kind == "Real":
                 if isinstance(value, (bool, str)):
                     raise TypeError("%s.%s is Real, got %r" % (self.name, name, value))
-                st = self.fmu.fmi2SetReal(self.component, vr, 1, (c_double * 1)(float(value)))
-            elif v.type in ("Integer", "Enumeration"):
-                st = self.fmu.fmi2SetInteger(self.component, vr, 1, (ctypes.c_int * 1)(int(value)))
-            elif v.type == "Boolean":
-                st = self.fmu.fmi2SetBoolean(self.component, vr, 1, (ctypes.c_int * 1)(bool(value)))
-            elif v.type == "String":
-                st = self.fmu.fmi2SetString(self.component, vr, 1,
-                                            (ctypes.c_char_p * 1)(str(value).encode("utf-8")))
+                st = self._set(kind, v, (c_double * 1)(float(value)))
+            elif kind in ("Integer", "Enumeration"):
+                st = self._set_int(v, int(value))
+            elif kind == "Boolean":
+                st = self._set(kind, v, ((ctypes.c_bool if self.version == 3 else ctypes.c_int) * 1)(bool(value)))
+            elif kind == "String":
+                st = self._set(kind, v, (ctypes.c_char_p * 1)(str(value).encode("utf-8")))
             else:
                 raise TypeError("%s.%s has unsupported type %s" % (self.name, name, v.type))
             self.check(st, "setting %s = %r" % (name, value))
 
+    _SETTERS = {2: {"Real": "fmi2SetReal", "Integer": "fmi2SetInteger", "Enumeration": "fmi2SetInteger",
+                    "Boolean": "fmi2SetBoolean", "String": "fmi2SetString"},
+                3: {"Real": "fmi3SetFloat64", "Boolean": "fmi3SetBoolean", "String": "fmi3SetString"}}
+
+    def _set(self, kind, variable, array):
+        """One value through the raw setter of its type (FMI 3.0: with its value count); the status."""
+        f = self._lib[self._SETTERS[self.version][kind]]
+        f.restype = c_int
+        vr = (c_uint * 1)(variable.valueReference)
+        args = (c_void_p(self.component), vr, c_size_t(1), array) + ((c_size_t(1),) if self.version == 3 else ())
+        return f(*args)
+
+    def _set_int(self, variable, value):
+        """An integer value: fmi2SetInteger, or FMI 3.0's setter of the variable's width."""
+        if self.version == 2:
+            return self._set("Integer", variable, (ctypes.c_int * 1)(value))
+        ctype = {"Int64": ctypes.c_int64, "Enumeration": ctypes.c_int64, "Int32": ctypes.c_int32,
+                 "Int16": ctypes.c_int16, "Int8": ctypes.c_int8, "UInt64": ctypes.c_uint64,
+                 "UInt32": ctypes.c_uint32, "UInt16": ctypes.c_uint16, "UInt8": ctypes.c_uint8}[variable.type]
+        f = self._lib["fmi3Set" + ("Int64" if variable.type == "Enumeration" else variable.type)]
+        f.restype = c_int
+        return f(c_void_p(self.component), (c_uint * 1)(variable.valueReference), c_size_t(1),
+                 (ctype * 1)(value), c_size_t(1))
+
     def initialize(self, start_time):
         f = self.fmu
+        if self.version == 3:
+            enter = self._lib["fmi3EnterInitializationMode"]
+            enter.restype = c_int
+            self.check(enter(c_void_p(self.component), ctypes.c_bool(False), c_double(0.0), c_double(start_time),
+                             ctypes.c_bool(False), c_double(0.0)), "fmi3EnterInitializationMode")
+            return
         self.check(f.fmi2SetupExperiment(self.component, 0, 0.0, start_time, 0, 0.0), "fmi2SetupExperiment")
         self.check(f.fmi2EnterInitializationMode(self.component), "fmi2EnterInitializationMode")
 
     def exit_initialization(self):
-        self.check(self.fmu.fmi2ExitInitializationMode(self.component), "fmi2ExitInitializationMode")
+        name = "fmi%dExitInitializationMode" % self.version
+        f = self._lib[name]
+        f.restype = c_int
+        self.check(f(c_void_p(self.component)), name)
 
     def get_reals(self, names):
         vrs = (c_uint * len(names))(*[self.vr(n) for n in names])
         out = (c_double * len(names))()
-        self.check(self.get_real_raw(self.component, vrs, len(names), out), "fmi2GetReal")
+        count = (len(names),) if self.version == 3 else ()
+        self.check(self.get_real_raw(self.component, vrs, len(names), out, *count), HOT[self.version]["get_real"])
         return list(out)
 
     def close(self):
@@ -269,14 +354,12 @@ class Instance:
         self._live = False
         if _ROUTES.get(self.name) is self.messages:
             del _ROUTES[self.name]
-        try:
-            self.fmu.fmi2Terminate(self.component)
-        except Exception:
-            pass
-        try:
-            self.fmu.fmi2FreeInstance(self.component)
-        except Exception:
-            pass
+        for call in ("fmi%dTerminate" % self.version, "fmi%dFreeInstance" % self.version):
+            try:
+                f = self._lib[call]
+                f(c_void_p(self.component))
+            except Exception:
+                pass
         try:
             self.fmu.freeLibrary()
         except Exception:

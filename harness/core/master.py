@@ -25,12 +25,12 @@ others (a plant) what it published at t_k, i.e. after the previous step.
 
 import dataclasses
 import gc
-from ctypes import byref, c_double, c_int, c_size_t, c_uint, c_void_p
+from ctypes import byref, c_bool, c_double, c_int, c_size_t, c_uint, c_void_p
 
 import numpy as np
 
 from . import native
-from .fmi import FmuError, Instance
+from .fmi import HOT, FmuError, Instance, value_type
 
 ORDERINGS = ("gauss-seidel", "jacobi")
 _CHECK_EVERY = 1000  # steps between finiteness checks of the record
@@ -149,7 +149,7 @@ class Master:
             raise ConfigError("%s (%s) has no variable %r" % (comp, inst.path.name, var))
         if v.causality != causality:
             raise ConfigError("%s is a %s, not an %s" % (ref, v.causality, causality))
-        if v.type != "Real":
+        if value_type(v) != "Real":
             raise ConfigError("%s is %s; only Real signals can be wired" % (ref, v.type))
         return comp, var
 
@@ -184,7 +184,7 @@ class Master:
         outputs = {}
         for c in comps:
             inst = self.instances[c.name]
-            reals = [v.name for v in inst.md.modelVariables if v.causality == "output" and v.type == "Real"]
+            reals = [v.name for v in inst.md.modelVariables if v.causality == "output" and value_type(v) == "Real"]
             outputs[c.name] = list(c.outputs) if c.outputs is not None else reals
         feeds_later = {c.name: False for c in comps}
         into = {c.name: [] for c in comps}  # dst comp -> [(dst var, kind, payload)]
@@ -289,7 +289,7 @@ class Master:
         for c in self.components:
             inst = self.instances[c.name]
             names = c.bool_outputs if c.bool_outputs is not None else [
-                v.name for v in inst.md.modelVariables if v.causality == "output" and v.type == "Boolean"]
+                v.name for v in inst.md.modelVariables if v.causality == "output" and value_type(v) == "Boolean"]
             bool_cols += [(c.name, n) for n in names]
         brec = np.full((rows, len(bool_cols)), -1, dtype=np.int8)
         result = Result(columns, rec, ["%s.%s" % bc for bc in bool_cols], brec, time, loop=self.loop_ran)
@@ -332,7 +332,7 @@ class Master:
             rec[:, col[ref]] = values
         self._initialize(start, plans, rec, col)
         bool_cols = [(c.name, v.name) for c in self.components for v in self.instances[c.name].md.modelVariables
-                     if v.causality == "output" and v.type == "Boolean"]
+                     if v.causality == "output" and value_type(v) == "Boolean"]
         bools, logs = self._bool_reads(plans, bool_cols)
         brec = np.zeros((n_steps + 1, max(len(bools), 1)), dtype=np.int8)
         wirings = [self._wiring(c, plans[c.name], rec) for c in self.components]
@@ -457,7 +457,8 @@ class Master:
             """(set_inputs, do_step, get_outputs, shift) closures of one component."""
             inst, n_in, in_vrs, shift = w.inst, w.n_in, w.in_vrs, w.shift
             comp = c_void_p(w.comp)
-            set_real, get_real, do_step = inst.hot("fmi2SetReal"), inst.hot("fmi2GetReal"), inst.hot("fmi2DoStep")
+            set_real, get_real, do_step = inst.hot("set_real"), inst.hot("get_real"), inst.hot("do_step")
+            names = HOT[inst.version]
             n_in_c, in_ptr, scratch = c_size_t(n_in), c_void_p(), (c_double * max(n_in, 1))()
             direct, gather = w.direct, w.gather
             in_off = addr + w.in_rel * 8 if direct else None
@@ -465,6 +466,13 @@ class Master:
             n_out, out_vrs = w.n_out, w.out_vrs
             n_out_c, out_ptr = c_size_t(n_out), c_void_p()
             out_off = addr + w.out_rel * 8 if n_out else None
+            # The arguments of each call, made once: the pointers in them move in place. FMI 3.0
+            # passes a value count after each array and takes four out-arguments in doStep.
+            v3 = inst.version == 3
+            set_args = (comp, in_vrs, n_in_c, in_ptr if direct else scratch) + ((n_in_c,) if v3 else ())
+            get_args = (comp, out_vrs, n_out_c, out_ptr) + ((n_out_c,) if v3 else ())
+            step_args = (comp, t_c, h_c) + ((c_bool(True),) + tuple(byref(c_bool()) for _ in range(3))
+                                            + (byref(c_double()),) if v3 else (true_c,))
 
             def set_inputs(k, base, t):
                 if not n_in:
@@ -473,32 +481,33 @@ class Master:
                     mv[base + dst] = mv[base + src] + noise[k]
                 if direct:
                     in_ptr.value = in_off + base * 8
-                    st = set_real(comp, in_vrs, n_in_c, in_ptr)
                 else:
                     for i, src in gather:
                         scratch[i] = mv[base + src]
-                    st = set_real(comp, in_vrs, n_in_c, scratch)
+                st = set_real(*set_args)
                 if st > 1:
-                    fail(inst, shift, "fmi2SetReal", st, k, t)
+                    fail(inst, shift, names["set_real"], st, k, t)
 
             def step(k, t):
-                st = do_step(comp, t_c, h_c, true_c)
+                st = do_step(*step_args)
                 if st > 1:
-                    fail(inst, shift, "fmi2DoStep", st, k, t)
+                    fail(inst, shift, names["do_step"], st, k, t)
 
             def get_outputs(k, base, t):
                 if n_out:
                     out_ptr.value = out_off + base * 8
-                    st = get_real(comp, out_vrs, n_out_c, out_ptr)
+                    st = get_real(*get_args)
                     if st > 1:
-                        fail(inst, shift, "fmi2GetReal", st, k, t)
+                        fail(inst, shift, names["get_real"], st, k, t)
 
             return set_inputs, step, get_outputs, shift
 
         comps = [component(w) for w in wirings]
-        bool_reads = [(inst.get_bool_raw, inst.component, (c_uint * 1)(vr), j, shift)
+        bval, bval3 = c_int(), c_bool()   # an fmi2Boolean is an int, an fmi3Boolean a C bool
+        bool_reads = [(inst.get_bool_raw, (inst.component, (c_uint * 1)(vr), 1) +
+                       ((byref(bval3), 1) if inst.version == 3 else (byref(bval),)),
+                       bval3 if inst.version == 3 else bval, j, shift)
                       for inst, vr, j, shift in bools]
-        bval = c_int()
         # Booleans are read at stored rows, and also at any step in which a
         # component logged: a guard's warning marks the first guarded sample.
         seen = sum(map(len, logs))
@@ -506,9 +515,9 @@ class Master:
         n_logged = (lambda: len(log)) if log is not None else (lambda: sum(map(len, logs)))
 
         def read_bools(k):
-            for get_bool, comp, vr, j, shift in bool_reads:
-                if k + shift <= n_steps and get_bool(comp, vr, 1, byref(bval)) < 2:
-                    brec[k + shift, j] = 1 if bval.value else 0
+            for get_bool, args, value, j, shift in bool_reads:
+                if k + shift <= n_steps and get_bool(*args) < 2:
+                    brec[k + shift, j] = 1 if value.value else 0
 
         for k in range(n_steps + 1):
             t = t0 + k * h

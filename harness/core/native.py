@@ -34,7 +34,6 @@ LIB_DIR = ROOT / "build" / "native"
 ENV = "ARMCOSIM_LOOP"
 LOOPS = ("auto", "native", "python")
 DONE, FAILED, END = 0, 1, 2
-CALLS = ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal")  # the C loop's fail_call, by index
 CFLAGS = ("-O2", "-shared", "-fPIC", "-std=c99", "-Wall", "-Werror")
 
 
@@ -124,7 +123,7 @@ def choose(requested="auto"):
 
 class _Comp(Structure):
     _fields_ = [("comp", c_void_p), ("set_real", c_void_p), ("get_real", c_void_p), ("do_step", c_void_p),
-                ("n_in", c_int64), ("in_vrs", c_void_p), ("direct", c_int64), ("in_rel", c_int64),
+                ("version", c_int64), ("n_in", c_int64), ("in_vrs", c_void_p), ("direct", c_int64), ("in_rel", c_int64),
                 ("gather", c_void_p), ("scratch", c_void_p), ("n_noisy", c_int64), ("noisy_dst", c_void_p),
                 ("noisy_src", c_void_p), ("noise", c_void_p), ("n_out", c_int64), ("out_vrs", c_void_p),
                 ("out_rel", c_int64), ("shift", c_int64)]
@@ -132,7 +131,7 @@ class _Comp(Structure):
 
 class _Bool(Structure):
     _fields_ = [("get_bool", c_void_p), ("comp", c_void_p), ("vr", c_uint), ("column", c_int64),
-                ("shift", c_int64)]
+                ("shift", c_int64), ("version", c_int64)]
 
 
 class _Loop(Structure):
@@ -167,9 +166,8 @@ class Loop:
         comps = (_Comp * len(wirings))()
         for c, w in zip(comps, wirings):
             c.comp, c.shift = w.comp, w.shift
-            c.set_real = w.inst.address("fmi2SetReal")
-            c.do_step = w.inst.address("fmi2DoStep")
-            c.get_real = w.inst.address("fmi2GetReal")
+            c.set_real, c.get_real, c.do_step = (w.inst.address(what) for what in ("set_real", "get_real", "do_step"))
+            c.version = w.inst.version
             c.n_in, c.in_vrs, c.direct, c.in_rel = w.n_in, ptr(w.in_vrs), int(w.direct), w.in_rel or 0
             c.gather = ptr(_array(c_int64, (rel for _, rel in w.gather)))
             c.scratch = ptr((c_double * max(w.n_in, 1))())
@@ -181,8 +179,9 @@ class Loop:
             c.n_out, c.out_vrs, c.out_rel = w.n_out, ptr(w.out_vrs), w.out_rel or 0
         table = (_Bool * max(len(bools), 1))()
         for b, (inst, vr, column, shift) in zip(table, bools):
-            b.get_bool, b.comp, b.vr, b.column, b.shift = inst.address("fmi2GetBoolean"), inst.component, vr, \
+            b.get_bool, b.comp, b.vr, b.column, b.shift = inst.address("get_boolean"), inst.component, vr, \
                 column, shift
+            b.version = inst.version
         counters = _array(c_void_p, (ctypes.addressof(log.count) for log in logs))
         keep.extend(logs)
         self.state = _Loop(comps=ptr(comps), n_comps=len(wirings), rec=rec.ctypes.data, n_cols=rec.shape[1],
@@ -190,6 +189,7 @@ class Loop:
                            n_logs=len(logs), t0=t0, h=h, n_steps=n_steps, decimation=decimation,
                            jacobi=int(jacobi), seen=sum(log.count.value for log in logs))
         self._keep = keep
+        self.versions = [w.inst.version for w in wirings]
         self._arg = ctypes.addressof(self.state)
 
     def run(self, k_from, k_to):
@@ -202,8 +202,11 @@ class Loop:
 
     def failure(self):
         """(step k, component index, FMI function name, status) of the failed call."""
+        from .fmi import HOT
+
         s = self.state
-        return s.fail_k, s.fail_comp, CALLS[s.fail_call], s.fail_status
+        what = ("set_real", "do_step", "get_real")[s.fail_call]
+        return s.fail_k, s.fail_comp, HOT[self.versions[s.fail_comp]][what], s.fail_status
 
 
 __all__ = ["NativeError", "Loop", "build", "choose", "library", "library_path", "LOOPS", "ENV"]

@@ -7,21 +7,29 @@
  * and calls arm_run once per block of steps; between blocks it reports progress and checks
  * that the block's rows are finite, as the Python loop does every 1000 steps.
  */
+#include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
 
+/* FMI 2.0 */
 typedef int (*set_real_fn)(void *, const unsigned int *, size_t, const double *);
 typedef int (*get_real_fn)(void *, const unsigned int *, size_t, double *);
 typedef int (*do_step_fn)(void *, double, double, int);
 typedef int (*get_bool_fn)(void *, const unsigned int *, size_t, int *);
+/* FMI 3.0: a value count after each array, C bool Booleans, doStep's out-arguments */
+typedef int (*set_float64_fn)(void *, const unsigned int *, size_t, const double *, size_t);
+typedef int (*get_float64_fn)(void *, const unsigned int *, size_t, double *, size_t);
+typedef int (*do_step3_fn)(void *, double, double, bool, bool *, bool *, bool *, double *);
+typedef int (*get_bool3_fn)(void *, const unsigned int *, size_t, bool *, size_t);
 
 /* One component: where its inputs and outputs sit in a record row (offsets in doubles from the
  * row's start; an offset may reach into the row before, for a source that steps later). */
 typedef struct {
     void *comp;
-    set_real_fn set_real;
-    get_real_fn get_real;
-    do_step_fn do_step;
+    void *set_real;             /* fmi2SetReal / fmi3SetFloat64 */
+    void *get_real;             /* fmi2GetReal / fmi3GetFloat64 */
+    void *do_step;              /* fmi2DoStep / fmi3DoStep */
+    int64_t version;            /* 2 or 3 */
     int64_t n_in;               /* inputs set each step (trailing constant signals left out) */
     const unsigned int *in_vrs;
     int64_t direct;             /* the inputs are one contiguous run of the row, from in_rel */
@@ -40,11 +48,12 @@ typedef struct {
 
 /* A Boolean output read at stored rows and after a log message. */
 typedef struct {
-    get_bool_fn get_bool;
+    void *get_bool;             /* fmi2GetBoolean / fmi3GetBoolean */
     void *comp;
     unsigned int vr;
     int64_t column;
     int64_t shift;
+    int64_t version;
 } arm_bool;
 
 typedef struct {
@@ -76,6 +85,14 @@ static int fail(arm_loop *L, int64_t k, int64_t c, int64_t call, int status)
     return ARM_FAILED;
 }
 
+static int set_reals(arm_comp *c, const double *values)
+{
+    size_t n = (size_t)c->n_in;
+    if (c->version == 3)
+        return ((set_float64_fn)c->set_real)(c->comp, c->in_vrs, n, values, n);
+    return ((set_real_fn)c->set_real)(c->comp, c->in_vrs, n, values);
+}
+
 static int set_inputs(arm_comp *c, double *row, int64_t k)
 {
     if (!c->n_in)
@@ -83,17 +100,41 @@ static int set_inputs(arm_comp *c, double *row, int64_t k)
     for (int64_t i = 0; i < c->n_noisy; i++)
         row[c->noisy_dst[i]] = row[c->noisy_src[i]] + c->noise[i][k];
     if (c->direct)
-        return c->set_real(c->comp, c->in_vrs, (size_t)c->n_in, row + c->in_rel);
+        return set_reals(c, row + c->in_rel);
     for (int64_t i = 0; i < c->n_in; i++)
         c->scratch[i] = row[c->gather[i]];
-    return c->set_real(c->comp, c->in_vrs, (size_t)c->n_in, c->scratch);
+    return set_reals(c, c->scratch);
+}
+
+static int step(arm_comp *c, double t, double h)
+{
+    if (c->version == 3) {
+        bool event = false, terminate = false, early = false;
+        double last = t;
+        return ((do_step3_fn)c->do_step)(c->comp, t, h, true, &event, &terminate, &early, &last);
+    }
+    return ((do_step_fn)c->do_step)(c->comp, t, h, 1);
 }
 
 static int get_outputs(arm_comp *c, double *row)
 {
-    if (!c->n_out)
+    size_t n = (size_t)c->n_out;
+    if (!n)
         return 0;
-    return c->get_real(c->comp, c->out_vrs, (size_t)c->n_out, row + c->out_rel);
+    if (c->version == 3)
+        return ((get_float64_fn)c->get_real)(c->comp, c->out_vrs, n, row + c->out_rel, n);
+    return ((get_real_fn)c->get_real)(c->comp, c->out_vrs, n, row + c->out_rel);
+}
+
+static int get_bool(arm_bool *b, int *value)
+{
+    if (b->version == 3) {
+        bool v = false;
+        int st = ((get_bool3_fn)b->get_bool)(b->comp, &b->vr, 1, &v, 1);
+        *value = v;
+        return st;
+    }
+    return ((get_bool_fn)b->get_bool)(b->comp, &b->vr, 1, value);
 }
 
 static int64_t logged(const arm_loop *L)
@@ -109,7 +150,7 @@ static void read_bools(arm_loop *L, int64_t k)
     for (int64_t j = 0; j < L->n_bools; j++) {
         arm_bool *b = &L->bools[j];
         int value = 0;
-        if (k + b->shift <= L->n_steps && b->get_bool(b->comp, &b->vr, 1, &value) < 2)
+        if (k + b->shift <= L->n_steps && get_bool(b, &value) < 2)
             L->brec[(k + b->shift) * L->n_bools + b->column] = value ? 1 : 0;
     }
 }
@@ -131,7 +172,7 @@ int arm_run(arm_loop *L, int64_t k_from, int64_t k_to)
                 if ((st = set_inputs(&L->comps[c], row, k)) > 1)
                     return fail(L, k, c, CALL_SET, st);
             for (int64_t c = 0; c < L->n_comps; c++)
-                if ((st = L->comps[c].do_step(L->comps[c].comp, t, L->h, 1)) > 1)
+                if ((st = step(&L->comps[c], t, L->h)) > 1)
                     return fail(L, k, c, CALL_STEP, st);
             for (int64_t c = 0; c < L->n_comps; c++)
                 if ((st = get_outputs(&L->comps[c], row)) > 1)
@@ -144,7 +185,7 @@ int arm_run(arm_loop *L, int64_t k_from, int64_t k_to)
                     continue;   /* a plant's state at t_N is already in the last row */
                 if ((st = set_inputs(p, row, k)) > 1)
                     return fail(L, k, c, CALL_SET, st);
-                if ((st = p->do_step(p->comp, t, L->h, 1)) > 1)
+                if ((st = step(p, t, L->h)) > 1)
                     return fail(L, k, c, CALL_STEP, st);
                 if ((st = get_outputs(p, row)) > 1)
                     return fail(L, k, c, CALL_GET, st);
@@ -169,20 +210,19 @@ int arm_floor(arm_loop *L, int64_t k_from, int64_t k_to)
         for (int64_t c = 0; c < L->n_comps; c++) {
             arm_comp *p = &L->comps[c];
             if (p->n_in && p->direct)
-                p->set_real(p->comp, p->in_vrs, (size_t)p->n_in, row + p->in_rel);
+                set_reals(p, row + p->in_rel);
             else if (p->n_in) {
                 for (int64_t i = 0; i < p->n_in; i++)
                     p->scratch[i] = row[p->gather[i]];
-                p->set_real(p->comp, p->in_vrs, (size_t)p->n_in, p->scratch);
+                set_reals(p, p->scratch);
             }
-            p->do_step(p->comp, t, L->h, 1);
-            if (p->n_out)
-                p->get_real(p->comp, p->out_vrs, (size_t)p->n_out, row + p->out_rel);
+            step(p, t, L->h);
+            get_outputs(p, row);
         }
         if (k % L->decimation == 0)
             for (int64_t j = 0; j < L->n_bools; j++) {
                 int value;
-                L->bools[j].get_bool(L->bools[j].comp, &L->bools[j].vr, 1, &value);
+                get_bool(&L->bools[j], &value);
             }
     }
     return ARM_DONE;
