@@ -14,7 +14,7 @@ class UsageError(Exception):
 def _cmd_build(args):
     from .core import native
 
-    build.build_all(force=args.force)
+    build.build_all(force=args.force, versions=build.FMI_VERSIONS)   # fmus/ (FMI 2.0) and fmus/fmi3/
     if args.force:
         native.library_path().unlink(missing_ok=True)
     native.build()   # the native stepping loop, if a C compiler is there; never required
@@ -144,12 +144,14 @@ def make_parser():
                     "(CV-SMC, RV-SMC, state feedback, PID).")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
-    p = sub.add_parser("build", help="build every FMU into fmus/ (rebuilds what changed)")
+    p = sub.add_parser("build", help="build every FMU into fmus/ (FMI 2.0) and fmus/fmi3/ (FMI 3.0); "
+                                     "rebuilds what changed")
     p.add_argument("--force", action="store_true", help="rebuild even if up to date")
     p.set_defaults(func=_cmd_build)
 
-    p = sub.add_parser("validate", help="run FMPy's validation on every FMU in fmus/")
-    p.add_argument("--dir", default=str(build.FMU_DIR), help="folder of .fmu files (default: fmus/)")
+    p = sub.add_parser("validate", help="run FMPy's validation on every FMU in fmus/ and fmus/fmi3/")
+    p.add_argument("--dir", default=str(build.FMU_DIR),
+                   help="folder of .fmu files, and of FMI 3.0 ones in its fmi3/ (default: fmus/)")
     p.set_defaults(func=_cmd_validate)
 
     p = sub.add_parser("run", help="run one scenario (a TOML file or a built-in name)",

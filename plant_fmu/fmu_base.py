@@ -6,16 +6,29 @@ current state and parameters) and `step`. This base supplies what pythonfmu
 leaves out: units, InitialUnknowns, fast value access, and FMI-style error
 reporting.
 
+One model class, two FMI versions: the FMU's copy of `fmi_version` (written
+by harness.core.build) says which standard it is built for, and this base
+builds on pythonfmu's Fmi2Slave (FMI 2.0) or pythonfmu3's Fmi3Slave (FMI
+3.0). A model's variables, units, descriptions, defaults and checks are
+declared once, in its class, whatever the version. What differs is only
+what the standards make differ, all of it here: the variable classes
+(Real / Float64, Integer / Int32), the value-access hooks the binary calls
+(get_real / get_float64, ...), FMI 3.0's independent variable `time`, the
+doStep result (FMI 3.0: fmi3Discard with terminateSimulation set, see
+`do_step`) and the model description (`to_xml`: ScalarVariable elements and
+ModelStructure indices in 2.0, typed elements and value references in 3.0;
+tool annotations as <Tool name=...> in 2.0, <Annotation type=...> in 3.0).
+
 Errors: pythonfmu turns any Python exception into fmi2Fatal (the instance is
 then unusable, for every FMU of the process) and a False `do_step` into
-fmi2Discard. So no method here raises. A non-finite value is logged at
-once, with the variable's name and value, at status fmi2Error, and not
-taken; an invalid parameter (a non-positive mass, say) is kept but, unless
-corrected before, reported the same way when initialization ends. Either
-latches the instance into error: every later doStep returns fmi2Discard
-and leaves the outputs at their last finite values.
+fmi2Discard (pythonfmu3 likewise: fmi3Fatal, fmi3Discard). So no method here
+raises. A non-finite value is logged at once, with the variable's name and
+value, at status Error, and not taken; an invalid parameter (a non-positive
+mass, say) is kept but, unless corrected before, reported the same way when
+initialization ends. Either latches the instance into error: every later
+doStep returns Discard and leaves the outputs at their last finite values.
 
-FMU state (fmi2Get/SetFMUstate, serialization): the values of every declared
+FMU state (Get/SetFMUstate, serialization): the values of every declared
 variable, the base's own bookkeeping (error latch, phase, warnings given) and
 the attributes a subclass names in STATE, as plain JSON-able values; after a
 restore, `rebuild` recomputes what derives from parameters.
@@ -24,12 +37,32 @@ restore, `rebuild` recomputes what derives from parameters.
 import math
 import operator
 
-from pythonfmu import Fmi2Slave
-from pythonfmu.default_experiment import DefaultExperiment
-from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Status, Fmi2Variability
-from pythonfmu.variables import Boolean, Integer, Real, String
+from .fmi_version import FMI_VERSION
 
-__all__ = ["ArmSlave", "DefaultExperiment", "Fmi2Status", "attribute_setter", "PROJECT"]
+FMI3 = FMI_VERSION == "3.0"
+if FMI3:
+    from pythonfmu3 import Fmi3Slave as _Slave
+    from pythonfmu3 import Fmi3StepResult
+    from pythonfmu3.default_experiment import DefaultExperiment
+    from pythonfmu3.enums import Fmi3Causality as Causality
+    from pythonfmu3.enums import Fmi3Initial as Initial
+    from pythonfmu3.enums import Fmi3Status as Status
+    from pythonfmu3.enums import Fmi3Variability as Variability
+    from pythonfmu3.variables import Boolean, String
+    from pythonfmu3.variables import Float64 as Real
+    from pythonfmu3.variables import Int32 as Integer
+else:
+    from pythonfmu import Fmi2Slave as _Slave
+    from pythonfmu.default_experiment import DefaultExperiment
+    from pythonfmu.enums import Fmi2Causality as Causality
+    from pythonfmu.enums import Fmi2Initial as Initial
+    from pythonfmu.enums import Fmi2Status as Status
+    from pythonfmu.enums import Fmi2Variability as Variability
+    from pythonfmu.variables import Boolean, Integer, Real, String
+
+Fmi2Status = Status  # the older name; FMI 2.0 and 3.0 share the codes ok 0, warning 1, discard 2, error 3, fatal 4
+
+__all__ = ["ArmSlave", "DefaultExperiment", "FMI_VERSION", "Fmi2Status", "Status", "attribute_setter", "PROJECT"]
 
 # Model-level attributes of every modelDescription.xml (tests/test_fmu_base.py checks the
 # version against pyproject.toml).
@@ -41,12 +74,14 @@ PROJECT = {
 }
 
 _CAUSALITY = {
-    "input": Fmi2Causality.input,
-    "output": Fmi2Causality.output,
-    "parameter": Fmi2Causality.parameter,
+    "input": Causality.input,
+    "output": Causality.output,
+    "parameter": Causality.parameter,
 }
 _TYPES = {float: Real, bool: Boolean, int: Integer, str: String}
-ANNOTATION_TOOL = "arm-cosim"  # the Tool name of this project's annotations in modelDescription.xml
+# the standard's names of the types, for messages
+_REAL, _INTEGER = ("Float64", "Int32") if FMI3 else ("Real", "Integer")
+ANNOTATION_TOOL = "arm-cosim"  # the tool's name on this project's annotations in modelDescription.xml
 _INF = math.inf
 
 # SI decomposition of the unit atoms used here (FMI 2.0 BaseUnit exponents).
@@ -88,11 +123,16 @@ def attribute_setter(names):
     return namespace["store"]
 
 
-class ArmSlave(Fmi2Slave):
+class ArmSlave(_Slave):
     """Base slave: variables from declarations, values as attributes."""
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        if FMI3:
+            # pythonfmu3's base sets these on the instance (to None), which would hide the
+            # subclass's class attributes (pythonfmu reads the class's)
+            self.description = getattr(type(self), "description", None)
+            self.default_experiment = getattr(type(self), "default_experiment", None)
         self._units = {}            # name -> unit, written into the XML
         self._real_names = {}       # value reference -> attribute name
         self._bool_names = {}
@@ -110,6 +150,18 @@ class ArmSlave(Fmi2Slave):
         self._fast_set_vrs = None   # see set_real / _read
         self._fast_set = None
         self._fast_get = {}         # kind -> (value references, getter)
+        self._readonly = {}         # value reference -> name, of what an importer cannot set
+        if FMI3:
+            # FMI 3.0 requires exactly one independent variable. It is the first variable
+            # (value reference 0, as in the standard's examples), so the value references of
+            # the declared variables are those of the FMI 2.0 FMU plus one.
+            self._now = 0.0  # t + h after each doStep(t, h); 0 before (pythonfmu3 0.3.4 does not pass the start time)
+            var = Real("time", causality=Causality.independent, variability=Variability.continuous,
+                       description="independent variable: simulation time (t + h after doStep(t, h))")
+            self.register_variable(var)
+            self._real_names[var.value_reference] = "_now"
+            self._readonly[var.value_reference] = "time"
+            self._units["time"] = "s"
 
     # --- declaration ------------------------------------------------------
 
@@ -137,9 +189,9 @@ class ArmSlave(Fmi2Slave):
             variability = variability or "continuous"
         else:
             variability = variability or "discrete"
-        initial = Fmi2Initial.calculated if causality == "output" else None
+        initial = Initial.calculated if causality == "output" else None
         var = kind(name, causality=_CAUSALITY[causality], description=description,
-                   variability=Fmi2Variability[variability], initial=initial)
+                   variability=Variability[variability], initial=initial)
         self.register_variable(var)
         vr = var.value_reference
         {Real: self._real_names, Boolean: self._bool_names, Integer: self._int_names,
@@ -177,10 +229,10 @@ class ArmSlave(Fmi2Slave):
     # --- error reporting --------------------------------------------------
 
     def fail(self, message):
-        """Log an fmi2Error message and latch the instance into error."""
+        """Log an Error message (fmi2Error, fmi3Error) and latch the instance into error."""
         if self._error is None:
             self._error = message
-        self.log(message, Fmi2Status.error)
+        self.log(message, Status.error)
         return False
 
     def _refuse_fixed(self, name, value):
@@ -191,7 +243,7 @@ class ArmSlave(Fmi2Slave):
         """Log a warning the first time `key` is seen in this episode."""
         if key not in self._warned:
             self._warned.add(key)
-            self.log(message, Fmi2Status.warning)
+            self.log(message, Status.warning)
 
     def _parameters_changed(self):
         """Values changed: refresh outputs if the parameters are valid.
@@ -219,7 +271,7 @@ class ArmSlave(Fmi2Slave):
     def do_step(self, current_time, step_size):
         if self._error is not None:
             self.log("%s: not stepping after an earlier error: %s"
-                     % (self.instance_name, self._error), Fmi2Status.error)
+                     % (self.instance_name, self._error), Status.error)
             return False
         if not 0.0 < step_size < _INF:  # also false for NaN
             return self.fail("communication step size %r is not a positive finite number" % step_size)
@@ -229,7 +281,24 @@ class ArmSlave(Fmi2Slave):
             return self.fail("%s: doStep from t = %.9g s failed: %s: %s"
                              % (self.instance_name, current_time, type(exc).__name__, exc))
 
-    # --- value access (pythonfmu calls these for every fmi2Get/Set) -----------
+    if FMI3:
+        _do_step = do_step
+
+        def do_step(self, current_time, step_size):
+            """FMI 3.0: the same step; a failure is fmi3Discard with terminateSimulation = true.
+
+            The outputs hold the last finite values, those at current_time, which is the
+            lastSuccessfulTime pythonfmu3 reports with fmi3Discard; terminateSimulation says
+            that this instance, latched in error, will not step on (FMI 2.0 has no such
+            output: its importer would ask fmi2GetBooleanStatus(fmi2Terminated)). An importer
+            may still restore an earlier FMU state, which clears the latch.
+            """
+            if self._do_step(current_time, step_size):
+                self._now = current_time + step_size
+                return True
+            return _STEP_REFUSED
+
+    # --- value access (pythonfmu calls these for every fmi2Get/Set, pythonfmu3 for fmi3Get/Set) ---
 
     def set_real(self, vrs, values):
         # Fast path for the master's per-step call: the same list of input
@@ -246,7 +315,12 @@ class ArmSlave(Fmi2Slave):
         for vr, value in zip(vrs, values):
             name = names.get(vr)
             if name is None:
-                self.fail("value reference %d is not a Real variable" % vr)
+                self.fail("value reference %d is not a %s variable" % (vr, _REAL))
+                inputs_only = False
+                continue
+            if vr in self._readonly:
+                self.fail("%s is the independent variable: an importer cannot set it (got %r)"
+                          % (self._readonly[vr], value))
                 inputs_only = False
                 continue
             if value - value != 0.0:  # NaN or +-inf, without a call
@@ -282,7 +356,7 @@ class ArmSlave(Fmi2Slave):
 
     def get_real(self, vrs):
         # The master asks for the same outputs every step.
-        return self._read(vrs, self._real_names, "Real", 0.0)
+        return self._read(vrs, self._real_names, _REAL, 0.0)
 
     def set_boolean(self, vrs, values):
         for vr, value in zip(vrs, values):
@@ -321,13 +395,43 @@ class ArmSlave(Fmi2Slave):
 
     def get_string(self, vrs):
         names = self._string_names
+        unknown = [vr for vr in vrs if vr not in names]
+        if unknown:  # a KeyError here would be fmi2Fatal
+            self.fail("value reference(s) %s are not String variables" % unknown)
+            return [""] * len(vrs)
         return [str(getattr(self, names[vr])) for vr in vrs]
 
     def get_integer(self, vrs):
-        return self._read(vrs, self._int_names, "Integer", 0)
+        return self._read(vrs, self._int_names, _INTEGER, 0)
 
     def set_integer(self, vrs, values):
-        self._set_parameters(vrs, values, self._int_names, "Integer", int)
+        self._set_parameters(vrs, values, self._int_names, _INTEGER, int)
+
+    # pythonfmu3 (FMI 3.0) calls the same hooks by the FMI 3.0 type names
+    get_float64, set_float64 = get_real, set_real
+    get_int32, set_int32 = get_integer, set_integer
+
+    if FMI3:
+        # No variable of these types: a call is an error to report, not (pythonfmu3's
+        # TypeError) fmi3Fatal.
+        def _no_such(self, vrs, kind):
+            self.fail("value reference(s) %s are not %s variables (this FMU has none)" % (list(vrs), kind))
+
+        def get_int64(self, vrs):
+            self._no_such(vrs, "Int64")
+            return [0] * len(vrs)
+
+        def set_int64(self, vrs, values):
+            self._no_such(vrs, "Int64")
+
+        def get_uint64(self, vrs):
+            import ctypes  # the binary reads .value of each item
+
+            self._no_such(vrs, "UInt64")
+            return [ctypes.c_uint64(0) for _ in vrs]
+
+        def set_uint64(self, vrs, values):
+            self._no_such(vrs, "UInt64")
 
     # --- FMU state ------------------------------------------------------------
 
@@ -361,7 +465,7 @@ class ArmSlave(Fmi2Slave):
     # --- model description ----------------------------------------------------
 
     def to_xml(self, model_options=dict()):
-        """pythonfmu's XML plus what a tool vendor expects of a model description.
+        """pythonfmu's (pythonfmu3's) XML plus what a tool vendor expects of a model description.
 
         Adds: author, version, license; units with their SI base units; `min`
         of physical parameters; the allowed values of String parameters
@@ -369,16 +473,44 @@ class ArmSlave(Fmi2Slave):
         `tool_annotation`); FMU-state
         capabilities; Outputs (no direct feedthrough: every output is set by
         doStep, or in initialization) and InitialUnknowns with their
-        dependencies.
+        dependencies. The same content in either version's elements.
         """
-        from xml.etree.ElementTree import Element, SubElement
-
         root = super().to_xml(model_options)
         for key, value in PROJECT.items():
             root.set(key, value)
         cosim = root.find("CoSimulation")
-        cosim.set("canGetAndSetFMUstate", "true")
-        cosim.set("canSerializeFMUstate", "true")
+        if FMI3:
+            cosim.set("canGetAndSetFMUState", "true")
+            cosim.set("canSerializeFMUState", "true")
+            # pythonfmu3 0.3.4 writes another option's value here (false); our FMUs take any step
+            cosim.set("canHandleVariableCommunicationStepSize", "true")
+            self._describe3(root, cosim)
+        else:
+            cosim.set("canGetAndSetFMUstate", "true")
+            cosim.set("canSerializeFMUstate", "true")
+            self._describe2(root, cosim)
+        return root
+
+    def _unit_definitions(self, root, cosim):
+        from xml.etree.ElementTree import Element, SubElement
+
+        if self._units:
+            defs = Element("UnitDefinitions")
+            for unit in sorted(set(self._units.values())):
+                exps = base_unit(unit)
+                node = SubElement(defs, "Unit", name=unit)
+                SubElement(node, "BaseUnit", {k: str(v) for k, v in sorted(exps.items())})
+            root.insert(list(root).index(cosim) + 1, defs)
+
+    def _knowns_and_outputs(self):
+        known = [v.name for v in self.vars.values() if v.causality in (Causality.input, Causality.parameter)]
+        outputs = [v.name for v in self.vars.values() if v.causality == Causality.output]
+        return known, outputs
+
+    def _describe2(self, root, cosim):
+        """FMI 2.0: ScalarVariable elements; ModelStructure by 1-based index."""
+        from xml.etree.ElementTree import SubElement
+
         index = {}  # name -> 1-based index
         for i, node in enumerate(root.iter("ScalarVariable"), start=1):
             name = node.get("name")
@@ -389,20 +521,12 @@ class ArmSlave(Fmi2Slave):
             if real is not None and name in self._mins:
                 real.set("min", repr(float(self._mins[name])))
             if name in self._choices or name in self._time_exponents:
-                node.append(tool_annotation(self._choices.get(name), self._time_exponents.get(name)))
-        if self._units:
-            defs = Element("UnitDefinitions")
-            for unit in sorted(set(self._units.values())):
-                exps = base_unit(unit)
-                node = SubElement(defs, "Unit", name=unit)
-                SubElement(node, "BaseUnit", {k: str(v) for k, v in sorted(exps.items())})
-            root.insert(list(root).index(cosim) + 1, defs)
-        known = [v.name for v in self.vars.values()
-                 if v.causality in (Fmi2Causality.input, Fmi2Causality.parameter)]
+                node.append(tool_annotation(self._choices.get(name), self._time_exponents.get(name), "2.0"))
+        self._unit_definitions(root, cosim)
+        known, outputs = self._knowns_and_outputs()
         structure = root.find("ModelStructure")
         for old in list(structure):
             structure.remove(old)
-        outputs = [v.name for v in self.vars.values() if v.causality == Fmi2Causality.output]
         if outputs:
             node = SubElement(structure, "Outputs")
             for name in outputs:
@@ -412,28 +536,63 @@ class ArmSlave(Fmi2Slave):
                 deps = self._initial_deps.get(name, known)
                 SubElement(node, "Unknown", index=str(index[name]),
                            dependencies=" ".join(str(i) for i in sorted(index[d] for d in deps)))
-        return root
+
+    def _describe3(self, root, cosim):
+        """FMI 3.0: typed variable elements (Float64 carries unit and min); ModelStructure by value reference."""
+        from xml.etree.ElementTree import SubElement
+
+        vr = {}  # name -> value reference
+        for node in root.find("ModelVariables"):
+            name = node.get("name")
+            vr[name] = int(node.get("valueReference"))
+            if node.tag == "Float64" and name in self._units:
+                node.set("unit", self._units[name])
+            if node.tag == "Float64" and name in self._mins:
+                node.set("min", repr(float(self._mins[name])))
+            if name in self._choices or name in self._time_exponents:
+                # fmi3AbstractVariable: Annotations come first, before Dimension or Start
+                node.insert(0, tool_annotation(self._choices.get(name), self._time_exponents.get(name), "3.0"))
+        self._unit_definitions(root, cosim)
+        known, outputs = self._knowns_and_outputs()
+        structure = root.find("ModelStructure")
+        for old in list(structure):
+            structure.remove(old)
+        for name in outputs:
+            SubElement(structure, "Output", valueReference=str(vr[name]), dependencies="")
+        for name in outputs:
+            deps = self._initial_deps.get(name, known)
+            SubElement(structure, "InitialUnknown", valueReference=str(vr[name]),
+                       dependencies=" ".join(str(r) for r in sorted(vr[d] for d in deps)))
 
 
-def tool_annotation(choices=None, time_exponent=None):
-    """The <Annotations> element of a ScalarVariable: its allowed String values, its time exponent.
+_STEP_REFUSED = Fmi3StepResult(status=Status.discard, terminateSimulation=True) if FMI3 else False
 
-    FMI 2.0 has no enumeration of String values and no notion of a gain's
-    time scaling, but lets a ScalarVariable carry tool annotations after its
-    type element (fmi2ScalarVariable.xsd, `Annotations` of type
-    fmi2Annotation); other tools ignore them. So an importer can refuse an
-    unknown choice before instantiating, and scale a controller's gains to
-    make its loop a times faster (gain * a^exponent):
+
+def tool_annotation(choices=None, time_exponent=None, fmi_version=FMI_VERSION):
+    """The <Annotations> element of a variable: its allowed String values, its time exponent.
+
+    FMI has no enumeration of String values and no notion of a gain's
+    time scaling, but lets a variable carry tool annotations; other tools
+    ignore them. So an importer can refuse an unknown choice before
+    instantiating, and scale a controller's gains to make its loop a times
+    faster (gain * a^exponent). FMI 2.0 (fmi2ScalarVariable.xsd, `Annotations`
+    of type fmi2Annotation, after the type element of a ScalarVariable):
 
         <Annotations><Tool name="arm-cosim">
             <Choices><Item value="simplified"/><Item value="equivalent"/></Choices>
             <TimeScaling exponent="2"/>
         </Tool></Annotations>
+
+    FMI 3.0 (fmi3Annotation.xsd, the first child of the variable's element):
+    the same content in <Annotations><Annotation type="arm-cosim">...</Annotation></Annotations>.
     """
     from xml.etree.ElementTree import Element, SubElement
 
     node = Element("Annotations")
-    tool = SubElement(node, "Tool", name=ANNOTATION_TOOL)
+    if fmi_version == "3.0":
+        tool = SubElement(node, "Annotation", type=ANNOTATION_TOOL)
+    else:
+        tool = SubElement(node, "Tool", name=ANNOTATION_TOOL)
     if choices is not None:
         listing = SubElement(tool, "Choices")
         for value in choices:

@@ -12,6 +12,13 @@ def fmu_dir():
     return build.FMU_DIR
 
 
+@pytest.fixture(scope="session")
+def fmu3_dir():
+    """fmus/fmi3/ with every FMU of the project built as an FMI 3.0 FMU and current."""
+    build.build_all(out=lambda *_: None, versions=("3.0",))
+    return build.fmu_dir("3.0")
+
+
 _EXIT = {}
 
 

@@ -1,13 +1,22 @@
-"""FMPy's validation of every built FMU."""
+"""FMPy's validation of every built FMU, FMI 2.0 and 3.0."""
 
 from pathlib import Path
 
+from .build import FMI3_SUBDIR  # where harness.core.build writes the FMI 3.0 FMUs
+
 
 def validate_all(fmu_dir, out=print):
-    """Validate every .fmu in fmu_dir; returns the number of problems found."""
+    """Validate every .fmu in fmu_dir and in its fmi3/ (the FMI 3.0 FMUs); returns the number of problems.
+
+    fmpy.validation.validate_fmu reads either version: the XML schema of its
+    fmiVersion, variable names, ModelStructure, start values, causality and
+    variability, units (FMI 3.0 also: one independent variable, unique value
+    references).
+    """
     from fmpy.validation import validate_fmu
 
-    paths = sorted(Path(fmu_dir).glob("*.fmu"))
+    fmu_dir = Path(fmu_dir)
+    paths = sorted(fmu_dir.glob("*.fmu")) + sorted((fmu_dir / FMI3_SUBDIR).glob("*.fmu"))
     if not paths:
         out("no FMUs in %s: run `python -m harness build` first" % fmu_dir)
         return 1
@@ -18,10 +27,11 @@ def validate_all(fmu_dir, out=print):
         except Exception as exc:  # a broken archive is a problem to report, not a crash
             problems = ["cannot be read: %s" % exc]
         total += len(problems)
+        name = path.relative_to(fmu_dir).as_posix()   # Manipulator.fmu, fmi3/Manipulator.fmu
         if problems:
-            out("FAIL  %s: %d problem(s)" % (path.name, len(problems)))
+            out("FAIL  %s: %d problem(s)" % (name, len(problems)))
             for problem in problems:
                 out("      - %s" % problem)
         else:
-            out("ok    %s" % path.name)
+            out("ok    %s" % name)
     return total
