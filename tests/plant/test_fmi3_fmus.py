@@ -434,6 +434,27 @@ def test_trajectory_table_and_time_follow_the_steps(fmu_dir, fmu3_dir):
     assert rows3 == rows2 and rows3[0] != rows3[-1]
 
 
+def test_trajectory_start_time_is_not_passed_by_pythonfmu3(fmu_dir, fmu3_dir):
+    """A limit of pythonfmu3 0.3.4, pinned: its fmi3EnterInitializationMode drops startTime (the
+    Python side has no setup_experiment call), so the FMI 3.0 Trajectory's outputs after
+    initialization are p_d(0) whatever the start time; from the first doStep(t0, h) on, p_d(t + h)
+    as in FMI 2.0. (Every other FMU's outputs do not depend on time.)"""
+    s2 = Slave(fmu_dir, "Trajectory", start_time=0.5)
+    s3 = Slave3(fmu3_dir, "Trajectory", start_time=0.5)
+    at0 = Slave(fmu_dir, "Trajectory")
+    try:
+        initial2, initial3, zero = s2.get(*REF), s3.get(*REF), at0.get(*REF)
+        s2.step(0.5, 0.01)
+        s3.step(0.5, 0.01)
+        stepped2, stepped3 = s2.get(*REF), s3.get(*REF)
+        time3 = s3.get("time")
+    finally:
+        for s in (s2, s3, at0):
+            s.close()
+    assert initial3 == zero != initial2
+    assert stepped3 == stepped2 and time3 == [0.51]
+
+
 # --- bad values: a logged error naming the variable, then fmi3Discard, never a crash -------------
 
 START = dict(theta1_0=0.3, theta2_0=0.5)
