@@ -89,7 +89,8 @@ def _cmd_export_ssp(args):
     from .interop import ssp, system
 
     try:
-        sysm = system.from_scenario(args.scenario, args.set)
+        sets = args.set + (["simulation.fmi=%d" % args.fmi] if args.fmi else [])
+        sysm = system.from_scenario(args.scenario, sets)
         out = ssp.export(sysm, args.out)
     except (system.SystemError, ssp.SspError, OSError) as exc:
         raise UsageError(exc) from None
@@ -127,7 +128,11 @@ def _cmd_bench(args):
     if args.links:
         bench.bench_links(rounds=args.rounds)
         return 0
+    if args.fmi:
+        bench.bench_fmi(rounds=args.rounds)
+        return 0
     bench.bench_steps(rounds=args.rounds)
+    bench.bench_fmi(rounds=args.rounds)
     bench.bench_links(rounds=args.rounds)
     return 0
 
@@ -182,6 +187,8 @@ def make_parser():
     p.add_argument("--links", action="store_true",
                    help="only the 3-link arm against the 2-link (CV-SMC and RV-SMC: the master's loop, and "
                         "each FMU's doStep alone), which the default output also ends with")
+    p.add_argument("--fmi", action="store_true",
+                   help="only the FMI 3.0 FMUs' loop against the FMI 2.0 ones', which the default output also has")
     p.add_argument("--engines", action="store_true",
                    help="instead: harness (Jacobi) vs libcosim vs Ecos on the same exported loop, pinned "
                         "to one CPU and not, each run in its own process")
@@ -196,6 +203,8 @@ def make_parser():
     p.add_argument("out", metavar="OUT.ssp", help="the archive to write")
     p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="override a scenario value (TOML syntax; a bare word is a string); repeatable")
+    p.add_argument("--fmi", type=int, choices=(2, 3), help="the FMI version of the FMUs to pack (default: the "
+                                                            "scenario's [simulation] fmi, 2 unless set)")
     p.set_defaults(func=_cmd_export_ssp)
 
     from . import campaign_cli  # campaign and report subcommands

@@ -85,3 +85,16 @@ def test_the_c_floor_makes_the_masters_calls_on_its_layout(fmu_dir):
     assert len(blocks) == 3 and all(b > 0 for b in blocks)
     _, table = run.simulate(prepared)
     assert x == pytest.approx(table["x"][-1], abs=1e-12)   # the floor drove the same loop to the same place
+
+
+def test_bench_fmi_times_both_versions_per_loop(fmu_dir):
+    from harness.core import native
+
+    lines = []
+    res = bench.bench_fmi(rounds=2, steps=2 * bench.BLOCK, out=lines.append)
+    assert set(res) == ({"native", "python"} if native.library() is not None else {"python"})
+    for loop, row in res.items():
+        assert all(math.isfinite(row[f]) and row[f] > 0 for f in (2, 3))
+        assert row["ratio"] == pytest.approx(row[3] / row[2]) and row["blocks"] == 2
+        assert any(line.split()[:1] == [loop] and format(row["ratio"], ".3f") in line for line in lines)
+    assert "FMI 3.0 vs FMI 2.0" in lines[0]

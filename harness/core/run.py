@@ -51,7 +51,8 @@ def resolve_scenario(raw, base_dir, unknown_parameters=True):
     The [plant] and [controller] tables are then filled with the FMUs' start values.
     """
     sc = scn.resolve(raw, base_dir)
-    fmus = {section: scn.find_fmu(sc[section]["fmu"], base_dir) for section in ("plant", "controller")}
+    fmus = {section: scn.find_fmu(sc[section]["fmu"], base_dir, sc["simulation"]["fmi"])
+            for section in ("plant", "controller")}
     declared = {section: values.parameters(path) for section, path in fmus.items()}
     problem = (values.scenario_problem(sc, declared, unknown_parameters)
                or values.links_problem(sc["plant"]["links"], fmus))
@@ -214,7 +215,7 @@ def execute(prepared, out_dir, on_progress=None, store_decimation=None, on_table
         # machines); one given by a path elsewhere by its absolute path, which runs again from
         # wherever the written scenario is read.
         given = Path(sc[section]["fmu"])
-        bare = len(given.parts) == 1 or path.parent == scn.build.FMU_DIR.resolve()
+        bare = len(given.parts) == 1 or path.parent == scn.project_fmus(sc["simulation"]["fmi"]).resolve()
         resolved[section] = dict(sc[section], fmu=path.name if bare else str(path))
     _atomic_write(out_dir / "scenario.toml", scn.dump(resolved))
     wall = _time.perf_counter()

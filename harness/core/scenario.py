@@ -3,7 +3,8 @@
 Sections: [simulation] start, stop, step [s], ordering, decimation (store
 every n-th communication point), on_singular ("fail": a run in which the
 controller raised `singular` is failed; "warn": it stays ok), loop (the stepping loop:
-"auto", "native", "python"; harness.core.native); [plant] and [controller] the FMUs'
+"auto", "native", "python"; harness.core.native), fmi (2 or 3: the FMI version of the
+project's FMUs a scenario names, fmus/ or fmus/fmi3/); [plant] and [controller] the FMUs'
 parameters by their FMU names ([plant] also `links`, 2 (default) or 3, which
 picks the plant and controller FMUs; [controller] also `type`; either may
 name its `fmu` file); [reference], [disturbance], [noise] (see
@@ -24,7 +25,7 @@ from . import build, thesis, values
 SECTIONS = ("simulation", "plant", "controller", "reference", "disturbance", "noise")
 TOP_KEYS = ("name", "description")
 SIMULATION = {"start": 0.0, "stop": 1.0, "step": 1e-4, "ordering": "gauss-seidel", "decimation": 1,
-              "on_singular": "fail", "loop": "auto"}
+              "on_singular": "fail", "loop": "auto", "fmi": 2}
 # The project's FMUs by number of links ([plant] links) and controller type.
 PLANT_FMUS = {2: "Manipulator.fmu", 3: "Manipulator3.fmu"}
 CONTROLLER_FMUS = {2: {"cv_smc": "CvSmc.fmu", "rv_smc": "RvSmc.fmu", "sfc": "Sfc.fmu", "pid": "Pid.fmu"},
@@ -112,14 +113,20 @@ def apply_sets(scenario, assignments):
     return scenario
 
 
-def find_fmu(name, base_dir):
-    """An FMU file: absolute, relative to the scenario, or one of the project's fmus/."""
+def project_fmus(fmi=2):
+    """The folder of the project's FMUs of FMI version fmi (2: fmus/, 3: fmus/fmi3/)."""
+    return build.fmu_dir("%d.0" % fmi)
+
+
+def find_fmu(name, base_dir, fmi=2):
+    """An FMU file: absolute, relative to the scenario, or one of the project's (fmus/, or fmus/fmi3/ for fmi = 3)."""
     p = Path(name)
-    for candidate in ([p] if p.is_absolute() else [Path(base_dir) / p, build.FMU_DIR / p]):
+    folder = project_fmus(fmi)
+    for candidate in ([p] if p.is_absolute() else [Path(base_dir) / p, folder / p]):
         if candidate.is_file():
             return candidate.resolve()
     raise ScenarioError("FMU file %r not found (looked in %s and %s; run `python -m harness build`?)"
-                        % (name, base_dir, build.FMU_DIR))
+                        % (name, base_dir, folder))
 
 
 def resolve(scenario, base_dir="."):
@@ -184,7 +191,7 @@ def resolve(scenario, base_dir="."):
         problem = values.key_problem(section, "fmu", out[section]["fmu"], values.PATH)
         if problem:
             raise ScenarioError(problem)
-        find_fmu(out[section]["fmu"], base_dir)
+        find_fmu(out[section]["fmu"], base_dir, sim["fmi"])
     out["reference"].setdefault("type", values.default_type("reference"))
     out["disturbance"].setdefault("type", values.default_type("disturbance"))
     out["noise"].setdefault("seed", 0)

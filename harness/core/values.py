@@ -29,6 +29,8 @@ import zipfile
 from pathlib import Path
 from xml.etree import ElementTree
 
+from .fmi import value_type
+
 ANNOTATION_TOOL = "arm-cosim"  # the Tool name of the project's annotations in modelDescription.xml
 INT32 = (-2 ** 31, 2 ** 31 - 1)  # fmi2Integer is a C int
 _BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")  # a TOML key that needs no quotes
@@ -98,7 +100,8 @@ TEXT = Kind("a string", lambda v: isinstance(v, str))
 TOP = {"name": TEXT, "description": TEXT}  # a scenario's top-level keys
 SIMULATION = {"start": NUMBER, "stop": NUMBER, "step": POSITIVE, "ordering": Choice(("gauss-seidel", "jacobi")),
               "decimation": COUNT, "on_singular": Choice(("fail", "warn")),
-              "loop": Choice(("auto", "native", "python"))}  # harness.core.native.LOOPS
+              "loop": Choice(("auto", "native", "python")),  # harness.core.native.LOOPS
+              "fmi": Kind("2 or 3 (the FMI version of the project's FMUs)", lambda v: _is_integer(v) and v in (2, 3))}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -305,16 +308,22 @@ def _bounds(lo, hi):
     return ""
 
 
+def _type(variable):
+    """A model variable's type by its FMI 2.0 name (an FMI 3.0 Float64 is a Real, an Int32 an Integer)."""
+    return value_type(variable)
+
+
 def _start(variable):
     """A variable's start value as its type's Python value, or None."""
     text = variable.start
     if text is None:
         return None
-    if variable.type == "Real":
+    kind = _type(variable)
+    if kind == "Real":
         return float(text)
-    if variable.type == "Boolean":
+    if kind == "Boolean":
         return text in (True, "true", "1")
-    if variable.type in ("Integer", "Enumeration"):
+    if kind in ("Integer", "Enumeration"):
         return int(text)
     return str(text)
 
@@ -326,7 +335,7 @@ def _bound(variable, attribute):
         text = getattr(variable.declaredType, attribute, None)
     if text is None:
         return None
-    return int(text) if variable.type in ("Integer", "Enumeration") else float(text)
+    return int(text) if _type(variable) in ("Integer", "Enumeration") else float(text)
 
 
 def _annotations(path):
@@ -335,10 +344,14 @@ def _annotations(path):
     with zipfile.ZipFile(path) as archive:
         root = ElementTree.fromstring(archive.read("modelDescription.xml"))
     out = {}
-    for variable in root.iter("ScalarVariable"):
-        for tool in variable.findall("Annotations/Tool"):
-            if tool.get("name") != ANNOTATION_TOOL:
-                continue
+    # FMI 2.0: ScalarVariable/Annotations/Tool[@name]; FMI 3.0: <Float64 ...>/Annotations/Annotation[@type]
+    model_variables = root.find("ModelVariables")
+    variables = root.iter("ScalarVariable") if root.get("fmiVersion", "").startswith("2") else \
+        (list(model_variables) if model_variables is not None else [])
+    for variable in variables:
+        tools = [t for t in variable.findall("Annotations/Tool") if t.get("name") == ANNOTATION_TOOL]
+        tools += [t for t in variable.findall("Annotations/Annotation") if t.get("type") == ANNOTATION_TOOL]
+        for tool in tools:
             entry = out.setdefault(variable.get("name"), {})
             listing = tool.find("Choices")
             if listing is not None:
@@ -359,7 +372,7 @@ def _read_parameters(path, _stamp):
     for v in read_model_description(path).modelVariables:
         if v.causality == "parameter":
             note = notes.get(v.name, {})
-            out[v.name] = Parameter(v.name, v.type, Path(path).name, _start(v), _bound(v, "min"),
+            out[v.name] = Parameter(v.name, _type(v), Path(path).name, _start(v), _bound(v, "min"),
                                     _bound(v, "max"), note.get("choices"), note.get("time_exponent"),
                                     v.variability)
     return out
@@ -419,7 +432,7 @@ def _read_torques(path, _stamp):
     from fmpy import read_model_description
 
     return tuple((v.name, v.causality) for v in read_model_description(path).modelVariables
-                 if v.type == "Real" and re.match(r"^tau[0-9]+$", v.name))
+                 if _type(v) == "Real" and re.match(r"^tau[0-9]+$", v.name))
 
 
 def torques(fmu_path, causality):

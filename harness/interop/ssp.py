@@ -34,6 +34,8 @@ import math
 import zipfile
 from pathlib import Path
 
+from ..core.fmi import value_type
+
 SSD_NAME = "SystemStructure.ssd"
 PARAMETER_SET = "scenario"     # the name of every .ssv parameter set (Ecos applies a set by name)
 OSP_ANNOTATION = "com.opensimulationplatform"
@@ -75,7 +77,7 @@ def check_fmus(system):
 
 def _typed(comp, variable, value):
     """(ssv/ssc tag, XML text) of a start value for an FMU variable."""
-    kind = variable.type
+    kind = value_type(variable)   # SSP 1.0's connector types are FMI 2.0's: a Float64 is a Real
     where = "%s.%s (%s)" % (comp, variable.name, kind)
     if kind == "Real":
         if isinstance(value, (bool, str)) or not isinstance(value, (int, float)) or not math.isfinite(value):
@@ -182,7 +184,7 @@ def build_documents(system):
                                % (c.name, name, v.causality))
             values.append((name, *_typed(c.name, v, value)))
         given = {name for name, _, _ in values}
-        exposed = [v for v in md.modelVariables if v.type in ("Real", "Integer", "Boolean", "String") and (
+        exposed = [v for v in md.modelVariables if value_type(v) in ("Real", "Integer", "Boolean", "String") and (
             v.causality == "output" or (v.causality == "input" and v.name in driven.get(c.name, ()))
             or (v.causality == "parameter" and v.name in given))]
         connectors = etree.SubElement(comp, _q("ssd", "Connectors")) if exposed else None
@@ -190,10 +192,10 @@ def build_documents(system):
             kind = "parameter" if v.causality == "parameter" else v.causality
             el = etree.SubElement(connectors, _q("ssd", "Connector"), name=v.name, kind=kind)
             unit = getattr(v, "unit", None) or (v.declaredType.unit if v.declaredType else None)
-            if v.type == "Real" and unit in units:
+            if value_type(v) == "Real" and unit in units:
                 etree.SubElement(el, _q("ssc", "Real"), unit=unit)
             else:
-                etree.SubElement(el, _q("ssc", v.type))
+                etree.SubElement(el, _q("ssc", value_type(v)))
         if values:
             member = "resources/%s.ssv" % c.name
             ssvs[member] = ssv_tree(values)

@@ -61,17 +61,18 @@ def check_fmu(path):
     path = Path(path)
     if not path.is_file():
         raise SystemError("%s is missing: run `python -m harness build`" % path)
-    if path.resolve().parent == build.FMU_DIR.resolve():
-        spec = next((s for s in build.SPECS if s.identifier + ".fmu" == path.name), None)
-        if spec is not None and not build.is_current(spec):
-            raise SystemError("%s is stale (its sources changed since it was built): run "
-                              "`python -m harness build`" % path)
+    for fmi in build.FMI_VERSIONS:
+        if path.resolve().parent == build.fmu_dir(fmi).resolve():
+            spec = next((s for s in build.SPECS if s.identifier + ".fmu" == path.name), None)
+            if spec is not None and not build.is_current(spec, fmi):
+                raise SystemError("%s is stale (its sources changed since it was built): run "
+                                  "`python -m harness build`" % path)
     return path
 
 
-def project_fmu(name):
-    """fmus/<name>, checked (see check_fmu)."""
-    return check_fmu(build.FMU_DIR / name)
+def project_fmu(name, fmi=2):
+    """The project's FMU `name` of FMI version fmi (fmus/ or fmus/fmi3/), checked (see check_fmu)."""
+    return check_fmu(scn.project_fmus(fmi) / name)
 
 
 def _trajectory_parameters(ref):
@@ -137,7 +138,7 @@ def from_scenario(source, sets=()):
     components = [
         Component("controller", check_fmu(prepared.ctrl_fmu), controller),
         Component("plant", check_fmu(prepared.plant_fmu), plant),
-        Component("trajectory", project_fmu(TRAJECTORY_FMU), _trajectory_parameters(ref)),
+        Component("trajectory", project_fmu(TRAJECTORY_FMU, sc["simulation"]["fmi"]), _trajectory_parameters(ref)),
     ]
     connections = [Connection("trajectory.%s" % r, "controller.%s" % r) for r in REFERENCE]
     noise = _noise_parameters(sc["noise"])
@@ -147,7 +148,7 @@ def from_scenario(source, sets=()):
         raise SystemError("[noise] cannot be expressed with FMUs for a %d-link arm: %s measures the "
                           "2-link arm's channels %s only" % (links, NOISE_FMU, ", ".join(MEASURED)))
     else:
-        components.insert(0, Component("noise", project_fmu(NOISE_FMU), noise))
+        components.insert(0, Component("noise", project_fmu(NOISE_FMU, sc["simulation"]["fmi"]), noise))
         connections += [Connection("plant.%s" % m, "noise.%s" % m) for m in measured]
         connections += [Connection("noise.%s_meas" % m, "controller.%s" % m) for m in measured]
     connections += [Connection("controller." + tau, "plant." + tau) for tau in _run.torques(links)]

@@ -65,6 +65,7 @@ HARNESS_KINDS = {
     ("simulation", "ordering"): ("choice", ("gauss-seidel", "jacobi")),
     ("simulation", "on_singular"): ("choice", ("fail", "warn")),
     ("simulation", "loop"): ("choice", ("auto", "native", "python")),
+    ("simulation", "fmi"): ("fmi",),
     ("plant", "fmu"): ("path",), ("controller", "fmu"): ("path",),
     ("controller", "type"): ("choice", ("cv_smc", "rv_smc", "sfc", "pid")),
     ("reference", "type"): ("choice", ("point", "thesis_tracking", "circle", "csv")),
@@ -94,6 +95,7 @@ MALFORMED = {
     "path": [3, True, "", ["a.fmu"]],
     "text": [3, True, ["x"]],
     "links": [1, 4, 2.0, 3.0, "3", True, "", [3]],
+    "fmi": [1, 4, 2.0, 3.0, "3", True, "", [3]],
 }
 
 

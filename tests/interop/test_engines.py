@@ -147,3 +147,53 @@ def test_an_engine_not_installed_is_named_with_its_package(monkeypatch):
                                            "(pip install -e '.[test]')")
     monkeypatch.setitem(engines.MODULES, "fmpy.ssp", "no_such_fmpy.ssp")
     assert "no_such_fmpy" in engines.missing("fmpy.ssp")
+
+
+# --- FMI 3.0 archives (export-ssp --fmi 3) ------------------------------------------------------------
+
+FMI3_ENGINES = ("ecos",)            # those that load FMI 3.0 FMUs (README, "SSP export")
+
+
+@pytest.fixture(scope="module")
+def cases3(fmu_dir, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("ssp3")
+    out = {}
+    for name, scenario in CASES.items():
+        c = Case.__new__(Case)
+        c.system = hs.from_scenario(scenario, SHORT + ["simulation.fmi=3"])
+        c.ssp = ssp.export(c.system, folder / (name.replace(", ", "_").replace(" ", "_") + "-fmi3.ssp"))
+        c.jacobi = hs.run(c.system, "jacobi")
+        out[name] = c
+    return out
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_fmi3_archives_run_in_the_harness_as_fmi2_ones(case, cases, cases3):
+    """The harness's Jacobi run of the FMI 3.0 system is the FMI 2.0 one, bit for bit."""
+    assert all(c.path.parent.name == "fmi3" for c in cases3[case].system.components)
+    for v in OBSERVED:
+        assert cases3[case].jacobi[v].tobytes() == cases[case].jacobi[v].tobytes(), v
+
+
+@pytest.mark.parametrize("case", list(CASES))
+@pytest.mark.parametrize("engine", FMI3_ENGINES)
+def test_engine_runs_the_fmi3_archive_as_the_harness(engine, case, cases3):
+    why = engines.missing(engine)
+    if why:
+        pytest.skip(why)
+    c = cases3[case]
+    out = engines.run(engine, c.ssp)
+    steps = out["step"]
+    assert (steps == np.arange(c.system.n_steps + 1)).all()
+    error = _max_diff(out, c.jacobi, steps)
+    assert error <= TOL, "%s on the FMI 3.0 %s: %.3g m from the harness" % (engine, case, error)
+
+
+@pytest.mark.parametrize("engine", [e for e in engines.ENGINES if e not in FMI3_ENGINES])
+def test_the_other_engines_do_not_load_fmi3(engine, cases3):
+    """libcosim 0.0.6 and fmpy.ssp load FMI 2.0 only; the day one loads 3.0 this test says so."""
+    why = engines.missing(engine)
+    if why:
+        pytest.skip(why)
+    with pytest.raises(engines.EngineError):
+        engines.run(engine, cases3["pid"].ssp)

@@ -172,7 +172,7 @@ def test_what_an_ssp_cannot_carry_is_refused(fmu_dir, tmp_path):
 
 def test_stale_fmu_is_refused(fmu_dir, tmp_path, monkeypatch, capsys):
     system = hs.System("t", [Component("plant", build.FMU_DIR / "Manipulator.fmu")], [], 0.0, 0.1, 1e-3)
-    monkeypatch.setattr(build, "is_current", lambda spec: False)
+    monkeypatch.setattr(build, "is_current", lambda spec, fmi="2.0": False)
     with pytest.raises(ssp.SspError, match="stale"):
         ssp.export(system, tmp_path / "x.ssp")
     assert cli.main(["export-ssp", "thesis/tracking/ideal/pid", str(tmp_path / "y.ssp")]) == 2

@@ -86,7 +86,7 @@ name = "kill"
 problems = ["regulation"]
 variants = ["ideal", "disturbance"]
 controllers = ["sfc", "pid", "rv_smc"]
-set = ["simulation.stop=0.25"]
+set = ["simulation.stop=0.8"]          # runs long enough (the native loop: ~0.1 s each) to be killed between
 store_decimation = 10
 """
 
