@@ -87,7 +87,7 @@ def test_the_c_floor_makes_the_masters_calls_on_its_layout(fmu_dir):
     assert x == pytest.approx(table["x"][-1], abs=1e-12)   # the floor drove the same loop to the same place
 
 
-def test_bench_fmi_times_both_versions_per_loop(fmu_dir):
+def test_bench_fmi_times_both_versions_per_loop(fmu_dir, fmu3_dir):
     from harness.core import native
 
     lines = []

@@ -15,6 +15,11 @@ import pytest
 from harness.core import build, run, scenario as scn, thesis, values
 
 
+@pytest.fixture(scope="module", autouse=True)
+def both_versions_built(fmu_dir, fmu3_dir):
+    """fmus/ and fmus/fmi3/ built and current."""
+
+
 def _pair(name, sets=()):
     """{fmi: (Result, table)} of one scenario run on the FMI 2.0 and on the FMI 3.0 FMUs."""
     out = {}

@@ -155,7 +155,7 @@ FMI3_ENGINES = ("ecos",)            # those that load FMI 3.0 FMUs (README, "SSP
 
 
 @pytest.fixture(scope="module")
-def cases3(fmu_dir, tmp_path_factory):
+def cases3(fmu_dir, fmu3_dir, tmp_path_factory):
     folder = tmp_path_factory.mktemp("ssp3")
     out = {}
     for name, scenario in CASES.items():
