@@ -118,6 +118,11 @@ def from_scenario(source, sets=()):
     except (scn.ScenarioError, _run.RunError) as exc:
         raise SystemError(str(exc)) from None
     sc = prepared.scenario
+    if sc["simulation"]["fmi"] == 3 and sc["simulation"]["start"] != 0.0:
+        # pythonfmu3 0.3.4 drops fmi3EnterInitializationMode's startTime: the Trajectory FMU would
+        # start from p_d(0), not p_d(start), silently
+        raise SystemError("[simulation] start = %r with fmi = 3: the FMI 3.0 Trajectory FMU (pythonfmu3 0.3.4) "
+                          "does not take a start time; start at 0, or use fmi = 2" % sc["simulation"]["start"])
     links = prepared.links
     measured = _run.measured(links)
     dist = sc["disturbance"]

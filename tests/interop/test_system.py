@@ -131,3 +131,10 @@ def test_every_thesis_scenario_exports_as_fmus_only(fmu_dir, tmp_path):
         assert comps == (["noise"] if "/noise/" in name else []) + ["controller", "plant", "trajectory"]
         out = ssp.export(s, tmp_path / "cell.ssp")
         assert ssp.validate(out) == [], name
+
+
+def test_an_fmi3_system_that_does_not_start_at_0_is_refused(fmu_dir, fmu3_dir):
+    with pytest.raises(system.SystemError, match="start = 0.5 with fmi = 3: the FMI 3.0 Trajectory FMU"):
+        system.from_scenario("thesis/tracking/ideal/pid", ["simulation.fmi=3", "simulation.start=0.5",
+                                                           "simulation.stop=0.6"])
+    system.from_scenario("thesis/tracking/ideal/pid", ["simulation.start=0.5", "simulation.stop=0.6"])  # 2.0: fine
