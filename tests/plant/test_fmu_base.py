@@ -9,6 +9,7 @@ import zipfile
 import pytest
 from fmpy.validation import validate_fmu
 
+from fmu_loop import H, Loop
 from fmu_slave import Slave
 from harness.core import build
 from plant_fmu import physics
@@ -151,50 +152,9 @@ def test_controller_outputs_are_the_law_of_the_initial_inputs(fmu_dir, ident):
 
 # --- FMU state -------------------------------------------------------------------------
 
-H = 1e-3
-LOOP = {  # controller -> its tracking-problem gains (thesis-notes) and an integral gain on
-    "CvSmc": dict(lam=0.045, k=250.0, eps=0.01),
-    "RvSmc": dict(lam=0.05, k=100.0, eps=0.01),
-    "Sfc": dict(K11=75.0, K12=-12500.0, K21=75.0, K22=-6250.0, Ki1=-5000.0, Ki2=-5000.0),
-    "Pid": dict(Kp1=500.0, Kd1=40.0, Kp2=500.0, Ki2=50.0, Kd2=40.0),
-}
-MEASURED = ("theta1", "theta2", "omega1", "omega2")
-REF = ("x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref")
-
-
-class Loop:
-    """Plant + sensor noise + controller + trajectory in a Gauss-Seidel loop written with fmpy."""
-
-    def __init__(self, fmu_dir, controller):
-        self.plant = Slave(fmu_dir, "Manipulator", params=dict(theta1_0=0.0, theta2_0=math.pi / 2))
-        self.noise = Slave(fmu_dir, "SensorNoise", params=dict(std_theta1=1e-3, std_omega2=1e-2))
-        self.ctrl = Slave(fmu_dir, controller, params=LOOP[controller])
-        self.traj = Slave(fmu_dir, "Trajectory")
-        self.all = (self.plant, self.noise, self.ctrl, self.traj)
-
-    def step(self, t):
-        self.noise.set(**dict(zip(MEASURED, self.plant.get(*MEASURED))))
-        self.noise.step(t, H)
-        self.ctrl.set(**dict(zip(MEASURED, self.noise.get(*(m + "_meas" for m in MEASURED)))))
-        self.ctrl.set(**dict(zip(REF, self.traj.get(*REF))))
-        self.ctrl.step(t, H)
-        self.plant.set(**dict(zip(("tau1", "tau2"), self.ctrl.get("tau1", "tau2"))))
-        self.plant.step(t, H)
-        self.traj.step(t, H)
-        return self.plant.get("x", "y", *MEASURED) + self.ctrl.get("tau1", "tau2")
-
-    def run(self, k0, k1):
-        return [self.step(k * H) for k in range(k0, k1)]
-
-    def close(self):
-        for s in self.all:
-            assert s.errors() == []
-            s.close()
-
-
 @pytest.mark.parametrize("controller", CONTROLLERS)
 def test_state_saved_at_half_time_replays_identically(fmu_dir, controller):
-    loop = Loop(fmu_dir, controller)
+    loop = Loop(Slave, fmu_dir, controller)
     try:
         loop.run(0, 500)
         saved = [s.fmu.getFMUstate() for s in loop.all]
