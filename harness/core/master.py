@@ -1,4 +1,4 @@
-"""A generic fixed-step FMI 2.0 co-simulation master.
+"""A generic fixed-step FMI 2.0 / 3.0 co-simulation master.
 
 Components (FMU instances) are wired output -> input by variable name;
 other inputs are driven by precomputed external signals. Two orderings:
@@ -21,6 +21,11 @@ Row k holds, for each component, the outputs valid over [t_k, t_k+1):
 for a component that feeds a later one in the same step (a sampled
 controller) that is what it published after stepping from t_k; for the
 others (a plant) what it published at t_k, i.e. after the previous step.
+
+Two stepping loops run it, the same FMI calls in the same order on the same
+array, so with the same results bit for bit: harness.core.native's C loop
+(when built; the default) and the Python loop below (`loop`, ARMCOSIM_LOOP).
+Components may be FMI 2.0 or 3.0 FMUs (harness.core.fmi.Instance), mixed.
 """
 
 import dataclasses
@@ -76,7 +81,7 @@ class Wiring:
     start; a source stepping later is read from the row before), as both loops use it."""
 
     inst: object          # harness.core.fmi.Instance
-    comp: int             # its fmi2Component
+    comp: int             # its fmi2Component / fmi3Instance
     shift: int            # 1: publishes into the next row (a plant); 0: into this one (a sampled controller)
     n_in: int             # inputs set each step
     in_vrs: object        # their value references (c_uint array)

@@ -28,6 +28,7 @@ from ctypes import Structure, c_double, c_int64, c_uint, c_void_p
 from pathlib import Path
 
 from .build import ROOT
+from .fmi import HOT
 
 SOURCE = Path(__file__).with_name("native_loop.c")
 LIB_DIR = ROOT / "build" / "native"
@@ -202,8 +203,6 @@ class Loop:
 
     def failure(self):
         """(step k, component index, FMI function name, status) of the failed call."""
-        from .fmi import HOT
-
         s = self.state
         what = ("set_real", "do_step", "get_real")[s.fail_call]
         return s.fail_k, s.fail_comp, HOT[self.versions[s.fail_comp]][what], s.fail_status
