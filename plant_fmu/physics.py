@@ -612,6 +612,102 @@ def _chain_qdd(p, q, w, u):
     return _ldl_substitute(low, d, rhs)
 
 
+def _chain3_qdd(p, q, w, u):
+    """_chain_qdd for three links, unrolled: the same operations in the same order, so the same
+    result bit for bit (tests/plant/test_chain.py checks it, signed zeros included), about three
+    times faster. The plant of the 3-link arm spends most of its step here.
+
+    # thesis-notes: M(q) qdd + C(q,w) w + diag(b) w + G(q) + tau_d = tau (n = 3)
+    """
+    l0, l1, l2 = p.lengths
+    m0, m1, m2 = p.masses
+    i0, i1, i2 = p.inertias
+    f0, f1, f2 = p.friction
+    g = p.g
+    cos, sin = math.cos, math.sin
+    q0, q1, q2 = q
+    w0, w1, w2 = w
+    # forward pass (as _chain_qdd's loop, phi and rate from 0.0, joint accelerations from 0.0)
+    phi = 0.0 + q0
+    rate = 0.0 + w0
+    lx0 = l0 * cos(phi)
+    ly0 = l0 * sin(phi)
+    ww = rate * rate
+    ax0 = 0.0 - ww * (0.5 * lx0)
+    ay0 = 0.0 - ww * (0.5 * ly0)
+    jx = 0.0 - ww * lx0
+    jy = 0.0 - ww * ly0
+    phi += q1
+    rate += w1
+    lx1 = l1 * cos(phi)
+    ly1 = l1 * sin(phi)
+    ww = rate * rate
+    ax1 = jx - ww * (0.5 * lx1)
+    ay1 = jy - ww * (0.5 * ly1)
+    jx -= ww * lx1
+    jy -= ww * ly1
+    phi += q2
+    rate += w2
+    lx2 = l2 * cos(phi)
+    ly2 = l2 * sin(phi)
+    ww = rate * rate
+    ax2 = jx - ww * (0.5 * lx2)
+    ay2 = jy - ww * (0.5 * ly2)
+    # backward pass, k = 2, 1, 0 (mu, S, T, U, M_kk accumulated from 0.0)
+    hx, hy = 0.5 * lx2, 0.5 * ly2
+    sx2 = m2 * hx + 0.0 + 0.0 * lx2
+    sy2 = m2 * hy + 0.0 + 0.0 * ly2
+    u2 = m2 * (hx * ay2 - hy * ax2) + 0.0 + (lx2 * 0.0 - ly2 * 0.0)
+    d2 = (i2 + m2 * (hx * hx + hy * hy) + 0.0 + 2.0 * (lx2 * 0.0 + ly2 * 0.0) + l2 * l2 * 0.0)
+    r2 = u[2] - f2 * w2 - u2 - g * sx2
+    mu = 0.0 + m2
+    tnx = 0.0 + m2 * ax2
+    tny = 0.0 + m2 * ay2
+    hx, hy = 0.5 * lx1, 0.5 * ly1
+    sx1 = m1 * hx + sx2 + mu * lx1
+    sy1 = m1 * hy + sy2 + mu * ly1
+    u1 = m1 * (hx * ay1 - hy * ax1) + u2 + (lx1 * tny - ly1 * tnx)
+    d1 = (i1 + m1 * (hx * hx + hy * hy) + d2 + 2.0 * (lx1 * sx2 + ly1 * sy2) + l1 * l1 * mu)
+    r1 = u[1] - f1 * w1 - u1 - g * sx1
+    mu += m1
+    tnx += m1 * ax1
+    tny += m1 * ay1
+    hx, hy = 0.5 * lx0, 0.5 * ly0
+    sx0 = m0 * hx + sx1 + mu * lx0
+    u0 = m0 * (hx * ay0 - hy * ax0) + u1 + (lx0 * tny - ly0 * tnx)
+    d0 = (i0 + m0 * (hx * hx + hy * hy) + d1 + 2.0 * (lx0 * sx1 + ly0 * sy1) + l0 * l0 * mu)
+    r0 = u[0] - f0 * w0 - u0 - g * sx0
+    # the lower triangle of M
+    dx = 0.0 + lx0
+    dy = 0.0 + ly0
+    a10 = d1 + (dx * sx1 + dy * sy1)
+    dx = 0.0 + lx1
+    dy = 0.0 + ly1
+    a21 = d2 + (dx * sx2 + dy * sy2)
+    dx += lx0
+    dy += ly0
+    a20 = d2 + (dx * sx2 + dy * sy2)
+    # LDL^T (solve_spd's order)
+    l10 = a10 / d0
+    l20 = a20 / d0
+    d1 = d1 - l10 * l10 * d0
+    l21 = (a21 - l20 * l10 * d0) / d1
+    s = d2 - l20 * l20 * d0
+    d2 = s - l21 * l21 * d1
+    # L D L^T x = r (_ldl_substitute's order)
+    x1 = r1 - l10 * r0
+    x2 = r2 - l20 * r0 - l21 * x1
+    x2 = x2 / d2
+    x1 = x1 / d1 - l21 * x2
+    x0 = r0 / d0 - l10 * x1 - l20 * x2
+    return [x0, x1, x2]
+
+
+def _qdd_of(p):
+    """The fused dynamics for p: unrolled for three links, else the loop."""
+    return _chain3_qdd if p.n == 3 else _chain_qdd
+
+
 def chain_forward_dynamics(p, q, w, tau, tau_d=None):
     """Joint accelerations qdd [rad/s^2] of the chain (an n x n solve).
 
@@ -619,7 +715,7 @@ def chain_forward_dynamics(p, q, w, tau, tau_d=None):
     tau_d None means no disturbance.
     """
     u = list(tau) if tau_d is None else [t - d for t, d in zip(tau, tau_d)]
-    return tuple(_chain_qdd(p, q, w, u))
+    return tuple(_qdd_of(p)(p, q, w, u))
 
 
 def chain_integrate(p, state, tau, tau_d, h, max_step):
@@ -638,7 +734,7 @@ def chain_integrate(p, state, tau, tau_d, h, max_step):
     h6 = dt / 6.0
     u = list(tau) if tau_d is None else [t - d for t, d in zip(tau, tau_d)]
     isfinite = math.isfinite
-    fd = _chain_qdd
+    fd = _qdd_of(p)
     q = [float(v) for v in state[:n]]
     w = [float(v) for v in state[n:]]
     rn = range(n)

@@ -301,9 +301,35 @@ def test_energy_test_detects_a_wrong_model(monkeypatch):
         return physics.solve_spd(m, [u[i] - 1.001 * cw[i] - gv[i] for i in range(p.n)])
 
     monkeypatch.setattr(physics, "_chain_qdd", wrong_qdd)
+    monkeypatch.setattr(physics, "_chain3_qdd", wrong_qdd)   # three links take the unrolled path
     for _ in range(100):
         state, _ = physics.chain_integrate(par, state, (0.0,) * 3, None, ENERGY_H, ENERGY_MAX_STEP)
     assert abs(total_energy(par, state) - e0) / e0 > 1e-6
+
+
+def test_three_link_unrolled_dynamics_is_the_loop_bit_for_bit():
+    """physics._chain3_qdd does _chain_qdd's operations in _chain_qdd's order: the same bits, on
+    random states and on signed zeros, tiny and special values (where an order change would show)."""
+    import random
+
+    rnd = random.Random(12)
+    special = (0.0, -0.0, 5e-324, -5e-324, 1e-300, -1.0, math.pi, 1e150)
+    for masses, lengths, friction in (((1.5, 1.0, 1.0), (0.1, 0.1, 0.1), None),
+                                      ((2.25, 0.5, 1.5), (0.1, 0.3, 0.05), (0.01, 0.0, 0.2))):
+        par = physics.ChainParams(masses, lengths, 9.81, friction)
+        for trial in range(20000):
+            if trial < 4000:
+                q, w, u = ([rnd.choice(special) for _ in range(3)] for _ in range(3))
+            else:
+                q = [rnd.uniform(-4, 4) for _ in range(3)]
+                w = [rnd.uniform(-40, 40) for _ in range(3)]
+                u = [rnd.uniform(-60, 60) for _ in range(3)]
+            loop = physics._chain_qdd(par, q, w, u)
+            unrolled = physics._chain3_qdd(par, q, w, u)
+            assert [x.hex() if x == x else "nan" for x in unrolled] == \
+                [x.hex() if x == x else "nan" for x in loop], (q, w, u)
+    assert physics._qdd_of(par) is physics._chain3_qdd
+    assert physics._qdd_of(physics.ChainParams((1.0, 1.0), (0.1, 0.2))) is physics._chain_qdd
 
 
 # --- (4) kinematics by finite differences ------------------------------------------------
