@@ -7,7 +7,8 @@ the controller's own nominal model m1..mN, l1..lN, g (defaults: the 3-link plant
 (controller_base.Gain, with their time exponents) and tau_max. Sampled-data
 semantics, validation, torque limit, error and guard reporting are the
 2-link controllers' (controller_base.ControllerSlave, SEMANTICS), for N
-torques. A subclass declares GAINS and DIAGNOSTICS, checks its gains in
+torques; the parameter checks and the law's failure report are theirs
+(controller_base.LawSlave). A subclass declares GAINS and DIAGNOSTICS, checks its gains in
 `validate_gains` and implements `evaluate` (the law on the current inputs:
 (tau n-tuple, flags, diagnostics tuple)).
 """
@@ -15,10 +16,10 @@ torques. A subclass declares GAINS and DIAGNOSTICS, checks its gains in
 import operator
 
 from plant_fmu import physics
-from plant_fmu.fmu_base import ArmSlave, DefaultExperiment, angle_origin, attribute_setter
+from plant_fmu.fmu_base import DefaultExperiment, angle_origin, attribute_setter
 
 from . import laws, laws_chain, references
-from .controller_base import SEMANTICS, Gain, smc_gain_error
+from .controller_base import SEMANTICS, Gain, LawSlave, smc_gain_error
 
 __all__ = ["ChainControllerSlave", "Gain", "SEMANTICS", "smc_gain_error", "N", "JOINTS",
            "INPUTS", "NOMINAL"]
@@ -55,11 +56,13 @@ _GUARD_TEXT = {
 }
 
 
-class ChainControllerSlave(ArmSlave):
+class ChainControllerSlave(LawSlave):
     """Base of the N-joint controller FMUs (see the module docstring)."""
 
     GAINS = ()        # Gain(...): tunable Real parameters
     DIAGNOSTICS = ()  # (name, unit, description): Real outputs beside tau1..tauN
+    INPUTS = INPUTS
+    POSITIVE = tuple("m%d" % i for i in JOINTS) + tuple("l%d" % i for i in JOINTS)
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0, step_size=1e-4)
 
     def __init__(self, **kwargs):
@@ -116,19 +119,6 @@ class ChainControllerSlave(ArmSlave):
         self.chain = physics.ChainParams(tuple(getattr(self, "m%d" % i) for i in JOINTS),
                                          tuple(getattr(self, "l%d" % i) for i in JOINTS), self.g)
 
-    def validate(self):
-        for name in tuple("m%d" % i for i in JOINTS) + tuple("l%d" % i for i in JOINTS):
-            value = getattr(self, name)
-            if not value > 0.0:
-                return "%s = %r: a nominal mass or length must be positive" % (name, value)
-        for name in ("g", "tau_max") + tuple(gain.name for gain in self.GAINS):
-            value = getattr(self, name)
-            if value - value != 0.0:
-                return "%s = %r is not finite" % (name, value)
-        if self.tau_max < 0.0:
-            return "tau_max = %r must not be negative (0 = no limit)" % self.tau_max
-        return self.validate_gains()
-
     def refresh(self):
         """Take the parameters; in initialization mode, also the outputs for the current inputs."""
         if not self._stepping:
@@ -139,11 +129,6 @@ class ChainControllerSlave(ArmSlave):
                 return self._law_failed(None, exc)
         return True
 
-    def exit_initialization_mode(self):
-        super().exit_initialization_mode()
-        if self._error is None and self._flags:
-            self._warn_guard(self._flags, None)
-
     def step(self, t, h):
         """ArmSlave's hook: the torque of the inputs at t (no integral states here)."""
         try:
@@ -152,9 +137,6 @@ class ChainControllerSlave(ArmSlave):
             return self._law_failed(t, exc)
 
     # --- internals ---------------------------------------------------------
-
-    def _inputs_text(self):
-        return ", ".join("%s = %r" % (name, getattr(self, name)) for name, _, _ in INPUTS)
 
     def _publish(self, t):
         """Evaluate the law on the current inputs; check, limit and publish the outputs."""
@@ -180,12 +162,6 @@ class ChainControllerSlave(ArmSlave):
         if flags and t is not None:
             self._warn_guard(flags, t)
         return True
-
-    def _law_failed(self, t, exc):
-        return self.fail("%s: the law failed %s (%s: %s) for the inputs %s; outputs hold their "
-                         "last finite values" % (self.instance_name, "in initialization" if t is None
-                                                 else "at t = %.9g s" % t, type(exc).__name__, exc,
-                                                 self._inputs_text()))
 
     def _warn_guard(self, flags, t):
         when = "after initialization" if t is None else "at t = %.9g s" % t

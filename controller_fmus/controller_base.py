@@ -26,7 +26,7 @@ from plant_fmu.fmu_base import ArmSlave, DefaultExperiment, attribute_setter
 
 from . import laws, references
 
-__all__ = ["ControllerSlave", "Gain", "SEMANTICS", "INPUTS", "NOMINAL", "smc_gain_error"]
+__all__ = ["ControllerSlave", "LawSlave", "Gain", "SEMANTICS", "INPUTS", "NOMINAL", "smc_gain_error"]
 
 
 class Gain(NamedTuple):
@@ -84,12 +84,53 @@ def smc_gain_error(lam, k, eps):
     return None
 
 
-class ControllerSlave(ArmSlave):
+class LawSlave(ArmSlave):
+    """What every controller FMU shares, 2-link (ControllerSlave) or N-joint (chain_base): the
+    parameter checks, the report of a law that failed, the guard's warning after initialization.
+
+    A subclass names its INPUTS (name, unit, description) and its nominal masses and lengths
+    (POSITIVE), and has GAINS, tau_max, validate_gains and _warn_guard.
+    """
+
+    INPUTS = ()
+    POSITIVE = ()
+
+    def validate(self):
+        for name in self.POSITIVE:
+            value = getattr(self, name)
+            if not value > 0.0:
+                return "%s = %r: a nominal mass or length must be positive" % (name, value)
+        for name in ("g", "tau_max") + tuple(gain.name for gain in self.GAINS):
+            value = getattr(self, name)
+            if value - value != 0.0:
+                return "%s = %r is not finite" % (name, value)
+        if self.tau_max < 0.0:
+            return "tau_max = %r must not be negative (0 = no limit)" % self.tau_max
+        return self.validate_gains()
+
+    def exit_initialization_mode(self):
+        super().exit_initialization_mode()
+        if self._error is None and self._flags:
+            self._warn_guard(self._flags, None)
+
+    def _inputs_text(self):
+        return ", ".join("%s = %r" % (name, getattr(self, name)) for name, _, _ in self.INPUTS)
+
+    def _law_failed(self, t, exc):
+        return self.fail("%s: the law failed %s (%s: %s) for the inputs %s; outputs hold their "
+                         "last finite values" % (self.instance_name, "in initialization" if t is None
+                                                 else "at t = %.9g s" % t, type(exc).__name__, exc,
+                                                 self._inputs_text()))
+
+
+class ControllerSlave(LawSlave):
     """Base of the four controller FMUs (see the module docstring)."""
 
     GAINS = ()        # Gain(...): tunable Real parameters
     DIAGNOSTICS = ()  # (name, unit, description): Real outputs beside tau1, tau2
     OPTIONS = ()      # (name, start, choices, description): fixed String parameters
+    INPUTS = INPUTS
+    POSITIVE = ("m1", "m2", "l1", "l2")
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0, step_size=1e-4)
 
     def __init__(self, **kwargs):
@@ -143,19 +184,6 @@ class ControllerSlave(ArmSlave):
         self.arm = physics.ArmParams(self.m1, self.m2, self.l1, self.l2, self.g)
         self.configure()
 
-    def validate(self):
-        for name in ("m1", "m2", "l1", "l2"):
-            value = getattr(self, name)
-            if not value > 0.0:
-                return "%s = %r: a nominal mass or length must be positive" % (name, value)
-        for name in ("g", "tau_max") + tuple(gain.name for gain in self.GAINS):
-            value = getattr(self, name)
-            if value - value != 0.0:
-                return "%s = %r is not finite" % (name, value)
-        if self.tau_max < 0.0:
-            return "tau_max = %r must not be negative (0 = no limit)" % self.tau_max
-        return self.validate_gains()
-
     def refresh(self):
         """Take the parameters; in initialization mode, also the outputs for the current inputs."""
         if not self._stepping:
@@ -169,11 +197,6 @@ class ControllerSlave(ArmSlave):
 
     def configure(self):
         """Cache derived settings of fixed parameters (String options); called by refresh."""
-
-    def exit_initialization_mode(self):
-        super().exit_initialization_mode()
-        if self._error is None and self._flags:
-            self._warn_guard(self._flags, None)
 
     def step(self, t, h):
         """ArmSlave's hook: the torque of the inputs at t, then the integral states advance."""
@@ -196,11 +219,11 @@ class ControllerSlave(ArmSlave):
         tau1, tau2, flags, diag = self.evaluate()
         check = tau1 + tau2 + sum(diag)   # NaN or inf if any is (or, harmlessly, at ~1e308)
         if check - check != 0.0:
-            values = ", ".join("%s = %r" % (name, getattr(self, name)) for name, _, _ in INPUTS)
             return self.fail("%s: the law gave a non-finite or overflowing result (tau1 = %r, tau2 = %r, %s) "
                              "for the inputs %s; outputs hold their last finite values"
                              % (self.instance_name, tau1, tau2,
-                                ", ".join("%s = %r" % nv for nv in zip(self._diag_names, diag)), values))
+                                ", ".join("%s = %r" % nv for nv in zip(self._diag_names, diag)),
+                                self._inputs_text()))
         tmax = self.tau_max
         if tmax > 0.0 and (tau1 > tmax or tau1 < -tmax or tau2 > tmax or tau2 < -tmax):
             tau1 = tmax if tau1 > tmax else (-tmax if tau1 < -tmax else tau1)
@@ -216,12 +239,6 @@ class ControllerSlave(ArmSlave):
         if flags and t is not None:
             self._warn_guard(flags, t)
         return True
-
-    def _law_failed(self, t, exc):
-        values = ", ".join("%s = %r" % (name, getattr(self, name)) for name, _, _ in INPUTS)
-        return self.fail("%s: the law failed %s (%s: %s) for the inputs %s; outputs hold their "
-                         "last finite values" % (self.instance_name, "in initialization" if t is None
-                                                 else "at t = %.9g s" % t, type(exc).__name__, exc, values))
 
     def _warn_guard(self, flags, t):
         when = "after initialization" if t is None else "at t = %.9g s" % t
