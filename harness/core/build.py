@@ -64,8 +64,9 @@ _CONTROL = _PLANT + ("controller_fmus/__init__.py", "controller_fmus/laws.py",
 _CONTROL3 = _CONTROL + ("controller_fmus/laws_chain.py", "controller_fmus/chain_base.py")
 
 SPECS = [
-    FmuSpec("Manipulator", "plant_fmu.manipulator", _PLANT + ("plant_fmu/manipulator.py",)),
-    FmuSpec("Manipulator3", "plant_fmu.manipulator3", _PLANT + ("plant_fmu/manipulator3.py",)),
+    FmuSpec("Manipulator", "plant_fmu.manipulator", _PLANT + ("plant_fmu/plant_base.py", "plant_fmu/manipulator.py")),
+    FmuSpec("Manipulator3", "plant_fmu.manipulator3", _PLANT + ("plant_fmu/plant_base.py",
+                                                                 "plant_fmu/manipulator3.py")),
     FmuSpec("CvSmc", "controller_fmus.cv_smc", _CONTROL + ("controller_fmus/cv_smc.py",)),
     FmuSpec("RvSmc", "controller_fmus.rv_smc", _CONTROL + ("controller_fmus/rv_smc.py",)),
     FmuSpec("CvSmc3", "controller_fmus.cv_smc3", _CONTROL3 + ("controller_fmus/cv_smc3.py",)),
