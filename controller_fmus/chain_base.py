@@ -76,14 +76,7 @@ class ChainControllerSlave(LawSlave):
         self.declare("singular", "output", False, None,
                      "true while the law had to guard a near-singular configuration or an "
                      "unreachable reference (finite torque, not the formula)")
-        for name, unit, text, start, minimum in NOMINAL:
-            self.declare(name, "parameter", start, unit, text, minimum=minimum)
-        for gain in self.GAINS:
-            self.declare(gain.name, "parameter", gain.start, gain.unit, gain.description, variability="tunable",
-                         minimum=gain.minimum, time_exponent=gain.time_exponent)
-        self.declare("tau_max", "parameter", 0.0, "N.m",
-                     "torque limit per joint, |tau_i| <= tau_max (0 = no limit)",
-                     variability="tunable", minimum=0.0)
+        self.declare_parameters(NOMINAL)
         self._diag_names = tuple(d[0] for d in self.DIAGNOSTICS + (NULL_SPEED,))
         self._store_diagnostics = attribute_setter(self._diag_names)
         self._store_taus = attribute_setter(_TAUS)

@@ -88,12 +88,25 @@ class LawSlave(ArmSlave):
     """What every controller FMU shares, 2-link (ControllerSlave) or N-joint (chain_base): the
     parameter checks, the report of a law that failed, the guard's warning after initialization.
 
-    A subclass names its INPUTS (name, unit, description) and its nominal masses and lengths
-    (POSITIVE), and has GAINS, tau_max, validate_gains and _warn_guard.
+    A subclass names its INPUTS (name, unit, description), its GAINS and its nominal masses and
+    lengths (POSITIVE), declares its parameters with declare_parameters, and has validate_gains
+    and _warn_guard.
     """
 
     INPUTS = ()
     POSITIVE = ()
+
+    def declare_parameters(self, nominal):
+        """Declare the controller's nominal model (name, unit, description, start, minimum each), its
+        GAINS (tunable, with their time exponents) and tau_max."""
+        for name, unit, text, start, minimum in nominal:
+            self.declare(name, "parameter", start, unit, text, minimum=minimum)
+        for gain in self.GAINS:
+            self.declare(gain.name, "parameter", gain.start, gain.unit, gain.description, variability="tunable",
+                         minimum=gain.minimum, time_exponent=gain.time_exponent)
+        self.declare("tau_max", "parameter", 0.0, "N.m",
+                     "torque limit per joint, |tau_i| <= tau_max (0 = no limit)",
+                     variability="tunable", minimum=0.0)
 
     def validate(self):
         for name in self.POSITIVE:
@@ -144,14 +157,7 @@ class ControllerSlave(LawSlave):
         self.declare("singular", "output", False, None,
                      "true while the law had to guard a near-singular configuration or an "
                      "unreachable reference (finite torque, not the notes' formula)")
-        for name, unit, text, start, minimum in NOMINAL:
-            self.declare(name, "parameter", start, unit, text, minimum=minimum)
-        for gain in self.GAINS:
-            self.declare(gain.name, "parameter", gain.start, gain.unit, gain.description, variability="tunable",
-                         minimum=gain.minimum, time_exponent=gain.time_exponent)
-        self.declare("tau_max", "parameter", 0.0, "N.m",
-                     "torque limit per joint, |tau_i| <= tau_max (0 = no limit)",
-                     variability="tunable", minimum=0.0)
+        self.declare_parameters(NOMINAL)
         for name, start, choices, text in self.OPTIONS:
             self.declare(name, "parameter", start, None, text, choices=choices)
         self._diag_names = tuple(d[0] for d in self.DIAGNOSTICS)
