@@ -8,17 +8,15 @@ Jacobians of two uniform bars), independent of plant_fmu.physics.
 import contextlib
 import math
 import re
-from ctypes import byref
 
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 from scipy.integrate import solve_ivp
 
-OK, WARNING, DISCARD, ERROR, FATAL = range(5)
+from plant_slave import DISCARD, ERROR, OK, Plant
+
 NOMINAL = dict(m1=1.5, m2=2.0, l1=0.1, l2=0.2, g=9.81, b1=0.0, b2=0.0)
 OUTPUTS = ("theta1", "theta2", "omega1", "omega2", "x", "y")
 START = dict(theta1_0=0.3, theta2_0=0.5)
@@ -79,82 +77,6 @@ def plant_fmu(fmu_dir):
     return md, extract(str(path))
 
 
-class Plant:
-    """One FMU2Slave instance with a capturing logger and status-returning calls."""
-
-    def __init__(self, md, unzipdir, name):
-        self.vr = {v.name: v.valueReference for v in md.modelVariables}
-        self.log = []                       # (status, category, message)
-
-        def logger(component, instance, status, category, message):
-            self.log.append((status, (category or b"").decode(), (message or b"").decode()))
-
-        cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(logger)
-        from fmpy import calloc, free
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        try:   # formats printf-style messages natively, as fmpy does for its default callbacks
-            from fmpy.logging import addLoggerProxy
-            addLoggerProxy(byref(cb))
-        except Exception:   # pragma: no cover
-            pass
-        self._callbacks = cb                # keep the ctypes callbacks alive
-        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir,
-                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-        self.fmu.instantiate(callbacks=cb, loggingOn=True)
-        self.t = 0.0
-
-    def set(self, **values):
-        """setReal; returns the FMI status (FMPy raises above warning: catch it)."""
-        try:
-            self.fmu.setReal([self.vr[k] for k in values], list(values.values()))
-            return OK
-        except FMICallException as exc:
-            return exc.status
-
-    def get(self, *names):
-        return self.fmu.getReal([self.vr[k] for k in names])
-
-    def outputs(self):
-        return np.array(self.get(*OUTPUTS))
-
-    def init(self, **values):
-        self.fmu.setupExperiment(startTime=0.0)
-        self.fmu.enterInitializationMode()
-        status = self.set(**values) if values else OK
-        self.fmu.exitInitializationMode()
-        return status
-
-    def step(self, h):
-        """Raw fmi2DoStep: returns the status instead of raising."""
-        status = self.fmu._functions["fmi2DoStep"](self.fmu.component, self.t, h, 1)
-        if status == OK:
-            self.t += h
-        return status
-
-    def run(self, h, n):
-        out = [self.outputs()]
-        for k in range(n):
-            assert self.step(h) == OK, self.log
-            self.t = (k + 1) * h             # communication points k h, no accumulated rounding
-            out.append(self.outputs())
-        return np.array(out)
-
-    def errors(self):
-        return [m for s, _, m in self.log if s >= ERROR]
-
-    def close(self):
-        """terminate and free, once (a second fmi2Terminate on a freed instance would crash)."""
-        if self.fmu is None:
-            return
-        fmu, self.fmu = self.fmu, None
-        try:
-            fmu.terminate()
-        finally:
-            fmu.freeInstance()
-
-
 @pytest.fixture
 def make_plant(plant_fmu):
     """Factory of plant instances, each terminated and freed at teardown."""
@@ -162,7 +84,7 @@ def make_plant(plant_fmu):
     made = []
 
     def make(name="plant"):
-        p = Plant(md, unzipdir, "%s%d" % (name, len(made)))
+        p = Plant(md, unzipdir, "%s%d" % (name, len(made)), OUTPUTS)
         made.append(p)
         return p
 
