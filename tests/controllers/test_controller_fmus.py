@@ -14,7 +14,7 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
-from fmu_slave import Slave
+from support.fmu_slave import Slave
 
 H = 1e-4
 CONTROLLERS = ("CvSmc", "RvSmc", "Sfc", "Pid")

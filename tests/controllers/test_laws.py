@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from fmu_slave import Slave
+from support.fmu_slave import Slave
 
 H = 1e-4
 N_SAMPLES = 300

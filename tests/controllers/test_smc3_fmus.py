@@ -17,7 +17,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
 from controller_fmus import laws_chain
-from fmu_slave import Slave
+from support.fmu_slave import Slave
 from plant_fmu import manipulator3, physics
 
 H = 1e-4

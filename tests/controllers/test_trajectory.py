@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.interpolate import CubicSpline
 
-from fmu_slave import Slave
+from support.fmu_slave import Slave
 from harness.core import signals
 from controller_fmus import references
 

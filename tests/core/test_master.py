@@ -2,13 +2,13 @@
 
 The reference: physics.forward_dynamics integrated over each communication
 interval by scipy's solve_ivp (DOP853, rtol 1e-10) with the torque of an
-independent numpy implementation of each law (tests/reference_model.py).
+independent numpy implementation of each law (tests/support/reference_model.py).
 """
 
 import numpy as np
 import pytest
 
-import reference_model as R
+from support import reference_model as R
 from harness.core import kpis, run
 from harness.core.master import Component, ConfigError, Connection, Master
 

@@ -21,9 +21,9 @@ from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
-from fmu3_slave import DISCARD, ERROR, FATAL, OK, Slave3
-from fmu_loop import H, REF, Loop
-from fmu_slave import Slave
+from support.fmu3_slave import DISCARD, ERROR, FATAL, OK, Slave3
+from support.fmu_loop import H, REF, Loop
+from support.fmu_slave import Slave
 from harness.core import build
 
 ALL = [s.identifier for s in build.SPECS]

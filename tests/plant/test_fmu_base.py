@@ -9,8 +9,8 @@ import zipfile
 import pytest
 from fmpy.validation import validate_fmu
 
-from fmu_loop import H, Loop
-from fmu_slave import Slave
+from support.fmu_loop import H, Loop
+from support.fmu_slave import Slave
 from harness.core import build
 from plant_fmu import physics
 

@@ -15,7 +15,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from scipy.integrate import solve_ivp
 
-from plant_slave import DISCARD, ERROR, OK, Plant
+from support.plant_slave import DISCARD, ERROR, OK, Plant
 
 NOMINAL = dict(m1=1.5, m2=2.0, l1=0.1, l2=0.2, g=9.81, b1=0.0, b2=0.0)
 OUTPUTS = ("theta1", "theta2", "omega1", "omega2", "x", "y")

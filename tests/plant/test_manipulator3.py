@@ -20,7 +20,7 @@ from fmpy.fmi1 import FMICallException
 
 from plant_fmu import physics
 
-from plant_slave import DISCARD, ERROR, OK, Plant
+from support.plant_slave import DISCARD, ERROR, OK, Plant
 
 JOINTS = (1, 2, 3)
 MASSES, LENGTHS = (1.5, 1.0, 1.0), (0.1, 0.1, 0.1)    # issue 12's defaults

@@ -5,7 +5,7 @@ import random
 import numpy as np
 import pytest
 
-from fmu_slave import Slave
+from support.fmu_slave import Slave
 
 CH = ("theta1", "theta2", "omega1", "omega2")
 MEAS = tuple(c + "_meas" for c in CH)

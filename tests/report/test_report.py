@@ -14,7 +14,7 @@ import pytest
 
 from harness import api
 from harness.studies import campaign
-from small_campaign import small_campaign
+from support.small_campaign import small_campaign
 
 SMALL = small_campaign(0.05, problems=("regulation", "tracking"))
 CHROMIUM = "/usr/bin/chromium"

@@ -13,7 +13,7 @@ import pytest
 
 from harness.studies import campaign, campaign_run, results
 from harness.core import kpis, run
-from small_campaign import small_campaign
+from support.small_campaign import small_campaign
 
 
 def _write(tmp, text, name="small.toml"):

@@ -19,7 +19,7 @@ import pytest
 distributed = pytest.importorskip("distributed")
 
 from harness.studies import campaign, campaign_run  # noqa: E402
-from small_campaign import small_campaign  # noqa: E402
+from support.small_campaign import small_campaign  # noqa: E402
 
 SMALL = small_campaign(0.04, problems=("regulation", "tracking"), store_decimation=4)
 CRASH_RUN = "regulation/ideal/sfc"
