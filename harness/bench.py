@@ -70,7 +70,7 @@ def _harness_blocks(steps, scenario=SCENARIO, sets=()):
 
 def _floor_blocks(steps, kind):
     """The FMI call sequence of one Gauss-Seidel step, with nothing else."""
-    from .core import run, values
+    from .core import run, schema
     from .core.fmi import Instance
 
     prepared = run.Prepared(SCENARIO)
@@ -80,7 +80,7 @@ def _floor_blocks(steps, kind):
     try:
         for inst, section in ((plant, "plant"), (ctrl, "controller")):
             inst.initialize(0.0)
-            inst.set_values(values.fmu_parameters(section, sc[section]))
+            inst.set_values(schema.fmu_parameters(section, sc[section]))
         for inst in (plant, ctrl):
             inst.exit_initialization()
         prebuilt = kind == "PyDLL, ready-made arguments"
@@ -288,7 +288,7 @@ class _Stepper:
     """One FMU instance alone, initialized as the scenario's, stepped by fmi2DoStep with its inputs held."""
 
     def __init__(self, prepared, section, name, inputs=None):
-        from .core import values
+        from .core import schema
         from .core.fmi import Instance
 
         path = prepared.plant_fmu if section == "plant" else prepared.ctrl_fmu
@@ -296,7 +296,7 @@ class _Stepper:
         self.inst = Instance(path, name)
         try:
             self.inst.initialize(0.0)
-            self.inst.set_values(values.fmu_parameters(section, prepared.scenario[section]))
+            self.inst.set_values(schema.fmu_parameters(section, prepared.scenario[section]))
             if inputs:
                 self.inst.set_values(inputs)
             self.inst.exit_initialization()

@@ -28,9 +28,12 @@ import tempfile
 import zipfile
 from pathlib import Path
 
+from . import choices
+from .choices import fmi_label
+
 ROOT = Path(__file__).resolve().parents[2]  # harness/core/build.py -> the repository
 FMU_DIR = ROOT / "fmus"
-FMI_VERSIONS = ("2.0", "3.0")  # every FMU is built for both
+FMI_VERSIONS = tuple(fmi_label(v) for v in choices.FMI_VERSIONS)  # every FMU is built for both: "2.0", "3.0"
 FMI3_SUBDIR = "fmi3"           # FMI 3.0 FMUs: fmus/fmi3/<Name>.fmu
 VERSION_MODULE = "plant_fmu/fmi_version.py"   # shipped in every FMU; says which version it is
 _VERSION_LINE = re.compile(r'^FMI_VERSION = "2\.0"$', re.M)

@@ -1,4 +1,4 @@
-"""FMI 2.0 co-simulation instances, through fmpy, with a fast call path.
+"""FMI 2.0 and 3.0 co-simulation instances, through fmpy, with a fast call path.
 
 fmpy loads and instantiates the FMU; the master's hot loop then calls the
 same shared library's fmi2SetReal / fmi2DoStep / fmi2GetReal through
@@ -18,6 +18,8 @@ import sys
 import tempfile
 from ctypes import POINTER, byref, c_double, c_int, c_uint, c_void_p, c_size_t
 from pathlib import Path
+
+from .model_info import ModelInfo, value_type
 
 STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 _EXTRACTED = {}
@@ -136,18 +138,6 @@ def _extract(path):
     return _EXTRACTED[key]
 
 
-# The value types of FMI 3.0 by the FMI 2.0 names the harness uses (what a variable holds, for messages
-# and wiring): a Float64 is a Real, an Int32 an Integer.
-VALUE_TYPES = {"Float64": "Real", "Float32": "Real", "Int32": "Integer", "Int64": "Integer",
-               "Int16": "Integer", "Int8": "Integer", "UInt32": "Integer", "UInt64": "Integer",
-               "UInt16": "Integer", "UInt8": "Integer"}
-
-
-def value_type(variable):
-    """A model variable's type by its FMI 2.0 name: Real, Integer, Enumeration, Boolean or String."""
-    return VALUE_TYPES.get(variable.type, variable.type)
-
-
 # The calls of the hot loop by what they do, per FMI version.
 HOT = {2: {"set_real": "fmi2SetReal", "get_real": "fmi2GetReal", "do_step": "fmi2DoStep",
            "get_boolean": "fmi2GetBoolean"},
@@ -164,16 +154,15 @@ class Instance:
     """
 
     def __init__(self, path, name):
-        from fmpy import read_model_description
-
         self.path, self.name = Path(path), name
         if not self.path.is_file():
             raise FileNotFoundError("FMU file not found: %s" % self.path)
-        self.md = read_model_description(str(self.path))
+        self.info = ModelInfo.of(self.path)
+        self.md = self.info.md
         if self.md.coSimulation is None:
             raise ValueError("%s is not a co-simulation FMU" % self.path)
-        self.version = 3 if str(self.md.fmiVersion).startswith("3") else 2
-        self.variables = {v.name: v for v in self.md.modelVariables}
+        self.version = self.info.version
+        self.variables = self.info.variables
         self.messages = Log()
         _ROUTES[name] = self.messages
         self._live = False

@@ -1,8 +1,8 @@
 """A controller's gains as one knob: time scaling ([controller] time_scale), and gains files.
 
 Time scaling (issue: a fair comparison). A gain with time exponent n (the
-FMU declares it: plant_fmu.fmu_base.tool_annotation, read by
-harness.core.values) is set to base * a^n for `[controller] time_scale = a`:
+FMU declares it: plant_fmu.model_description.tool_annotation, read by
+harness.core.schema) is set to base * a^n for `[controller] time_scale = a`:
 the loop's response is then, as far as the plant allows, the base response
 run a times faster. For the feedback-linearised PID and SFC with an exact
 model that is exact in continuous time (every closed-loop pole times a);
@@ -23,7 +23,7 @@ import math
 import tomllib
 from pathlib import Path
 
-from . import values
+from . import schema
 
 # What a gains file's table may hold besides the gains: the tuner's record of how it got them.
 RECORD_KEYS = ("time_scale", "settling_time", "worst_start", "settling_time_ideal", "settling_time_initial",
@@ -35,7 +35,7 @@ class GainsError(ValueError):
 
 
 def time_exponents(declared):
-    """{gain: n} of a controller FMU's parameters ({name: values.Parameter})."""
+    """{gain: n} of a controller FMU's parameters ({name: schema.Parameter})."""
     return {name: p.time_exponent for name, p in declared.items() if p.time_exponent is not None}
 
 
@@ -62,14 +62,14 @@ def apply_time_scale(table, declared):
         if "base_gains" in table:
             raise GainsError("[controller] base_gains is given without time_scale")
         return table
-    a = table["time_scale"]  # checked by harness.core.values: finite and > 0
+    a = table["time_scale"]  # checked by harness.core.schema: finite and > 0
     exponents = time_exponents(declared)
     if not exponents:
         raise GainsError("[controller] time_scale: %s declares no time-scaled gain" % Path(table["fmu"]).name)
     if "base_gains" in table:
         base = table["base_gains"]
         if not isinstance(base, dict):
-            raise GainsError("[controller] base_gains = %s must be a table of gains" % values.as_toml(base))
+            raise GainsError("[controller] base_gains = %s must be a table of gains" % schema.as_toml(base))
         wrong = sorted(set(base) ^ set(exponents))
         if wrong:
             raise GainsError("[controller] base_gains must hold exactly the time-scaled gains %s (not: %s)"
@@ -83,18 +83,18 @@ def apply_time_scale(table, declared):
             if name in table and table[name] != value:
                 raise GainsError("[controller] %s = %s disagrees with base_gains.%s x time_scale^%d = %s: edit "
                                  "base_gains or time_scale, not the scaled gain"
-                                 % (name, values.as_toml(table[name]), name, exponents[name], values.as_toml(value)))
+                                 % (name, schema.as_toml(table[name]), name, exponents[name], schema.as_toml(value)))
     else:
         base = {name: table[name] for name in exponents}
         scaled = scale(base, exponents, a)
     for name, value in scaled.items():
         if not math.isfinite(value):
             raise GainsError("[controller] time_scale = %s makes %s = %s x %s^%d overflow"
-                             % (values.as_toml(a), name, values.as_toml(base[name]), values.as_toml(a),
+                             % (schema.as_toml(a), name, schema.as_toml(base[name]), schema.as_toml(a),
                                 exponents[name]))
         problem = declared[name].problem("controller", value)
         if problem:
-            raise GainsError("%s (time_scale = %s)" % (problem, values.as_toml(a)))
+            raise GainsError("%s (time_scale = %s)" % (problem, schema.as_toml(a)))
     table.update(scaled)
     table["base_gains"] = dict(base)
     return table

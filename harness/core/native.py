@@ -1,4 +1,4 @@
-"""The master's stepping loop in C (native_loop.c, issue 13): built when a C compiler is there, never required.
+"""The master's stepping loop in C (native_loop.c): built when a C compiler is there, never required.
 
 `python -m harness build` compiles native_loop.c with the system's C compiler
 (`$CC`, else Python's own, else `cc`, `gcc`, `clang`) into
@@ -27,13 +27,13 @@ import sysconfig
 from ctypes import Structure, c_double, c_int64, c_uint, c_void_p
 from pathlib import Path
 
+from . import choices
 from .build import ROOT
 from .fmi import HOT
 
 SOURCE = Path(__file__).with_name("native_loop.c")
 LIB_DIR = ROOT / "build" / "native"
 ENV = "ARMCOSIM_LOOP"
-LOOPS = ("auto", "native", "python")
 DONE, FAILED, END = 0, 1, 2
 CFLAGS = ("-O2", "-shared", "-fPIC", "-std=c99", "-Wall", "-Werror")
 
@@ -106,8 +106,8 @@ def choose(requested="auto"):
     NativeError if either names "native" and it is not built, or the variable has another value.
     """
     env = os.environ.get(ENV, "")
-    if env and env not in LOOPS:
-        raise NativeError("%s = %r is not one of %s" % (ENV, env, ", ".join(LOOPS)))
+    if env and env not in choices.LOOPS:
+        raise NativeError("%s = %r is not one of %s" % (ENV, env, ", ".join(choices.LOOPS)))
     wanted = env or requested
     if wanted == "python":
         return "python"
@@ -149,14 +149,10 @@ def _array(ctype, values):
 
 
 class Loop:
-    """The C loop over a master's wiring (harness.core.master.Wiring per component).
+    """The C loop over a harness.core.plan.Stepping (whose record arrays the caller keeps alive)."""
 
-    rec, brec: the record arrays (C order, float64 / int8), kept alive by the caller;
-    bools: (instance, value reference, column, shift) per Boolean output; logs: the
-    fmi.Log of each component with Booleans.
-    """
-
-    def __init__(self, wirings, rec, brec, bools, logs, t0, h, n_steps, decimation, jacobi):
+    def __init__(self, s):
+        wirings, rec, brec, bools, logs = s.wirings, s.rec, s.brec, s.bools, s.logs
         self.lib = library()
         keep = []   # every ctypes array the C side points into lives as long as this object
 
@@ -179,16 +175,15 @@ class Loop:
             c.noise = ptr(_array(c_void_p, (noise.ctypes.data for _, _, noise in w.noisy)))
             c.n_out, c.out_vrs, c.out_rel = w.n_out, ptr(w.out_vrs), w.out_rel or 0
         table = (_Bool * max(len(bools), 1))()
-        for b, (inst, vr, column, shift) in zip(table, bools):
-            b.get_bool, b.comp, b.vr, b.column, b.shift = inst.address("get_boolean"), inst.component, vr, \
-                column, shift
-            b.version = inst.version
+        for b, read in zip(table, bools):
+            b.get_bool, b.comp, b.vr = read.inst.address("get_boolean"), read.inst.component, read.vr
+            b.column, b.shift, b.version = read.column, read.shift, read.inst.version
         counters = _array(c_void_p, (ctypes.addressof(log.count) for log in logs))
         keep.extend(logs)
         self.state = _Loop(comps=ptr(comps), n_comps=len(wirings), rec=rec.ctypes.data, n_cols=rec.shape[1],
                            brec=brec.ctypes.data, n_bools=len(bools), bools=ptr(table), logs=ptr(counters),
-                           n_logs=len(logs), t0=t0, h=h, n_steps=n_steps, decimation=decimation,
-                           jacobi=int(jacobi), seen=sum(log.count.value for log in logs))
+                           n_logs=len(logs), t0=s.t0, h=s.h, n_steps=s.n_steps, decimation=s.decimation,
+                           jacobi=int(s.jacobi), seen=sum(log.count.value for log in logs))
         self._keep = keep
         self.versions = [w.inst.version for w in wirings]
         self._arg = ctypes.addressof(self.state)
@@ -208,4 +203,4 @@ class Loop:
         return s.fail_k, s.fail_comp, HOT[self.versions[s.fail_comp]][what], s.fail_status
 
 
-__all__ = ["NativeError", "Loop", "build", "choose", "library", "library_path", "LOOPS", "ENV"]
+__all__ = ["NativeError", "Loop", "build", "choose", "library", "library_path", "ENV"]

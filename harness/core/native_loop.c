@@ -1,4 +1,4 @@
-/* The master's stepping loop in C (harness.core.master, issue 13): the same FMI calls, in the
+/* The master's stepping loop in C (harness.core.master): the same FMI calls, in the
  * same order, on the same record array as the Python loop, so every value it writes is the
  * Python loop's bit for bit. No Python API: the library is loaded with ctypes.PyDLL, so the
  * GIL stays held across a call, and a pythonfmu FMU's own PyGILState_Ensure finds it held.

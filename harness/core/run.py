@@ -8,20 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
-from . import gains, kpis, native, scenario as scn, signals, values
-from .master import Component, ConfigError, Connection, Master
-
-REFERENCE = ("x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref")
-
-
-def measured(links=2):
-    """The plant outputs the controller measures: theta1..thetaN [rad], omega1..omegaN [rad/s]."""
-    return tuple("theta%d" % i for i in range(1, links + 1)) + tuple("omega%d" % i for i in range(1, links + 1))
-
-
-def torques(links=2):
-    """tau1..tauN, the controller's torque outputs and the plant's inputs [N.m]."""
-    return tuple("tau%d" % i for i in range(1, links + 1))
+from . import closed_loop, gains, kpis, native, scenario as scn, schema, signals
+from .closed_loop import REFERENCE, measured, torques
+from .diagram import ConfigError
+from .master import Master
+from .model_info import ModelInfo
 
 
 def base_columns(links=2):
@@ -30,7 +21,7 @@ def base_columns(links=2):
 
 
 MEASURED = measured()  # the 2-link arm's
-MAX_LINKS = values.MAX_JOINTS
+MAX_LINKS = schema.MAX_JOINTS
 
 
 class RunError(ValueError):
@@ -39,13 +30,13 @@ class RunError(ValueError):
 
 def _fmu_defaults(path):
     """Start values of an FMU's parameters, by name, typed."""
-    return {name: p.start for name, p in values.parameters(path).items() if p.start is not None}
+    return {name: p.start for name, p in ModelInfo.of(path).parameters.items() if p.start is not None}
 
 
 def resolve_scenario(raw, base_dir, unknown_parameters=True):
     """Resolve, check and fill a scenario: (scenario, plant FMU path, controller FMU path).
 
-    Every value is checked (harness.core.values) before anything runs: ScenarioError
+    Every value is checked (harness.core.schema) before anything runs: ScenarioError
     or RunError, one line; a parameter the FMU does not have too, unless
     unknown_parameters is False. harness.studies.campaign checks each run's scenario so.
     The [plant] and [controller] tables are then filled with the FMUs' start values.
@@ -53,9 +44,10 @@ def resolve_scenario(raw, base_dir, unknown_parameters=True):
     sc = scn.resolve(raw, base_dir)
     fmus = {section: scn.find_fmu(sc[section]["fmu"], base_dir, sc["simulation"]["fmi"])
             for section in ("plant", "controller")}
-    declared = {section: values.parameters(path) for section, path in fmus.items()}
-    problem = (values.scenario_problem(sc, declared, unknown_parameters)
-               or values.links_problem(sc["plant"]["links"], fmus))
+    infos = {section: ModelInfo.of(path) for section, path in fmus.items()}
+    declared = {section: info.parameters for section, info in infos.items()}
+    problem = (schema.scenario_problem(sc, declared, unknown_parameters)
+               or schema.links_problem(sc["plant"]["links"], infos))
     if problem:
         raise RunError(problem)
     try:
@@ -96,19 +88,14 @@ class Prepared:
             raise RunError(str(exc)) from None
         self.scenario = sc
 
+    def diagram(self, sources="arrays"):
+        """The scenario's closed loop as a harness.core.diagram.Diagram (harness.core.closed_loop)."""
+        return closed_loop.diagram(self, sources)
+
     def master(self):
-        sc = self.scenario
-        params = values.fmu_parameters("plant", sc["plant"])
-        cparams = values.fmu_parameters("controller", sc["controller"])
-        plant = Component("plant", self.plant_fmu, params)
-        ctrl = Component("controller", self.ctrl_fmu, cparams)
-        connections = [Connection("plant.%s" % m, "controller.%s" % m, self.noise.get(m))
-                       for m in measured(self.links)]
-        connections += [Connection("controller." + tau, "plant." + tau) for tau in torques(self.links)]
-        external = {"controller.%s" % k: v for k, v in self.ref.columns().items()}
-        external.update({"plant.tau_d%d" % (i + 1): d for i, d in enumerate(self.tau_d)})
-        # The controller first: the thesis's sampled-data loop (see harness.core.master).
-        return Master([ctrl, plant], connections, external, sc["simulation"]["ordering"], sc["simulation"]["loop"])
+        """A Master of the scenario's closed loop with its signals as arrays, as `harness run` steps it."""
+        sim = self.scenario["simulation"]
+        return Master(self.diagram(), sim["ordering"], sim["loop"])
 
 
 def simulate(prepared, on_progress=None, decimation=None):
@@ -120,8 +107,7 @@ def simulate(prepared, on_progress=None, decimation=None):
     sim = prepared.scenario["simulation"]
     with prepared.master() as master:
         try:
-            result = master.run(sim["start"], sim["step"], prepared.n, decimation or sim["decimation"],
-                                on_progress)
+            result = master.run(decimation or sim["decimation"], on_progress)
         except (ConfigError, KeyError) as exc:
             raise RunError(str(exc).strip('"')) from None
     cols = {name: i for i, name in enumerate(result.columns)}
@@ -133,11 +119,10 @@ def simulate(prepared, on_progress=None, decimation=None):
     for name in base_columns(links)[1:]:  # the plant's outputs, then the reference and torque at the controller
         source = "plant." if name in plant_side else "controller."
         table[name] = rec[:, cols[source + name]]
-    for name in result.columns:
+    for name, column in result.signals().items():  # the controller's other outputs
         comp, _, var = name.partition(".")
-        if comp == "controller" and var not in torques(links) and var not in REFERENCE \
-                and var not in plant_side and not var.endswith("~noisy"):
-            table[var] = rec[:, cols[name]]
+        if comp == "controller" and var not in torques(links) and var not in REFERENCE and var not in plant_side:
+            table[var] = column
     for j, name in enumerate(result.bool_columns):
         table[name.partition(".")[2]] = result.bool_record[:, j]
     for i in range(1, links + 1):

@@ -20,7 +20,7 @@ import math
 import tomllib
 from pathlib import Path
 
-from . import build, thesis, values
+from . import build, diagram, schema, thesis
 
 SECTIONS = ("simulation", "plant", "controller", "reference", "disturbance", "noise")
 TOP_KEYS = ("name", "description")
@@ -92,7 +92,7 @@ def parse_set(assignment):
 
 def setting(key, value):
     """The --set assignment 'section.key=<value as TOML>' of a Python value (parse_set reads it back)."""
-    return "%s=%s" % (key, values.as_toml(value))
+    return "%s=%s" % (key, schema.as_toml(value))
 
 
 def apply_sets(scenario, assignments):
@@ -140,7 +140,7 @@ def resolve(scenario, base_dir="."):
     if unknown:
         raise ScenarioError("unknown section(s) %s (sections: %s)" % (", ".join(unknown), ", ".join(SECTIONS)))
     out = {k: scenario[k] for k in TOP_KEYS if k in scenario}
-    problem = values.table_problem(None, out, values.TOP)
+    problem = schema.table_problem(None, out, schema.TOP)
     if problem:
         raise ScenarioError(problem)
     for section in SECTIONS:
@@ -155,7 +155,7 @@ def resolve(scenario, base_dir="."):
         raise ScenarioError("[simulation] unknown key(s) %s (keys: %s)" % (", ".join(bad), ", ".join(SIMULATION)))
     for key, default in SIMULATION.items():
         sim.setdefault(key, default)
-    problem = values.simulation_problem(sim)
+    problem = schema.simulation_problem(sim)
     if problem:
         raise ScenarioError(problem)
     for key in ("start", "stop", "step"):
@@ -167,39 +167,40 @@ def resolve(scenario, base_dir="."):
         raise ScenarioError("[simulation] (stop - start) / step = %.12g is not a whole number of steps" % n)
 
     plant = out["plant"]
-    plant.setdefault("links", values.LINKS[0])
-    problem = values.table_problem("plant", plant, values.PLANT) or values.joint_problem(out, plant["links"])
+    plant.setdefault("links", schema.LINKS[0])
+    problem = schema.table_problem("plant", plant, schema.PLANT) or schema.joint_problem(out, plant["links"])
     if problem:
         raise ScenarioError(problem)
     links = plant["links"]
     ctrl = out["controller"]
     if "type" not in ctrl:
-        raise ScenarioError("[controller] type is missing: it must be %s" % values.alternatives(CONTROLLER_TYPES))
-    problem = values.key_problem("controller", "type", ctrl["type"], values.Choice(CONTROLLER_TYPES))
+        raise ScenarioError("[controller] type is missing: it must be %s" % schema.alternatives(CONTROLLER_TYPES))
+    problem = schema.key_problem("controller", "type", ctrl["type"], schema.Choice(CONTROLLER_TYPES))
     if problem:
         raise ScenarioError(problem)
     if "fmu" not in ctrl:
         if ctrl["type"] not in CONTROLLER_FMUS[links]:
             raise ScenarioError("[controller] type = %s has no %d-link FMU: %s (%d-link controllers: %s)"
-                                % (values.as_toml(ctrl["type"]), links, NOT_BUILT[ctrl["type"]], links,
+                                % (schema.as_toml(ctrl["type"]), links, NOT_BUILT[ctrl["type"]], links,
                                    ", ".join(CONTROLLER_FMUS[links])))
         ctrl["fmu"] = CONTROLLER_FMUS[links][ctrl["type"]]
     # the structural keys first, in one order however the scenario was put together
     out["plant"] = plant = dict({"fmu": plant.get("fmu", PLANT_FMUS[links]), "links": links},
                                 **{k: v for k, v in plant.items() if k not in ("fmu", "links")})
     for section in ("plant", "controller"):
-        problem = values.key_problem(section, "fmu", out[section]["fmu"], values.PATH)
+        problem = schema.key_problem(section, "fmu", out[section]["fmu"], schema.PATH)
         if problem:
             raise ScenarioError(problem)
         find_fmu(out[section]["fmu"], base_dir, sim["fmi"])
-    out["reference"].setdefault("type", values.default_type("reference"))
-    out["disturbance"].setdefault("type", values.default_type("disturbance"))
+    out["reference"].setdefault("type", schema.default_type("reference"))
+    out["disturbance"].setdefault("type", schema.default_type("disturbance"))
     out["noise"].setdefault("seed", 0)
     return out
 
 
 def n_steps(sim):
-    return int(round((sim["stop"] - sim["start"]) / sim["step"]))
+    """The number of steps of a [simulation] table (harness.core.diagram.n_steps)."""
+    return diagram.n_steps(sim["start"], sim["stop"], sim["step"])
 
 
 def dump(scenario):

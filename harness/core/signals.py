@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import values
+from . import schema
 
 __all__ = ["SignalError", "Reference", "reference", "disturbance", "sensor_noise", "reach", "check_reachable"]
 
@@ -33,8 +33,8 @@ class Reference:
 
 
 def _checked(section, spec):
-    """spec, if its keys and values are those harness.core.values allows for the section; else SignalError."""
-    problem = values.signal_problem(section, spec)
+    """spec, if its keys and values are those harness.core.schema allows for the section; else SignalError."""
+    problem = schema.signal_problem(section, spec)
     if problem:
         raise SignalError(problem)
     return spec
@@ -130,8 +130,8 @@ def table(t, path):
 
 
 def reference(spec, t, base_dir="."):
-    """The reference described by a scenario's [reference] table (keys: harness.core.values.SIGNALS)."""
-    kind = _checked("reference", spec).get("type", values.default_type("reference"))
+    """The reference described by a scenario's [reference] table (keys: harness.core.schema.SIGNALS)."""
+    kind = _checked("reference", spec).get("type", schema.default_type("reference"))
     if kind == "point":
         return point(t, _num(spec, "x"), _num(spec, "y"))
     if kind == "thesis_tracking":
@@ -171,9 +171,9 @@ def disturbance(spec, t, seed, links=2):
     type: none | constant (tau1, tau2, tau3) | step (tau<i> from `time` on) |
     sine (tau<i> amplitudes, frequency [Hz], phase [rad]) |
     white (std<i> [N.m], Gaussian, one draw per communication step; `seed`).
-    A joint's key defaults to 0. Keys and their kinds: harness.core.values.SIGNALS.
+    A joint's key defaults to 0. Keys and their kinds: harness.core.schema.SIGNALS.
     """
-    kind = _checked("disturbance", spec).get("type", values.default_type("disturbance"))
+    kind = _checked("disturbance", spec).get("type", schema.default_type("disturbance"))
     joints = range(1, links + 1)
     if kind == "none":
         return tuple(np.zeros_like(t) for _ in joints)
@@ -193,7 +193,7 @@ def disturbance(spec, t, seed, links=2):
 
 # --- sensor noise ----------------------------------------------------------------
 
-CHANNELS = values.NOISE_CHANNELS  # channel -> SI unit
+CHANNELS = schema.NOISE_CHANNELS  # channel -> SI unit
 
 
 def noise_std(spec):
@@ -201,7 +201,7 @@ def noise_std(spec):
 
     Keys: `<channel>` = std in the channel's SI unit, or for angles and rates
     `<channel>_deg` = std in deg (deg/s); `seed` (int). Channels: theta1,
-    theta2, omega1, omega2, and for the 3-link arm theta3, omega3 (harness.core.values.NOISE).
+    theta2, omega1, omega2, and for the 3-link arm theta3, omega3 (harness.core.schema.NOISE).
     """
     _checked("noise", spec)
     out = {}

@@ -302,8 +302,9 @@ def harness_fmpy_convention(system):
         return cons
 
     for _ in range(5):
-        with Master(system.components, configured(1), ordering="jacobi") as m:
-            res = m.run(system.start, system.step, 0)
+        first = dataclasses.replace(system, connections=configured(1), stop=system.start)
+        with Master(first, ordering="jacobi") as m:
+            res = m.run()
         if res.status != "ok":
             raise EngineError("harness: %s" % res.reason)
         row0 = dict(zip(res.columns, res.record[0]))
@@ -354,8 +355,9 @@ def time_stepping(engine, ssp_path, n_steps=None, pin=False):
 
         with tempfile.TemporaryDirectory(prefix="armcosim-ssp-") as folder:
             stamps = []
-            with Master(*_system_of_archive(ssp_path, folder), ordering="jacobi") as m:
-                res = m.run(start, step, n, on_progress=lambda k, _: stamps.append((k, _time.perf_counter())))
+            diagram = _diagram_of_archive(ssp_path, folder, start, step, n)
+            with Master(diagram, ordering="jacobi") as m:
+                res = m.run(on_progress=lambda k, _: stamps.append((k, _time.perf_counter())))
         if res.status != "ok":
             raise EngineError("harness: %s" % res.reason)
         if len(stamps) < 2:
@@ -367,13 +369,14 @@ def time_stepping(engine, ssp_path, n_steps=None, pin=False):
     return 1e6 * wall / n
 
 
-def _system_of_archive(ssp_path, folder):
-    """(components, connections) for harness.core.master from an archive; its files are extracted into folder."""
+def _diagram_of_archive(ssp_path, folder, start, step, n_steps):
+    """The harness.core.diagram.Diagram of an archive, n_steps of step [s] from start; its files are
+    extracted into folder."""
     import zipfile
 
     from fmpy.ssp.ssd import find_components, get_connections, read_ssd
 
-    from ..core.master import Component, Connection
+    from ..core.diagram import Component, Connection, Diagram
 
     with zipfile.ZipFile(ssp_path) as z:
         z.extractall(folder)
@@ -384,7 +387,7 @@ def _system_of_archive(ssp_path, folder):
              for c in find_components(system)]
     cons = [Connection("%s.%s" % (a.parent.name, a.name), "%s.%s" % (b.parent.name, b.name))
             for a, b in get_connections(system)]
-    return comps, cons
+    return Diagram(str(ssp_path), comps, cons, start, start + n_steps * step, step)
 
 
 def main(argv=None):

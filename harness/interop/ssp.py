@@ -1,4 +1,4 @@
-"""Export a `harness.interop.system.System` as an SSP 1.0 archive, and check archives against the SSP schemas.
+"""Export a `harness.core.diagram.Diagram` of FMUs as an SSP 1.0 archive, and check archives against the SSP schemas.
 
     python -m harness export-ssp SCENARIO OUT.ssp [--set section.key=value ...]
 
@@ -34,7 +34,9 @@ import math
 import zipfile
 from pathlib import Path
 
-from ..core.fmi import value_type
+from ..core.closed_loop import LoopError, check_fmu
+from ..core.diagram import ConfigError
+from ..core.model_info import ModelInfo, value_type
 
 SSD_NAME = "SystemStructure.ssd"
 PARAMETER_SET = "scenario"     # the name of every .ssv parameter set (Ecos applies a set by name)
@@ -66,13 +68,25 @@ def _q(prefix, tag):
 
 def check_fmus(system):
     """Each component's FMU exists, and a project FMU in fmus/ is built from the current sources."""
-    from .system import SystemError, check_fmu
-
     for c in system.components:
         try:
             check_fmu(c.path)
-        except SystemError as exc:
+        except LoopError as exc:
             raise SspError("component %s: %s" % (c.name, exc)) from None
+
+
+def check_wiring(system):
+    """The diagram's wiring and start values (harness.core.diagram's one check), and what an SSP cannot carry."""
+    try:
+        system.check()
+    except ConfigError as exc:
+        raise SspError(str(exc)) from None
+    for con in system.connections:
+        if con.noise is not None:
+            raise SspError("connection %s -> %s carries harness noise, which an SSP cannot" % (con.src, con.dst))
+    if system.external:
+        raise SspError("inputs driven by harness signals (%s) cannot be carried by an SSP"
+                       % ", ".join(system.external))
 
 
 def _typed(comp, variable, value):
@@ -101,15 +115,6 @@ def _typed(comp, variable, value):
 
 # --- writing ------------------------------------------------------------------------------------
 
-def _model(path):
-    from fmpy import read_model_description
-
-    md = read_model_description(str(path))
-    if md.coSimulation is None:
-        raise SspError("%s is not a co-simulation FMU" % path)
-    return md
-
-
 def ssv_tree(values):
     """An ssv:ParameterSet element from [(name, tag, text)]."""
     from lxml import etree
@@ -124,83 +129,32 @@ def ssv_tree(values):
 
 
 def build_documents(system):
-    """The archive's XML documents and FMU files of a System.
+    """The archive's XML documents and FMU files of a Diagram of FMUs.
 
     Returns (ssd element, {archive name: ssv element}, {archive name: FMU path}).
     """
     from lxml import etree
 
-    fmus, ssvs = {}, {}
-    names = [c.name for c in system.components]
-    if len(set(names)) != len(names):
-        raise SspError("component names must be unique: %s" % ", ".join(names))
-    models = {}
-    for c in system.components:
-        path = Path(c.path).resolve()
-        member = "resources/" + path.name
-        if member in fmus and fmus[member] != path:
-            raise SspError("two different FMUs named %s" % path.name)
-        fmus[member] = path
-        models[c.name] = _model(path)
-    variables = {n: {v.name: v for v in md.modelVariables} for n, md in models.items()}
+    check_wiring(system)
+    fmus, models = _fmus(system)
     units = {}  # name -> the FMUs' BaseUnit, written once as an ssc:Unit
-    for md in models.values():
-        for u in md.unitDefinitions:
+    for info in models.values():
+        for u in info.md.unitDefinitions:
             if u.baseUnit is not None:
                 units.setdefault(u.name, u.baseUnit)
     driven = {}
     for con in system.connections:
-        for end in (con.src, con.dst):
-            comp, dot, var = end.partition(".")
-            if not dot or comp not in variables:
-                raise SspError("connection %s -> %s: unknown component in %r" % (con.src, con.dst, end))
-            if var not in variables[comp]:
-                raise SspError("connection %s -> %s: %s has no variable %r" % (con.src, con.dst, comp, var))
-        for end, causality in ((con.src, "output"), (con.dst, "input")):
-            comp, _, var = end.partition(".")
-            if variables[comp][var].causality != causality:
-                raise SspError("connection %s -> %s: %s is not an %s" % (con.src, con.dst, end, causality))
-        if getattr(con, "noise", None) is not None:
-            raise SspError("connection %s -> %s carries harness noise, which an SSP cannot" % (con.src, con.dst))
         driven.setdefault(con.dst.partition(".")[0], set()).add(con.dst.partition(".")[2])
-
     root = etree.Element(_q("ssd", "SystemStructureDescription"),
                          nsmap={k: NS[k] for k in ("ssd", "ssc", "ssv", "osp")},
                          version="1.0", name=system.name, generationTool="arm-cosim harness.interop.ssp")
     sysel = etree.SubElement(root, _q("ssd", "System"), name="system")
     elements = etree.SubElement(sysel, _q("ssd", "Elements"))
+    ssvs = {}
     for c in system.components:
-        md, var = models[c.name], variables[c.name]
-        comp = etree.SubElement(elements, _q("ssd", "Component"), name=c.name,
-                                type="application/x-fmu-sharedlibrary",
-                                source="resources/" + Path(c.path).name, implementation="CoSimulation")
-        values = []
-        for name, value in c.parameters.items():
-            v = var.get(name)
-            if v is None:
-                raise SspError("%s (%s) has no variable %r" % (c.name, Path(c.path).name, name))
-            if v.causality not in ("parameter", "input"):
-                raise SspError("%s.%s is an %s; only parameters and inputs take start values"
-                               % (c.name, name, v.causality))
-            values.append((name, *_typed(c.name, v, value)))
-        given = {name for name, _, _ in values}
-        exposed = [v for v in md.modelVariables if value_type(v) in ("Real", "Integer", "Boolean", "String") and (
-            v.causality == "output" or (v.causality == "input" and v.name in driven.get(c.name, ()))
-            or (v.causality == "parameter" and v.name in given))]
-        connectors = etree.SubElement(comp, _q("ssd", "Connectors")) if exposed else None
-        for v in exposed:
-            kind = "parameter" if v.causality == "parameter" else v.causality
-            el = etree.SubElement(connectors, _q("ssd", "Connector"), name=v.name, kind=kind)
-            unit = getattr(v, "unit", None) or (v.declaredType.unit if v.declaredType else None)
-            if value_type(v) == "Real" and unit in units:
-                etree.SubElement(el, _q("ssc", "Real"), unit=unit)
-            else:
-                etree.SubElement(el, _q("ssc", value_type(v)))
-        if values:
-            member = "resources/%s.ssv" % c.name
-            ssvs[member] = ssv_tree(values)
-            bindings = etree.SubElement(comp, _q("ssd", "ParameterBindings"))
-            etree.SubElement(bindings, _q("ssd", "ParameterBinding"), source=member)
+        ssv = _component(elements, c, models[c.name], driven.get(c.name, ()), units)
+        if ssv is not None:
+            ssvs["resources/%s.ssv" % c.name] = ssv
     conns = etree.SubElement(sysel, _q("ssd", "Connections")) if system.connections else None
     for con in system.connections:
         s, _, sv = con.src.partition(".")
@@ -208,22 +162,77 @@ def build_documents(system):
         etree.SubElement(conns, _q("ssd", "Connection"), startElement=s, startConnector=sv,
                          endElement=d, endConnector=dv)
     if units:
-        units_el = etree.SubElement(root, _q("ssd", "Units"))
-        for name in sorted(units):
-            base = units[name]
-            unit_el = etree.SubElement(units_el, _q("ssc", "Unit"), name=name)
-            attrs = {k: str(getattr(base, k)) for k in ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
-                     if getattr(base, k)}
-            attrs.update({k: repr(float(getattr(base, k))) for k, d in (("factor", 1.0), ("offset", 0.0))
-                          if float(getattr(base, k)) != d})
-            etree.SubElement(unit_el, _q("ssc", "BaseUnit"), **attrs)
+        _units(root, units)
+    _experiment(root, system)
+    return root, ssvs, fmus
+
+
+def _fmus(system):
+    """({archive name: FMU path}, {component: ModelInfo}), each FMU file once."""
+    fmus, models = {}, {}
+    for c in system.components:
+        path = Path(c.path).resolve()
+        member = "resources/" + path.name
+        if member in fmus and fmus[member] != path:
+            raise SspError("two different FMUs named %s" % path.name)
+        fmus[member] = path
+        models[c.name] = ModelInfo.of(path)
+        if models[c.name].co_simulation is None:
+            raise SspError("%s is not a co-simulation FMU" % path)
+    return fmus, models
+
+
+def _component(elements, c, info, driven, units):
+    """Write component c's ssd:Component (connectors, parameter binding); its ssv:ParameterSet or None."""
+    from lxml import etree
+
+    comp = etree.SubElement(elements, _q("ssd", "Component"), name=c.name, type="application/x-fmu-sharedlibrary",
+                            source="resources/" + Path(c.path).name, implementation="CoSimulation")
+    values = [(name, *_typed(c.name, info.variables[name], value)) for name, value in c.parameters.items()]
+    given = {name for name, _, _ in values}
+    exposed = [v for v in info.md.modelVariables if value_type(v) in ("Real", "Integer", "Boolean", "String") and (
+        v.causality == "output" or (v.causality == "input" and v.name in driven)
+        or (v.causality == "parameter" and v.name in given))]
+    connectors = etree.SubElement(comp, _q("ssd", "Connectors")) if exposed else None
+    for v in exposed:
+        el = etree.SubElement(connectors, _q("ssd", "Connector"), name=v.name, kind=v.causality)
+        unit = getattr(v, "unit", None) or (v.declaredType.unit if v.declaredType else None)
+        if value_type(v) == "Real" and unit in units:
+            etree.SubElement(el, _q("ssc", "Real"), unit=unit)
+        else:
+            etree.SubElement(el, _q("ssc", value_type(v)))
+    if not values:
+        return None
+    bindings = etree.SubElement(comp, _q("ssd", "ParameterBindings"))
+    etree.SubElement(bindings, _q("ssd", "ParameterBinding"), source="resources/%s.ssv" % c.name)
+    return ssv_tree(values)
+
+
+def _units(root, units):
+    """The SSD's ssd:Units: each unit once, with its SI base-unit exponents, factor and offset."""
+    from lxml import etree
+
+    units_el = etree.SubElement(root, _q("ssd", "Units"))
+    for name in sorted(units):
+        base = units[name]
+        unit_el = etree.SubElement(units_el, _q("ssc", "Unit"), name=name)
+        attrs = {k: str(getattr(base, k)) for k in ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+                 if getattr(base, k)}
+        attrs.update({k: repr(float(getattr(base, k))) for k, d in (("factor", 1.0), ("offset", 0.0))
+                      if float(getattr(base, k)) != d})
+        etree.SubElement(unit_el, _q("ssc", "BaseUnit"), **attrs)
+
+
+def _experiment(root, system):
+    """The DefaultExperiment, with the fixed-step master as the Open Simulation Platform's annotation."""
+    from lxml import etree
+
     exp = etree.SubElement(root, _q("ssd", "DefaultExperiment"), startTime=repr(float(system.start)),
                            stopTime=repr(float(system.stop)))
     ann = etree.SubElement(etree.SubElement(exp, _q("ssd", "Annotations")), _q("ssc", "Annotation"),
                            type=OSP_ANNOTATION)
     algo = etree.SubElement(ann, _q("osp", "Algorithm"))
     etree.SubElement(algo, _q("osp", "FixedStepAlgorithm"), baseStepSize=repr(float(system.step)))
-    return root, ssvs, fmus
 
 
 def _xml(element):

@@ -97,7 +97,7 @@ import numpy as np
 
 from ..core import kpis as kpi_mod
 from ..core import scenario as scn
-from ..core import series, thesis, values
+from ..core import model_info, series, thesis
 
 BUILTIN_DIR = Path(__file__).resolve().parents[1] / "campaigns"
 FORMAT = 1
@@ -489,7 +489,7 @@ class Campaign:
         """A gains file's gain the controller FMU lacks: CampaignError."""
         entry = self.gains.get((problem, ctrl["name"]), self.gains.get((problem, ctrl["from"])))
         if entry:
-            declared = values.parameters(path)
+            declared = model_info.parameters(path)
             for k in entry:
                 if k not in declared:
                     raise CampaignError("gains file %s: [%s.%s] %s: %s has no parameter %r (parameters: %s)"

@@ -329,10 +329,10 @@ def _seconds(ts):
 def _tunable(controller):
     """The names of a resolved [controller] table's gains: the time-scaled ones and the rest
     of the FMU's tunable parameters (eps, tau_max), read from its model description."""
-    from ..core import values
+    from ..core import model_info
 
     path = scn.find_fmu(controller["fmu"], Path.cwd())
-    return [name for name, p in values.parameters(path).items() if p.variability == "tunable"]
+    return [name for name, p in model_info.parameters(path).items() if p.variability == "tunable"]
 
 
 def write_outputs(out, searches, entries):

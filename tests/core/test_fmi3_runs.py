@@ -12,7 +12,7 @@ import sys
 
 import pytest
 
-from harness.core import build, run, scenario as scn, thesis, values
+from harness.core import build, model_info, run, scenario as scn, thesis
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -72,8 +72,8 @@ def test_failures_on_fmi3_are_those_on_fmi2(fmu_dir, name, sets):
 
 def test_the_fmi3_model_descriptions_declare_the_fmi2_parameters(fmu_dir):
     for spec in build.available_specs():
-        two = values.parameters(build.fmu_dir("2.0") / (spec.identifier + ".fmu"))
-        three = values.parameters(build.fmu_dir("3.0") / (spec.identifier + ".fmu"))
+        two = model_info.parameters(build.fmu_dir("2.0") / (spec.identifier + ".fmu"))
+        three = model_info.parameters(build.fmu_dir("3.0") / (spec.identifier + ".fmu"))
         assert list(two) == list(three), spec.identifier
         for name, p in two.items():
             q = three[name]

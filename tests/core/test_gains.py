@@ -8,7 +8,7 @@ from xml.etree import ElementTree
 
 import pytest
 
-from harness.core import gains, run, values
+from harness.core import gains, model_info, run
 
 CONTROLLERS = ("CvSmc", "RvSmc", "Sfc", "Pid")
 
@@ -30,7 +30,7 @@ def test_time_exponents_follow_from_the_units(fmu_dir, name):
     declaration (lam [s] -1; Kd, K11 [1/s] 1; Kp, K12 [rad/(m.s2)] 2; Ki [1/s3] 3; the CV-SMC's
     k [N = kg.m/s2] 2; the RV-SMC's k [m/s] 1)."""
     fmu = fmu_dir / ("%s.fmu" % name)
-    declared = values.parameters(fmu)
+    declared = model_info.parameters(fmu)
     exps = gains.time_exponents(declared)
     assert exps, name
     for gain, n in exps.items():
@@ -55,7 +55,7 @@ def test_exact_model_scaling_halves_the_settling_time(fmu_dir, controller):
     t1, c1 = _settling("thesis/regulation/ideal/%s" % controller, 1.0)
     t2, c2 = _settling("thesis/regulation/ideal/%s" % controller, 2.0)
     assert t2 / t1 == pytest.approx(0.5, rel=0.01)
-    exps = gains.time_exponents(values.parameters(fmu_dir / c1["fmu"]))
+    exps = gains.time_exponents(model_info.parameters(fmu_dir / c1["fmu"]))
     for g, n in exps.items():
         assert c2[g] == c1["base_gains"][g] * 2.0 ** n
         assert c2["base_gains"][g] == c1[g]

@@ -10,7 +10,8 @@ import pytest
 
 from support import reference_model as R
 from harness.core import kpis, run
-from harness.core.master import Component, ConfigError, Connection, Master
+from harness.core.diagram import Component, ConfigError, Connection, Diagram
+from harness.core.master import Master
 
 THESIS_KPIS = ("int_avg_error", "int_einf", "max_uinf", "int_uinf")
 CASES = {  # (problem, stop) -> scenario overrides
@@ -114,22 +115,27 @@ def test_rows_hold_the_torque_applied_over_the_following_step(fmu_dir):
 
 def test_generic_master_rejects_bad_wiring(fmu_dir):
     plant = Component("plant", fmu_dir / "Manipulator.fmu")
-    with Master([plant], [Connection("plant.theta1", "plant.nope")]) as m:
+
+    def diagram(*connections):
+        return Diagram("t", [plant], list(connections), 0.0, 0.01, 1e-3)
+
+    with Master(diagram(Connection("plant.theta1", "plant.nope"))) as m:
         with pytest.raises(ConfigError, match="no variable 'nope'"):
             m.load()
-    with Master([plant], [Connection("plant.theta1", "plant.x")]) as m:
+    with Master(diagram(Connection("plant.theta1", "plant.x"))) as m:
         with pytest.raises(ConfigError, match="output, not an input"):
             m.load()
-    with Master([plant], [Connection("ghost.theta1", "plant.tau1")]) as m:
+    with Master(diagram(Connection("ghost.theta1", "plant.tau1"))) as m:
         with pytest.raises(ConfigError, match="unknown component 'ghost'"):
             m.load()
 
 
 def test_generic_master_runs_a_single_open_loop_plant(fmu_dir):
     n = 100
-    with Master([Component("arm", fmu_dir / "Manipulator.fmu", {"theta1_0": 0.3, "g": 0.0})], [],
-                {"arm.tau1": np.zeros(n + 1), "arm.tau2": np.zeros(n + 1)}) as m:
-        result = m.run(0.0, 1e-3, n)
+    arm = Component("arm", fmu_dir / "Manipulator.fmu", {"theta1_0": 0.3, "g": 0.0})
+    with Master(Diagram("open loop", [arm], [], 0.0, n * 1e-3, 1e-3,
+                        {"arm.tau1": np.zeros(n + 1), "arm.tau2": np.zeros(n + 1)})) as m:
+        result = m.run()
     assert result.status == "ok"
     theta1 = result.record[:, result.columns.index("arm.theta1")]
     assert np.allclose(theta1, 0.3, atol=1e-15)  # no gravity, no torque: at rest

@@ -109,9 +109,9 @@ def test_failure_paths_are_bit_identical(name, sets, reason):
 
 def test_a_non_finite_output_is_caught_between_blocks_as_in_python(monkeypatch):
     """A value that turns non-finite without an FMU error is found by the check every 1000 steps."""
-    from harness.core import master
+    from harness.core import python_loop
 
-    monkeypatch.setattr(master, "_CHECK_EVERY", 100)
+    monkeypatch.setattr(python_loop, "CHECK_EVERY", 100)
     assert_identical(_both("thesis/regulation/ideal/pid", ["controller.Kp1=-1e6", "simulation.stop=0.3"]))
 
 

@@ -15,6 +15,7 @@ section, also under `pytest -q`), with the reason of any engine skipped.
 import numpy as np
 import pytest
 
+from harness.core.diagram import Diagram
 from harness.interop import engines, ssp, system as hs
 
 SHORT = ["simulation.step=1e-3", "simulation.stop=0.3"]
@@ -135,7 +136,7 @@ def test_harness_fmpy_convention_zeroes_the_first_inputs(cases):
     z = c.fmpy_convention
     h = c.system.step
     plant = c.system.component("plant")  # its tau_d start values (unconnected inputs) still apply
-    alone = hs.run(hs.System("plant, no torque", [plant], [], c.system.start, c.system.start + h, h))
+    alone = hs.run(Diagram("plant, no torque", [plant], [], c.system.start, c.system.start + h, h))
     for v in OBSERVED:
         assert z[v][0] == c.jacobi[v][0]
         assert z[v][1] == alone[v][1] != c.jacobi[v][1]

@@ -1,4 +1,4 @@
-"""harness.interop.ssp: a scenario as an SSP 1.0 archive, valid against the SSP schemas, faithful to its System."""
+"""harness.interop.ssp: a scenario as an SSP 1.0 archive, valid against the SSP schemas, faithful to its diagram."""
 
 import subprocess
 import sys
@@ -10,7 +10,7 @@ from lxml import etree
 from harness.core import build
 from harness import cli
 from harness.interop import ssp, system as hs
-from harness.core.master import Component, Connection
+from harness.core.diagram import Component, Connection, Diagram
 
 SHORT = ["simulation.step=1e-3", "simulation.stop=0.2"]
 NS = ssp.NS
@@ -149,7 +149,7 @@ def test_what_an_ssp_cannot_carry_is_refused(fmu_dir, tmp_path):
     ctrl = build.FMU_DIR / "Pid.fmu"
 
     def system(components, connections=()):
-        return hs.System("t", components, list(connections), 0.0, 0.1, 1e-3)
+        return Diagram("t", components, list(connections), 0.0, 0.1, 1e-3)
 
     with pytest.raises(ssp.SspError, match="missing"):
         ssp.export(system([Component("plant", tmp_path / "Gone.fmu")]), tmp_path / "x.ssp")
@@ -162,7 +162,7 @@ def test_what_an_ssp_cannot_carry_is_refused(fmu_dir, tmp_path):
     with pytest.raises(ssp.SspError, match="noise"):
         ssp.export(system([Component("plant", plant), Component("controller", ctrl)],
                           [Connection("plant.theta1", "controller.theta1", noise=[0.0])]), tmp_path / "x.ssp")
-    with pytest.raises(ssp.SspError, match="plant.tau1 is not an output"):
+    with pytest.raises(ssp.SspError, match="plant.tau1 is an input, not an output"):
         ssp.export(system([Component("plant", plant), Component("controller", ctrl)],
                           [Connection("plant.tau1", "controller.tau1")]), tmp_path / "x.ssp")
     with pytest.raises(ssp.SspError, match="is a folder"):
@@ -171,7 +171,7 @@ def test_what_an_ssp_cannot_carry_is_refused(fmu_dir, tmp_path):
 
 
 def test_stale_fmu_is_refused(fmu_dir, tmp_path, monkeypatch, capsys):
-    system = hs.System("t", [Component("plant", build.FMU_DIR / "Manipulator.fmu")], [], 0.0, 0.1, 1e-3)
+    system = Diagram("t", [Component("plant", build.FMU_DIR / "Manipulator.fmu")], [], 0.0, 0.1, 1e-3)
     monkeypatch.setattr(build, "is_current", lambda spec, fmi="2.0": False)
     with pytest.raises(ssp.SspError, match="stale"):
         ssp.export(system, tmp_path / "x.ssp")

@@ -7,7 +7,7 @@ import shutil
 import numpy as np
 import pytest
 
-from harness.core import build, run
+from harness.core import build, closed_loop, run
 from harness.interop import system
 
 SHORT = ["simulation.stop=0.2"]
@@ -93,7 +93,7 @@ def test_a_non_constant_disturbance_is_refused(fmu_dir):
 
 
 def test_a_missing_or_stale_fmu_is_refused(fmu_dir, tmp_path):
-    target = build.FMU_DIR / system.TRAJECTORY_FMU
+    target = build.FMU_DIR / closed_loop.TRAJECTORY_FMU
     spare = tmp_path / "spare.fmu"
     shutil.copyfile(target, spare)
     try:

@@ -23,7 +23,7 @@ import sys
 import pytest
 import tomli_w
 
-from harness.core import build, run, scenario as scn, thesis, values
+from harness.core import build, model_info, run, scenario as scn, schema, thesis
 from harness.studies import campaign, campaign_run
 from harness import cli
 from harness.interop import ssp
@@ -331,9 +331,9 @@ def test_campaign_refuses_malformed_draws(draw, section, key, value, capsys, tmp
 @pytest.mark.parametrize("name", thesis.names())
 def test_every_thesis_cell_is_well_formed(name):
     prepared = run.Prepared(name)
-    declared = {s: values.parameters(getattr(prepared, f)) for s, f in (("plant", "plant_fmu"),
+    declared = {s: model_info.parameters(getattr(prepared, f)) for s, f in (("plant", "plant_fmu"),
                                                                        ("controller", "ctrl_fmu"))}
-    assert values.scenario_problem(prepared.scenario, declared) is None
+    assert schema.scenario_problem(prepared.scenario, declared) is None
 
 
 @pytest.mark.parametrize("label", list(EXTRA_HOSTS))
@@ -358,21 +358,21 @@ def test_model_descriptions_carry_the_choices(fmu_dir):
 
     for fmu, name, choices in (("CvSmc.fmu", "law", cv_smc.LAWS), ("RvSmc.fmu", "space", rv_smc.SPACES),
                                ("Trajectory.fmu", "shape", trajectory.SHAPES)):
-        declared = values.parameters(fmu_dir / fmu)
+        declared = model_info.parameters(fmu_dir / fmu)
         assert declared[name].type == "String" and declared[name].choices == tuple(choices)
         assert validate_fmu(str(fmu_dir / fmu)) == []
-    assert values.parameters(fmu_dir / "Pid.fmu")["Kp1"].choices is None
+    assert model_info.parameters(fmu_dir / "Pid.fmu")["Kp1"].choices is None
 
 
 def test_integer_boolean_and_free_string_parameters(fmu_dir):
-    seed = values.parameters(fmu_dir / "SensorNoise.fmu")["seed"]
+    seed = model_info.parameters(fmu_dir / "SensorNoise.fmu")["seed"]
     assert seed.type == "Integer" and seed.problem("noise", 7) is None
     for bad in (1.5, True, "7", 2 ** 31):
         assert seed.problem("noise", bad).startswith("[noise] seed = %s must be an integer" % _toml(bad))
-    table_file = values.parameters(fmu_dir / "Trajectory.fmu")["table_file"]
+    table_file = model_info.parameters(fmu_dir / "Trajectory.fmu")["table_file"]
     assert table_file.problem("trajectory", "") is None
     assert "must be a string" in table_file.problem("trajectory", 3)
-    flag = values.Parameter("flag", "Boolean", "X.fmu")
+    flag = model_info.Parameter("flag", "Boolean", "X.fmu")
     assert flag.problem("plant", True) is None
     assert flag.problem("plant", 1) == "[plant] flag = 1 must be true or false (X.fmu: Boolean)"
 

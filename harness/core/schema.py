@@ -1,4 +1,4 @@
-"""What every value of a scenario must be: one checker, run before anything runs.
+"""The scenario schema: what every value of a scenario must be, checked before anything runs.
 
 `harness run`, `export-ssp` (both through harness.core.run.resolve_scenario) and
 `campaign` (every run's scenario, when the campaign is expanded) call
@@ -15,30 +15,23 @@ The kinds of the harness's own keys are the tables below. [plant] and
 [controller] parameters are typed by their FMU's model description: Real
 (a finite int or float, within min and max where declared), Integer (an
 int, not a float or a bool; 32-bit), Boolean, String; the allowed values of
-a String parameter come from the FMU's own annotation (a ScalarVariable's
-<Annotations><Tool name="arm-cosim"><Choices><Item value=.../>, written by
-plant_fmu.fmu_base.tool_annotation), so the FMU declaration stays their
-only home.
+a String parameter come from the FMU's own annotation, so the FMU
+declaration stays their only home (harness.core.model_info reads them).
 """
 
 import dataclasses
-import functools
 import math
 import re
-import zipfile
 from pathlib import Path
-from xml.etree import ElementTree
 
-from .fmi import value_type
+from . import choices
 
-ANNOTATION_TOOL = "arm-cosim"  # the Tool name of the project's annotations in modelDescription.xml
-INT32 = (-2 ** 31, 2 ** 31 - 1)  # fmi2Integer is a C int
 _BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")  # a TOML key that needs no quotes
 
 
 # --- kinds of value ------------------------------------------------------------
 
-def _is_number(value):
+def is_number(value):
     """A finite int or float (a bool is not a number here, whatever Python says)."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         return False
@@ -48,7 +41,7 @@ def _is_number(value):
         return False
 
 
-def _is_integer(value):
+def is_integer(value):
     """An int, not a bool."""
     return isinstance(value, int) and not isinstance(value, bool)
 
@@ -85,12 +78,12 @@ def alternatives(options):
     return "one of " + ", ".join(options)
 
 
-NUMBER = Kind("a finite number", _is_number)
-POSITIVE = Kind("positive (a finite number > 0)", lambda v: _is_number(v) and v > 0)
-NON_NEGATIVE = Kind("a finite number >= 0", lambda v: _is_number(v) and v >= 0)
+NUMBER = Kind("a finite number", is_number)
+POSITIVE = Kind("positive (a finite number > 0)", lambda v: is_number(v) and v > 0)
+NON_NEGATIVE = Kind("a finite number >= 0", lambda v: is_number(v) and v >= 0)
 STD = Kind("a standard deviation: a finite number >= 0", NON_NEGATIVE.test)
-SEED = Kind("a seed: an integer >= 0", lambda v: _is_integer(v) and v >= 0)
-COUNT = Kind("a positive integer", lambda v: _is_integer(v) and v >= 1)
+SEED = Kind("a seed: an integer >= 0", lambda v: is_integer(v) and v >= 0)
+COUNT = Kind("a positive integer", lambda v: is_integer(v) and v >= 1)
 PATH = Kind("a file name (a non-empty string)", lambda v: isinstance(v, str) and v != "")
 TEXT = Kind("a string", lambda v: isinstance(v, str))
 
@@ -98,10 +91,10 @@ TEXT = Kind("a string", lambda v: isinstance(v, str))
 # --- the harness's own keys ------------------------------------------------------
 
 TOP = {"name": TEXT, "description": TEXT}  # a scenario's top-level keys
-SIMULATION = {"start": NUMBER, "stop": NUMBER, "step": POSITIVE, "ordering": Choice(("gauss-seidel", "jacobi")),
-              "decimation": COUNT, "on_singular": Choice(("fail", "warn")),
-              "loop": Choice(("auto", "native", "python")),  # harness.core.native.LOOPS
-              "fmi": Kind("2 or 3 (the FMI version of the project's FMUs)", lambda v: _is_integer(v) and v in (2, 3))}
+SIMULATION = {"start": NUMBER, "stop": NUMBER, "step": POSITIVE, "ordering": Choice(choices.ORDERINGS),
+              "decimation": COUNT, "on_singular": Choice(choices.ON_SINGULAR), "loop": Choice(choices.LOOPS),
+              "fmi": Kind("%s (the FMI version of the project's FMUs)" % alternatives(tuple(map(str, choices.FMI_VERSIONS))),
+                          lambda v: is_integer(v) and v in choices.FMI_VERSIONS)}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -117,7 +110,7 @@ class Key:
 STRUCTURAL = {"plant": ("fmu", "links"), "controller": ("fmu", "type", "time_scale", "base_gains")}
 LINKS = (2, 3)  # the planar arms the project builds (plant_fmu.manipulator, plant_fmu.manipulator3)
 MAX_JOINTS = max(LINKS)
-PLANT = {"links": Kind("2 or 3 (the number of links of the planar arm)", lambda v: _is_integer(v) and v in LINKS)}
+PLANT = {"links": Kind("2 or 3 (the number of links of the planar arm)", lambda v: is_integer(v) and v in LINKS)}
 CONTROLLER = {"time_scale": POSITIVE}
 
 
@@ -254,140 +247,6 @@ def signal_problem(section, spec):
 
 # --- FMU parameters ------------------------------------------------------------------
 
-@dataclasses.dataclass(frozen=True)
-class Parameter:
-    """A parameter as an FMU's model description declares it."""
-
-    name: str
-    type: str            # Real, Integer, Enumeration, Boolean, String
-    fmu: str             # the FMU's file name, for messages
-    start: object = None   # the start value, typed (None if the FMU gives none)
-    minimum: float = None
-    maximum: float = None
-    choices: tuple = None  # allowed String values, from the FMU's annotation
-    time_exponent: int = None  # a gain's n: it scales by a^n for a loop a times faster (annotation)
-    variability: str = None    # fixed or tunable
-
-    def declaration(self):
-        """How the FMU declares it, for messages: 'CvSmc.fmu: Real, min = 0'."""
-        parts = [self.type]
-        if self.minimum is not None:
-            parts.append("min = %s" % as_toml(self.minimum))
-        if self.maximum is not None:
-            parts.append("max = %s" % as_toml(self.maximum))
-        return "%s: %s" % (self.fmu, ", ".join(parts))
-
-    def kind(self):
-        """The Kind (or Choice) of this parameter's values."""
-        if self.type == "String":
-            if self.choices is not None:
-                return Choice(self.choices)
-            return TEXT
-        if self.type == "Boolean":
-            return Kind("true or false", lambda v: isinstance(v, bool))
-        lo, hi = self.minimum, self.maximum
-        if self.type == "Real":
-            return Kind("a finite number" + _bounds(lo, hi),
-                        lambda v: _is_number(v) and (lo is None or v >= lo) and (hi is None or v <= hi))
-        lo = INT32[0] if lo is None else max(lo, INT32[0])
-        hi = INT32[1] if hi is None else min(hi, INT32[1])
-        return Kind("an integer" + _bounds(lo, hi), lambda v: _is_integer(v) and lo <= v <= hi)
-
-    def problem(self, section, value):
-        """The refusal of value for this parameter, or None."""
-        return key_problem(section, self.name, value, self.kind(), " (%s)" % self.declaration())
-
-
-def _bounds(lo, hi):
-    if lo is not None and hi is not None:
-        return " in [%s, %s]" % (as_toml(lo), as_toml(hi))
-    if lo is not None:
-        return " >= %s" % as_toml(lo)
-    if hi is not None:
-        return " <= %s" % as_toml(hi)
-    return ""
-
-
-def _type(variable):
-    """A model variable's type by its FMI 2.0 name (an FMI 3.0 Float64 is a Real, an Int32 an Integer)."""
-    return value_type(variable)
-
-
-def _start(variable):
-    """A variable's start value as its type's Python value, or None."""
-    text = variable.start
-    if text is None:
-        return None
-    kind = _type(variable)
-    if kind == "Real":
-        return float(text)
-    if kind == "Boolean":
-        return text in (True, "true", "1")
-    if kind in ("Integer", "Enumeration"):
-        return int(text)
-    return str(text)
-
-
-def _bound(variable, attribute):
-    """A variable's min or max as a number (its own, else its declared type's), or None."""
-    text = getattr(variable, attribute, None)
-    if text is None and variable.declaredType is not None:
-        text = getattr(variable.declaredType, attribute, None)
-    if text is None:
-        return None
-    return int(text) if _type(variable) in ("Integer", "Enumeration") else float(text)
-
-
-def _annotations(path):
-    """{variable name: {"choices": (...), "time_exponent": n}} from the project's annotations in
-    modelDescription.xml (plant_fmu.fmu_base.tool_annotation); fmpy does not read them."""
-    with zipfile.ZipFile(path) as archive:
-        root = ElementTree.fromstring(archive.read("modelDescription.xml"))
-    out = {}
-    # FMI 2.0: ScalarVariable/Annotations/Tool[@name]; FMI 3.0: <Float64 ...>/Annotations/Annotation[@type]
-    model_variables = root.find("ModelVariables")
-    variables = root.iter("ScalarVariable") if root.get("fmiVersion", "").startswith("2") else \
-        (list(model_variables) if model_variables is not None else [])
-    for variable in variables:
-        tools = [t for t in variable.findall("Annotations/Tool") if t.get("name") == ANNOTATION_TOOL]
-        tools += [t for t in variable.findall("Annotations/Annotation") if t.get("type") == ANNOTATION_TOOL]
-        for tool in tools:
-            entry = out.setdefault(variable.get("name"), {})
-            listing = tool.find("Choices")
-            if listing is not None:
-                entry["choices"] = tuple(item.get("value") for item in listing.findall("Item"))
-            scaling = tool.find("TimeScaling")
-            if scaling is not None:
-                entry["time_exponent"] = int(scaling.get("exponent"))
-    return out
-
-
-@functools.lru_cache(maxsize=64)
-def _read_parameters(path, _stamp):
-    """parameters() of one file version; _stamp (mtime, size) only keys the cache."""
-    from fmpy import read_model_description
-
-    notes = _annotations(path)
-    out = {}
-    for v in read_model_description(path).modelVariables:
-        if v.causality == "parameter":
-            note = notes.get(v.name, {})
-            out[v.name] = Parameter(v.name, _type(v), Path(path).name, _start(v), _bound(v, "min"),
-                                    _bound(v, "max"), note.get("choices"), note.get("time_exponent"),
-                                    v.variability)
-    return out
-
-
-def parameters(fmu_path):
-    """{name: Parameter} of an FMU file's parameters, from its model description.
-
-    Read once per file version (a rebuilt FMU is read again); shared: do not modify.
-    """
-    path = Path(fmu_path).resolve()
-    stat = path.stat()
-    return _read_parameters(str(path), (stat.st_mtime_ns, stat.st_size))
-
-
 def parameters_problem(section, table, declared, unknown=True):
     """The first unknown or malformed parameter of a [plant] or [controller] table, or None.
 
@@ -427,31 +286,16 @@ def joint_problem(scenario, links):
     return None
 
 
-@functools.lru_cache(maxsize=64)
-def _read_torques(path, _stamp):
-    from fmpy import read_model_description
-
-    return tuple((v.name, v.causality) for v in read_model_description(path).modelVariables
-                 if _type(v) == "Real" and re.match(r"^tau[0-9]+$", v.name))
-
-
-def torques(fmu_path, causality):
-    """The names of an FMU's joint torques tau1, tau2, ... of a causality (input: a plant, output: a controller)."""
-    path = Path(fmu_path).resolve()
-    stat = path.stat()
-    return tuple(name for name, c in _read_torques(str(path), (stat.st_mtime_ns, stat.st_size)) if c == causality)
-
-
 def links_problem(links, fmus):
     """The plant or controller FMU that does not have `links` joints, as one line; or None.
 
-    fmus: {"plant": path, "controller": path}.
+    fmus: {"plant": ModelInfo, "controller": ModelInfo} (harness.core.model_info).
     """
     for section, causality, what in (("plant", "input", "a %d-link plant (inputs %s)"),
                                      ("controller", "output", "a controller of %d joints (outputs %s)")):
-        names = torques(fmus[section], causality)
+        names = fmus[section].torques(causality)
         if len(names) != links:
-            return ("[plant] links = %d, but [%s] fmu = %s is %s" % (links, section, Path(fmus[section]).name,
+            return ("[plant] links = %d, but [%s] fmu = %s is %s" % (links, section, fmus[section].path.name,
                                                                     what % (len(names), ", ".join(names) or "none")))
     return None
 
