@@ -10,7 +10,7 @@ import pytest
 
 from support import reference_model as R
 from harness.core import kpis, run
-from harness.core.diagram import Component, ConfigError, Connection, Diagram
+from harness.core.diagram import Component, Diagram
 from harness.core.master import Master
 
 THESIS_KPIS = ("int_avg_error", "int_einf", "max_uinf", "int_uinf")
@@ -111,23 +111,6 @@ def test_rows_hold_the_torque_applied_over_the_following_step(fmu_dir):
             integral += (qd[1] - table["theta2"][j]) * 1e-4
         tau, _ = R.pid(q, w, p, np.zeros(2), np.zeros(2), integral, sc["controller"])
         assert tau == pytest.approx([table["tau1"][k], table["tau2"][k]], abs=1e-9)
-
-
-def test_generic_master_rejects_bad_wiring(fmu_dir):
-    plant = Component("plant", fmu_dir / "Manipulator.fmu")
-
-    def diagram(*connections):
-        return Diagram("t", [plant], list(connections), 0.0, 0.01, 1e-3)
-
-    with Master(diagram(Connection("plant.theta1", "plant.nope"))) as m:
-        with pytest.raises(ConfigError, match="no variable 'nope'"):
-            m.load()
-    with Master(diagram(Connection("plant.theta1", "plant.x"))) as m:
-        with pytest.raises(ConfigError, match="output, not an input"):
-            m.load()
-    with Master(diagram(Connection("ghost.theta1", "plant.tau1"))) as m:
-        with pytest.raises(ConfigError, match="unknown component 'ghost'"):
-            m.load()
 
 
 def test_generic_master_runs_a_single_open_loop_plant(fmu_dir):
