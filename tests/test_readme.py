@@ -1,4 +1,4 @@
-"""README.md as a newcomer reads it: its two commands are what CI runs, its Python example runs."""
+"""README.md as a newcomer reads it: its two commands are what CI runs, its Python example runs, it is short."""
 
 import importlib.util
 import os
@@ -55,7 +55,7 @@ def test_python_api_example_runs_as_written(tmp_path, fmu_dir):
     shell = re.findall(r"^    (python -m harness .*)$", section, re.M)
     code = re.findall(r"```python\n(.*?)```", section, re.S)
     assert len(shell) == 1 and len(code) == 1
-    env = dict(os.environ)
+    env = dict(os.environ, PYTHONPATH=str(ROOT))  # this tree's harness, whatever is installed
     env.pop("ARMCOSIM_CRASH_ONCE", None)
     prep = subprocess.run(shell[0].replace("python", sys.executable, 1), shell=True, cwd=tmp_path,
                           capture_output=True, text=True, timeout=300, env=env)
@@ -71,3 +71,8 @@ def test_python_api_example_runs_as_written(tmp_path, fmu_dir):
     assert out[2].startswith("{'runs': 10, 'ok': 8, 'failed': 2, 'error': 0, 'missing': 0}")
     assert sum(" ok " in line for line in out[3:13]) == 8
     assert out[-1].startswith("ok ") and out[-1].endswith("stored samples")
+
+
+def test_readme_is_the_front_door_not_the_manual():
+    # the manual is docs/ (tests/test_docs.py checks its pages and the README's index of them)
+    assert len(README.splitlines()) <= 260
