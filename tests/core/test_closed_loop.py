@@ -1,0 +1,53 @@
+"""harness.core.closed_loop: one scenario, one loop, its signals as arrays (harness run) or as FMUs (SSP, engines)."""
+
+import numpy as np
+import pytest
+
+from harness.core import closed_loop, run
+
+SHORT = ["simulation.stop=0.01"]
+
+
+def _names(diagram):
+    return [c.name for c in diagram.components]
+
+
+def test_the_same_loop_in_both_forms():
+    prepared = run.Prepared("thesis/tracking/noise/cv_smc", SHORT)
+    arrays, fmus = prepared.diagram("arrays"), closed_loop.diagram(prepared, "fmus")
+    assert _names(arrays) == ["controller", "plant"]
+    assert _names(fmus) == ["noise", "controller", "plant", "trajectory"]
+    for name in ("controller", "plant"):
+        assert arrays.component(name).path == fmus.component(name).path
+        assert arrays.component(name).parameters == fmus.component(name).parameters
+    feedback = [(c.src, c.dst) for c in arrays.connections if c.dst.startswith("plant.")]
+    assert feedback == [("controller.tau1", "plant.tau1"), ("controller.tau2", "plant.tau2")]
+    assert feedback == [(c.src, c.dst) for c in fmus.connections if c.dst.startswith("plant.")]
+    # arrays: the measured signals ride on the wires with their noise, the reference and tau_d are signals
+    noisy = {c.dst: c.noise for c in arrays.connections if c.noise is not None}
+    assert sorted(noisy) == ["controller.theta1", "controller.theta2"]   # the thesis's noise: on the angles
+    assert sorted(arrays.external) == sorted(["controller.%s" % r for r in closed_loop.REFERENCE]
+                                             + ["plant.tau_d1", "plant.tau_d2"])
+    assert np.array_equal(arrays.external["controller.x_ref"], prepared.ref.x)
+    # fmus: no signals; the noise FMU between plant and controller
+    assert fmus.external == {} and all(c.noise is None for c in fmus.connections)
+    assert ("noise.theta1_meas", "controller.theta1") in [(c.src, c.dst) for c in fmus.connections]
+    for d in (arrays, fmus):
+        d.check()
+        assert (d.start, d.stop, d.step, d.n_steps) == (0.0, 0.01, 1e-4, 100)
+
+
+def test_what_fmus_cannot_carry_is_one_line():
+    prepared = run.Prepared("thesis/regulation/ideal/pid", SHORT + ["disturbance.type=sine",
+                                                                     "disturbance.frequency=1.0"])
+    with pytest.raises(closed_loop.LoopError, match="disturbance.type = 'sine' cannot be expressed with FMUs"):
+        prepared.diagram("fmus")
+    constant = run.Prepared("thesis/regulation/disturbance/pid", SHORT).diagram("fmus")
+    assert constant.component("plant").parameters["tau_d1"] == 0.5
+    with pytest.raises(ValueError, match="sources 'wires' is not one of arrays, fmus"):
+        prepared.diagram("wires")
+
+
+def test_names_of_the_loop():
+    assert closed_loop.measured(3) == ("theta1", "theta2", "theta3", "omega1", "omega2", "omega3")
+    assert closed_loop.torques(2) == ("tau1", "tau2")
