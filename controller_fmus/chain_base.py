@@ -3,7 +3,7 @@
 Inputs theta1..thetaN [rad], omega1..omegaN [rad/s] and the TCP reference
 (references.SIGNALS); outputs tau1..tauN [N.m], the subclass's DIAGNOSTICS,
 `null_speed` (the self-motion's joint speed |N w|) and a Boolean `singular`;
-the controller's own nominal model m1..mN, l1..lN, g (defaults: the 3-link plant's, physics.THREE_LINK_MASSES and _LENGTHS); tunable GAINS
+the controller's own nominal model m1..mN, l1..lN, g (defaults: the 3-link plant's, chain.THREE_LINK_MASSES and _LENGTHS); tunable GAINS
 (controller_base.Gain, with their time exponents) and tau_max. Sampled-data
 semantics, validation, torque limit, error and guard reporting are the
 2-link controllers' (controller_base.ControllerSlave, SEMANTICS), for N
@@ -15,7 +15,7 @@ torques; the parameter checks and the law's failure report are theirs
 
 import operator
 
-from plant_fmu import physics
+from plant_fmu import chain
 from plant_fmu.fmu_base import DefaultExperiment, angle_origin, attribute_setter
 
 from . import laws, laws_chain, references
@@ -26,7 +26,7 @@ __all__ = ["ChainControllerSlave", "Gain", "SEMANTICS", "smc_gain_error", "N", "
 
 N = 3
 JOINTS = tuple(range(1, N + 1))
-MASSES, LENGTHS = physics.THREE_LINK_MASSES, physics.THREE_LINK_LENGTHS  # the 3-link plant's defaults
+MASSES, LENGTHS = chain.THREE_LINK_MASSES, chain.THREE_LINK_LENGTHS  # the 3-link plant's defaults
 
 
 INPUTS = (
@@ -83,7 +83,7 @@ class ChainControllerSlave(LawSlave):
         self._get_q = operator.attrgetter(*_THETAS)
         self._get_w = operator.attrgetter(*_OMEGAS)
         self._flags = 0
-        self.chain = physics.ChainParams(MASSES, LENGTHS)
+        self.chain = chain.ChainParams(MASSES, LENGTHS)
         self.refresh()
 
     # --- subclass hooks ---------------------------------------------------
@@ -109,7 +109,7 @@ class ChainControllerSlave(LawSlave):
 
     def rebuild(self):
         # The nominal model is fixed: build it once, not per step.
-        self.chain = physics.ChainParams(tuple(getattr(self, "m%d" % i) for i in JOINTS),
+        self.chain = chain.ChainParams(tuple(getattr(self, "m%d" % i) for i in JOINTS),
                                          tuple(getattr(self, "l%d" % i) for i in JOINTS), self.g)
 
     def refresh(self):

@@ -1,7 +1,7 @@
 """The sliding-mode laws for an n-joint planar chain (issue 12), as pure functions.
 
 Plain Python (math, cmath) like laws.py. Every law takes the controller's
-NOMINAL model `p` (physics.ChainParams, no friction), its gains, the measured
+NOMINAL model `p` (chain.ChainParams, no friction), its gains, the measured
 state q, w (n-sequences [rad], [rad/s]) and the TCP reference, and returns
 (tau [N.m] as an n-tuple, diagnostics..., flags), flags as in laws.py
 (GUARD_JACOBIAN / GUARD_REACH). Conventions from the notes: sign(0) = 0,
@@ -21,7 +21,7 @@ threshold, bounded gain at the singularity).
 
 import math
 
-from plant_fmu import physics
+from plant_fmu import chain
 
 from .laws import GUARD_JACOBIAN, GUARD_REACH, RHO_MIN, sgn
 
@@ -96,7 +96,7 @@ def null_speed(p, q, w):
 
     The joint speed that moves the chain without moving its TCP; J+ guarded as in pseudo_inverse.
     """
-    xi = physics.chain_xi(p, q)
+    xi = chain.xi(p, q)
     jr = [x.real for x in xi]
     ji = [x.imag for x in xi]
     jp, _ = pseudo_inverse(jr, ji)
@@ -112,7 +112,7 @@ def cv_smc_chain(p, lam, k, eps, d_null, q, w, z_d, zdot_d):
     guard and flags only an unreachable z_d (GUARD_REACH), as laws.cv_smc's
     simplified law; with d_null > 0 it uses J+ and flags GUARD_JACOBIAN too.
     """
-    xi = physics.chain_xi(p, q)
+    xi = chain.xi(p, q)
     z = -1j * xi[0]                     # thesis-notes: xi_1 = j z_n (xi_k = j sum_{i>=k} l_i e^{j phi_i})
     zdot = 0j
     for x, wk in zip(xi, w):            # thesis-notes: zdot = xi^T w
@@ -148,8 +148,8 @@ def rv_smc_chain(p, lam, k, eps, d_null, q, w, x_d, y_d, vx_d, vy_d, ax_d, ay_d)
     (0: no null-space damping). With the exact model, sigmadot = -k sgn(sigma).
     flags: GUARD_JACOBIAN when J+ is damped (as laws.rv_smc_cartesian).
     """
-    xi = physics.chain_xi(p, q)
-    zt = physics.chain_zeta(p, q, w)    # thesis-notes: Jdot w = (Re zeta, Im zeta)
+    xi = chain.xi(p, q)
+    zt = chain.zeta(p, q, w)    # thesis-notes: Jdot w = (Re zeta, Im zeta)
     jr = [x.real for x in xi]           # thesis-notes: J = [Re xi; Im xi], pdot = J w
     ji = [x.imag for x in xi]
     vx = vy = 0.0
@@ -170,6 +170,6 @@ def rv_smc_chain(p, lam, k, eps, d_null, q, w, x_d, y_d, vx_d, vy_d, ax_d, ay_d)
         nw = null_motion(jp, jr, ji, w)
         qdd = [v - d_null * x for v, x in zip(qdd, nw)]
     # issue 12: tau = M qdd_cmd + C w + G (nominal model)
-    mm, cw, gv = physics.chain_model_terms(p, q, w)
+    mm, cw, gv = chain.model_terms(p, q, w)
     tau = tuple(sum(mij * v for mij, v in zip(row, qdd)) + c + g for row, c, g in zip(mm, cw, gv))
     return tau, s1, s2, GUARD_JACOBIAN if guarded else 0

@@ -15,9 +15,8 @@ what the standards make differ, all of it here: the variable classes
 (Real / Float64, Integer / Int32), the value-access hooks the binary calls
 (get_real / get_float64, ...), FMI 3.0's independent variable `time`, the
 doStep result (FMI 3.0: fmi3Discard with terminateSimulation set, see
-`do_step`) and the model description (`to_xml`: ScalarVariable elements and
-ModelStructure indices in 2.0, typed elements and value references in 3.0;
-tool annotations as <Tool name=...> in 2.0, <Annotation type=...> in 3.0).
+`do_step`); the model description's differences are plant_fmu.model_description's,
+which `to_xml` calls.
 
 Errors: pythonfmu turns any Python exception into fmi2Fatal (the instance is
 then unusable, for every FMU of the process) and a False `do_step` into
@@ -37,6 +36,7 @@ restore, `rebuild` recomputes what derives from parameters.
 import math
 import operator
 
+from . import model_description
 from .fmi_version import FMI_VERSION
 
 FMI3 = FMI_VERSION == "3.0"
@@ -60,18 +60,7 @@ else:
     from pythonfmu.enums import Fmi2Variability as Variability
     from pythonfmu.variables import Boolean, Integer, Real, String
 
-Fmi2Status = Status  # the older name; FMI 2.0 and 3.0 share the codes ok 0, warning 1, discard 2, error 3, fatal 4
-
-__all__ = ["ArmSlave", "DefaultExperiment", "FMI_VERSION", "Fmi2Status", "Status", "attribute_setter", "PROJECT"]
-
-# Model-level attributes of every modelDescription.xml (tests/test_fmu_base.py checks the
-# version against pyproject.toml).
-PROJECT = {
-    "author": "arm-cosim developers",
-    "version": "0.1.0",
-    "license": "MIT",
-    "copyright": "Copyright (c) 2026 arm-cosim developers",
-}
+__all__ = ["ArmSlave", "DefaultExperiment", "Status", "angle_origin", "attribute_setter"]
 
 _CAUSALITY = {
     "input": Causality.input,
@@ -81,27 +70,7 @@ _CAUSALITY = {
 _TYPES = {float: Real, bool: Boolean, int: Integer, str: String}
 # the standard's names of the types, for messages
 _REAL, _INTEGER = ("Float64", "Int32") if FMI3 else ("Real", "Integer")
-ANNOTATION_TOOL = "arm-cosim"  # the tool's name on this project's annotations in modelDescription.xml
 _INF = math.inf
-
-# SI decomposition of the unit atoms used here (FMI 2.0 BaseUnit exponents).
-_ATOMS = {"kg": {"kg": 1}, "m": {"m": 1}, "s": {"s": 1}, "rad": {"rad": 1},
-          "N": {"kg": 1, "m": 1, "s": -2}}
-
-
-def base_unit(unit):
-    """SI exponents of a unit string such as "N.m.s/rad" or "rad/(m.s2)"."""
-    num, _, den = unit.partition("/")
-    exps = {}
-    for sign, part in ((1, num), (-1, den.strip("()"))):
-        for token in filter(None, part.split(".")):
-            if token == "1":
-                continue
-            atom = token.rstrip("0123456789")
-            power = int(token[len(atom):] or 1)
-            for base, e in _ATOMS[atom].items():
-                exps[base] = exps.get(base, 0) + sign * power * e
-    return {k: v for k, v in exps.items() if v}
 
 
 def angle_origin(joint):
@@ -133,17 +102,13 @@ class ArmSlave(_Slave):
             # subclass's class attributes (pythonfmu reads the class's)
             self.description = getattr(type(self), "description", None)
             self.default_experiment = getattr(type(self), "default_experiment", None)
-        self._units = {}            # name -> unit, written into the XML
+        self._declared = model_description.Declarations()   # units, minima, choices, ...: for the XML
         self._real_names = {}       # value reference -> attribute name
         self._bool_names = {}
         self._string_names = {}
         self._int_names = {}
-        self._mins = {}             # name -> physical lower bound, written into the XML
-        self._initial_deps = {}     # output name -> names it depends on in initialization
         self._fixed = set()         # value references of fixed parameters
         self._parameter_vrs = set()
-        self._choices = {}          # String parameter -> allowed values
-        self._time_exponents = {}   # gain -> n: it scales by a^n for a loop run a times faster
         self._error = None          # latched error message
         self._stepping = False      # True after exitInitializationMode
         self._warned = set()
@@ -161,7 +126,7 @@ class ArmSlave(_Slave):
             self.register_variable(var)
             self._real_names[var.value_reference] = "_now"
             self._readonly[var.value_reference] = "time"
-            self._units["time"] = "s"
+            self._declared.units["time"] = "s"
 
     # --- declaration ------------------------------------------------------
 
@@ -174,10 +139,10 @@ class ArmSlave(_Slave):
         Parameters default to fixed variability, outputs to continuous
         (Boolean outputs: discrete). minimum: physical lower bound (XML
         `min`). choices (String parameters): the allowed values, refused by
-        set_string and listed in the model description (`tool_annotation`).
+        set_string and listed in the model description (model_description.tool_annotation).
         time_exponent (gains): n such that the gain scales by a^n when the
         closed loop is to run a times faster; written into the model
-        description (`tool_annotation`) for an importer's tuning.
+        description (model_description.tool_annotation) for an importer's tuning.
         depends (outputs): the inputs and parameters the output's initial
         value depends on (default: all of them).
         """
@@ -196,20 +161,21 @@ class ArmSlave(_Slave):
         vr = var.value_reference
         {Real: self._real_names, Boolean: self._bool_names, Integer: self._int_names,
          String: self._string_names}[kind][vr] = name
+        declared = self._declared
         if minimum is not None:
-            self._mins[name] = minimum
+            declared.minimums[name] = minimum
         if depends is not None:
-            self._initial_deps[name] = tuple(depends)
+            declared.initial_deps[name] = tuple(depends)
         if unit is not None:
-            self._units[name] = unit
+            declared.units[name] = unit
         if causality == "parameter":
             self._parameter_vrs.add(vr)
             if variability == "fixed":
                 self._fixed.add(vr)
         if choices is not None:
-            self._choices[name] = tuple(choices)
+            declared.choices[name] = tuple(choices)
         if time_exponent is not None:
-            self._time_exponents[name] = int(time_exponent)
+            declared.time_exponents[name] = int(time_exponent)
         return var
 
     # --- hooks for subclasses ---------------------------------------------
@@ -378,7 +344,7 @@ class ArmSlave(_Slave):
             if name is None:
                 self.fail("value reference %d is not a%s %s variable" % (vr, "n" * (kind[0] in "AEIOU"), kind))
                 continue
-            allowed = self._choices.get(name)
+            allowed = self._declared.choices.get(name)
             if allowed is not None and value not in allowed:
                 self.fail("%s = %r is not one of %s" % (name, value, ", ".join(map(repr, allowed))))
                 continue
@@ -465,141 +431,11 @@ class ArmSlave(_Slave):
     # --- model description ----------------------------------------------------
 
     def to_xml(self, model_options=dict()):
-        """pythonfmu's (pythonfmu3's) XML plus what a tool vendor expects of a model description.
-
-        Adds: author, version, license; units with their SI base units; `min`
-        of physical parameters; the allowed values of String parameters
-        declared with `choices` and the time exponents of gains (see
-        `tool_annotation`); FMU-state
-        capabilities; Outputs (no direct feedthrough: every output is set by
-        doStep, or in initialization) and InitialUnknowns with their
-        dependencies. The same content in either version's elements.
-        """
-        root = super().to_xml(model_options)
-        for key, value in PROJECT.items():
-            root.set(key, value)
-        cosim = root.find("CoSimulation")
-        if FMI3:
-            cosim.set("canGetAndSetFMUState", "true")
-            cosim.set("canSerializeFMUState", "true")
-            # pythonfmu3 0.3.4 writes another option's value here (false); our FMUs take any step
-            cosim.set("canHandleVariableCommunicationStepSize", "true")
-            self._describe3(root, cosim)
-        else:
-            cosim.set("canGetAndSetFMUstate", "true")
-            cosim.set("canSerializeFMUstate", "true")
-            self._describe2(root, cosim)
-        return root
-
-    def _unit_definitions(self, root, cosim):
-        from xml.etree.ElementTree import Element, SubElement
-
-        if self._units:
-            defs = Element("UnitDefinitions")
-            for unit in sorted(set(self._units.values())):
-                exps = base_unit(unit)
-                node = SubElement(defs, "Unit", name=unit)
-                SubElement(node, "BaseUnit", {k: str(v) for k, v in sorted(exps.items())})
-            root.insert(list(root).index(cosim) + 1, defs)
-
-    def _knowns_and_outputs(self):
-        known = [v.name for v in self.vars.values() if v.causality in (Causality.input, Causality.parameter)]
-        outputs = [v.name for v in self.vars.values() if v.causality == Causality.output]
-        return known, outputs
-
-    def _describe2(self, root, cosim):
-        """FMI 2.0: ScalarVariable elements; ModelStructure by 1-based index."""
-        from xml.etree.ElementTree import SubElement
-
-        index = {}  # name -> 1-based index
-        for i, node in enumerate(root.iter("ScalarVariable"), start=1):
-            name = node.get("name")
-            index[name] = i
-            real = node.find("Real")
-            if real is not None and name in self._units:
-                real.set("unit", self._units[name])
-            if real is not None and name in self._mins:
-                real.set("min", repr(float(self._mins[name])))
-            if name in self._choices or name in self._time_exponents:
-                node.append(tool_annotation(self._choices.get(name), self._time_exponents.get(name), "2.0"))
-        self._unit_definitions(root, cosim)
-        known, outputs = self._knowns_and_outputs()
-        structure = root.find("ModelStructure")
-        for old in list(structure):
-            structure.remove(old)
-        if outputs:
-            node = SubElement(structure, "Outputs")
-            for name in outputs:
-                SubElement(node, "Unknown", index=str(index[name]), dependencies="")
-            node = SubElement(structure, "InitialUnknowns")
-            for name in outputs:
-                deps = self._initial_deps.get(name, known)
-                SubElement(node, "Unknown", index=str(index[name]),
-                           dependencies=" ".join(str(i) for i in sorted(index[d] for d in deps)))
-
-    def _describe3(self, root, cosim):
-        """FMI 3.0: typed variable elements (Float64 carries unit and min); ModelStructure by value reference."""
-        from xml.etree.ElementTree import SubElement
-
-        vr = {}  # name -> value reference
-        for node in root.find("ModelVariables"):
-            name = node.get("name")
-            vr[name] = int(node.get("valueReference"))
-            if node.tag == "Float64" and name in self._units:
-                node.set("unit", self._units[name])
-            if node.tag == "Float64" and name in self._mins:
-                node.set("min", repr(float(self._mins[name])))
-            if name in self._choices or name in self._time_exponents:
-                # fmi3AbstractVariable: Annotations come first, before Dimension or Start
-                node.insert(0, tool_annotation(self._choices.get(name), self._time_exponents.get(name), "3.0"))
-        self._unit_definitions(root, cosim)
-        known, outputs = self._knowns_and_outputs()
-        structure = root.find("ModelStructure")
-        for old in list(structure):
-            structure.remove(old)
-        for name in outputs:
-            SubElement(structure, "Output", valueReference=str(vr[name]), dependencies="")
-        for name in outputs:
-            deps = self._initial_deps.get(name, known)
-            SubElement(structure, "InitialUnknown", valueReference=str(vr[name]),
-                       dependencies=" ".join(str(r) for r in sorted(vr[d] for d in deps)))
+        """pythonfmu's (pythonfmu3's) XML completed with the declarations (plant_fmu.model_description)."""
+        return model_description.complete(super().to_xml(model_options), self._declared, FMI_VERSION)
 
 
 _STEP_REFUSED = Fmi3StepResult(status=Status.discard, terminateSimulation=True) if FMI3 else False
-
-
-def tool_annotation(choices=None, time_exponent=None, fmi_version=FMI_VERSION):
-    """The <Annotations> element of a variable: its allowed String values, its time exponent.
-
-    FMI has no enumeration of String values and no notion of a gain's
-    time scaling, but lets a variable carry tool annotations; other tools
-    ignore them. So an importer can refuse an unknown choice before
-    instantiating, and scale a controller's gains to make its loop a times
-    faster (gain * a^exponent). FMI 2.0 (fmi2ScalarVariable.xsd, `Annotations`
-    of type fmi2Annotation, after the type element of a ScalarVariable):
-
-        <Annotations><Tool name="arm-cosim">
-            <Choices><Item value="simplified"/><Item value="equivalent"/></Choices>
-            <TimeScaling exponent="2"/>
-        </Tool></Annotations>
-
-    FMI 3.0 (fmi3Annotation.xsd, the first child of the variable's element):
-    the same content in <Annotations><Annotation type="arm-cosim">...</Annotation></Annotations>.
-    """
-    from xml.etree.ElementTree import Element, SubElement
-
-    node = Element("Annotations")
-    if fmi_version == "3.0":
-        tool = SubElement(node, "Annotation", type=ANNOTATION_TOOL)
-    else:
-        tool = SubElement(node, "Tool", name=ANNOTATION_TOOL)
-    if choices is not None:
-        listing = SubElement(tool, "Choices")
-        for value in choices:
-            SubElement(listing, "Item", value=value)
-    if time_exponent is not None:
-        SubElement(tool, "TimeScaling", exponent=str(int(time_exponent)))
-    return node
 
 
 def _plain(value, tuples=False):

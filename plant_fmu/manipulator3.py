@@ -3,13 +3,13 @@
 The variables are the 2-link plant's (plant_fmu.manipulator) extended to three
 joints, with the same units, descriptions, physical minima, validation, FMU
 state and error behaviour (plant_base.PlantSlave); the dynamics are
-physics.chain_integrate's.
+chain.integrate's.
 """
 
-from . import physics, plant_base
+from . import chain, plant_base
 from .fmu_base import DefaultExperiment
 
-MASSES, LENGTHS = physics.THREE_LINK_MASSES, physics.THREE_LINK_LENGTHS
+MASSES, LENGTHS = chain.THREE_LINK_MASSES, chain.THREE_LINK_LENGTHS
 
 
 class Manipulator3(plant_base.PlantSlave):
@@ -17,7 +17,7 @@ class Manipulator3(plant_base.PlantSlave):
 
     Each doStep(t, h) integrates the equations of motion over [t, t + h]
     with the inputs held, in ceil(h / max_step) equal classical RK4
-    substeps (physics.chain_integrate). Outputs are valid from
+    substeps (chain.integrate). Outputs are valid from
     initialization on.
     """
 
@@ -30,15 +30,15 @@ class Manipulator3(plant_base.PlantSlave):
     PHYSICAL, INITIAL_STATE, INPUTS, OUTPUTS, STATE_NAMES = plant_base.variables(N, MASSES, LENGTHS)
 
     def rebuild(self):
-        self.chain = physics.ChainParams((self.m1, self.m2, self.m3), (self.l1, self.l2, self.l3),
+        self.chain = chain.ChainParams((self.m1, self.m2, self.m3), (self.l1, self.l2, self.l3),
                                          self.g, (self.b1, self.b2, self.b3))
 
     def _publish(self):
         state = self.state
         self.theta1, self.theta2, self.theta3, self.omega1, self.omega2, self.omega3 = state
-        z = physics.chain_tcp(self.chain, state[:self.N])
+        z = chain.tcp(self.chain, state[:self.N])
         self.x, self.y = z.real, z.imag
 
     def integrate(self, h):
-        return physics.chain_integrate(self.chain, self.state, (self.tau1, self.tau2, self.tau3),
+        return chain.integrate(self.chain, self.state, (self.tau1, self.tau2, self.tau3),
                                        (self.tau_d1, self.tau_d2, self.tau_d3), h, self.max_step)

@@ -3,7 +3,7 @@ integrator's state and the report of a step that failed.
 
 plant_fmu.manipulator (2 links) and plant_fmu.manipulator3 (3 links) declare the same
 variables for their number of joints, from `variables`, and differ only in their model
-(physics.ArmParams and integrate, physics.ChainParams and chain_integrate): the hooks
+(physics.ArmParams and integrate, chain.ChainParams and integrate): the hooks
 `rebuild`, `integrate` and `_publish` of PlantSlave.
 """
 
@@ -56,7 +56,7 @@ class PlantSlave(ArmSlave):
     that reports a non-finite state by name and holds the last finite one.
 
     A subclass sets N and the tables, and implements rebuild (the model from the parameters),
-    integrate(h) -> (state, failure) as physics.integrate / chain_integrate, and _publish (the
+    integrate(h) -> (state, failure) as physics.integrate / chain.integrate, and _publish (the
     outputs from self.state).
     """
 

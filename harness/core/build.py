@@ -56,16 +56,17 @@ class FmuSpec:
         return self.path if fmi == "2.0" else fmu_dir(fmi) / (self.identifier + ".fmu")
 
 
-_BASE = ("plant_fmu/__init__.py", VERSION_MODULE, "plant_fmu/fmu_base.py")
-_PLANT = _BASE + ("plant_fmu/physics.py",)
-_CONTROL = _PLANT + ("controller_fmus/__init__.py", "controller_fmus/laws.py",
-                     "controller_fmus/references.py", "controller_fmus/controller_base.py")
+_BASE = ("plant_fmu/__init__.py", VERSION_MODULE, "plant_fmu/model_description.py", "plant_fmu/fmu_base.py")
+_ARM = _BASE + ("plant_fmu/fast.py", "plant_fmu/physics.py")     # the 2-link model
+_CHAIN = _ARM + ("plant_fmu/chain.py",)                          # the n-link model (imports physics)
+_CONTROL = _ARM + ("controller_fmus/__init__.py", "controller_fmus/laws.py",
+                   "controller_fmus/references.py", "controller_fmus/controller_base.py")
 # the 3-joint controllers: the chain laws and base on top of the 2-link controllers' modules they import
-_CONTROL3 = _CONTROL + ("controller_fmus/laws_chain.py", "controller_fmus/chain_base.py")
+_CONTROL3 = _CONTROL + ("plant_fmu/chain.py", "controller_fmus/laws_chain.py", "controller_fmus/chain_base.py")
 
 SPECS = [
-    FmuSpec("Manipulator", "plant_fmu.manipulator", _PLANT + ("plant_fmu/plant_base.py", "plant_fmu/manipulator.py")),
-    FmuSpec("Manipulator3", "plant_fmu.manipulator3", _PLANT + ("plant_fmu/plant_base.py",
+    FmuSpec("Manipulator", "plant_fmu.manipulator", _ARM + ("plant_fmu/plant_base.py", "plant_fmu/manipulator.py")),
+    FmuSpec("Manipulator3", "plant_fmu.manipulator3", _CHAIN + ("plant_fmu/plant_base.py",
                                                                  "plant_fmu/manipulator3.py")),
     FmuSpec("CvSmc", "controller_fmus.cv_smc", _CONTROL + ("controller_fmus/cv_smc.py",)),
     FmuSpec("RvSmc", "controller_fmus.rv_smc", _CONTROL + ("controller_fmus/rv_smc.py",)),
