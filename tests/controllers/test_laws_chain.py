@@ -3,7 +3,7 @@
 n = 2: they are today's 2-link laws (laws.cv_smc simplified, laws.rv_smc_cartesian)
 on many random states and references away from singularity. n = 3: the pseudo-inverse
 and null-space projector identities, the RV-SMC's sliding dynamics with an exact model
-(sigmadot = -k sgn(sigma), through physics.chain_forward_dynamics), the CV-SMC's gamma
+(sigmadot = -k sgn(sigma), through chain.forward_dynamics), the CV-SMC's gamma
 against an independent complex evaluation and a finite-difference gradient of |sigma|,
 the null-space damping's invisibility at the TCP, and the guard.
 """
@@ -15,12 +15,12 @@ import random
 import pytest
 
 from controller_fmus import laws, laws_chain as lc
-from plant_fmu import physics
+from plant_fmu import chain, physics
 
 N_SAMPLES = 400
 ARM = physics.ArmParams()                                   # the thesis's 2-link arm
-ARM2 = physics.ChainParams.from_arm(ARM)
-CHAIN3 = physics.ChainParams((1.5, 1.0, 1.0), (0.1, 0.1, 0.1))   # the 3-link plant's defaults
+ARM2 = chain.ChainParams.from_arm(ARM)
+CHAIN3 = chain.ChainParams((1.5, 1.0, 1.0), (0.1, 0.1, 0.1))   # the 3-link plant's defaults
 
 
 def _state(rnd, n, bent=0.3):
@@ -74,7 +74,7 @@ def test_n2_pseudo_inverse_is_the_inverse_and_the_projector_vanishes():
     rnd = random.Random(3)
     for _ in range(N_SAMPLES):
         q, _ = _state(rnd, 2)
-        jr, ji = physics.chain_jacobian(ARM2, q)
+        jr, ji = chain.jacobian(ARM2, q)
         jp, guarded = lc.pseudo_inverse(jr, ji)
         k11, k12, k21, k22, g2 = laws.jacobian_inverse(jr[0], jr[1], ji[0], ji[1])
         assert guarded == g2 == False  # noqa: E712
@@ -104,7 +104,7 @@ def test_n3_pseudo_inverse_and_projector_identities():
     worst = 0.0
     for _ in range(N_SAMPLES):
         q, _ = _state(rnd, 3)
-        jr, ji = physics.chain_jacobian(CHAIN3, q)
+        jr, ji = chain.jacobian(CHAIN3, q)
         jp, guarded = lc.pseudo_inverse(jr, ji)
         if guarded:
             continue
@@ -138,9 +138,9 @@ def test_n3_rv_smc_with_an_exact_model_slides_at_minus_k_sgn_sigma(eps, d_null):
         tau, s1, s2, flags = lc.rv_smc_chain(CHAIN3, lam, k, eps, d_null, q, w, x, y, vx, vy, ax, ay)
         if flags:
             continue
-        qdd = physics.chain_forward_dynamics(CHAIN3, q, w, tau)   # the plant = the nominal model
-        jr, ji = physics.chain_jacobian(CHAIN3, q)
-        jwx, jwy = physics.chain_jdot_w(CHAIN3, q, w)
+        qdd = chain.forward_dynamics(CHAIN3, q, w, tau)   # the plant = the nominal model
+        jr, ji = chain.jacobian(CHAIN3, q)
+        jwx, jwy = chain.jdot_w(CHAIN3, q, w)
         evx = sum(a * b for a, b in zip(jr, w)) - vx
         evy = sum(a * b for a, b in zip(ji, w)) - vy
         # sigmadot = (pdot - pdot_d) + lam (J qdd + Jdot w - pdd_d)
@@ -203,7 +203,7 @@ def test_n3_null_space_damping_is_invisible_at_the_tcp():
         t1, _, flags = lc.cv_smc_chain(CHAIN3, 0.05, 750.0, 0.0, d_null, q, w, complex(x, y), complex(vx, vy))
         if flags:
             continue
-        jr, ji = physics.chain_jacobian(CHAIN3, q)
+        jr, ji = chain.jacobian(CHAIN3, q)
         jp, _ = lc.pseudo_inverse(jr, ji)
         nw = lc.null_motion(jp, jr, ji, w)
         Nm = lc.null_projector(jp, jr, ji)
@@ -214,8 +214,8 @@ def test_n3_null_space_damping_is_invisible_at_the_tcp():
         # RV-SMC: the damping changes qdd_cmd only in the null space, so the TCP's sliding is untouched
         ta, *_ = lc.rv_smc_chain(CHAIN3, 0.05, 25.0, 0.0, 0.0, q, w, x, y, vx, vy, ax, ay)
         tb, *_ = lc.rv_smc_chain(CHAIN3, 0.05, 25.0, 0.0, d_null, q, w, x, y, vx, vy, ax, ay)
-        qa = physics.chain_forward_dynamics(CHAIN3, q, w, ta)
-        qb = physics.chain_forward_dynamics(CHAIN3, q, w, tb)
+        qa = chain.forward_dynamics(CHAIN3, q, w, ta)
+        qb = chain.forward_dynamics(CHAIN3, q, w, tb)
         dq = [b - a for a, b in zip(qa, qb)]
         assert dq == pytest.approx([-d_null * v for v in nw], abs=1e-8)
 
@@ -236,7 +236,7 @@ def test_null_speed_is_the_norm_of_the_rates_projection_on_the_jacobians_null_sp
             up, dn = list(q), list(q)
             up[k] += h
             dn[k] -= h
-            dz = physics.chain_tcp(CHAIN3, up) - physics.chain_tcp(CHAIN3, dn)
+            dz = chain.tcp(CHAIN3, up) - chain.tcp(CHAIN3, dn)
             jac[:, k] = (dz.real / (2 * h), dz.imag / (2 * h))
         _, sv, vt = np.linalg.svd(jac)
         if sv[1] / sv[0] < 0.05:
@@ -246,7 +246,7 @@ def test_null_speed_is_the_norm_of_the_rates_projection_on_the_jacobians_null_sp
         assert lc.null_speed(CHAIN3, q, w) == pytest.approx(want, rel=1e-7, abs=1e-9)
     # self-motion only: all of w; a TCP motion only (w = J+ v): none
     q = (0.4, 1.1, -0.7)
-    xi = physics.chain_xi(CHAIN3, q)
+    xi = chain.xi(CHAIN3, q)
     jp, _ = lc.pseudo_inverse([x.real for x in xi], [x.imag for x in xi])
     w_tcp = [a * 0.3 + b * -0.2 for a, b in jp]
     assert lc.null_speed(CHAIN3, q, w_tcp) < 1e-14
@@ -256,7 +256,7 @@ def test_null_speed_is_the_norm_of_the_rates_projection_on_the_jacobians_null_sp
 @pytest.mark.parametrize("q", [(0.3, 0.0, 0.0), (0.3, 1e-4, -2e-4), (1.0, 0.0, math.pi), (-0.5, math.pi, 0.0)])
 def test_near_singular_jacobian_is_guarded_finite_and_flagged(q):
     w = (0.4, -0.3, 0.2)
-    jr, ji = physics.chain_jacobian(CHAIN3, q)
+    jr, ji = chain.jacobian(CHAIN3, q)
     jp, guarded = lc.pseudo_inverse(jr, ji)
     assert guarded and all(math.isfinite(v) for row in jp for v in row)
     tau, s1, s2, flags = lc.rv_smc_chain(CHAIN3, 0.05, 25.0, 0.0, 5.0, q, w, 0.1, 0.15, 0.0, 0.0, 0.0, 0.0)
@@ -273,7 +273,7 @@ def test_guard_joins_the_exact_pseudo_inverse_at_the_threshold():
     values = []
     for i in range(400):
         q = (0.3, 0.2 - 0.0005 * i, 0.0)
-        jr, ji = physics.chain_jacobian(CHAIN3, q)
+        jr, ji = chain.jacobian(CHAIN3, q)
         values.append(lc.pseudo_inverse(jr, ji))
     flags = [g for _, g in values]
     assert not flags[0] and flags[-1]

@@ -18,7 +18,7 @@ from fmpy.validation import validate_fmu
 
 from controller_fmus import laws_chain
 from support.fmu_slave import Slave
-from plant_fmu import manipulator3, physics
+from plant_fmu import chain, manipulator3
 
 H = 1e-4
 IDENTS = ("CvSmc3", "RvSmc3")
@@ -38,7 +38,7 @@ Q0 = (8 * math.pi / 9, math.pi / 12, 0.0)
 TARGET = (0.1 * math.cos(math.pi / 6), 0.25)
 REGULAR = dict(theta1=0.4, theta2=1.1, theta3=-0.7, omega1=0.3, omega2=-0.2, omega3=0.5,
                x_ref=0.12, y_ref=0.15, vx_ref=0.05, vy_ref=-0.02, ax_ref=0.1, ay_ref=0.0)
-CHAIN3 = physics.ChainParams(manipulator3.MASSES, manipulator3.LENGTHS)
+CHAIN3 = chain.ChainParams(manipulator3.MASSES, manipulator3.LENGTHS)
 
 
 def _variables(fmu_dir, ident):

@@ -1,24 +1,27 @@
-"""Tests of the n-link planar chain in plant_fmu/physics.py (issue 12, item 1).
+"""Tests of the n-link planar chain, plant_fmu/chain.py: its dynamics (M, C w, G, the
+forward dynamics and the RK4 integration) and kinematics (TCP, xi, J, Jdot w, zeta).
 
-Expected values come from elsewhere than the chain code: today's 2-link
-functions (n = 2), a symbolic Euler-Lagrange derivation from the centres of
-mass (n = 3), finite differences of the TCP, an energy computed here from the
-centres of mass, and numpy.linalg.solve.
+Expected values come from elsewhere than the chain code: the 2-link arm's
+functions (n = 2, plant_fmu.physics), a symbolic Euler-Lagrange derivation from
+the centres of mass (n = 3), finite differences of the TCP, an energy computed
+from the centres of mass (support.mechanics), and numpy.linalg.solve.
 """
 
-import functools
 import math
 
 import numpy as np
 import pytest
 
-from plant_fmu import physics
+from plant_fmu import chain, fast, physics
+from support.mechanics import el_args, euler_lagrange3, total_energy
+from support.physics_reference import (chain_coriolis, chain_friction, chain_gravity, chain_mass_matrix,
+                                       forward_dynamics)
 
 N3 = 3
 
 
 def random_chain(rng, n, g=None, friction=False):
-    return physics.ChainParams(
+    return chain.ChainParams(
         masses=rng.uniform(0.3, 3.0, size=n), lengths=rng.uniform(0.05, 0.5, size=n),
         g=rng.uniform(0.0, 20.0) if g is None else g,
         friction=rng.uniform(0.0, 0.5, size=n) if friction else None)
@@ -39,96 +42,7 @@ def close(a, b, tol, scale=1e-300):
     return dev
 
 
-# --- independent mechanics: centres of mass, energy --------------------------------
-
-def com_positions_and_velocities(par, q, w):
-    """COM position and velocity (complex) of each link, and each link's absolute rate."""
-    pos, vel, rates = [], [], []
-    joint = 0j
-    joint_v = 0j
-    phi = 0.0
-    rate = 0.0
-    for m, l, t, wi in zip(par.masses, par.lengths, q, w):
-        phi += t
-        rate += wi
-        d = complex(math.cos(phi), math.sin(phi))
-        pos.append(joint + 0.5 * l * d)
-        vel.append(joint_v + 0.5 * l * 1j * rate * d)
-        joint += l * d
-        joint_v += l * 1j * rate * d
-        rates.append(rate)
-    return pos, vel, rates
-
-
-def total_energy(par, state):
-    n = par.n
-    q, w = state[:n], state[n:]
-    pos, vel, rates = com_positions_and_velocities(par, q, w)
-    e = 0.0
-    for m, l, c, v, r in zip(par.masses, par.lengths, pos, vel, rates):
-        e += 0.5 * m * abs(v) ** 2 + 0.5 * (m * l * l / 12.0) * r * r + m * par.g * c.imag
-    return e
-
-
-# --- symbolic Euler-Lagrange for n = 3 -----------------------------------------------
-
-@functools.lru_cache(maxsize=None)
-def euler_lagrange3():
-    """(M(q), C(q,w) w, G(q)) of the 3-link chain as plain-float functions.
-
-    Lagrangian from the COM positions (sympy), EOM d/dt dL/dw - dL/dq = Q
-    expanded symbolically; M = dQ/dqdd, G = Q at w = qdd = 0, C w = the rest.
-    Arguments: (q1..q3, w1..w3, m1..m3, l1..l3, g).
-    """
-    import sympy as sp
-
-    n = N3
-    q = sp.symbols("q1:%d" % (n + 1), real=True)
-    w = sp.symbols("w1:%d" % (n + 1), real=True)
-    a = sp.symbols("a1:%d" % (n + 1), real=True)
-    m = sp.symbols("m1:%d" % (n + 1), positive=True)
-    l = sp.symbols("l1:%d" % (n + 1), positive=True)
-    g = sp.Symbol("g", positive=True)
-
-    def rate(expr):
-        return sum(sp.diff(expr, q[j]) * w[j] for j in range(n))
-
-    kin, pot = 0, 0
-    jx, jy = 0, 0
-    for i in range(n):
-        phi = sum(q[: i + 1])
-        xc = jx + l[i] / 2 * sp.cos(phi)
-        yc = jy + l[i] / 2 * sp.sin(phi)
-        wabs = sum(w[: i + 1])
-        kin += (m[i] * (rate(xc) ** 2 + rate(yc) ** 2) + m[i] * l[i] ** 2 / 12 * wabs ** 2) / 2
-        pot += g * m[i] * yc
-        jx += l[i] * sp.cos(phi)
-        jy += l[i] * sp.sin(phi)
-    lag = kin - pot
-    eqs = []
-    for i in range(n):
-        pm = sp.diff(lag, w[i])
-        dpdt = sum(sp.diff(pm, q[j]) * w[j] + sp.diff(pm, w[j]) * a[j] for j in range(n))
-        eqs.append(sp.expand(dpdt - sp.diff(lag, q[i])))
-    zero_a = {ai: 0 for ai in a}
-    zero_w = {wi: 0 for wi in w}
-    mass = [[sp.diff(e, a[j]) for j in range(n)] for e in eqs]
-    grav = [e.subs(zero_a).subs(zero_w) for e in eqs]
-    cor = [sp.expand(e.subs(zero_a) - gv) for e, gv in zip(eqs, grav)]
-    for c in cor:   # the velocity part is free of g and quadratic in w
-        assert g not in c.free_symbols
-    args = (*q, *w, *m, *l, g)
-    fm = sp.lambdify(args, mass, "math")
-    fc = sp.lambdify(args, cor, "math")
-    fg = sp.lambdify(args, grav, "math")
-    return fm, fc, fg
-
-
-def el_args(par, q, w):
-    return (*q, *w, *par.masses, *par.lengths, par.g)
-
-
-# --- (1) n = 2 equals today's 2-link model -------------------------------------------
+# --- (1) n = 2 equals the 2-link arm model -------------------------------------------
 
 def test_two_link_chain_equals_the_arm_model():
     rng = np.random.default_rng(10)
@@ -139,34 +53,34 @@ def test_two_link_chain_equals_the_arm_model():
 
     for k in range(2000):
         p = physics.ArmParams() if k == 0 else random_arm(rng)
-        c = physics.ChainParams.from_arm(p)
+        c = chain.ChainParams.from_arm(p)
         q = rng.uniform(-2 * math.pi, 2 * math.pi, size=2)
         w = rng.uniform(-10.0, 10.0, size=2)
         tau = rng.uniform(-5, 5, size=2)
         tau_d = rng.uniform(-2, 2, size=2)
         m11, m12, m22 = physics.mass_matrix(p, q[1])
-        note("M", close(physics.chain_mass_matrix(c, q), [[m11, m12], [m12, m22]], 1e-12))
+        note("M", close(chain_mass_matrix(c, q), [[m11, m12], [m12, m22]], 1e-12))
         # C w vanishes with sin(theta2): measure it against its natural size |M| |w|^2
-        note("Cw", close(physics.chain_coriolis(c, q, w), physics.coriolis(p, q[1], *w), 1e-12,
+        note("Cw", close(chain_coriolis(c, q, w), physics.coriolis(p, q[1], *w), 1e-12,
                          scale=m11 * np.abs(w).max() ** 2))
-        note("G", close(physics.chain_gravity(c, q), physics.gravity(p, *q), 1e-12))
-        note("b w", close(physics.chain_friction(c, w), physics.friction(p, *w), 1e-15))
-        z = physics.chain_tcp(c, q)
+        note("G", close(chain_gravity(c, q), physics.gravity(p, *q), 1e-12))
+        note("b w", close(chain_friction(c, w), physics.friction(p, *w), 1e-15))
+        z = chain.tcp(c, q)
         z0 = physics.tcp(p, *q)
         note("tcp", close([z.real, z.imag], [z0.real, z0.imag], 1e-12))
-        xs = physics.chain_xi(c, q)
+        xs = chain.xi(c, q)
         x0 = physics.xi(p, *q)
         note("xi", close([v.real for v in xs] + [v.imag for v in xs],
                          [v.real for v in x0] + [v.imag for v in x0], 1e-12))
-        note("J", close(physics.chain_jacobian(c, q), physics.jacobian(p, *q), 1e-12))
-        note("Jdot w", close(physics.chain_jdot_w(c, q, w), physics.jdot_w(p, *q, *w), 1e-12))
-        qdd = physics.chain_forward_dynamics(c, q, w, tau, tau_d)
-        note("qdd", close(qdd, physics.forward_dynamics(p, *q, *w, *tau, *tau_d), 1e-12))
+        note("J", close(chain.jacobian(c, q), physics.jacobian(p, *q), 1e-12))
+        note("Jdot w", close(chain.jdot_w(c, q, w), physics.jdot_w(p, *q, *w), 1e-12))
+        qdd = chain.forward_dynamics(c, q, w, tau, tau_d)
+        note("qdd", close(qdd, forward_dynamics(p, *q, *w, *tau, *tau_d), 1e-12))
     # the chain with no tau_d is the arm with zero disturbance
     p = physics.ArmParams(b1=0.2, b2=0.1)
-    c = physics.ChainParams.from_arm(p)
-    close(physics.chain_forward_dynamics(c, (0.3, 0.9), (2.0, -1.5), (0.5, -0.5)),
-          physics.forward_dynamics(p, 0.3, 0.9, 2.0, -1.5, 0.5, -0.5), 1e-12)
+    c = chain.ChainParams.from_arm(p)
+    close(chain.forward_dynamics(c, (0.3, 0.9), (2.0, -1.5), (0.5, -0.5)),
+          forward_dynamics(p, 0.3, 0.9, 2.0, -1.5, 0.5, -0.5), 1e-12)
     print("n = 2 max relative deviations:", {k: "%.1e" % v for k, v in worst.items()})
 
 
@@ -175,7 +89,7 @@ def test_two_link_chain_integrate_equals_integrate():
     worst = 0.0
     for k in range(20):
         p = physics.ArmParams(b1=0.1, b2=0.05) if k == 0 else random_arm(rng)
-        c = physics.ChainParams.from_arm(p)
+        c = chain.ChainParams.from_arm(p)
         state = tuple(np.concatenate([rng.uniform(-math.pi, math.pi, size=2),
                                       rng.uniform(-3, 3, size=2)]))
         s_arm = s_chain = state
@@ -183,25 +97,25 @@ def test_two_link_chain_integrate_equals_integrate():
             tau = rng.uniform(-1, 1, size=2)
             tau_d = rng.uniform(-0.5, 0.5, size=2)
             s_arm, f_arm = physics.integrate(p, s_arm, *tau, *tau_d, 1e-3, 1e-4)
-            s_chain, f_chain = physics.chain_integrate(c, s_chain, tau, tau_d, 1e-3, 1e-4)
+            s_chain, f_chain = chain.integrate(c, s_chain, tau, tau_d, 1e-3, 1e-4)
             assert f_arm is None and f_chain is None
             worst = max(worst, close(s_chain, s_arm, 1e-12))
     # substep count: ceil(h / max_step), with h = n max_step exactly n substeps
-    s1, _ = physics.chain_integrate(c, state, (0.2, 0.1), None, 1e-3, 3e-4)
+    s1, _ = chain.integrate(c, state, (0.2, 0.1), None, 1e-3, 3e-4)
     s2, _ = physics.integrate(p, state, 0.2, 0.1, 0.0, 0.0, 1e-3, 3e-4)
     close(s1, s2, 1e-12)
     s4 = state
     for _ in range(4):
-        s4, _ = physics.chain_integrate(c, s4, (0.2, 0.1), None, 2.5e-4, 2.5e-4)
-    s5, _ = physics.chain_integrate(c, state, (0.2, 0.1), None, 1e-3, 2.5e-4)
+        s4, _ = chain.integrate(c, s4, (0.2, 0.1), None, 2.5e-4, 2.5e-4)
+    s5, _ = chain.integrate(c, state, (0.2, 0.1), None, 1e-3, 2.5e-4)
     close(s5, s4, 1e-14)
     print("n = 2 integrate max relative deviation: %.1e" % worst)
 
 
 def test_chain_integrate_reports_a_non_finite_state():
-    c = physics.ChainParams((1.0, 1.0, 1.0), (0.2, 0.2, 0.2))
+    c = chain.ChainParams((1.0, 1.0, 1.0), (0.2, 0.2, 0.2))
     state = (0.1, 0.2, 0.3, 0.0, 0.0, 0.0)
-    out, failure = physics.chain_integrate(c, state, (1e308, -1e308, 1e308), None, 1e-3, 1e-4)
+    out, failure = chain.integrate(c, state, (1e308, -1e308, 1e308), None, 1e-3, 1e-4)
     assert failure is not None
     index, bad = failure
     assert index == 0 and len(bad) == 6 and not all(math.isfinite(v) for v in bad)
@@ -219,17 +133,17 @@ def test_three_link_eom_equals_euler_lagrange():
         q = rng.uniform(-2 * math.pi, 2 * math.pi, size=N3)
         w = rng.uniform(-10.0, 10.0, size=N3)
         args = el_args(par, q, w)
-        M = np.array(physics.chain_mass_matrix(par, q))
+        M = np.array(chain_mass_matrix(par, q))
         Me = np.array(fm(*args), float)
         worst[0] = max(worst[0], close(M, Me, 1e-9))
         assert np.array_equal(M, M.T)
         assert np.all(np.linalg.eigvalsh(M) > 0.0)
-        worst[1] = max(worst[1], close(physics.chain_coriolis(par, q, w), fc(*args), 1e-9))
-        worst[2] = max(worst[2], close(physics.chain_gravity(par, q), fg(*args), 1e-9))
+        worst[1] = max(worst[1], close(chain_coriolis(par, q, w), fc(*args), 1e-9))
+        worst[2] = max(worst[2], close(chain_gravity(par, q), fg(*args), 1e-9))
         # the whole EOM with friction and disturbance: M qdd + C w + b w + G + tau_d = tau
         tau = rng.uniform(-5, 5, size=N3)
         tau_d = rng.uniform(-2, 2, size=N3)
-        qdd = np.array(physics.chain_forward_dynamics(par, q, w, tau, tau_d))
+        qdd = np.array(chain.forward_dynamics(par, q, w, tau, tau_d))
         residual = (Me @ qdd + np.array(fc(*args)) + np.array(par.friction) * w
                     + np.array(fg(*args)) + tau_d - tau)
         scale = max(1.0, np.abs(tau).max(), np.abs(Me @ qdd).max())
@@ -253,15 +167,15 @@ def test_chain_coriolis_equals_the_christoffel_form():
                 def Mk(t):
                     qq = q.copy()
                     qq[k] += t
-                    return np.array(physics.chain_mass_matrix(par, qq))
+                    return np.array(chain_mass_matrix(par, qq))
                 dM.append((8 * (Mk(eps) - Mk(-eps)) - (Mk(2 * eps) - Mk(-2 * eps))) / (12 * eps))
             dM = np.array(dM)   # dM[k, i, j] = dM_ij / dq_k
             # Gamma_ijk = (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i) / 2
             gamma = 0.5 * (np.einsum("kij->ijk", dM) + np.einsum("jik->ijk", dM)
                            - np.einsum("ijk->ijk", dM))
             expected = np.einsum("ijk,j,k->i", gamma, w, w)
-            close(physics.chain_coriolis(par, q, w), expected, 1e-7,
-                  scale=np.abs(physics.chain_mass_matrix(par, q)).max() * np.abs(w).max() ** 2)
+            close(chain_coriolis(par, q, w), expected, 1e-7,
+                  scale=np.abs(chain_mass_matrix(par, q)).max() * np.abs(w).max() ** 2)
 
 
 # --- (3) energy conservation -------------------------------------------------------------
@@ -272,13 +186,13 @@ ENERGY_MAX_STEP = 2.5e-4  # RK4 substep: 4 substeps per step, 8000 substeps over
 
 def test_three_link_energy_is_conserved_without_gravity_and_friction():
     rng = np.random.default_rng(14)
-    par = physics.ChainParams(masses=(1.5, 2.0, 1.0), lengths=(0.1, 0.2, 0.15), g=0.0)
+    par = chain.ChainParams(masses=(1.5, 2.0, 1.0), lengths=(0.1, 0.2, 0.15), g=0.0)
     state = (0.3, -0.8, 1.2, 3.0, -4.0, 5.0)
     e0 = total_energy(par, state)
     drift = 0.0
     zero = (0.0, 0.0, 0.0)
     for step in range(int(round(2.0 / ENERGY_H))):
-        state, failure = physics.chain_integrate(par, state, zero, zero, ENERGY_H, ENERGY_MAX_STEP)
+        state, failure = chain.integrate(par, state, zero, zero, ENERGY_H, ENERGY_MAX_STEP)
         assert failure is None
         if step % 50 == 49:
             drift = max(drift, abs(total_energy(par, state) - e0) / e0)
@@ -292,44 +206,19 @@ def test_three_link_energy_is_conserved_without_gravity_and_friction():
 
 def test_energy_test_detects_a_wrong_model(monkeypatch):
     """The same energy check fails with C w off by 0.1 % (the test can fail)."""
-    par = physics.ChainParams(masses=(1.5, 2.0, 1.0), lengths=(0.1, 0.2, 0.15), g=0.0)
+    par = chain.ChainParams(masses=(1.5, 2.0, 1.0), lengths=(0.1, 0.2, 0.15), g=0.0)
     state = (0.3, -0.8, 1.2, 3.0, -4.0, 5.0)
     e0 = total_energy(par, state)
 
     def wrong_qdd(p, q, w, u):
-        m, cw, gv = physics.chain_model_terms(p, q, w)
-        return physics.solve_spd(m, [u[i] - 1.001 * cw[i] - gv[i] for i in range(p.n)])
+        m, cw, gv = chain.model_terms(p, q, w)
+        return chain.solve_spd(m, [u[i] - 1.001 * cw[i] - gv[i] for i in range(p.n)])
 
-    monkeypatch.setattr(physics, "_chain_qdd", wrong_qdd)
-    monkeypatch.setattr(physics, "_chain3_qdd", wrong_qdd)   # three links take the unrolled path
+    monkeypatch.setattr(fast, "chain_qdd", wrong_qdd)
+    monkeypatch.setattr(fast, "chain3_qdd", wrong_qdd)   # three links take the unrolled path
     for _ in range(100):
-        state, _ = physics.chain_integrate(par, state, (0.0,) * 3, None, ENERGY_H, ENERGY_MAX_STEP)
+        state, _ = chain.integrate(par, state, (0.0,) * 3, None, ENERGY_H, ENERGY_MAX_STEP)
     assert abs(total_energy(par, state) - e0) / e0 > 1e-6
-
-
-def test_three_link_unrolled_dynamics_is_the_loop_bit_for_bit():
-    """physics._chain3_qdd does _chain_qdd's operations in _chain_qdd's order: the same bits, on
-    random states and on signed zeros, tiny and special values (where an order change would show)."""
-    import random
-
-    rnd = random.Random(12)
-    special = (0.0, -0.0, 5e-324, -5e-324, 1e-300, -1.0, math.pi, 1e150)
-    for masses, lengths, friction in (((1.5, 1.0, 1.0), (0.1, 0.1, 0.1), None),
-                                      ((2.25, 0.5, 1.5), (0.1, 0.3, 0.05), (0.01, 0.0, 0.2))):
-        par = physics.ChainParams(masses, lengths, 9.81, friction)
-        for trial in range(20000):
-            if trial < 4000:
-                q, w, u = ([rnd.choice(special) for _ in range(3)] for _ in range(3))
-            else:
-                q = [rnd.uniform(-4, 4) for _ in range(3)]
-                w = [rnd.uniform(-40, 40) for _ in range(3)]
-                u = [rnd.uniform(-60, 60) for _ in range(3)]
-            loop = physics._chain_qdd(par, q, w, u)
-            unrolled = physics._chain3_qdd(par, q, w, u)
-            assert [x.hex() if x == x else "nan" for x in unrolled] == \
-                [x.hex() if x == x else "nan" for x in loop], (q, w, u)
-    assert physics._qdd_of(par) is physics._chain3_qdd
-    assert physics._qdd_of(physics.ChainParams((1.0, 1.0), (0.1, 0.2))) is physics._chain_qdd
 
 
 # --- (4) kinematics by finite differences ------------------------------------------------
@@ -344,30 +233,30 @@ def test_xi_jacobian_and_jdot_w_by_finite_differences():
             # TCP: the sum of the link vectors, by hand
             phi = np.cumsum(q)
             z = np.sum(np.array(par.lengths) * np.exp(1j * phi))
-            zc = physics.chain_tcp(par, q)
+            zc = chain.tcp(par, q)
             assert abs(zc - z) < 1e-14
             eps = 1e-6
-            xs = physics.chain_xi(par, q)
-            J = np.array(physics.chain_jacobian(par, q))
+            xs = chain.xi(par, q)
+            J = np.array(chain.jacobian(par, q))
             assert J.shape == (2, n)
             for k in range(n):
                 dq = np.zeros(n)
                 dq[k] = eps
-                d = (physics.chain_tcp(par, q + dq) - physics.chain_tcp(par, q - dq)) / (2 * eps)
+                d = (chain.tcp(par, q + dq) - chain.tcp(par, q - dq)) / (2 * eps)
                 assert abs(xs[k] - d) < 1e-8
                 assert abs(J[0, k] - d.real) < 1e-8 and abs(J[1, k] - d.imag) < 1e-8
             # Jdot w: d/dt J(q + t w) w at t = 0
-            Jp = np.array(physics.chain_jacobian(par, q + eps * w))
-            Jm = np.array(physics.chain_jacobian(par, q - eps * w))
+            Jp = np.array(chain.jacobian(par, q + eps * w))
+            Jm = np.array(chain.jacobian(par, q - eps * w))
             jdw = (Jp - Jm) @ w / (2 * eps)
             scale = max(1.0, np.abs(jdw).max())
-            assert np.abs(np.array(physics.chain_jdot_w(par, q, w)) - jdw).max() < 1e-7 * scale
+            assert np.abs(np.array(chain.jdot_w(par, q, w)) - jdw).max() < 1e-7 * scale
             # zeta = zddot - xi^T qdd along q(t) = q + w t + a t^2 / 2
             a = rng.uniform(-5, 5, size=n)
-            zdd = (physics.chain_tcp(par, q + eps * w + 0.5 * eps ** 2 * a)
-                   - 2 * physics.chain_tcp(par, q)
-                   + physics.chain_tcp(par, q - eps * w + 0.5 * eps ** 2 * a)) / eps ** 2
-            zt = physics.chain_zeta(par, q, w) + sum(x * ai for x, ai in zip(xs, a))
+            zdd = (chain.tcp(par, q + eps * w + 0.5 * eps ** 2 * a)
+                   - 2 * chain.tcp(par, q)
+                   + chain.tcp(par, q - eps * w + 0.5 * eps ** 2 * a)) / eps ** 2
+            zt = chain.zeta(par, q, w) + sum(x * ai for x, ai in zip(xs, a))
             assert abs(zt - zdd) < 1e-3 * max(1.0, abs(zdd))
 
 
@@ -378,7 +267,7 @@ def test_mass_matrix_is_the_kinetic_energy_hessian_and_gravity_the_potential_gra
         for _ in range(20):
             par = random_chain(rng, n)
             q = rng.uniform(-math.pi, math.pi, size=n)
-            M = np.array(physics.chain_mass_matrix(par, q))
+            M = np.array(chain_mass_matrix(par, q))
             gpar = par.replace(g=0.0)
 
             def T(w):
@@ -398,7 +287,7 @@ def test_mass_matrix_is_the_kinetic_energy_hessian_and_gravity_the_potential_gra
 
             grad = np.array([(V(q + eps * eye[k]) - V(q - eps * eye[k])) / (2 * eps)
                              for k in range(n)])
-            close(physics.chain_gravity(par, q), grad, 1e-7, scale=par.g * sum(par.masses) * 0.5)
+            close(chain_gravity(par, q), grad, 1e-7, scale=par.g * sum(par.masses) * 0.5)
 
 
 # --- (5) the n x n solve -------------------------------------------------------------------
@@ -410,7 +299,7 @@ def test_solve_spd_and_forward_dynamics_against_numpy():
             a = rng.normal(size=(n, n))
             spd = a @ a.T + 0.1 * np.eye(n)
             r = rng.normal(size=n)
-            x = physics.solve_spd([list(row) for row in spd], list(r))
+            x = chain.solve_spd([list(row) for row in spd], list(r))
             close(x, np.linalg.solve(spd, r), 1e-9 * np.linalg.cond(spd))
     for n in (1, 2, 3, 5):
         for _ in range(50):
@@ -419,22 +308,22 @@ def test_solve_spd_and_forward_dynamics_against_numpy():
             w = rng.uniform(-5.0, 5.0, size=n)
             tau = rng.uniform(-5, 5, size=n)
             tau_d = rng.uniform(-2, 2, size=n)
-            M = np.array(physics.chain_mass_matrix(par, q))
+            M = np.array(chain_mass_matrix(par, q))
             rhs = (tau - tau_d - np.array(par.friction) * w
-                   - np.array(physics.chain_coriolis(par, q, w)) - np.array(physics.chain_gravity(par, q)))
-            qdd = physics.chain_forward_dynamics(par, q, w, tau, tau_d)
+                   - np.array(chain_coriolis(par, q, w)) - np.array(chain_gravity(par, q)))
+            qdd = chain.forward_dynamics(par, q, w, tau, tau_d)
             close(qdd, np.linalg.solve(M, rhs), 1e-12 * np.linalg.cond(M))
             # the fused solve equals the unfused pieces (model terms + solve_spd)
-            close(qdd, physics.solve_spd(physics.chain_mass_matrix(par, q), list(rhs)), 1e-13)
+            close(qdd, chain.solve_spd(chain_mass_matrix(par, q), list(rhs)), 1e-13)
 
 
 def test_chain_params_checks_lengths_and_derives_inertias():
-    c = physics.ChainParams((1.0, 2.0, 3.0), (0.1, 0.2, 0.3), g=9.81)
+    c = chain.ChainParams((1.0, 2.0, 3.0), (0.1, 0.2, 0.3), g=9.81)
     assert c.n == 3 and c.friction == (0.0, 0.0, 0.0)
     assert c.inertias == pytest.approx([1.0 * 0.01 / 12, 2.0 * 0.04 / 12, 3.0 * 0.09 / 12], rel=1e-15)
     d = c.replace(masses=(2.0, 2.0, 2.0))
     assert d.inertias[0] == pytest.approx(2.0 * 0.01 / 12, rel=1e-15) and d.lengths == c.lengths
     with pytest.raises(ValueError):
-        physics.ChainParams((1.0, 2.0), (0.1,))
+        chain.ChainParams((1.0, 2.0), (0.1,))
     with pytest.raises(ValueError):
-        physics.ChainParams((1.0, 2.0), (0.1, 0.2), friction=(0.1,))
+        chain.ChainParams((1.0, 2.0), (0.1, 0.2), friction=(0.1,))

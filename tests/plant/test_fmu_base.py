@@ -1,118 +1,22 @@
-"""What the FMU base gives every FMU: a vendor-quality model description, outputs valid
-in initialization, and a complete FMU state (get/set and serialized)."""
+"""What the FMU base (plant_fmu/fmu_base.py) gives every FMU at run time: outputs valid in
+initialization, a complete FMU state (get/set and serialized), checked values, and errors
+reported by name then latched (FMI 2.0: fmi2Discard; FMI 3.0: fmi3Discard with
+terminateSimulation set, lastSuccessfulTime the step's start), never a crash. The model
+description is tests/plant/test_model_description.py's."""
 
 import math
-import tomllib
-import xml.etree.ElementTree as ET
-import zipfile
 
 import pytest
-from fmpy.validation import validate_fmu
+from fmpy.fmi1 import FMICallException
 
+from support.fmu3_slave import DISCARD, ERROR, FATAL, OK, Slave3
 from support.fmu_loop import H, Loop
 from support.fmu_slave import Slave
-from harness.core import build
 from plant_fmu import physics
 
-ALL = [s.identifier for s in build.SPECS]
 CONTROLLERS = ("CvSmc", "RvSmc", "Sfc", "Pid")
-
-# SI exponents of every unit the FMUs use, written out by hand (independent of fmu_base.base_unit).
-SI = {
-    "kg": {"kg": 1}, "m": {"m": 1}, "s": {"s": 1}, "rad": {"rad": 1},
-    "N": {"kg": 1, "m": 1, "s": -2}, "N.m": {"kg": 1, "m": 2, "s": -2},
-    "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
-    "m/s": {"m": 1, "s": -1}, "m/s2": {"m": 1, "s": -2}, "rad/s": {"rad": 1, "s": -1},
-    "1/s": {"s": -1}, "1/s2": {"s": -2}, "1/s3": {"s": -3},
-    "rad.s": {"rad": 1, "s": 1}, "m.s": {"m": 1, "s": 1}, "m2": {"m": 2},
-    "rad/(m.s2)": {"rad": 1, "m": -1, "s": -2}, "rad/(m.s3)": {"rad": 1, "m": -1, "s": -3},
-}
-POSITIVE = {"Manipulator": ("m1", "m2", "l1", "l2", "max_step"),
-            "Manipulator3": ("m1", "m2", "m3", "l1", "l2", "l3", "max_step"),
-            **{c: ("m1", "m2", "l1", "l2") for c in CONTROLLERS},
-            "Trajectory": ("period",)}
-
-
-def _root(fmu_dir, ident):
-    with zipfile.ZipFile(fmu_dir / (ident + ".fmu")) as z:
-        return ET.fromstring(z.read("modelDescription.xml"))
-
-
-def _variables(root):
-    return root.find("ModelVariables").findall("ScalarVariable")
-
-
-@pytest.mark.parametrize("ident", ALL)
-def test_fmpy_validation_finds_no_problem(fmu_dir, ident):
-    assert validate_fmu(str(fmu_dir / (ident + ".fmu"))) == []
-
-
-@pytest.mark.parametrize("ident", ALL)
-def test_model_level_attributes(fmu_dir, ident):
-    root = _root(fmu_dir, ident)
-    with open(build.ROOT / "pyproject.toml", "rb") as f:
-        version = tomllib.load(f)["project"]["version"]
-    assert root.get("version") == version
-    for key in ("author", "license", "copyright", "description", "generationTool"):
-        assert root.get(key), key
-    assert len(root.get("description")) > 60  # says what the model is, not just its name
-    de = root.find("DefaultExperiment")
-    assert float(de.get("stepSize")) > 0 and float(de.get("stopTime")) > float(de.get("startTime"))
-    cs = root.find("CoSimulation")
-    assert cs.get("canGetAndSetFMUstate") == "true" and cs.get("canSerializeFMUstate") == "true"
-
-
-@pytest.mark.parametrize("ident", ALL)
-def test_units_on_every_real_with_si_base_units(fmu_dir, ident):
-    root = _root(fmu_dir, ident)
-    units = {u.get("name"): u for u in root.find("UnitDefinitions").findall("Unit")}
-    for v in _variables(root):
-        real = v.find("Real")
-        if real is None:
-            continue
-        unit = real.get("unit")
-        assert unit, "%s.%s has no unit" % (ident, v.get("name"))
-        base = units[unit].find("BaseUnit")
-        got = {k: int(x) for k, x in base.attrib.items() if k not in ("factor", "offset")}
-        assert got == SI[unit], unit
-
-
-@pytest.mark.parametrize("ident", ALL)
-def test_descriptions_variabilities_and_physical_minimum(fmu_dir, ident):
-    for v in _variables(_root(fmu_dir, ident)):
-        name = v.get("name")
-        assert v.get("description") and len(v.get("description")) > 5, name
-        if v.get("causality") == "parameter":
-            assert v.get("variability") in ("fixed", "tunable"), name
-        typed = v[0]
-        if name in POSITIVE.get(ident, ()):
-            assert typed.get("min") == "0.0", name  # inclusive; validate refuses exactly 0
-            assert float(typed.get("start")) > 0.0
-        if typed.get("min") is not None:
-            assert float(typed.get("start")) >= float(typed.get("min"))
-
-
-@pytest.mark.parametrize("ident", ALL)
-def test_model_structure_is_consistent(fmu_dir, ident):
-    root = _root(fmu_dir, ident)
-    variables = _variables(root)
-    outputs = [i for i, v in enumerate(variables, 1) if v.get("causality") == "output"]
-    knowns = {i for i, v in enumerate(variables, 1) if v.get("causality") in ("input", "parameter")}
-    structure = root.find("ModelStructure")
-    listed = structure.find("Outputs").findall("Unknown")
-    assert [int(u.get("index")) for u in listed] == outputs
-    assert all(u.get("dependencies") == "" for u in listed)  # no direct feedthrough in doStep
-    initial = structure.find("InitialUnknowns").findall("Unknown")
-    assert [int(u.get("index")) for u in initial] == outputs
-    for u in initial:
-        deps = [int(i) for i in u.get("dependencies").split()]
-        assert deps == sorted(set(deps)) and set(deps) <= knowns
-    if ident == "Manipulator":
-        names = {i: v.get("name") for i, v in enumerate(variables, 1)}
-        by_output = {names[int(u.get("index"))]: {names[int(i)] for i in u.get("dependencies").split()}
-                     for u in initial}
-        assert by_output["x"] == by_output["y"] == {"l1", "l2", "theta1_0", "theta2_0"}
-        assert by_output["omega2"] == {"omega2_0"}
+INPUTS2 = dict(theta1=0.4, theta2=1.1, omega1=0.3, omega2=-0.2, x_ref=0.12, y_ref=0.15,
+               vx_ref=0.05, vy_ref=-0.02, ax_ref=0.1, ay_ref=0.0)
 
 
 # --- outputs during initialization --------------------------------------------------------
@@ -133,8 +37,7 @@ def test_plant_outputs_follow_parameters_in_initialization(fmu_dir):
 
 @pytest.mark.parametrize("ident", CONTROLLERS)
 def test_controller_outputs_are_the_law_of_the_initial_inputs(fmu_dir, ident):
-    inputs = dict(theta1=0.4, theta2=1.1, omega1=0.3, omega2=-0.2, x_ref=0.12, y_ref=0.15,
-                  vx_ref=0.05, vy_ref=-0.02, ax_ref=0.1, ay_ref=0.0)
+    inputs = INPUTS2
     s = Slave(fmu_dir, ident, initialize=False)
     try:
         s.set(m1=1.8, l2=0.22)
@@ -215,3 +118,163 @@ def test_integer_and_string_values_are_checked(fmu_dir):
         t.close()
     assert any("shape = 'spiral' is not one of 'point', 'thesis_tracking', 'circle', 'table'" in m
                for m in t.errors())
+
+
+# --- FMI 3.0: bad values are a logged error naming the variable, then fmi3Discard, never a crash ---
+
+START = dict(theta1_0=0.3, theta2_0=0.5)
+OUTPUTS = ("theta1", "theta2", "omega1", "omega2", "x", "y")
+
+
+@pytest.mark.parametrize("when, name, value, text", [
+    ("after", "tau1", math.nan, "nan"),
+    ("after", "tau2", math.inf, "inf"),
+    ("after", "tau_d1", -math.inf, "-inf"),
+    ("before", "m1", -1.0, "-1.0"),
+    ("before", "m1", 0.0, "0.0"),
+    ("before", "l2", -0.1, "-0.1"),
+    ("before", "m2", math.nan, "nan"),
+    ("before", "b1", -1.0, "-1.0"),
+    ("before", "max_step", 0.0, "0.0"),
+    ("after", "m1", 3.0, "3.0"),            # a fixed parameter, after initialization
+])
+def test_bad_value_is_reported_by_name_then_the_step_is_discarded(fmu3_dir, when, name, value, text):
+    bystander = Slave3(fmu3_dir, "Manipulator", params=START, instance_name="ok")   # a healthy instance
+    if when == "before":
+        plant = Slave3(fmu3_dir, "Manipulator", params=dict(START, **{name: value}), instance_name="bad")
+        t = 0.0
+    else:
+        plant = Slave3(fmu3_dir, "Manipulator", params=START, instance_name="bad")
+        assert plant.do_step(0.0, 1e-3) == (OK, False, 1e-3)
+        t = 1e-3
+    before = plant.get(*OUTPUTS)
+    if when == "after":
+        plant.set(**{name: value})          # fmi3SetFloat64 itself returns fmi3OK (pythonfmu3 cannot refuse)
+    # the message comes at once (fmi3Error), names the variable and its value
+    errors = plant.errors()
+    assert len(errors) == 1, plant.messages
+    assert name in errors[0] and text in errors[0], errors[0]
+    assert [s for s, _ in plant.messages] == [ERROR]
+    # the bad value was not used: doStep returns fmi3Discard, asks to terminate, and reports
+    # the step's start as the last successful time; the outputs stay finite, unchanged
+    assert plant.do_step(t, 1e-3) == (DISCARD, True, t)
+    after = plant.get(*OUTPUTS)
+    assert all(math.isfinite(v) for v in after) and after == before
+    assert plant.do_step(t, 1e-3) == (DISCARD, True, t)      # latched
+    assert len(plant.errors()) == 3 and all(name in m for m in plant.errors())
+    if name == "m1" and when == "after":
+        assert plant.get("m1") == [1.5]     # refused: the fixed parameter kept its value
+    with pytest.raises(FMICallException) as info:   # what fmpy's doStep makes of it
+        plant.step(t, 1e-3)
+    assert info.value.status == DISCARD
+    # no crash: the failing instance terminates normally, the other one steps on
+    plant.close()
+    assert bystander.do_step(0.0, 1e-3) == (OK, False, 1e-3) and bystander.errors() == []
+    bystander.close()
+    assert FATAL not in [s for s, _ in plant.messages + bystander.messages]
+
+
+def test_non_finite_state_is_reported_and_discarded(fmu3_dir):
+    plant = Slave3(fmu3_dir, "Manipulator", params=dict(START, max_step=1.0))
+    try:
+        plant.set(tau1=1e300, tau2=-1e300)
+        status, terminate, last = plant.do_step(0.0, 1.0)
+        outputs = plant.get(*OUTPUTS)
+    finally:
+        plant.close()
+    assert (status, terminate, last) == (DISCARD, True, 0.0)
+    assert all(math.isfinite(v) for v in outputs)
+    assert any("non-finite" in m for m in plant.errors()), plant.messages
+
+
+@pytest.mark.parametrize("ident, strings, params, name", [
+    ("CvSmc", {}, {"lam": -0.05}, "lam"),
+    ("CvSmc", {"law": "exact"}, {}, "law"),
+    ("RvSmc", {"space": "polar"}, {}, "space"),
+    ("RvSmc", {}, {"k": -25.0}, "k"),
+    ("Sfc", {}, {"m1": 0.0}, "m1"),
+    ("Pid", {}, {"tau_max": -1.0}, "tau_max"),
+    ("CvSmc3", {}, {"d_null": -1.0}, "d_null"),
+    ("RvSmc3", {}, {"m3": -1.0}, "m3"),
+    ("Trajectory", {"shape": "circle"}, {"period": 0.0}, "period"),
+    ("SensorNoise", {}, {"std_omega1": -0.1}, "std_omega1"),
+])
+def test_invalid_parameters_are_an_error_naming_them(fmu3_dir, ident, strings, params, name):
+    s = Slave3(fmu3_dir, ident, strings, params)
+    try:
+        assert s.do_step(0.0, H)[:2] == (DISCARD, True)
+    finally:
+        s.close()
+    assert any(m.startswith(name + " = ") or (" %s = " % name) in m for m in s.errors()), s.errors()
+    assert FATAL not in [st for st, _ in s.messages]
+
+
+@pytest.mark.parametrize("ident", CONTROLLERS)
+def test_non_finite_controller_input_is_an_error_naming_it(fmu3_dir, ident):
+    s = Slave3(fmu3_dir, ident, inputs=INPUTS2)
+    try:
+        s.step(0.0, H)
+        tau = s.get("tau1", "tau2")
+        s.set(omega2=math.nan)
+        assert s.do_step(H, H) == (DISCARD, True, H)
+        held = s.get("tau1", "tau2")
+    finally:
+        s.close()
+    assert any("omega2" in m for m in s.errors()), s.messages
+    assert held == tau        # outputs hold their last finite values
+
+
+def test_restoring_an_earlier_state_clears_the_error_latch(fmu3_dir):
+    s = Slave3(fmu3_dir, "Manipulator", params=START)
+    try:
+        s.step(0.0, 1e-3)
+        state = s.fmu.getFMUState()
+        good = s.do_step(1e-3, 1e-3), s.get(*OUTPUTS)
+        s.fmu.setFMUState(state)
+        s.set(tau1=math.nan)
+        assert s.do_step(1e-3, 1e-3)[0] == DISCARD
+        s.fmu.setFMUState(state)          # back to before the error
+        again = s.do_step(1e-3, 1e-3), s.get(*OUTPUTS)
+        s.fmu.freeFMUState(state)
+    finally:
+        s.close()
+    assert again == good and good[0] == (OK, False, 2e-3)
+
+
+def test_wrong_calls_are_errors_not_fatal(fmu3_dir):
+    s = Slave3(fmu3_dir, "SensorNoise", initialize=False)
+    try:
+        vr = s.vr
+        s.fmu.setInt32([vr["seed"]], [12345])
+        assert s.fmu.getInt32([vr["seed"]]) == [12345]
+        s.fmu.setInt32([vr["std_theta1"]], [1])                # a Float64, by Int32
+        assert s.fmu.getInt64([vr["seed"]]) == [0]             # no Int64 variable in this FMU
+        s.fmu.setInt64([vr["seed"]], [1])
+        s.fmu.getUInt64([vr["seed"]])
+        assert s.fmu.getFloat64([vr["seed"]]) == [0.0]          # an Int32, by Float64
+        s.fmu.setFloat64([vr["time"]], [5.0])                   # the independent variable
+        s.fmu.exitInitializationMode()
+        s.fmu.setInt32([vr["seed"]], [7])                       # fixed: refused once stepping
+        assert s.fmu.getInt32([vr["seed"]]) == [12345]
+        assert s.get("time") == [0.0]
+        assert s.do_step(0.0, H)[0] == DISCARD
+    finally:
+        s.close()
+    errors = s.errors()
+    for expected in ("value reference %d is not an Int32 variable" % vr["std_theta1"],
+                     "[%d] are not Int64 variables" % vr["seed"], "are not UInt64 variables",
+                     "value reference(s) [%d] are not Float64 variables" % vr["seed"],
+                     "time is the independent variable: an importer cannot set it (got 5.0)",
+                     "seed is a fixed parameter"):
+        assert any(expected in m for m in errors), (expected, errors)
+    assert FATAL not in [st for st, _ in s.messages]
+    t = Slave3(fmu3_dir, "Trajectory", initialize=False)
+    try:
+        t.fmu.setString([t.vr["shape"]], ["spiral"])
+        assert t.fmu.getString([t.vr["shape"]]) == ["thesis_tracking"]
+        t.fmu.getString([t.vr["x"]])                            # a Float64, by String
+    finally:
+        t.close()
+    assert any("shape = 'spiral' is not one of 'point', 'thesis_tracking', 'circle', 'table'" in m
+               for m in t.errors())
+    assert any("are not String variables" in m for m in t.errors())

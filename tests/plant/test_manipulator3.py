@@ -1,29 +1,28 @@
 """The built 3-link plant FMU (fmus/Manipulator3.fmu) driven through FMPy.
 
-Its dynamics are plant_fmu.physics.chain_integrate's (tests/plant/test_chain.py checks
+Its dynamics are plant_fmu.chain.integrate's (tests/plant/test_chain.py checks
 those against sympy's Euler-Lagrange equations); here the FMU is checked against that
 function run in the test, against the 2-link plant FMU where the two arms coincide, and
-for what every plant FMU owes an importer: units, descriptions, minima, dependencies,
-error reporting by name, and an FMU state that replays bit for bit.
+for what every plant FMU owes an importer: error reporting by name and an FMU state that
+replays bit for bit (its units, descriptions, minima and dependencies:
+tests/plant/test_model_description.py).
 """
 
 import contextlib
 import math
 import re
-import xml.etree.ElementTree as ET
-import zipfile
 
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 
-from plant_fmu import physics
+from plant_fmu import chain
 
 from support.plant_slave import DISCARD, ERROR, OK, Plant
 
 JOINTS = (1, 2, 3)
-MASSES, LENGTHS = (1.5, 1.0, 1.0), (0.1, 0.1, 0.1)    # issue 12's defaults
+MASSES, LENGTHS = (1.5, 1.0, 1.0), (0.1, 0.1, 0.1)    # the 3-link arm's defaults
 STATE = ("theta1", "theta2", "theta3", "omega1", "omega2", "omega3")
 OUTPUTS = STATE + ("x", "y")
 START = dict(theta1_0=0.3, theta2_0=0.5, theta3_0=-0.4)
@@ -59,16 +58,16 @@ def make_plant(fmus):
             p.close()
 
 
-def chain(**params):
-    """physics.ChainParams of the FMU's parameter values `params` (defaults otherwise)."""
+def model(**params):
+    """chain.ChainParams of the FMU's parameter values `params` (defaults otherwise)."""
     get = lambda k, d: params.get(k, d)  # noqa: E731
-    return physics.ChainParams([get("m%d" % i, MASSES[i - 1]) for i in JOINTS],
+    return chain.ChainParams([get("m%d" % i, MASSES[i - 1]) for i in JOINTS],
                                [get("l%d" % i, LENGTHS[i - 1]) for i in JOINTS],
                                get("g", 9.81), [get("b%d" % i, 0.0) for i in JOINTS])
 
 
 def tcp(p, q):
-    z = physics.chain_tcp(p, q)
+    z = chain.tcp(p, q)
     return z.real, z.imag
 
 
@@ -87,7 +86,7 @@ def inputs_at(k):
 def test_outputs_equal_chain_integrate_over_1000_steps(make_plant, params, h):
     plant = make_plant()
     assert plant.init(**START, **params) == OK
-    p = chain(**params)
+    p = model(**params)
     state = (START["theta1_0"], START["theta2_0"], START["theta3_0"],
              params.get("omega1_0", 0.0), params.get("omega2_0", 0.0), params.get("omega3_0", 0.0))
     worst = 0.0
@@ -98,7 +97,7 @@ def test_outputs_equal_chain_integrate_over_1000_steps(make_plant, params, h):
         assert plant.set(**u) == OK
         assert plant.step(h) == OK, plant.log
         plant.t = (k + 1) * h
-        state, failure = physics.chain_integrate(p, state, [u["tau1"], u["tau2"], u["tau3"]],
+        state, failure = chain.integrate(p, state, [u["tau1"], u["tau2"], u["tau3"]],
                                                  [u["tau_d1"], u["tau_d2"], u["tau_d3"]], h, 1e-4)
         assert failure is None
         expected = np.array(state + tcp(p, state[:3]))
@@ -148,14 +147,14 @@ def test_outputs_valid_in_initialization_and_follow_the_parameters(make_plant):
     plant.enter()
     start = dict(theta1_0=0.7, theta2_0=-1.1, theta3_0=0.9, omega1_0=0.4, omega2_0=-0.2, omega3_0=0.1)
     plant.set(l1=0.15, l2=0.25, l3=0.05, **start)
-    expected = tcp(chain(l1=0.15, l2=0.25, l3=0.05), (0.7, -1.1, 0.9))
+    expected = tcp(model(l1=0.15, l2=0.25, l3=0.05), (0.7, -1.1, 0.9))
     assert plant.get("x", "y") == pytest.approx(expected, abs=1e-15)
     plant.fmu.exitInitializationMode()
     assert plant.get(*STATE) == [0.7, -1.1, 0.9, 0.4, -0.2, 0.1]
     assert plant.get("x", "y") == pytest.approx(expected, abs=1e-15)
     other = make_plant()
     other.init(theta3_0=-0.4)                   # theta3_0 alone moves the TCP
-    assert other.get("theta3", "x", "y") == pytest.approx([-0.4, *tcp(chain(), (0.0, 0.0, -0.4))], abs=1e-15)
+    assert other.get("theta3", "x", "y") == pytest.approx([-0.4, *tcp(model(), (0.0, 0.0, -0.4))], abs=1e-15)
     for p in (default, plant, other):
         assert p.errors() == []
 
@@ -166,15 +165,15 @@ def test_max_step_sets_the_substeps_and_is_tunable(make_plant):
     fine.init(**START)
     for plant in (coarse, fine):
         assert plant.step(1e-2) == OK
-    p = chain()
+    p = model()
     state0 = (0.3, 0.5, -0.4, 0.0, 0.0, 0.0)
-    one, _ = physics.chain_integrate(p, state0, (0.0,) * 3, None, 1e-2, 1e-2)
-    hundred, _ = physics.chain_integrate(p, state0, (0.0,) * 3, None, 1e-2, 1e-4)
+    one, _ = chain.integrate(p, state0, (0.0,) * 3, None, 1e-2, 1e-2)
+    hundred, _ = chain.integrate(p, state0, (0.0,) * 3, None, 1e-2, 1e-4)
     assert coarse.get(*STATE) == list(one) and fine.get(*STATE) == list(hundred)
     assert one != hundred
     assert coarse.set(max_step=1e-4) == OK     # tunable: accepted while stepping, and used
     assert coarse.step(1e-2) == OK
-    assert coarse.get(*STATE) == list(physics.chain_integrate(p, one, (0.0,) * 3, None, 1e-2, 1e-4)[0])
+    assert coarse.get(*STATE) == list(chain.integrate(p, one, (0.0,) * 3, None, 1e-2, 1e-4)[0])
     assert coarse.errors() == [] and fine.errors() == []
 
 
@@ -226,7 +225,7 @@ def test_bad_value_is_reported_by_name_and_the_run_stops_cleanly(make_plant, whe
     if when == "after" and name in ("m3", "l3"):
         assert plant.get(name) == [{"m3": 1.0, "l3": 0.1}[name]]   # refused: the fixed parameter kept its value
     # the outputs held are a consistent state: the TCP is the chain's FK of the joint outputs
-    assert tuple(after[6:]) == pytest.approx(tcp(chain(), after[:3]), abs=1e-15)
+    assert tuple(after[6:]) == pytest.approx(tcp(model(), after[:3]), abs=1e-15)
     # no crash: the failing instance terminates normally, the other one steps on
     plant.close()
     assert bystander.step(1e-3) == OK and bystander.errors() == []
@@ -261,7 +260,7 @@ def test_state_overflow_is_reported_and_outputs_hold_the_last_finite_state(make_
         assert "substep 1 of" in message and np.array_equal(out, held)   # the first substep blew up
     else:
         np.testing.assert_array_equal(out, held)   # raised inside the step: its start is held
-    assert tuple(out[6:]) == pytest.approx(tcp(chain(), out[:3]), abs=1e-15)
+    assert tuple(out[6:]) == pytest.approx(tcp(model(), out[:3]), abs=1e-15)
     assert plant.step(1e-2) == DISCARD
     assert np.array_equal(plant.outputs(), out)
     assert "not stepping" in plant.errors()[-1]
@@ -271,92 +270,14 @@ def test_two_instances_run_independently(make_plant):
     a, b = make_plant("a"), make_plant("b")
     a.init(**START)
     b.init(theta1_0=-1.0, theta2_0=1.2, theta3_0=0.3, m3=0.5)
-    pa, pb = chain(), chain(m3=0.5)
+    pa, pb = model(), model(m3=0.5)
     sa, sb = (0.3, 0.5, -0.4, 0.0, 0.0, 0.0), (-1.0, 1.2, 0.3, 0.0, 0.0, 0.0)
     for k in range(100):                    # interleaved stepping
         assert a.step(1e-3) == OK and b.step(1e-3) == OK
         a.t = b.t = (k + 1) * 1e-3
-        sa = physics.chain_integrate(pa, sa, (0.0,) * 3, None, 1e-3, 1e-4)[0]
-        sb = physics.chain_integrate(pb, sb, (0.0,) * 3, None, 1e-3, 1e-4)[0]
+        sa = chain.integrate(pa, sa, (0.0,) * 3, None, 1e-3, 1e-4)[0]
+        sb = chain.integrate(pb, sb, (0.0,) * 3, None, 1e-3, 1e-4)[0]
         assert a.get(*STATE) == list(sa) and b.get(*STATE) == list(sb)
-
-
-# --- model description --------------------------------------------------------------------
-
-def _variables(fmu_dir, ident):
-    with zipfile.ZipFile(fmu_dir / (ident + ".fmu")) as z:
-        root = ET.fromstring(z.read("modelDescription.xml"))
-    return root, root.find("ModelVariables").findall("ScalarVariable")
-
-
-def test_model_description_lists_the_variables_with_units_descriptions_and_minima(fmu_dir):
-    root, variables = _variables(fmu_dir, "Manipulator3")
-    by_name = {v.get("name"): v for v in variables}
-    params = (["m%d" % i for i in JOINTS] + ["l%d" % i for i in JOINTS] + ["g"] + ["b%d" % i for i in JOINTS]
-              + ["theta%d_0" % i for i in JOINTS] + ["omega%d_0" % i for i in JOINTS] + ["max_step"])
-    assert [v.get("name") for v in variables] == params + list(TAUS) + list(OUTPUTS)
-    for v in variables:
-        name, real = v.get("name"), v.find("Real")
-        assert real is not None and real.get("unit"), name            # a unit on every Real
-        assert v.get("description") and len(v.get("description")) > 5, name
-        causality = {"input": TAUS, "output": OUTPUTS}
-        expected = next((c for c, names in causality.items() if name in names), "parameter")
-        assert v.get("causality") == expected, name
-        if expected == "parameter":
-            assert v.get("variability") == ("tunable" if name == "max_step" else "fixed"), name
-    minimum = [n for n in params if re.fullmatch(r"[mlb][123]|max_step", n)]
-    assert len(minimum) == 10
-    for name in params:
-        real = by_name[name].find("Real")
-        assert real.get("min") == ("0.0" if name in minimum else None), name
-    starts = {n: float(by_name[n].find("Real").get("start")) for n in params}
-    assert [starts["m%d" % i] for i in JOINTS] == list(MASSES)
-    assert [starts["l%d" % i] for i in JOINTS] == list(LENGTHS)
-    assert starts["g"] == 9.81 and starts["max_step"] == 1e-4
-    assert "3-link" in root.get("description")
-
-
-def test_units_and_descriptions_are_the_two_link_plants(fmu_dir):
-    """Every 2-link variable has its 3-link namesake with the same unit, description, min,
-    causality and variability; joint 3's variables read as joint 2's, one link further on."""
-    _, three = _variables(fmu_dir, "Manipulator3")
-    _, two = _variables(fmu_dir, "Manipulator")
-    three = {v.get("name"): v for v in three}
-    two = {v.get("name"): v for v in two}
-
-    def signature(v):
-        real = v.find("Real")
-        return (v.get("description"), real.get("unit"), real.get("min"), v.get("causality"),
-                v.get("variability"))
-
-    for name, v in two.items():
-        assert signature(three[name])[1:] == signature(v)[1:], name
-        assert signature(three[name])[0] == signature(v)[0], name
-    for name in three:
-        if name in two:
-            continue
-        twin = name.replace("3", "2")
-        assert twin in two, name
-        text2, text3 = two[twin].get("description"), three[name].get("description")
-        assert text3 == text2.replace("2", "3").replace("link 1", "link 2"), (name, text3)
-        assert signature(three[name])[1:] == signature(two[twin])[1:], name
-
-
-def test_initial_unknowns_dependencies(fmu_dir):
-    root, variables = _variables(fmu_dir, "Manipulator3")
-    names = {i: v.get("name") for i, v in enumerate(variables, 1)}
-    structure = root.find("ModelStructure")
-    outputs = [names[int(u.get("index"))] for u in structure.find("Outputs").findall("Unknown")]
-    assert outputs == list(OUTPUTS)
-    assert all(u.get("dependencies") == "" for u in structure.find("Outputs").findall("Unknown"))
-    deps = {names[int(u.get("index"))]: {names[int(i)] for i in u.get("dependencies").split()}
-            for u in structure.find("InitialUnknowns").findall("Unknown")}
-    assert list(deps) == list(OUTPUTS)
-    tcp_deps = {"l1", "l2", "l3", "theta1_0", "theta2_0", "theta3_0"}
-    assert deps["x"] == deps["y"] == tcp_deps
-    for i in JOINTS:
-        assert deps["theta%d" % i] == {"theta%d_0" % i}
-        assert deps["omega%d" % i] == {"omega%d_0" % i}
 
 
 # --- FMU state ------------------------------------------------------------------------------

@@ -1,22 +1,24 @@
-"""Tests of plant_fmu/physics.py against independent derivations.
+"""Tests of plant_fmu/physics.py (the 2-link arm) against independent derivations.
 
-Every expected value here is derived in the test from first principles
-(centre-of-mass positions and velocities of two uniform bars, a symbolic
-Euler-Lagrange derivation, finite differences, the kinematics definitions of
-../shared/thesis-notes.md); nothing is copied from the module under test.
+Every expected value here is derived from first principles (centre-of-mass
+positions and velocities of two uniform bars and a symbolic Euler-Lagrange
+derivation, in support.mechanics; finite differences; the kinematics
+definitions of ../shared/thesis-notes.md); nothing is copied from the module
+under test. The forward dynamics and the RK4 step are the references of
+support.physics_reference, which the plant's fused loop matches bit for bit
+(tests/plant/test_fast.py).
 """
 
-import functools
 import math
-from fractions import Fraction
 
 import numpy as np
 import pytest
 
 from plant_fmu import physics
+from support.mechanics import PARAM_NAMES, el_forward, energy, euler_lagrange, kinetic_energy
+from support.physics_reference import forward_dynamics, rk4_step, tcp_acceleration, tcp_velocity
 
 NOMINAL = dict(m1=1.5, m2=2.0, l1=0.1, l2=0.2, g=9.81)
-PARAM_NAMES = ("m1", "m2", "l1", "l2", "g")
 FMU_MAX_STEP = 1e-4   # the plant FMU's default max_step (modelDescription start value)
 
 
@@ -33,88 +35,6 @@ def random_params(rng, g=None, friction=False):
 def random_state(rng, wmax=5.0):
     return (rng.uniform(-math.pi, math.pi), rng.uniform(-math.pi, math.pi),
             rng.uniform(-wmax, wmax), rng.uniform(-wmax, wmax))
-
-
-# --- independent mechanics of two uniform bars ---------------------------------
-
-def com_velocities(l1, l2, q1, q2, w1, w2):
-    """Centre-of-mass velocities (vx1, vy1), (vx2, vy2) of the links, by hand.
-
-    COM 1 at (l1/2)(cos q1, sin q1); COM 2 at l1 (cos q1, sin q1) + (l2/2)(cos q12, sin q12).
-    """
-    s1, c1 = math.sin(q1), math.cos(q1)
-    s12, c12 = math.sin(q1 + q2), math.cos(q1 + q2)
-    w12 = w1 + w2
-    v1 = (-0.5 * l1 * s1 * w1, 0.5 * l1 * c1 * w1)
-    v2 = (-l1 * s1 * w1 - 0.5 * l2 * s12 * w12, l1 * c1 * w1 + 0.5 * l2 * c12 * w12)
-    return v1, v2
-
-
-def kinetic_energy(m1, m2, l1, l2, q1, q2, w1, w2):
-    """Translational KE of the COMs plus rotational KE (I = m l^2 / 12) of each bar."""
-    (vx1, vy1), (vx2, vy2) = com_velocities(l1, l2, q1, q2, w1, w2)
-    i1, i2 = m1 * l1 * l1 / 12.0, m2 * l2 * l2 / 12.0
-    return (0.5 * m1 * (vx1 * vx1 + vy1 * vy1) + 0.5 * i1 * w1 * w1
-            + 0.5 * m2 * (vx2 * vx2 + vy2 * vy2) + 0.5 * i2 * (w1 + w2) ** 2)
-
-
-def potential_energy(m1, m2, l1, l2, g, q1, q2):
-    """Gravity along -y: V = g * sum m_i y_COM,i."""
-    y1 = 0.5 * l1 * math.sin(q1)
-    y2 = l1 * math.sin(q1) + 0.5 * l2 * math.sin(q1 + q2)
-    return g * (m1 * y1 + m2 * y2)
-
-
-def energy(par, state):
-    q1, q2, w1, w2 = state
-    return (kinetic_energy(par["m1"], par["m2"], par["l1"], par["l2"], q1, q2, w1, w2)
-            + potential_energy(par["m1"], par["m2"], par["l1"], par["l2"], par["g"], q1, q2))
-
-
-@functools.lru_cache(maxsize=None)
-def euler_lagrange():
-    """Q(q, w, a, params) = d/dt dL/dw - dL/dq, derived symbolically from the COM positions.
-
-    Returns a plain-float function (q1, q2, w1, w2, a1, a2, m1, m2, l1, l2, g) -> (Q1, Q2):
-    the generalized forces needed to move the frictionless arm with accelerations a.
-    """
-    import sympy as sp
-
-    q = sp.symbols("q1 q2", real=True)
-    w = sp.symbols("w1 w2", real=True)
-    a = sp.symbols("a1 a2", real=True)
-    m1, m2, l1, l2, g = sp.symbols("m1 m2 l1 l2 g", positive=True)
-
-    def rate(expr):  # d/dt of a function of q only
-        return sum(sp.diff(expr, q[j]) * w[j] for j in range(2))
-
-    xc1, yc1 = l1 / 2 * sp.cos(q[0]), l1 / 2 * sp.sin(q[0])
-    xc2 = l1 * sp.cos(q[0]) + l2 / 2 * sp.cos(q[0] + q[1])
-    yc2 = l1 * sp.sin(q[0]) + l2 / 2 * sp.sin(q[0] + q[1])
-    i1, i2 = m1 * l1 ** 2 / 12, m2 * l2 ** 2 / 12
-    kin = (m1 * (rate(xc1) ** 2 + rate(yc1) ** 2) + i1 * w[0] ** 2
-           + m2 * (rate(xc2) ** 2 + rate(yc2) ** 2) + i2 * (w[0] + w[1]) ** 2) / 2
-    pot = g * (m1 * yc1 + m2 * yc2)
-    lag = kin - pot
-    eqs = []
-    for i in range(2):
-        p = sp.diff(lag, w[i])
-        dpdt = sum(sp.diff(p, q[j]) * w[j] + sp.diff(p, w[j]) * a[j] for j in range(2))
-        eqs.append(dpdt - sp.diff(lag, q[i]))
-    f = sp.lambdify((*q, *w, *a, m1, m2, l1, l2, g), eqs, "math")
-    return lambda *args: tuple(float(v) for v in f(*args))
-
-
-def el_forward(par, state, tau=(0.0, 0.0), tau_d=(0.0, 0.0), b=(0.0, 0.0)):
-    """qdd solving EL(q, w, qdd) + b w + tau_d = tau, with M and the bias read off EL."""
-    el = euler_lagrange()
-    q1, q2, w1, w2 = state
-    pv = [par[k] for k in PARAM_NAMES]
-    bias = np.array(el(q1, q2, w1, w2, 0.0, 0.0, *pv))
-    m = np.column_stack([np.array(el(q1, q2, w1, w2, 1.0, 0.0, *pv)) - bias,
-                         np.array(el(q1, q2, w1, w2, 0.0, 1.0, *pv)) - bias])
-    rhs = np.array(tau) - np.array(tau_d) - np.array(b) * np.array([w1, w2]) - bias
-    return np.linalg.solve(m, rhs)
 
 
 # --- mass matrix ----------------------------------------------------------------
@@ -196,7 +116,7 @@ def test_forward_dynamics_solves_the_eom_with_friction_and_disturbance_signs():
             q2 += 0.3                  # regular anyway, this just keeps conditioning benign
         tau = rng.uniform(-5, 5, size=2)
         tau_d = rng.uniform(-2, 2, size=2)
-        qdd = physics.forward_dynamics(p, q1, q2, w1, w2, tau[0], tau[1], tau_d[0], tau_d[1])
+        qdd = forward_dynamics(p, q1, q2, w1, w2, tau[0], tau[1], tau_d[0], tau_d[1])
         pv = [par[n] for n in PARAM_NAMES]
         residual = (np.array(el(q1, q2, w1, w2, qdd[0], qdd[1], *pv))
                     + np.array([par["b1"] * w1, par["b2"] * w2]) + tau_d - tau)
@@ -210,33 +130,33 @@ def test_forward_dynamics_solves_the_eom_with_friction_and_disturbance_signs():
 def test_friction_opposes_motion_and_disturbance_opposes_tau():
     p0 = physics.ArmParams(g=0.0)
     state = (0.3, 0.9, 2.0, -1.5)
-    base = physics.forward_dynamics(p0, *state, 0.0, 0.0)
+    base = forward_dynamics(p0, *state, 0.0, 0.0)
     m11, m12, m22 = physics.mass_matrix(p0, state[1])
     M = np.array([[m11, m12], [m12, m22]])
     # friction: M (qdd_b - qdd_0) = -diag(b) w, a torque against each joint's rate
     pb = p0.replace(b1=0.4, b2=0.7)
-    withb = physics.forward_dynamics(pb, *state, 0.0, 0.0)
+    withb = forward_dynamics(pb, *state, 0.0, 0.0)
     np.testing.assert_allclose(M @ (np.array(withb) - base), [-0.4 * 2.0, -0.7 * -1.5],
                                rtol=1e-12, atol=1e-14)
     # tau_d sits on the left: tau_d = tau cancels tau exactly ...
-    assert physics.forward_dynamics(p0, *state, 0.8, -0.3, 0.8, -0.3) == pytest.approx(base, abs=1e-12)
+    assert forward_dynamics(p0, *state, 0.8, -0.3, 0.8, -0.3) == pytest.approx(base, abs=1e-12)
     # ... and a positive tau_d alone acts like a negative tau
-    np.testing.assert_allclose(physics.forward_dynamics(p0, *state, 0.0, 0.0, 0.5, -0.5),
-                               physics.forward_dynamics(p0, *state, -0.5, 0.5), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(forward_dynamics(p0, *state, 0.0, 0.0, 0.5, -0.5),
+                               forward_dynamics(p0, *state, -0.5, 0.5), rtol=0, atol=1e-12)
     # tau accelerates along its own sign: M (qdd_tau - qdd_0) = tau
-    with_tau = physics.forward_dynamics(p0, *state, 0.5, -0.5)
+    with_tau = forward_dynamics(p0, *state, 0.5, -0.5)
     np.testing.assert_allclose(M @ (np.array(with_tau) - base), [0.5, -0.5], rtol=1e-12, atol=1e-14)
 
 
 def test_gravity_pulls_the_arm_down():
     # arm horizontal along +x, at rest, no torque: both joints accelerate clockwise (negative)
     p = physics.ArmParams()
-    qdd = physics.forward_dynamics(p, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    qdd = forward_dynamics(p, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     qdd_ref = el_forward(NOMINAL, (0.0, 0.0, 0.0, 0.0))
     np.testing.assert_allclose(qdd, qdd_ref, rtol=1e-10)
     assert qdd[0] < 0.0
     # hanging straight down is an equilibrium
-    assert physics.forward_dynamics(p, -math.pi / 2, 0.0, 0.0, 0.0, 0.0, 0.0) == pytest.approx((0, 0), abs=1e-12)
+    assert forward_dynamics(p, -math.pi / 2, 0.0, 0.0, 0.0, 0.0, 0.0) == pytest.approx((0, 0), abs=1e-12)
 
 
 def test_solve2_matches_numpy():
@@ -289,35 +209,6 @@ def test_power_balance_with_gravity_friction_torque_and_disturbance():
     assert de == pytest.approx(work, rel=1e-8, abs=1e-10)
 
 
-def _expected_substeps(h, max_step):
-    # ceil(h / max_step) in exact decimal arithmetic (the step sizes are written in decimal)
-    r = Fraction(repr(h)) / Fraction(repr(max_step))
-    return max(1, math.ceil(r))
-
-
-@pytest.mark.parametrize("h, max_step", [(1e-2, 1e-4), (3e-4, 1e-4), (1e-4, 1e-4), (1.5e-4, 1e-4),
-                                         (5e-5, 1e-4), (0.07, 0.01), (1e-3, 3e-4)])
-def test_integrate_takes_ceil_h_over_max_step_rk4_substeps(h, max_step):
-    n = _expected_substeps(h, max_step)
-    p = physics.ArmParams(b1=0.01)
-    s0 = (0.3, 0.5, 1.0, -2.0)
-    args = (0.3, -0.1, 0.05, 0.02)
-    got, failure = physics.integrate(p, s0, *args, h, max_step)
-    assert failure is None
-
-    def substeps(k):
-        s = s0
-        for _ in range(k):
-            s = physics.rk4_step(p, s, *args, h / k)
-        return s
-
-    assert got == substeps(n)
-    # the substep count matters at these step sizes (so the equality above discriminates)
-    assert got != substeps(n + 1)
-    if n > 1:
-        assert got != substeps(n - 1)
-
-
 def test_rk4_step_is_fourth_order():
     """Self-convergence: successive differences shrink by 2^4 when the step halves."""
     p = physics.ArmParams()
@@ -327,7 +218,7 @@ def test_rk4_step_is_fourth_order():
     def run(h):
         s = s0
         for _ in range(round(T / h)):
-            s = physics.rk4_step(p, s, 0.0, 0.0, 0.0, 0.0, h)
+            s = rk4_step(p, s, 0.0, 0.0, 0.0, 0.0, h)
         return np.array(s)
 
     a, b, c = run(4e-3), run(2e-3), run(1e-3)
@@ -351,22 +242,6 @@ def test_rk4_step_against_euler_lagrange_reference():
     got, failure = physics.integrate(p, s, *tau, *tau_d, 1e-2, 1e-4)
     assert failure is None
     np.testing.assert_allclose(got, ref, rtol=0, atol=1e-11)
-
-
-def test_integrate_reports_a_non_finite_state_and_returns_the_last_finite_one():
-    p = physics.ArmParams()
-    s0 = (0.3, 0.5, 0.0, 0.0)
-    state, failure = physics.integrate(p, s0, 1e300, 0.0, 0.0, 0.0, 1e-2, 1e-4)
-    assert failure is not None
-    index, bad = failure
-    assert not all(math.isfinite(v) for v in bad)
-    assert all(math.isfinite(v) for v in state)
-    # the returned state is the one after `index` good substeps
-    s = s0
-    for _ in range(index):
-        s = physics.rk4_step(p, s, 1e300, 0.0, 0.0, 0.0, 1e-4)
-    assert state == s
-    assert physics.rk4_step(p, s, 1e300, 0.0, 0.0, 0.0, 1e-4) == pytest.approx(bad, nan_ok=True)
 
 
 # --- kinematics -----------------------------------------------------------------
@@ -415,7 +290,7 @@ def test_tcp_velocity_is_the_time_derivative_of_z():
     for t in TIMES:
         q, w = _traj(t, 0), _traj(t, 1)
         fd = (physics.tcp(p, *_traj(t + d, 0)) - physics.tcp(p, *_traj(t - d, 0))) / (2 * d)
-        zdot = physics.tcp_velocity(p, *q, *w)
+        zdot = tcp_velocity(p, *q, *w)
         assert abs(zdot - fd) < 1e-8, (t, zdot, fd)
 
 
@@ -431,14 +306,14 @@ def test_tcp_acceleration_with_forward_dynamics_is_the_second_derivative_of_z():
         q, w, a = _traj(t, 0), _traj(t, 1), _traj(t, 2)
         Q = el(*q, *w, *a, *pv)
         tau = (Q[0] + par["b1"] * w[0] + tau_d[0], Q[1] + par["b2"] * w[1] + tau_d[1])
-        qdd = physics.forward_dynamics(p, *q, *w, *tau, *tau_d)
+        qdd = forward_dynamics(p, *q, *w, *tau, *tau_d)
         assert qdd == pytest.approx(a, rel=1e-9, abs=1e-9)
-        zddot = physics.tcp_acceleration(p, *q, *w, *qdd)
+        zddot = tcp_acceleration(p, *q, *w, *qdd)
         # (a) central difference of the (already verified) analytic zdot, d = 1e-5:
         #     error <= d^2/6 |z''''| (~0.3 * 4^4 * 4 ~ 300) + eps/d ~ 5e-9
         d = 1e-5
-        fd1 = (physics.tcp_velocity(p, *_traj(t + d, 0), *_traj(t + d, 1))
-               - physics.tcp_velocity(p, *_traj(t - d, 0), *_traj(t - d, 1))) / (2 * d)
+        fd1 = (tcp_velocity(p, *_traj(t + d, 0), *_traj(t + d, 1))
+               - tcp_velocity(p, *_traj(t - d, 0), *_traj(t - d, 1))) / (2 * d)
         assert abs(zddot - fd1) < 5e-8, (t, zddot, fd1)
         # (b) second central difference of z alone, d = 1e-4:
         #     error <= d^2/12 |z''''| + 4 eps |z| / d^2 ~ 2.5e-7 + 1.3e-8
@@ -462,7 +337,7 @@ def test_jacobian_equals_xi_and_finite_differences():
         dz2 = (z(q1, q2 + d) - z(q1, q2 - d)) / (2 * d)
         assert abs(x1 - dz1) < 1e-9 and abs(x2 - dz2) < 1e-9
         assert j11 * j22 - j12 * j21 == pytest.approx(par["l1"] * par["l2"] * math.sin(q2), abs=1e-14)
-        assert abs(physics.tcp_velocity(p, q1, q2, w1, w2) - (x1 * w1 + x2 * w2)) < 1e-14
+        assert abs(tcp_velocity(p, q1, q2, w1, w2) - (x1 * w1 + x2 * w2)) < 1e-14
 
 
 def test_jdot_w_equals_zeta_and_finite_differences():

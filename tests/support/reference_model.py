@@ -125,6 +125,7 @@ def closed_loop(controller, params, q0, ref, t, plant=NOMINAL, rtol=1e-10, delay
     over t (tau on row k is the one held over [t_k, t_k+1]; last row computed at t_N).
     """
     from plant_fmu import physics
+    from support.physics_reference import forward_dynamics
 
     arm = physics.ArmParams(plant["m1"], plant["m2"], plant["l1"], plant["l2"], plant["g"])
     state = np.array([q0[0], q0[1], 0.0, 0.0])
@@ -160,7 +161,7 @@ def closed_loop(controller, params, q0, ref, t, plant=NOMINAL, rtol=1e-10, delay
         t1, t2 = float(tau[0]), float(tau[1])
 
         def rhs(_, s):
-            return [s[2], s[3], *physics.forward_dynamics(arm, s[0], s[1], s[2], s[3], t1, t2)]
+            return [s[2], s[3], *forward_dynamics(arm, s[0], s[1], s[2], s[3], t1, t2)]
 
         sol = solve_ivp(rhs, (t[k], t[k + 1]), state, method="DOP853", rtol=rtol, atol=1e-12)
         state = sol.y[:, -1]
