@@ -23,7 +23,7 @@ ALL = [s.identifier for s in build.SPECS]
 CONTROLLERS = ("CvSmc", "RvSmc", "Sfc", "Pid")
 TYPE3 = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}
 
-# SI exponents of every unit the FMUs use, written out by hand (independent of fmu_base.base_unit).
+# SI exponents of every unit the FMUs use, written out by hand (independent of model_description.base_unit).
 SI = {
     "kg": {"kg": 1}, "m": {"m": 1}, "s": {"s": 1}, "rad": {"rad": 1},
     "N": {"kg": 1, "m": 1, "s": -2}, "N.m": {"kg": 1, "m": 2, "s": -2},
