@@ -18,9 +18,10 @@ import zipfile
 from pathlib import Path
 from xml.etree import ElementTree
 
+from plant_fmu.model_description import ANNOTATION_TOOL  # the annotations' one home: the format's writer
+
 from .schema import TEXT, Choice, Kind, as_toml, is_integer, is_number, key_problem
 
-ANNOTATION_TOOL = "arm-cosim"  # merge: from plant_fmu.model_description
 INT32 = (-2 ** 31, 2 ** 31 - 1)  # fmi2Integer is a C int
 
 # The value types of FMI 3.0 by the FMI 2.0 names the harness uses (what a variable holds, for messages
