@@ -3,18 +3,18 @@
 import sys
 from pathlib import Path
 
-from .studies.campaign import CampaignError
+from .studies.campaign_file import CampaignError
 
 
 def add_parsers(sub, usage_error):
     """Register the campaign-related subcommands on the argparse subparsers `sub`."""
-    from .studies.campaign import builtin_names
+    from .studies.campaign_file import builtin_gains, builtin_names
 
     p = sub.add_parser(
         "campaign", help="run a set of scenarios (the thesis matrix, or a campaign TOML file)",
         description="Run a campaign into DIR: DIR/runs/<problem>/<variant>/<controller>/ per run, "
                     "DIR/summary.csv and summary.json, DIR/report.md and report.html. Built-in campaigns: "
-                    "%s. A campaign file is a TOML table (see harness/studies/campaign.py or "
+                    "%s. A campaign file is a TOML table (see docs/campaigns.md, or "
                     "harness/campaigns/*.toml)." % ", ".join(builtin_names()))
     p.add_argument("name", metavar="NAME", help="built-in campaign name or campaign TOML file")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
@@ -30,7 +30,8 @@ def add_parsers(sub, usage_error):
                    help="override a scenario value in every run (after the campaign's own); repeatable")
     p.add_argument("--gains", metavar="TUNED.toml",
                    help="run with these gains (a `tune` output: one table per problem and controller), "
-                        "instead of the campaign's own gains file or the thesis's")
+                        "instead of the campaign's own gains file or the thesis's; a file, or a built-in "
+                        "gains file: %s" % ", ".join(builtin_gains()))
     p.add_argument("--compare", metavar="DIR2",
                    help="in the report, each claim's verdict beside the one of the campaign in DIR2 "
                         "(e.g. the thesis-gains study)")
@@ -94,7 +95,7 @@ def _cmd_campaign(args, usage_error):
         res = api.run_campaign(camp, args.out, jobs=args.jobs, scheduler=args.scheduler, resume=args.resume,
                                retry_failed=args.retry_failed, progress=not args.quiet,
                                make_report=not args.no_report, compare=args.compare)
-    except campaign.CampaignError as exc:
+    except CampaignError as exc:
         raise usage_error(exc) from None
     print("%s: %d runs (%d ok, %d failed, %d error, %d missing; %d run now, %d already done) in %.1f s "
           "on %s -> %s" % (camp.name, res["runs"], res["ok"], res["failed"], res["error"], res["missing"],
@@ -117,7 +118,7 @@ def _cmd_report(args, usage_error):
     try:
         results.write_summary(args.dir)
         paths = report.build(args.dir, jobs=args.jobs, compare=args.compare)
-    except campaign.CampaignError as exc:
+    except CampaignError as exc:
         raise usage_error(exc) from None
     print("report: %s, %s" % (paths["md"], paths["html"]))
     return 0

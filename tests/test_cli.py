@@ -164,15 +164,22 @@ def test_all_runs_fail_report_and_exit_1(user_dir):
     assert len(lines) == len({r["reason"] for r in summary["runs"]}) and lines
 
 
-def test_error_then_resume_reruns_only_the_error(user_dir):
+@pytest.fixture
+def worker_bug():
+    """The environment of a campaign whose workers have a bug: its SFC runs raise RuntimeError
+    (tests/support/worker_bug/sitecustomize.py, loaded by every process through PYTHONPATH)."""
+    path = [str(ROOT / "tests" / "support" / "worker_bug")] + [p for p in [os.environ.get("PYTHONPATH")] if p]
+    return {"PYTHONPATH": os.pathsep.join(path)}
+
+
+def test_error_then_resume_reruns_only_the_error(user_dir, worker_bug):
     (user_dir / "c.toml").write_text(
         'name = "err"\nproblems = ["regulation"]\nvariants = ["ideal"]\n'
         'controllers = ["pid", "sfc"]\nset = ["simulation.stop=0.02"]\n')
-    hook = {"ARMCOSIM_RAISE": "regulation/ideal/sfc"}
-    res = cli(user_dir, "campaign", "c.toml", "--out", "o", "--jobs", "1", "--quiet", env=hook)
+    res = cli(user_dir, "campaign", "c.toml", "--out", "o", "--jobs", "1", "--quiet", env=worker_bug)
     assert res.returncode == 1
     no_traceback(res)
-    assert "1 run(s) error: RuntimeError: ARMCOSIM_RAISE test hook" in res.stderr
+    assert "1 run(s) error: RuntimeError: a bug in the worker (tests/support/worker_bug)" in res.stderr
     out = user_dir / "o"
     rows = {r["run"]: r for r in json.loads((out / "summary.json").read_text())["runs"]}
     assert rows["regulation/ideal/sfc"]["status"] == "error" and rows["regulation/ideal/pid"]["status"] == "ok"

@@ -176,7 +176,7 @@ class DaskBackend:
         from distributed import Client, as_completed
         from distributed.client import FutureCancelledError
 
-        from .campaign import CampaignError
+        from .campaign_file import CampaignError
         from .worker import run_task
 
         try:

@@ -1,95 +1,21 @@
-"""Campaigns: many runs of one study, on a local process pool or a Dask cluster.
+"""Campaigns: a campaign's spec expanded into its runs, each a scenario with the files it needs.
 
-A campaign is the product of axes over a base scenario:
-
-    problem x variant x controller [x sweep values ...] [x Monte Carlo sample]
-
-Built-in campaigns are the TOML files in harness/campaigns/ (`thesis`: the
-thesis's matrix, 2 problems x 5 variants x 4 controllers); any other TOML
-file with the same keys defines another:
-
-    name = "mass-sweep"
-    description = "..."
-    problems = ["regulation"]            # thesis problems (default: both)
-    variants = ["ideal", "heavy"]        # thesis variants or ones defined below
-    controllers = ["cv_smc", "pid", "cv_smc_eq"]
-    set = ["simulation.stop=0.5"]        # --set overrides applied to every run
-    store_decimation = 10                # store every 10th sample of timeseries.csv
-
-    [variant.heavy]                      # a variant: a thesis variant plus overrides
-    from = "ideal"                       # default: the name itself if a thesis variant, else ideal
-    set = ["plant.m2=3.0"]
-
-    [controller.cv_smc_eq]               # a controller: a thesis controller plus overrides
-    from = "cv_smc"
-    set = ["controller.law=equivalent"]
-
-    [[sweep]]                            # a product axis over explicit values
-    key = "controller.k"                 # section.key of the scenario
-    values = [500.0, 750.0]
-    name = "k"                           # axis name (default: the key)
-
-    [monte_carlo]                        # N samples; every draw below is one value per sample
-    samples = 20
-    seed = 1
-    [[monte_carlo.draw]]
-    key = "plant.m1"
-    dist = "uniform"                     # low/high, or spread: nominal * (1 +- spread)
-    spread = 0.2
-    [[monte_carlo.draw]]
-    key = "plant.m2"
-    dist = "normal"                      # std or rel_std (of nominal); mean default nominal; min/max clip
-    rel_std = 0.1
-    [[monte_carlo.draw]]
-    key = "noise.seed"
-    dist = "seed"                        # an integer seed per sample
-
-Instead of the thesis matrix, `base = "file.toml"` (relative to the campaign
-file) names one scenario as the base; `problem` labels it (default: the file
-name), and variants and controllers are then only those defined by tables
-(defaults: one variant `base`, one controller named by the base's type).
-
-The order of overrides on a run: its controller's `set` (what the controller
-is: a law, a d_null), the gains file's gains (tuned for that controller: `tune
---campaign` tunes it so), its variant's `set`, the campaign's `set` (then --set
-of the command line), the sweep values, the Monte Carlo draws. A draw's nominal is the value the run's
-scenario has after the others (for plant and controller parameters not in
-the scenario, the FMU's start value). Each draw has its own random stream
-(PCG64 seeded with [seed, crc32(key)]), and sample i uses the same standard
-variate for every controller and variant (common random numbers).
-
-Layout of DIR:
-    campaign.json           the definition as resolved: axes, runs, fingerprint
-    runs/<problem>/<variant>/<controller>[/<extra axes>]/
-                            scenario.toml, timeseries.csv (decimated), kpis.json
-                            (from every sample), envelope.csv (harness.core.series);
-                            a run the harness could not run, or lost, has its
-                            scenario.toml and a kpis.json with status "error"
-    summary.csv, summary.json   one row per run: axes, status, reason, KPIs
-    summary_mc.csv          Monte Carlo statistics (if the campaign has samples)
-    fronts.csv              error-effort fronts (a sweep of controller.time_scale)
-    report.md, report.html, figures/   (harness.report.page)
-
-A `gains = "file.toml"` (a `tune` output, relative to the campaign file) sets
-each run's controller gains first, before every other override; it must cover
-every problem and controller of the campaign.
-
-Each run is simulated in a worker process (harness.studies.worker, on a
-harness.studies.backends backend), which returns the bytes of the run's files;
-the client writes them into runs/.../<c>.tmp-<random>/ and renames that to the
-final name, so a run folder is complete or absent. --resume runs the runs
-that are missing or ended in "error", --retry-failed also the "failed" ones
-(harness.studies.results.STATUSES). Results are independent of the backend:
-the worker does the same thing everywhere, from the FMU bytes it was sent.
+A campaign is the product of axes over a base scenario (problem x variant x
+controller [x sweep values] [x Monte Carlo sample]). `load` reads a built-in
+name or a campaign file (harness.studies.campaign_file checks it), and
+`Campaign` applies each run's overrides in order (its controller's set, the
+gains file's gains, its variant's set, the campaign's set, --set, the sweep
+values, the Monte Carlo draws), checks every value before any run starts and
+fingerprints the whole. The file format, the built-in campaigns and gains
+files and the order of overrides: docs/campaigns.md. The runs run in
+harness.studies.campaign_run.
 """
 
 import copy
 import hashlib
 import itertools
 import json
-import math
 import re
-import tomllib
 import zlib
 from pathlib import Path
 
@@ -97,25 +23,10 @@ import numpy as np
 
 from ..core import kpis as kpi_mod
 from ..core import scenario as scn
-from ..core import series, thesis, values
+from ..core import thesis, values
+from .campaign_file import CampaignError, check_sets, gains_path, normalize, read_definition
 
-BUILTIN_DIR = Path(__file__).resolve().parents[1] / "campaigns"
 FORMAT = 1
-RUN_FILES = ("scenario.toml", "timeseries.csv", "kpis.json", series.ENVELOPE_FILE, "reference.csv")
-_NAME = re.compile(r"^[A-Za-z0-9_.+-]+$")
-TOP_KEYS = {"name", "description", "base", "problem", "problems", "variants", "variant", "gains",
-            "controllers", "controller", "set", "store_decimation", "sweep", "monte_carlo"}
-STAT_COLUMNS = ("n", "mean", "std", "p5", "p50", "p95")
-
-
-class CampaignError(ValueError):
-    """The campaign definition or its output folder is unusable (one-line message)."""
-
-
-# --- definitions -----------------------------------------------------------------
-
-def builtin_names():
-    return sorted(p.stem for p in BUILTIN_DIR.glob("*.toml"))
 
 
 def _safe(text):
@@ -127,222 +38,6 @@ def _fmt_axis(value):
     if isinstance(value, float):
         return repr(value)
     return str(value)
-
-
-def _check_sets(sets, where):
-    if not isinstance(sets, list) or not all(isinstance(s, str) for s in sets):
-        raise CampaignError("%s: set must be a list of 'section.key=value' strings" % where)
-    for s in sets:
-        try:
-            section, key, _ = scn.parse_set(s)
-        except scn.ScenarioError as exc:
-            raise CampaignError("%s: %s" % (where, exc)) from None
-        if section not in scn.SECTIONS:
-            raise CampaignError("%s: --set %s: unknown section %r (sections: %s)"
-                                % (where, s, section, ", ".join(scn.SECTIONS)))
-    return list(sets)
-
-
-def _check_key(key, where):
-    if not isinstance(key, str) or "." not in key:
-        raise CampaignError("%s: key must be 'section.key', got %r" % (where, key))
-    section = key.split(".", 1)[0]
-    if section not in scn.SECTIONS:
-        raise CampaignError("%s: unknown section %r in key %r (sections: %s)"
-                            % (where, section, key, ", ".join(scn.SECTIONS)))
-    return key
-
-
-def _name(value, where):
-    if not isinstance(value, str) or not _NAME.match(value):
-        raise CampaignError("%s: %r is not a valid name (letters, digits, _ . + -)" % (where, value))
-    return value
-
-
-def read_definition(source):
-    """(raw TOML dict, base_dir, origin) of a built-in name or a campaign file."""
-    text = str(source)
-    path = Path(text)
-    if not path.is_file():
-        builtin = BUILTIN_DIR / (text + ".toml")
-        if "/" in text or not builtin.is_file():
-            raise CampaignError("no campaign %r: not a file, nor a built-in campaign (%s)"
-                                % (text, ", ".join(builtin_names())))
-        path = builtin
-    try:
-        raw = tomllib.loads(path.read_text())
-    except (OSError, UnicodeDecodeError) as exc:
-        raise CampaignError("cannot read campaign %s: %s" % (path, exc)) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise CampaignError("%s is not valid TOML: %s" % (path, exc)) from None
-    origin = ("builtin:" + path.stem) if path.parent == BUILTIN_DIR else str(path.resolve())
-    return raw, path.resolve().parent, origin, path.stem
-
-
-def normalize(raw, base_dir, default_name="campaign"):
-    """Check a campaign definition dict; returns the normalized spec (JSON-able)."""
-    if not isinstance(raw, dict):
-        raise CampaignError("a campaign is a TOML table")
-    unknown = sorted(set(raw) - TOP_KEYS)
-    if unknown:
-        raise CampaignError("unknown campaign key(s) %s (keys: %s)" % (", ".join(unknown), ", ".join(sorted(TOP_KEYS))))
-    spec = {"name": _name(raw.get("name", default_name), "name"),
-            "description": str(raw.get("description", "")),
-            "dir": str(Path(base_dir).resolve())}  # the campaign file's folder: its relative paths
-    base = raw.get("base")
-    if base is None:
-        spec["base"] = None
-        if "problem" in raw:
-            raise CampaignError("'problem' labels a file base; for the thesis matrix use problems = [...]")
-        problems = raw.get("problems", list(thesis.PROBLEMS))
-        if not isinstance(problems, list) or not problems:
-            raise CampaignError("problems must be a non-empty list")
-        for p in problems:
-            if p not in thesis.PROBLEMS:
-                raise CampaignError("problem %r is not one of %s" % (p, ", ".join(thesis.PROBLEMS)))
-    else:
-        if not isinstance(base, str):
-            raise CampaignError("base must be a scenario file name")
-        if "problems" in raw:
-            raise CampaignError("with a file base, name its problem with problem = \"...\", not problems")
-        path = (Path(base_dir) / base).resolve()
-        try:
-            sc, sc_dir = scn.load(path)
-        except scn.ScenarioError as exc:
-            raise CampaignError("base: %s" % exc) from None
-        spec["base"] = {"file": str(path), "dir": str(sc_dir), "scenario": sc}
-        problems = [_name(raw.get("problem", path.stem), "problem")]
-    spec["problems"] = list(problems)
-
-    thesis_base = base is None
-    custom_v = raw.get("variant", {})
-    custom_c = raw.get("controller", {})
-    for what, table in (("variant", custom_v), ("controller", custom_c)):
-        if not isinstance(table, dict) or not all(isinstance(v, dict) for v in table.values()):
-            raise CampaignError("[%s.NAME] tables define custom %ss" % (what, what))
-    spec["variants"] = _axis_entries("variant", raw.get("variants"), custom_v, thesis_base,
-                                     thesis.VARIANTS, "ideal", ["base"])
-    base_type = None if thesis_base else (spec["base"]["scenario"].get("controller") or {}).get("type", "controller")
-    spec["controllers"] = _axis_entries("controller", raw.get("controllers"), custom_c, thesis_base,
-                                        thesis.CONTROLLERS, None, [str(base_type)])
-    spec["set"] = _check_sets(raw.get("set", []), "set")
-    dec = raw.get("store_decimation", 1)
-    if isinstance(dec, bool) or not isinstance(dec, int) or dec < 1:
-        raise CampaignError("store_decimation = %r must be a positive integer" % (dec,))
-    spec["store_decimation"] = dec
-    gains_file = raw.get("gains")
-    if gains_file is not None and (not isinstance(gains_file, str) or not gains_file):
-        raise CampaignError("gains = %r must be the name of a gains file (a `tune` output)" % (gains_file,))
-    spec["gains"] = None if gains_file is None else str((Path(base_dir) / gains_file).resolve())
-
-    sweeps = raw.get("sweep", [])
-    if not isinstance(sweeps, list):
-        raise CampaignError("[[sweep]] entries must be tables")
-    spec["sweeps"] = []
-    for i, sw in enumerate(sweeps):
-        where = "sweep %d" % (i + 1)
-        if not isinstance(sw, dict) or set(sw) - {"key", "values", "name"}:
-            raise CampaignError("%s: keys are key, values, name" % where)
-        key = _check_key(sw.get("key"), where)
-        values = sw.get("values")
-        if not isinstance(values, list) or not values:
-            raise CampaignError("%s: values must be a non-empty list" % where)
-        spec["sweeps"].append({"name": _name(sw.get("name", key), where), "key": key, "values": values})
-
-    mc = raw.get("monte_carlo")
-    spec["monte_carlo"] = None
-    if mc is not None:
-        if not isinstance(mc, dict) or set(mc) - {"samples", "seed", "draw"}:
-            raise CampaignError("[monte_carlo] keys are samples, seed, draw")
-        n = mc.get("samples")
-        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-            raise CampaignError("monte_carlo.samples = %r must be a positive integer" % (n,))
-        seed = mc.get("seed", 0)
-        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            raise CampaignError("monte_carlo.seed = %r must be a non-negative integer" % (seed,))
-        draws = []
-        for i, d in enumerate(mc.get("draw", [])):
-            draws.append(_draw_spec(d, "monte_carlo.draw %d" % (i + 1)))
-        spec["monte_carlo"] = {"samples": n, "seed": seed, "draws": draws}
-    names = ["problem", "variant", "controller"] + [s["name"] for s in spec["sweeps"]]
-    if spec["monte_carlo"]:
-        names += ["sample"] + [d["name"] for d in spec["monte_carlo"]["draws"]]
-    if len(set(names)) != len(names):
-        raise CampaignError("axis names must be unique: %s" % ", ".join(names))
-    return spec
-
-
-def _axis_entries(what, listed, custom, thesis_base, builtin, default_from, file_default):
-    if listed is None:
-        listed = list(custom) if custom else (list(builtin) if thesis_base else file_default)
-    if not isinstance(listed, list) or not listed:
-        raise CampaignError("%ss must be a non-empty list" % what)
-    if len(set(listed)) != len(listed):
-        raise CampaignError("%ss: %s listed twice" % (what, ", ".join(sorted({v for v in listed if listed.count(v) > 1}))))
-    unused = sorted(set(custom) - set(listed))
-    if unused:
-        raise CampaignError("[%s.%s] is defined but not listed in %ss" % (what, unused[0], what))
-    out = []
-    for name in listed:
-        _name(name, what)
-        entry = custom.get(name, {})
-        bad = sorted(set(entry) - {"from", "set"})
-        if bad:
-            raise CampaignError("[%s.%s]: unknown key(s) %s (keys: from, set)" % (what, name, ", ".join(bad)))
-        sets = _check_sets(entry.get("set", []), "[%s.%s]" % (what, name))
-        if thesis_base:
-            if name not in builtin and name not in custom:
-                raise CampaignError("%s %r is not a thesis %s (%s): define it with a [%s.%s] table"
-                                    % (what, name, what, ", ".join(builtin), what, name))
-            src = entry.get("from", name if name in builtin else default_from)
-            if src is None:
-                raise CampaignError("[%s.%s] needs from = one of %s" % (what, name, ", ".join(builtin)))
-            if src not in builtin:
-                raise CampaignError("%s %r: from = %r is not one of %s" % (what, name, src, ", ".join(builtin)))
-        else:
-            if "from" in entry:
-                raise CampaignError("[%s.%s]: 'from' names a thesis %s; with a file base use set only"
-                                    % (what, name, what))
-            if name not in custom and name not in file_default:
-                raise CampaignError("%s %r is not defined: add a [%s.%s] table" % (what, name, what, name))
-            src = None
-        out.append({"name": name, "from": src, "set": sets})
-    return out
-
-
-def _draw_spec(d, where):
-    if not isinstance(d, dict):
-        raise CampaignError("%s must be a table" % where)
-    dist = d.get("dist")
-    allowed = {"uniform": {"low", "high", "spread"}, "normal": {"mean", "std", "rel_std", "min", "max"},
-               "seed": set()}
-    if dist not in allowed:
-        raise CampaignError("%s: dist = %r is not one of uniform, normal, seed" % (where, dist))
-    bad = sorted(set(d) - {"key", "dist", "name"} - allowed[dist])
-    if bad:
-        raise CampaignError("%s: unknown key(s) %s for dist %s (allowed: %s)"
-                            % (where, ", ".join(bad), dist, ", ".join(sorted(allowed[dist]))))
-    key = _check_key(d.get("key"), where)
-    out = {"name": _name(d.get("name", key), where), "key": key, "dist": dist}
-    for k in allowed[dist]:
-        if k in d:
-            v = d[k]
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise CampaignError("%s: %s = %r must be a finite number" % (where, k, v))
-            out[k] = float(v)
-    if dist == "uniform":
-        if ("spread" in out) == ("low" in out or "high" in out):
-            raise CampaignError("%s: give either spread or low and high" % where)
-        if "spread" not in out and not ("low" in out and "high" in out and out["low"] <= out["high"]):
-            raise CampaignError("%s: need low <= high" % where)
-        if out.get("spread", 0.0) < 0:
-            raise CampaignError("%s: spread must not be negative" % where)
-    if dist == "normal":
-        if ("std" in out) == ("rel_std" in out):
-            raise CampaignError("%s: give either std or rel_std" % where)
-        if out.get("std", out.get("rel_std", 0.0)) < 0:
-            raise CampaignError("%s: a standard deviation must not be negative" % where)
-    return out
 
 
 def _variates(draw, seed, n):
@@ -372,14 +67,12 @@ def _draw_value(draw, variate, nominal):
     return value
 
 
-# --- expansion into runs ---------------------------------------------------------------
-
 def _check_values(raw, base_dir, where):
     """Refuse a run whose scenario holds a malformed value, with `harness run`'s own checker.
 
     So a bad value in a set, a sweep or a draw stops the campaign before any run starts.
-    A parameter the run's FMU does not have fails only that run, as it always did: a
-    sweep may cover controllers that lack its key. Returns the (plant, controller) FMU paths.
+    A parameter the run's FMU does not have fails only that run: a sweep may cover
+    controllers that lack its key. Returns the (plant, controller) FMU paths.
     """
     from ..core.run import RunError, resolve_scenario
 
@@ -389,13 +82,30 @@ def _check_values(raw, base_dir, where):
         raise CampaignError("%s: %s" % (where, exc)) from None
 
 
+def _apply_sets(raw, sets, where):
+    """scn.apply_sets, its error a CampaignError naming the run (where)."""
+    try:
+        return scn.apply_sets(raw, sets)
+    except scn.ScenarioError as exc:
+        raise CampaignError("%s: %s" % (where, exc)) from None
+
+
+def _steps(raw):
+    """The number of co-simulation steps of a scenario (0 if its times are not numbers)."""
+    sim = dict(scn.SIMULATION, **(raw.get("simulation") or {}))
+    try:
+        return scn.n_steps({k: float(sim[k]) for k in ("start", "stop", "step")})
+    except (TypeError, ValueError, ZeroDivisionError):
+        return 0
+
+
 class Campaign:
     """A normalized campaign: its spec, its runs (tasks) and the files they need."""
 
     def __init__(self, spec, origin="", cli_sets=()):
         self.spec = spec
         self.origin = origin
-        self.cli_sets = scn.anchor_paths(_check_sets(list(cli_sets), "--set"), Path.cwd())
+        self.cli_sets = scn.anchor_paths(check_sets(list(cli_sets), "--set"), Path.cwd())
         self.gains = self._read_gains()
         self.blobs = {}      # sha256 -> bytes of every file a run needs (FMUs, reference tables)
         self._sha_of = {}
@@ -498,15 +208,7 @@ class Campaign:
 
     def _task(self, problem, variant, ctrl, combo, sample, variates, defaults_cache):
         spec = self.spec
-        if spec["base"] is None:
-            raw = thesis.scenario(problem, variant["from"], ctrl["from"])
-            base_dir = Path.cwd()
-            plain = (variant["from"] == variant["name"] and ctrl["from"] == ctrl["name"]
-                     and not variant["set"] and not ctrl["set"] and not spec["sweeps"] and not spec["monte_carlo"])
-        else:
-            raw = copy.deepcopy(spec["base"]["scenario"])
-            base_dir = Path(spec["base"]["dir"])
-            plain = False
+        raw, base_dir, plain = self._base_scenario(problem, variant, ctrl)
         axes = {"problem": problem, "variant": variant["name"], "controller": ctrl["name"]}
         # A controller is its thesis type and its set; the gains file's gains were tuned for that
         # controller, and every set after them overrides them.
@@ -525,46 +227,59 @@ class Campaign:
             extra.append("%s=%s" % (_safe(sw["name"]), _safe(_fmt_axis(value))))
         rid = "%s/%s/%s" % (problem, variant["name"], ctrl["name"])
         where = "run %s" % (rid + ("/" + ",".join(extra) if extra else ""))
-        try:
-            raw = scn.apply_sets(raw, sets)
-        except scn.ScenarioError as exc:
-            raise CampaignError("%s: %s" % (where, exc)) from None
+        raw = _apply_sets(raw, sets, where)
         # Every value checked before any run starts; this also finds the run's FMUs.
         fmus = dict(zip(("plant", "controller"), _check_values(raw, base_dir, where)))
         self._check_gain_names(problem, ctrl, fmus["controller"])
         for section in fmus:
             raw.setdefault(section, {})
         if sample is not None:
-            mc = spec["monte_carlo"]
             axes["sample"] = sample
-            draw_sets = []
-            for d in mc["draws"]:
-                section, key = d["key"].split(".", 1)
-                nominal = (raw.get(section) or {}).get(key)
-                if nominal is None and section in fmus:
-                    path = fmus[section]
-                    if path not in defaults_cache:
-                        from ..core.run import _fmu_defaults
-                        defaults_cache[path] = _fmu_defaults(path)
-                    nominal = defaults_cache[path].get(key)
-                if d["dist"] != "seed" and "low" not in d and not ("mean" in d and "std" in d):
-                    if isinstance(nominal, bool) or not isinstance(nominal, (int, float)):
-                        raise CampaignError("%s: draw %s needs a numeric nominal value, the scenario has %r"
-                                            % (where, d["key"], nominal))
-                value = _draw_value(d, variates[d["key"]][sample], nominal)
-                axes[d["name"]] = value
-                draw_sets.append(scn.setting(d["key"], value))
+            draw_sets = self._draw_sets(raw, fmus, variates, sample, defaults_cache, axes, where)
             extra.append("sample=%04d" % sample)
             where = "run %s/%s" % (rid, ",".join(extra))
-            try:
-                raw = scn.apply_sets(raw, draw_sets)
-            except scn.ScenarioError as exc:
-                raise CampaignError("%s: %s" % (where, exc)) from None
+            raw = _apply_sets(raw, draw_sets, where)
             _check_values(raw, base_dir, where)  # the drawn values too
         if extra:
             rid += "/" + ",".join(extra)
         if not plain:
             raw["name"] = "%s/%s" % (spec["name"], rid)
+        files = self._attach_files(raw, fmus, base_dir, where)
+        return {"id": rid, "axes": axes, "scenario": raw, "files": files, "steps": _steps(raw),
+                "store_decimation": spec["store_decimation"]}
+
+    def _base_scenario(self, problem, variant, ctrl):
+        """(scenario, its folder, plain) a run starts from: plain if it is a thesis cell as it is."""
+        spec = self.spec
+        if spec["base"] is None:
+            plain = (variant["from"] == variant["name"] and ctrl["from"] == ctrl["name"]
+                     and not variant["set"] and not ctrl["set"] and not spec["sweeps"] and not spec["monte_carlo"])
+            return thesis.scenario(problem, variant["from"], ctrl["from"]), Path.cwd(), plain
+        return copy.deepcopy(spec["base"]["scenario"]), Path(spec["base"]["dir"]), False
+
+    def _draw_sets(self, raw, fmus, variates, sample, defaults_cache, axes, where):
+        """--set assignments of sample's Monte Carlo draws (each from its nominal in raw); adds them to axes."""
+        draw_sets = []
+        for d in self.spec["monte_carlo"]["draws"]:
+            section, key = d["key"].split(".", 1)
+            nominal = (raw.get(section) or {}).get(key)
+            if nominal is None and section in fmus:
+                path = fmus[section]
+                if path not in defaults_cache:
+                    from ..core.run import _fmu_defaults
+                    defaults_cache[path] = _fmu_defaults(path)
+                nominal = defaults_cache[path].get(key)
+            if d["dist"] != "seed" and "low" not in d and not ("mean" in d and "std" in d):
+                if isinstance(nominal, bool) or not isinstance(nominal, (int, float)):
+                    raise CampaignError("%s: draw %s needs a numeric nominal value, the scenario has %r"
+                                        % (where, d["key"], nominal))
+            value = _draw_value(d, variates[d["key"]][sample], nominal)
+            axes[d["name"]] = value
+            draw_sets.append(scn.setting(d["key"], value))
+        return draw_sets
+
+    def _attach_files(self, raw, fmus, base_dir, where):
+        """{name: sha256} of the run's FMUs and reference table, the scenario pointed at those names."""
         files = {}
         for section, path in fmus.items():
             name, sha = self._file(path, Path(path).name)
@@ -579,13 +294,7 @@ class Campaign:
             name, sha = self._file(p, "reference-%s.csv" % hashlib.sha256(p.read_bytes()).hexdigest()[:16])
             raw["reference"] = dict(ref, path=name)
             files[name] = sha
-        sim = dict(scn.SIMULATION, **(raw.get("simulation") or {}))
-        try:
-            steps = scn.n_steps({k: float(sim[k]) for k in ("start", "stop", "step")})
-        except (TypeError, ValueError, ZeroDivisionError):
-            steps = 0
-        return {"id": rid, "axes": axes, "scenario": raw, "files": files, "steps": steps,
-                "store_decimation": spec["store_decimation"]}
+        return files
 
     def meta(self):
         return {"format": FORMAT, "name": self.name, "description": self.spec["description"],
@@ -601,10 +310,11 @@ class Campaign:
 def load(source, sets=(), gains=None):
     """The Campaign of a built-in name or a campaign file, with extra --set overrides.
 
-    gains: a gains file (relative to the current folder) replacing the campaign's own.
+    gains: a gains file (relative to the current folder, or a built-in gains file's name)
+    replacing the campaign's own.
     """
     raw, base_dir, origin, stem = read_definition(source)
     spec = normalize(raw, base_dir, stem)
     if gains is not None:
-        spec["gains"] = str(Path(gains).resolve())
+        spec["gains"] = gains_path(gains)
     return Campaign(spec, origin, sets)

@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 
 from ..core import scenario as scn
-from .campaign import CampaignError
+from .campaign_file import CampaignError
 from .results import (_write_json, error_report, group_not_ok, run_dir, run_status,
                       write_summary)
 
@@ -201,10 +201,8 @@ def run_campaign(campaign, out_dir, jobs=None, scheduler=None, resume=False, pro
             raise CampaignError("%s/runs holds runs of no known campaign: use another --out" % out)
         _write_json(meta_path, campaign.meta())
         _clean_partials(out)
-        failures_path = out / "failures.json"  # runs lost by a campaign of an earlier version
-        failures = json.loads(failures_path.read_text()) if failures_path.is_file() else {}
         again = rerun_statuses(resume, retry_failed)
-        todo = [t for t in campaign.tasks if saved[t["id"]] in again or t["id"] in failures]
+        todo = [t for t in campaign.tasks if saved[t["id"]] in again]
         kept = [t for t in have if t not in todo]
         if resume and have:
             redo = {st: sum(saved[t["id"]] == st for t in todo) for st in ("error", "failed")}
@@ -230,14 +228,9 @@ def run_campaign(campaign, out_dir, jobs=None, scheduler=None, resume=False, pro
                     write_run(out, run_id, result["files"], replace=True)
                     run_walls.append(result["wall_time_s"])
                     bar.update(run_id, result["status"], task["steps"], result.get("reason", ""))
-                if run_id in failures:
-                    del failures[run_id]
-                    _write_json(failures_path, failures)
         finally:
             bar.close()
         runs_wall = time.perf_counter() - t_runs
-        if failures_path.is_file() and not failures:
-            failures_path.unlink()
         summary = write_summary(out)
     counts = summary["counts"]
     return dict(counts, ran=len(todo), skipped=len(kept), runs_wall_s=runs_wall,

@@ -15,7 +15,8 @@ import numpy as np
 
 from ..core import kpis as kpi_mod
 from ..core import series, thesis
-from .campaign import FORMAT, CampaignError
+from .campaign import FORMAT
+from .campaign_file import CampaignError
 
 
 # --- layout and atomic writes ---------------------------------------------------------
@@ -93,16 +94,11 @@ def load_runs(out_dir, meta=None):
     """RunData of every run of the campaign, in campaign order (missing ones with status 'missing')."""
     out = Path(out_dir)
     meta = meta or read_meta(out)
-    failures_path = out / "failures.json"
-    failures = json.loads(failures_path.read_text()) if failures_path.is_file() else {}
     runs = []
     for r in meta["runs"]:
         d = run_dir(out, r["id"])
         if (d / "kpis.json").is_file():
             runs.append(series.load_run(d, r["id"], r["axes"]))
-        elif r["id"] in failures:
-            # folders written before run errors had run folders of their own
-            runs.append(series.RunData(r["id"], r["axes"], error_report("", failures[r["id"]])))
         else:
             runs.append(series.RunData(r["id"], r["axes"], {"status": "missing", "reason": "not run",
                                                             "kpis": {}}))

@@ -40,7 +40,8 @@ from pathlib import Path
 from ..core import kpis as kpi_mod
 from ..core import scenario as scn
 from ..core import thesis
-from .campaign import Campaign, CampaignError, normalize
+from .campaign import Campaign
+from .campaign_file import CampaignError, normalize, read_definition
 
 TARGETS = {"regulation": 0.3, "tracking": 0.25}   # s, the thesis's (chapter 5)
 STARTS = ("ideal", "initial")                     # the two starts of each problem
@@ -207,8 +208,6 @@ def _campaign(search, points, sets, study=None):
 
 def study_of(name):
     """The normalized definition of a campaign to tune the controllers of (a built-in name or a file)."""
-    from .campaign import read_definition
-
     try:
         raw, base_dir, _, stem = read_definition(name)
         spec = normalize(raw, base_dir, stem)

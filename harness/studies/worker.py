@@ -63,13 +63,6 @@ def _crash_hook(task_id):
         os._exit(17)
 
 
-def _raise_hook(task_id):
-    """Test hook: ARMCOSIM_RAISE=<run id>[,<run id>...] makes those runs raise in the worker
-    (a harness error, status "error"), as a missing file or a bug would."""
-    if task_id in os.environ.get("ARMCOSIM_RAISE", "").split(","):
-        raise RuntimeError("ARMCOSIM_RAISE test hook: run %s raised in the worker" % task_id)
-
-
 def run_task(task, payloads):
     """Simulate one run; returns {"id", "files": {name: bytes}, "status", "reason", ...}.
 
@@ -96,7 +89,6 @@ def _run_task(task, payloads):
     captured = []
     try:
         try:
-            _raise_hook(task["id"])
             folder = _stage_files(task["files"], payloads)
             scenario_file = folder / ("scenario-%s.toml" % secrets.token_hex(8))
             scenario_file.write_text(scn.dump(sc))

@@ -176,15 +176,6 @@ dist = "seed"
     assert all(len(v) == 1 for v in by_sample.values()) and len(by_sample) == 3
     again = campaign.load(_write(tmp_path, text, "mc.toml"))
     assert again.fingerprint == camp.fingerprint and again.tasks == camp.tasks
-    for bad, msg in (('name = "x"\nfoo = 1\n', "unknown campaign key"),
-                     ('variants = ["windy"]\n', "not a thesis variant"),
-                     ('controllers = ["pid"]\n[controller.x]\nfrom = "pid"\n', "not listed"),
-                     ('set = ["plant"]\n', "section.key=value"),
-                     ('[monte_carlo]\nsamples = 2\n[[monte_carlo.draw]]\nkey = "plant.m1"\ndist = "beta"\n',
-                      "uniform, normal, seed")):
-        with pytest.raises(campaign.CampaignError, match=msg):
-            campaign.load(_write(tmp_path, bad, "bad.toml"))
-    assert set(campaign.builtin_names()) >= {"thesis", "robustness", "smoke"}
     thesis = campaign.load("thesis")
     assert len(thesis.tasks) == 40 and sum(x["steps"] for x in thesis.tasks) == 20 * 10000 + 20 * 75000
     assert thesis.tasks[0]["scenario"]["name"] == "thesis/regulation/ideal/cv_smc"

@@ -158,4 +158,3 @@ def test_dask_equals_local(cluster, tmp_path, fmu_dir):
     assert len(rows) == 10 and len({r["run"] for r in rows}) == 10
     assert [r["status"] for r in rows].count("failed") == 2
     assert {r["run"]: r["status"] for r in rows}[CRASH_RUN] == "ok"   # the crashed run, run again
-    assert not (remote / "failures.json").exists() or json.loads((remote / "failures.json").read_text()) == {}

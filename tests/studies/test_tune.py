@@ -5,14 +5,14 @@ import math
 import subprocess
 import sys
 import tomllib
-from pathlib import Path
 
 import pytest
 
 from harness.studies import campaign, campaign_run, tune
+from harness.studies.campaign_file import GAINS_DIR
 
-TUNED = Path(tune.__file__).resolve().parents[1] / "campaigns" / "thesis-tuned-gains.toml"
-REDUNDANT = TUNED.with_name("redundant-gains.toml")
+TUNED = GAINS_DIR / "thesis-tuned-gains.toml"
+REDUNDANT = GAINS_DIR / "redundant-gains.toml"
 
 
 def _search(curve, target=0.3, fail=lambda a: False):

@@ -1,0 +1,25 @@
+"""The campaign subcommand's help: the built-in campaigns under NAME, the built-in gains files under --gains."""
+
+import pytest
+
+from harness import cli
+from harness.studies import campaign_file
+
+
+def _help(capsys, monkeypatch, *args):
+    monkeypatch.setenv("COLUMNS", "1000")  # one line per paragraph: names are not wrapped at their hyphens
+    with pytest.raises(SystemExit):
+        cli.make_parser().parse_args([*args, "--help"])
+    return capsys.readouterr().out
+
+
+def test_campaign_help_lists_the_campaigns_and_gains_lists_the_gains_files(capsys, monkeypatch):
+    text = _help(capsys, monkeypatch, "campaign")
+    description = next(line for line in text.splitlines() if "Built-in campaigns: " in line)
+    listed = description.split("Built-in campaigns: ", 1)[1].split(". ", 1)[0].split(", ")
+    assert listed == campaign_file.builtin_names()
+    gains = next(line for line in text.splitlines() if line.lstrip().startswith("--gains"))
+    assert gains.endswith("a built-in gains file: %s" % ", ".join(campaign_file.builtin_gains()))
+    for name in campaign_file.builtin_gains():
+        assert name not in description
+    assert "docs/campaigns.md" in description
