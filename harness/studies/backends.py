@@ -44,8 +44,8 @@ def make(jobs=None, scheduler=None):
 
 def _leave_worker():
     """A pool worker's last exit handler: flush, then os._exit, past pythonfmu 0.7.0's exit-time
-    double free (harness.core.fmi.exit_process), which aborted a worker as its pool shut down ("corrupted
-    double-linked list", seen once in six shutdowns of a tuning run). atexit runs handlers last in,
+    double free (harness.core.fmi.exit_process), which can abort a worker as its pool shuts down
+    ("corrupted double-linked list"). atexit runs handlers last in,
     first out: those registered after this one (the FMU folder's removal) have run; before it is only
     multiprocessing's own exit function, which the process has already run when it returned."""
     for stream in (sys.stdout, sys.stderr):
