@@ -110,7 +110,7 @@ def _cmd_campaign(args, usage_error):
 
 
 def _cmd_report(args, usage_error):
-    from .studies import campaign, results
+    from .studies import results
     from .report import page as report
 
     if args.jobs is not None and args.jobs < 1:
