@@ -8,7 +8,7 @@ links N is that of the table's theta columns; the link lengths [m] come from the
 
 import numpy as np
 
-from .figures import label, pyplot, save, style
+from .plotting import label, pyplot, save, style
 
 MAX_FRAMES = 250   # a 400 x 400 px GIF frame is ~7 kB here: 250 keep an animation under ~2 MB
 SNAPSHOTS = 5

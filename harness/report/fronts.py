@@ -21,6 +21,7 @@ import io
 import math
 
 from ..core.kpis import finite
+from . import plotting
 
 KEY = "controller.time_scale"
 COLUMNS = ("problem", "variant", "controller", "time_scale", "settling_time", "int_avg_error", "int_uinf",
@@ -109,12 +110,10 @@ def summary(front_rows):
 def figure(path, front_rows, problem, variant, tuned=1.0):
     """int_avg_error against int_uinf and against max_uinf (log-log), a curve per controller,
     its tuned point (time_scale == tuned) starred and the front's points ringed."""
-    from . import figures
-
     group = [r for r in front_rows if (r["problem"], r["variant"]) == (problem, variant)]
     if not group:
         return None
-    plt = figures.pyplot()
+    plt = plotting.pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     for ax, effort, unit in ((axes[0], EFFORT, "N.m.s"), (axes[1], "max_uinf", "N.m")):
         for controller in dict.fromkeys(r["controller"] for r in group):
@@ -122,8 +121,8 @@ def figure(path, front_rows, problem, variant, tuned=1.0):
                          if r["controller"] == controller and r[effort] is not None and r[effort] > 0)
             if not pts:
                 continue
-            st = figures.style(controller)
-            ax.plot([p[1] for p in pts], [p[2] for p in pts], marker="o", ms=3, label=figures.label(controller),
+            st = plotting.style(controller)
+            ax.plot([p[1] for p in pts], [p[2] for p in pts], marker="o", ms=3, label=plotting.label(controller),
                     **st)
             ring = [p for p in pts if p[3]]
             if ring and effort == EFFORT:
@@ -139,5 +138,5 @@ def figure(path, front_rows, problem, variant, tuned=1.0):
     axes[1].set_title("error against peak torque")
     axes[0].legend(fontsize=8)
     fig.tight_layout()
-    figures.save(fig, path)
+    plotting.save(fig, path)
     return path
