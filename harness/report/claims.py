@@ -32,7 +32,6 @@ LINEAR = ("sfc", "pid")
 
 # (a) "reach the regulation target in about 0.3 s": the KPI settling time of |z|
 # (2 % band) within +-1/3 of 0.3 s, and the final error inside that 2 % band.
-SETTLE_NOMINAL = 0.3
 SETTLE_RANGE = (0.2, 0.4)
 TARGET_BAND = BAND  # the settling KPI's band
 # (b) "overshoot": the larger of the x and y overshoots (% of the initial distance) above 1 %.

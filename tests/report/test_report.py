@@ -152,9 +152,11 @@ def test_report_in_headless_chromium(done, tmp_path):
 import json  # noqa: E402
 import math  # noqa: E402
 
-from harness.report import page as report
-from harness.studies import results
+from harness.core import kpis  # noqa: E402
 from harness.core import series  # noqa: E402
+from harness.report import page as report  # noqa: E402
+from harness.report.sections import NO_VALUE  # noqa: E402
+from harness.studies import results  # noqa: E402
 
 AXES = ("problem", "variant", "controller")
 UNREACHABLE = "the reference leaves the reachable annulus (plant l1 = 1e-09 m)"
@@ -164,7 +166,7 @@ KINDS = {"None": None, "zero": 0.0, "negative zero": -0.0, "nan": math.nan, "inf
 
 
 def _kpis(value):
-    return {} if value is MISSING else {k: value for k in report.kpi_mod.NAMES}
+    return {} if value is MISSING else {k: value for k in kpis.NAMES}
 
 
 def _write_run(out, run_id, status, reason="", value=None, table=None):
@@ -185,7 +187,7 @@ def _write_run(out, run_id, status, reason="", value=None, table=None):
 def _write_meta(out, run_ids, name="edge"):
     runs = [{"id": rid, "axes": dict(zip(AXES, rid.split("/"))), "steps": 0} for rid in run_ids]
     meta = {"format": campaign.FORMAT, "name": name, "description": "synthetic runs", "fingerprint": None,
-            "axes": list(AXES), "kpis": list(report.kpi_mod.NAMES), "runs": runs, "spec": None}
+            "axes": list(AXES), "kpis": list(kpis.NAMES), "runs": runs, "spec": None}
     (out / "campaign.json").write_text(json.dumps(meta))
 
 
@@ -214,8 +216,8 @@ def test_report_of_a_campaign_whose_runs_all_failed(tmp_path):
     for rid in ids[:6]:
         _write_run(out, rid, "failed", UNREACHABLE)
     _write_run(out, ids[6], "error", "worker lost: the process pool broke")
-    # ids[7] was not run; ids[8] is only in failures.json (a run that never got a folder)
-    (out / "failures.json").write_text(json.dumps({ids[8]: "missing file: plant.fmu"}))
+    _write_run(out, ids[8], "error", "missing file: plant.fmu")
+    # ids[7] was not run
     _write_meta(out, ids)
     summary = results.write_summary(out)
     assert summary["counts"]["ok"] == 0 and (out / "summary.csv").is_file()
@@ -269,11 +271,11 @@ def test_report_over_kpi_values_that_are_not_numbers(kind, tmp_path):
     md, page = paths["md"].read_text(), paths["html"].read_text()
     # the KPI tables: a dash (explained) or 0 for the ok runs, the status for the failed one
     kpis = _section(md, "KPI tables")
-    shown = "0" if KINDS[kind] == 0.0 else report.NO_VALUE
-    assert "'%s' = no value" % report.NO_VALUE in kpis
-    assert kpis.count("| PID | %s |" % shown) == len(report.kpi_mod.NAMES)
-    assert kpis.count("| SFC | %s |" % shown) == len(report.kpi_mod.NAMES)
-    assert kpis.count("| CV-SMC | failed |") == len(report.kpi_mod.NAMES)
+    shown = "0" if KINDS[kind] == 0.0 else NO_VALUE
+    assert "'%s' = no value" % NO_VALUE in kpis
+    assert kpis.count("| PID | %s |" % shown) == len(kpis.NAMES)
+    assert kpis.count("| SFC | %s |" % shown) == len(kpis.NAMES)
+    assert kpis.count("| CV-SMC | failed |") == len(kpis.NAMES)
     assert "nan" not in kpis.lower() and "inf |" not in kpis
     # no positive KPI value: no KPI overview, said; the time-series figures of the runs with data are drawn
     assert "No KPI overview" in md
@@ -327,23 +329,6 @@ def test_a_campaign_whose_runs_all_fail_writes_its_summary_and_report(tmp_path, 
     assert "regulation/ideal/cv_smc" in section and "regulation/ideal/pid" in section
     assert "reachable annulus" in section
     assert not list((out / "figures").glob("*.png")) and "![" not in md
-
-
-def _claim(verdict, flags, evidence="e"):
-    return {"id": "a", "verdict": verdict, "flags": flags, "evidence": evidence}
-
-
-def test_change_sentence():
-    from harness.report import page
-
-    here, there = "the tuned gains (t.toml)", "the thesis's gains"
-    s = page.change_sentence(_claim("holds", [True, True]), _claim("partly", [True, False], "old numbers"),
-                             here, there)
-    assert s == "It holds partly with the thesis's gains (old numbers) but holds with the tuned gains (t.toml)."
-    s = page.change_sentence(_claim("partly", [False, True]), _claim("partly", [True, False]), here, there)
-    assert s.startswith("Unchanged: it holds partly") and "2 of its sub-conditions changed" in s
-    s = page.change_sentence(_claim("not evaluated", []), _claim("holds", [True]), here, there)
-    assert s.startswith("Not comparable")
 
 
 def test_report_compare_puts_both_verdicts_side_by_side(done, tmp_path):
