@@ -152,7 +152,7 @@ def test_report_in_headless_chromium(done, tmp_path):
 import json  # noqa: E402
 import math  # noqa: E402
 
-from harness.core import kpis  # noqa: E402
+from harness.core.kpis import NAMES as KPI_NAMES  # noqa: E402
 from harness.core import series  # noqa: E402
 from harness.report import page as report  # noqa: E402
 from harness.report.sections import NO_VALUE  # noqa: E402
@@ -166,7 +166,7 @@ KINDS = {"None": None, "zero": 0.0, "negative zero": -0.0, "nan": math.nan, "inf
 
 
 def _kpis(value):
-    return {} if value is MISSING else {k: value for k in kpis.NAMES}
+    return {} if value is MISSING else {k: value for k in KPI_NAMES}
 
 
 def _write_run(out, run_id, status, reason="", value=None, table=None):
@@ -187,7 +187,7 @@ def _write_run(out, run_id, status, reason="", value=None, table=None):
 def _write_meta(out, run_ids, name="edge"):
     runs = [{"id": rid, "axes": dict(zip(AXES, rid.split("/"))), "steps": 0} for rid in run_ids]
     meta = {"format": campaign.FORMAT, "name": name, "description": "synthetic runs", "fingerprint": None,
-            "axes": list(AXES), "kpis": list(kpis.NAMES), "runs": runs, "spec": None}
+            "axes": list(AXES), "kpis": list(KPI_NAMES), "runs": runs, "spec": None}
     (out / "campaign.json").write_text(json.dumps(meta))
 
 
@@ -273,9 +273,9 @@ def test_report_over_kpi_values_that_are_not_numbers(kind, tmp_path):
     kpis = _section(md, "KPI tables")
     shown = "0" if KINDS[kind] == 0.0 else NO_VALUE
     assert "'%s' = no value" % NO_VALUE in kpis
-    assert kpis.count("| PID | %s |" % shown) == len(kpis.NAMES)
-    assert kpis.count("| SFC | %s |" % shown) == len(kpis.NAMES)
-    assert kpis.count("| CV-SMC | failed |") == len(kpis.NAMES)
+    assert kpis.count("| PID | %s |" % shown) == len(KPI_NAMES)
+    assert kpis.count("| SFC | %s |" % shown) == len(KPI_NAMES)
+    assert kpis.count("| CV-SMC | failed |") == len(KPI_NAMES)
     assert "nan" not in kpis.lower() and "inf |" not in kpis
     # no positive KPI value: no KPI overview, said; the time-series figures of the runs with data are drawn
     assert "No KPI overview" in md
