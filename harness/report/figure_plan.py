@@ -2,9 +2,9 @@
 Monte Carlo box plots), the jobs that draw them, and the drawing, in worker processes.
 
 Per group (harness.report.grouping): the TCP response, the torques, both SMCs' sliding surfaces (in a
-group with a sliding-mode run) and the thesis's KPI curves (harness.report.time_figures); per problem,
-the arm at a few instants (harness.report.arm) and, without splitting axes or samples, the KPI bars
-(harness.report.figures); per group of a Monte Carlo campaign, its box plots.
+group with a sliding-mode run) and the thesis's KPI curves (harness.report.time_figures); per problem of
+a campaign without splitting axes, the arm at a few instants (harness.report.arm) and, without Monte
+Carlo samples, the KPI bars (harness.report.figures); per group of a Monte Carlo campaign, its box plots.
 """
 
 import os

@@ -16,11 +16,7 @@ from .grouping import slug
 from .plotting import BOX_KPIS, KPI_INFO, NO_DATA, label
 
 NO_VALUE = "\u2014"  # an em dash: the KPI tables' mark for a value that does not exist or is not finite
-
-
 STATUS_ORDER = ("ok", "failed", "error", "missing")  # the statuses of harness.studies.results, in this order
-
-
 STATUS_MEANING = {
     "failed": "the simulation failed (an FMU error, a guard, a non-finite state; KPIs up to the failure where "
               "there are samples)",

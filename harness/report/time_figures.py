@@ -354,4 +354,5 @@ def fig_kpi_curves(runs, title, path):
     return path
 
 
-FIGURES = {"response": fig_response, "inputs": fig_inputs, "surfaces": fig_surfaces, "kpis": fig_kpi_curves}
+FIGURES = {  # the kind of a figure job -> its figure of a group's runs
+    "response": fig_response, "inputs": fig_inputs, "surfaces": fig_surfaces, "kpis": fig_kpi_curves}
