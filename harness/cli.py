@@ -101,8 +101,9 @@ def _cmd_export_ssp(args):
 
 
 def _cmd_bench(args):
+    from . import bench
+
     if args.engines:
-        from . import bench
         from .interop import system
 
         try:
@@ -114,7 +115,6 @@ def _cmd_bench(args):
             return 1
         return 0
     if args.campaign:
-        from . import bench
         from .studies.campaign import CampaignError
 
         try:
@@ -123,8 +123,6 @@ def _cmd_bench(args):
             raise UsageError(exc) from None
         print(bench.format_campaign_bench(result))
         return 0
-    from . import bench
-
     if args.links:
         bench.bench_links(rounds=args.rounds)
         return 0

@@ -14,6 +14,9 @@ ALLOWED = {
     "report": {"core", "studies"},
     "top": {"core", "studies", "interop", "report"},
 }
+# packages of the top level: like the command line and the API they use every group (the
+# benchmarks time the API's campaign run), and no group uses them
+TOP_PACKAGES = {"bench"}
 
 
 def _module(path):
@@ -55,9 +58,9 @@ def _harness_modules():
 
 def test_harness_is_grouped_by_role():
     groups = {p.name for p in HARNESS.iterdir() if p.is_dir() and (p / "__init__.py").is_file()}
-    assert groups == {"core", "studies", "report", "interop"}
+    assert groups == {"core", "studies", "report", "interop"} | TOP_PACKAGES
     top = sorted(p.name for p in HARNESS.glob("*.py"))
-    assert len(top) <= 8, top  # the command line, the API, benchmarks; the rest lives in its group
+    assert len(top) <= 8, top  # the command line and the API; the rest lives in its group
 
 
 def test_imports_run_downward():

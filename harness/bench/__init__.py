@@ -1,0 +1,49 @@
+"""`python -m harness bench`: where a co-simulation step's time goes, measured.
+
+Four figures, printed from one invocation:
+
+* harness (steps.py): the master's loop on plant + CV-SMC
+  (thesis/tracking/ideal/cv_smc), timed per block of 1000 steps (the
+  master's progress callback, timing.py), median over the blocks, in
+  microseconds per step, with the native stepping loop (harness.core.native,
+  if built) and with the Python loop;
+* floors (floors.py): the same sequence of FMI calls on the same two FMUs
+  with nothing else (no signals, no recording, no checks), likewise per
+  block of 1000 steps: in C (native_loop.c's arm_floor, GIL held, on the
+  master's own layout), and in a minimal Python ctypes loop three ways:
+  ctypes.PyDLL with ready-made ctypes arguments (as the Python loop calls),
+  PyDLL with argtypes conversion, and ctypes.CDLL with argtypes (as fmpy
+  calls: GIL released per call);
+* a whole `python -m harness run` of the 75 000-step tracking scenario in
+  a subprocess (steps.py): wall time including interpreter start and FMU
+  load, and its peak resident memory;
+* links (links.py, alone with `--links`): the master's loop on
+  thesis/tracking/ideal/cv_smc and rv_smc with the 2-link arm and with the
+  3-link one (--set plant.links=3 --set controller.d_null=1.0 for CV-SMC,
+  20.0 for RV-SMC), per block of 1000 steps as above, the 2- and 3-link
+  runs interleaved round by round; per controller the median µs/step,
+  steps per second and the 3-link / 2-link ratio. Then each FMU's
+  fmi2DoStep alone with its inputs held (Manipulator vs Manipulator3,
+  CvSmc vs CvSmc3, RvSmc vs RvSmc3, blocks alternating), and the loop's
+  extra time per step split into plant, controller and the rest.
+
+Harness and floor blocks alternate in one process, so machine noise hits
+both alike. `bench_fmi` (fmi_versions.py, `--fmi`) times the loop on the
+FMI 3.0 FMUs against the FMI 2.0 ones. `bench_engines` (engines.py,
+`--engines`) times the same loop, exported as SSP, in the harness (Jacobi),
+libcosim and Ecos, pinned to one CPU and not, then the thread-state probe
+(probe.py). `bench_campaign` (campaign.py) times a whole campaign
+(`--campaign thesis`): wall time of the runs and of the report, peak memory
+of the process tree, the speed-up over one worker (`--speedup`) and of the
+native loop over the Python one (`--loops`).
+"""
+
+from .campaign import bench_campaign, format_campaign_bench
+from .engines import bench_engines
+from .fmi_versions import bench_fmi
+from .links import bench_links
+from .probe import thread_state_probe
+from .steps import bench_steps
+
+__all__ = ["bench_campaign", "bench_engines", "bench_fmi", "bench_links", "bench_steps", "format_campaign_bench",
+           "thread_state_probe"]
