@@ -38,12 +38,19 @@ of the process tree, the speed-up over one worker (`--speedup`) and of the
 native loop over the Python one (`--loops`).
 """
 
-from .campaign import bench_campaign, format_campaign_bench
-from .engines import bench_engines
-from .fmi_versions import bench_fmi
-from .links import bench_links
-from .probe import thread_state_probe
-from .steps import bench_steps
+import importlib
 
-__all__ = ["bench_campaign", "bench_engines", "bench_fmi", "bench_links", "bench_steps", "format_campaign_bench",
-           "thread_state_probe"]
+# Each entry point's module, imported when first asked for: a bench process loads only what its
+# figure needs, so `--campaign`'s memory figures are of the campaign, not of the other benches.
+_HOMES = {"bench_campaign": "campaign", "format_campaign_bench": "campaign", "bench_engines": "engines",
+          "bench_fmi": "fmi_versions", "bench_links": "links", "thread_state_probe": "probe",
+          "bench_steps": "steps"}
+
+
+def __getattr__(name):
+    if name not in _HOMES:
+        raise AttributeError("module %r has no attribute %r" % (__name__, name))
+    return getattr(importlib.import_module("." + _HOMES[name], __name__), name)
+
+
+__all__ = sorted(_HOMES)

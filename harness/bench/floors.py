@@ -86,9 +86,9 @@ def _calls(s, wiring, kind):
     row (one row, stepped over and over), the other offsets are the master's."""
     if not wiring.direct:
         raise ValueError("the Python floor needs %s's inputs in one run of the row" % wiring.inst.name)
-    row = s.rec.ctypes.data
+    row, size = s.rec.ctypes.data, s.rec.itemsize
     out_rel = wiring.out_rel - wiring.shift * s.rec.shape[1]
-    in_ptr, out_ptr = row + 8 * wiring.in_rel, row + 8 * out_rel
+    in_ptr, out_ptr = row + size * wiring.in_rel, row + size * out_rel
     comp, n_in, n_out = wiring.comp, wiring.n_in, wiring.n_out
     if kind == READY:
         comp, in_ptr, out_ptr = c_void_p(comp), c_void_p(in_ptr), c_void_p(out_ptr)
@@ -103,7 +103,7 @@ def python_floor_blocks(steps, kind):
         s = _stepping(master, prepared.scenario["simulation"]["decimation"])
         wirings = {w.inst.name: w for w in s.wirings}
         ctrl, plant = (_calls(s, wirings[name], kind) for name in ("controller", "plant"))
-        (singular,) = s.bools
+        (singular,) = s.bools   # the controller's `singular`
         return _time_floor(ctrl, plant, (c_uint * 1)(singular.vr), s, kind == READY, steps // BLOCK)
 
 

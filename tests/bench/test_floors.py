@@ -35,7 +35,7 @@ def test_the_python_floors_read_and_write_the_plans_columns(fmu_dir, kind):
         row = s.rec.ctypes.data
 
         def column(ptr):
-            return ((ptr.value if kind == floors.READY else ptr) - row) // 8
+            return ((ptr.value if kind == floors.READY else ptr) - row) // s.rec.itemsize
 
         col = plan.index
         assert column(ctrl.in_ptr) == col["plant.theta1"] == col["plant.x"] + 2   # the joint state, then the reference
