@@ -1,12 +1,17 @@
-"""Shared base of the controller FMUs: interface, sampled-data semantics, limits, errors.
+"""The base of every controller FMU, for N joints: interface, sampled-data semantics, limits, errors.
 
-Every controller has the same inputs (measured joint state, TCP reference),
-outputs (tau1, tau2, its diagnostics, a Boolean `singular`), nominal model
-(m1, m2, l1, l2, g: the controller's own, independent of the plant's) and
-optional torque limit tau_max. A subclass declares its GAINS, DIAGNOSTICS
-and String OPTIONS, checks its gains in `validate_gains`, and implements
-`evaluate` (call the law on the current inputs) and, if it integrates,
-`reset_states` / `advance`.
+A controller of an N-joint arm has the inputs theta1..thetaN [rad], omega1..omegaN
+[rad/s] and the TCP reference (references.SIGNALS); the outputs tau1..tauN [N.m], its
+diagnostics and a Boolean `singular`; its own nominal model m1..mN, l1..lN, g
+(independent of the plant's), its tunable gains and the torque limit tau_max; all
+from the tables of `variables(N, masses, lengths)`, as plant_base.variables for the
+plants. ControllerSlave declares them and does the rest: the checks, the limit, the
+outputs, the reports of a law that failed and of a guard. Its subclasses per joint
+count add the nominal model and how the law's result arrives: ArmControllerSlave
+(here) for the 2-link arm, chain_base.ChainControllerSlave for the n-link chain. A
+controller then declares its GAINS, DIAGNOSTICS and String OPTIONS, checks its gains
+in `validate_gains` and implements `evaluate` (the law on the current inputs) and,
+if it integrates, `reset_states` / `advance`.
 
 Sampled-data semantics (SEMANTICS below, quoted in every FMU's description):
 doStep(t, h) computes tau from the inputs set for time t and holds it as the
@@ -22,11 +27,11 @@ before the first step gets a real value).
 from typing import NamedTuple
 
 from plant_fmu import physics
-from plant_fmu.fmu_base import ArmSlave, DefaultExperiment, attribute_setter
+from plant_fmu.fmu_base import ArmSlave, DefaultExperiment, angle_origin, attribute_setter
 
 from . import laws, references
 
-__all__ = ["ControllerSlave", "LawSlave", "Gain", "SEMANTICS", "INPUTS", "NOMINAL", "smc_gain_error"]
+__all__ = ["ControllerSlave", "ArmControllerSlave", "Gain", "SEMANTICS", "variables", "smc_gain_error"]
 
 
 class Gain(NamedTuple):
@@ -50,27 +55,31 @@ SEMANTICS = ("Sampled-data: doStep(t, h) computes tau from the inputs set for ti
              "no hidden one-step delay. After initialization the outputs already hold the torque "
              "for the initial inputs.")
 
-INPUTS = (
-    ("theta1", "rad", "measured angle of joint 1, from +x"),
-    ("theta2", "rad", "measured angle of joint 2, relative to link 1"),
-    ("omega1", "rad/s", "measured rate of joint 1"),
-    ("omega2", "rad/s", "measured rate of joint 2"),
-) + references.SIGNALS
-# The controller's own nominal model (thesis-notes: nominal values; no friction).
-# name, unit, description, start, physical minimum (inclusive; validate refuses a zero)
-NOMINAL = (
-    ("m1", "kg", "nominal mass of link 1 in the controller's model (uniform bar), > 0", 1.5, 0.0),
-    ("m2", "kg", "nominal mass of link 2 in the controller's model (uniform bar), > 0", 2.0, 0.0),
-    ("l1", "m", "nominal length of link 1 in the controller's model, > 0", 0.1, 0.0),
-    ("l2", "m", "nominal length of link 2 in the controller's model, > 0", 0.2, 0.0),
-    ("g", "m/s2", "gravitational acceleration in the controller's model, along -y", 9.81, None),
-)
-_GUARD_TEXT = {
-    laws.GUARD_JACOBIAN: "near-singular Jacobian (1/cond(J) < %g): damped least squares replaces "
-                         "J^-1" % laws.RHO_MIN,
-    laws.GUARD_REACH: "reference outside the reachable annulus: inverse kinematics clamped to "
-                      "the nearest stretched or folded pose",
-}
+
+def variables(n, masses, lengths):
+    """(INPUTS, TORQUES, NOMINAL) of the controller of an n-joint arm whose nominal model has
+    the masses [kg] and lengths [m] as start values.
+
+    INPUTS: (name, unit, description), the measured joint state and the reference;
+    TORQUES: (name, unit, description), the outputs tau1..taun; NOMINAL: the controller's
+    own model, no friction (name, unit, description, start, physical minimum; FMI's min
+    is inclusive: a zero mass or length passes it and is refused by validate).
+    """
+    joints = range(1, n + 1)
+    inputs = (
+        tuple(("theta%d" % i, "rad", "measured angle of joint %d, %s" % (i, angle_origin(i))) for i in joints)
+        + tuple(("omega%d" % i, "rad/s", "measured rate of joint %d" % i) for i in joints)
+        + references.SIGNALS
+    )
+    torques = tuple(("tau%d" % i, "N.m", "torque command of joint %d, held over the step" % i) for i in joints)
+    nominal = (
+        tuple(("m%d" % i, "kg", "nominal mass of link %d in the controller's model (uniform bar), > 0" % i,
+               masses[i - 1], 0.0) for i in joints)
+        + tuple(("l%d" % i, "m", "nominal length of link %d in the controller's model, > 0" % i,
+                 lengths[i - 1], 0.0) for i in joints)
+        + (("g", "m/s2", "gravitational acceleration in the controller's model, along -y", 9.81, None),)
+    )
+    return inputs, torques, nominal
 
 
 def smc_gain_error(lam, k, eps):
@@ -84,22 +93,35 @@ def smc_gain_error(lam, k, eps):
     return None
 
 
-class LawSlave(ArmSlave):
-    """What every controller FMU shares, 2-link (ControllerSlave) or N-joint (chain_base): the
-    parameter checks, the report of a law that failed, the guard's warning after initialization.
+class ControllerSlave(ArmSlave):
+    """Base of the controller FMUs (see the module docstring).
 
-    A subclass names its INPUTS (name, unit, description), its GAINS and its nominal masses and
-    lengths (POSITIVE), declares its parameters with declare_parameters, and has validate_gains
-    and _warn_guard.
+    A subclass per joint count sets the tables (INPUTS, TORQUES, NOMINAL from `variables`),
+    what the guard's warnings say (GUARD_TEXT, POSE, FORMULA) and `nominal_model`; a
+    controller sets GAINS, DIAGNOSTICS, OPTIONS and the hooks below.
     """
 
-    INPUTS = ()
-    POSITIVE = ()
+    INPUTS = TORQUES = NOMINAL = ()
+    GAINS = ()               # Gain(...): tunable Real parameters
+    DIAGNOSTICS = ()         # (name, unit, description): Real outputs beside the torques
+    SHARED_DIAGNOSTICS = ()  # the same, after DIAGNOSTICS: those of every controller of this joint count
+    OPTIONS = ()             # (name, start, choices, description): fixed String parameters
+    GUARD_TEXT = {}          # laws.GUARD_* bit -> what the guard did, for its warning
+    POSE = ()                # the joint angles a guard's warning quotes
+    FORMULA = "the formula"  # what `singular` says the torque departs from
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0, step_size=1e-4)
 
-    def declare_parameters(self, nominal):
-        """Declare the controller's nominal model (name, unit, description, start, minimum each), its
-        GAINS (tunable, with their time exponents) and tau_max."""
-        for name, unit, text, start, minimum in nominal:
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        for name, unit, text in self.INPUTS:
+            self.declare(name, "input", 0.0, unit, text)
+        diagnostics = self.DIAGNOSTICS + self.SHARED_DIAGNOSTICS
+        for name, unit, text in self.TORQUES + diagnostics:
+            self.declare(name, "output", 0.0, unit, text)
+        self.declare("singular", "output", False, None,
+                     "true while the law had to guard a near-singular configuration or an "
+                     "unreachable reference (finite torque, not %s)" % self.FORMULA)
+        for name, unit, text, start, minimum in self.NOMINAL:
             self.declare(name, "parameter", start, unit, text, minimum=minimum)
         for gain in self.GAINS:
             self.declare(gain.name, "parameter", gain.start, gain.unit, gain.description, variability="tunable",
@@ -107,9 +129,51 @@ class LawSlave(ArmSlave):
         self.declare("tau_max", "parameter", 0.0, "N.m",
                      "torque limit per joint, |tau_i| <= tau_max (0 = no limit)",
                      variability="tunable", minimum=0.0)
+        for name, start, choices, text in self.OPTIONS:
+            self.declare(name, "parameter", start, None, text, choices=choices)
+        self._tau_names = tuple(t[0] for t in self.TORQUES)
+        self._diag_names = tuple(d[0] for d in diagnostics)
+        self._store_taus = attribute_setter(self._tau_names)
+        self._store_diagnostics = attribute_setter(self._diag_names)
+        # the nominal masses and lengths, which validate refuses at zero
+        self._positive = tuple(p[0] for p in self.NOMINAL if p[4] is not None)
+        self._flags = 0
+        self.refresh()
+
+    # --- hooks ----------------------------------------------------------------
+
+    def nominal_model(self):
+        """The law's nominal model from the parameters (physics.ArmParams or ChainParams)."""
+        raise NotImplementedError
+
+    def evaluate(self):
+        """The law on the current inputs: (tau N-tuple, flags, diagnostics tuple)."""
+        raise NotImplementedError
+
+    def validate_gains(self):
+        """Error message for invalid gains, or None."""
+        return None
+
+    def configure(self):
+        """Cache derived settings of fixed parameters (String options); called by rebuild."""
+
+    def reset_states(self):
+        """Set integral states to their initial values."""
+
+    def advance(self, h):
+        """Advance integral states by h [s], using the integrands of the last evaluate."""
+
+    # --- ArmSlave hooks ---------------------------------------------------------
+
+    STATE = ("_flags",)  # subclasses add their integral states
+
+    def rebuild(self):
+        # The nominal model is fixed: build it once, not per step.
+        self.model = self.nominal_model()
+        self.configure()
 
     def validate(self):
-        for name in self.POSITIVE:
+        for name in self._positive:
             value = getattr(self, name)
             if not value > 0.0:
                 return "%s = %r: a nominal mass or length must be positive" % (name, value)
@@ -120,75 +184,6 @@ class LawSlave(ArmSlave):
         if self.tau_max < 0.0:
             return "tau_max = %r must not be negative (0 = no limit)" % self.tau_max
         return self.validate_gains()
-
-    def exit_initialization_mode(self):
-        super().exit_initialization_mode()
-        if self._error is None and self._flags:
-            self._warn_guard(self._flags, None)
-
-    def _inputs_text(self):
-        return ", ".join("%s = %r" % (name, getattr(self, name)) for name, _, _ in self.INPUTS)
-
-    def _law_failed(self, t, exc):
-        return self.fail("%s: the law failed %s (%s: %s) for the inputs %s; outputs hold their "
-                         "last finite values" % (self.instance_name, "in initialization" if t is None
-                                                 else "at t = %.9g s" % t, type(exc).__name__, exc,
-                                                 self._inputs_text()))
-
-
-class ControllerSlave(LawSlave):
-    """Base of the four controller FMUs (see the module docstring)."""
-
-    GAINS = ()        # Gain(...): tunable Real parameters
-    DIAGNOSTICS = ()  # (name, unit, description): Real outputs beside tau1, tau2
-    OPTIONS = ()      # (name, start, choices, description): fixed String parameters
-    INPUTS = INPUTS
-    POSITIVE = ("m1", "m2", "l1", "l2")
-    default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0, step_size=1e-4)
-
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        for name, unit, text in INPUTS:
-            self.declare(name, "input", 0.0, unit, text)
-        self.declare("tau1", "output", 0.0, "N.m", "torque command of joint 1, held over the step")
-        self.declare("tau2", "output", 0.0, "N.m", "torque command of joint 2, held over the step")
-        for name, unit, text in self.DIAGNOSTICS:
-            self.declare(name, "output", 0.0, unit, text)
-        self.declare("singular", "output", False, None,
-                     "true while the law had to guard a near-singular configuration or an "
-                     "unreachable reference (finite torque, not the notes' formula)")
-        self.declare_parameters(NOMINAL)
-        for name, start, choices, text in self.OPTIONS:
-            self.declare(name, "parameter", start, None, text, choices=choices)
-        self._diag_names = tuple(d[0] for d in self.DIAGNOSTICS)
-        self._store_diagnostics = attribute_setter(self._diag_names)
-        self.arm = physics.ArmParams()
-        self.refresh()
-
-    # --- subclass hooks ---------------------------------------------------
-
-    def evaluate(self):
-        """The law on the current inputs: (tau1, tau2, flags, diagnostics tuple)."""
-        raise NotImplementedError
-
-    def validate_gains(self):
-        """Error message for invalid gains, or None."""
-        return None
-
-    def reset_states(self):
-        """Set integral states to their initial values."""
-
-    def advance(self, h):
-        """Advance integral states by h [s], using the integrands of the last evaluate."""
-
-    # --- ArmSlave hooks ----------------------------------------------------
-
-    STATE = ("_flags",)  # subclasses add their integral states
-
-    def rebuild(self):
-        # The nominal model is fixed: build it once, not per step.
-        self.arm = physics.ArmParams(self.m1, self.m2, self.l1, self.l2, self.g)
-        self.configure()
 
     def refresh(self):
         """Take the parameters; in initialization mode, also the outputs for the current inputs."""
@@ -201,8 +196,10 @@ class ControllerSlave(LawSlave):
                 return self._law_failed(None, exc)
         return True
 
-    def configure(self):
-        """Cache derived settings of fixed parameters (String options); called by refresh."""
+    def exit_initialization_mode(self):
+        super().exit_initialization_mode()
+        if self._error is None and self._flags:
+            self._warn_guard(self._flags, None)
 
     def step(self, t, h):
         """ArmSlave's hook: the torque of the inputs at t, then the integral states advance."""
@@ -214,29 +211,98 @@ class ControllerSlave(LawSlave):
         self.advance(h)
         return True
 
-    # --- internals ---------------------------------------------------------
+    # --- the outputs ------------------------------------------------------------
 
     def _publish(self, t):
         """Evaluate the law on the current inputs; check, limit and publish the outputs.
 
-        t = None in initialization (no warnings then: the inputs may still be
-        placeholders). The hot path of doStep: no allocation beyond the law's tuples.
+        t = None in initialization (no warnings then: the inputs may still be placeholders).
         """
+        tau, flags, diag = self.evaluate()
+        check = sum(tau) + sum(diag)   # NaN or inf if any is (or, harmlessly, at ~1e308)
+        if check - check != 0.0:
+            return self._non_finite(tau, diag)
+        tmax = self.tau_max
+        if tmax > 0.0 and any(v > tmax or v < -tmax for v in tau):
+            tau = tuple(tmax if v > tmax else (-tmax if v < -tmax else v) for v in tau)
+            self._limited(t)
+        self._store_taus(self, tau)
+        self._store_diagnostics(self, diag)
+        self._flags = flags
+        self.singular = flags != 0
+        if flags and t is not None:
+            self._warn_guard(flags, t)
+        return True
+
+    def _non_finite(self, tau, diag):
+        return self.fail("%s: the law gave a non-finite or overflowing result (%s, %s) for the inputs %s; "
+                         "outputs hold their last finite values"
+                         % (self.instance_name, ", ".join("%s = %r" % nv for nv in zip(self._tau_names, tau)),
+                            ", ".join("%s = %r" % nv for nv in zip(self._diag_names, diag)),
+                            self._inputs_text()))
+
+    def _limited(self, t):
+        if t is not None:
+            self.warn_once("tau_max", "%s: torque limited to tau_max = %g N.m at t = %.9g s "
+                           "(first time this episode)" % (self.instance_name, self.tau_max, t))
+
+    def _warn_guard(self, flags, t):
+        when = "after initialization" if t is None else "at t = %.9g s" % t
+        pose = ", ".join("%s = %r rad" % (name, getattr(self, name)) for name in self.POSE)
+        for bit, text in self.GUARD_TEXT.items():
+            if flags & bit:
+                self.warn_once(("guard", bit),
+                               "%s: %s %s (%s, x_ref = %r m, y_ref = %r m); "
+                               "singular is true while guarding (first time this episode)"
+                               % (self.instance_name, text, when, pose, self.x_ref, self.y_ref))
+
+    def _inputs_text(self):
+        return ", ".join("%s = %r" % (name, getattr(self, name)) for name, _, _ in self.INPUTS)
+
+    def _law_failed(self, t, exc):
+        return self.fail("%s: the law failed %s (%s: %s) for the inputs %s; outputs hold their "
+                         "last finite values" % (self.instance_name, "in initialization" if t is None
+                                                 else "at t = %.9g s" % t, type(exc).__name__, exc,
+                                                 self._inputs_text()))
+
+
+class ArmControllerSlave(ControllerSlave):
+    """Base of the 2-link arm's controller FMUs (CvSmc, RvSmc, Sfc, Pid).
+
+    Their laws (laws.py) take physics.ArmParams and give the torques as two scalars:
+    `evaluate` returns (tau1, tau2, flags, diagnostics tuple), and _publish takes
+    them without building a tuple (the hot path of doStep).
+    """
+
+    # nominal masses and lengths: thesis-notes, "Plant"
+    INPUTS, TORQUES, NOMINAL = variables(2, (1.5, 2.0), (0.1, 0.2))
+    GUARD_TEXT = {
+        laws.GUARD_JACOBIAN: "near-singular Jacobian (1/cond(J) < %g): damped least squares replaces "
+                             "J^-1" % laws.RHO_MIN,
+        laws.GUARD_REACH: "reference outside the reachable annulus: inverse kinematics clamped to "
+                          "the nearest stretched or folded pose",
+    }
+    POSE = ("theta2",)            # the elbow angle decides the 2-link arm's singularity
+    FORMULA = "the notes' formula"  # the 2-link laws are thesis-notes' formulas
+
+    def nominal_model(self):
+        return physics.ArmParams(self.m1, self.m2, self.l1, self.l2, self.g)
+
+    def evaluate(self):
+        """The law on the current inputs: (tau1, tau2, flags, diagnostics tuple)."""
+        raise NotImplementedError
+
+    def _publish(self, t):
+        # ControllerSlave._publish for two scalar torques: no allocation beyond the law's tuples
         tau1, tau2, flags, diag = self.evaluate()
         check = tau1 + tau2 + sum(diag)   # NaN or inf if any is (or, harmlessly, at ~1e308)
         if check - check != 0.0:
-            return self.fail("%s: the law gave a non-finite or overflowing result (tau1 = %r, tau2 = %r, %s) "
-                             "for the inputs %s; outputs hold their last finite values"
-                             % (self.instance_name, tau1, tau2,
-                                ", ".join("%s = %r" % nv for nv in zip(self._diag_names, diag)),
-                                self._inputs_text()))
+            return self._non_finite((tau1, tau2), diag)
         tmax = self.tau_max
         if tmax > 0.0 and (tau1 > tmax or tau1 < -tmax or tau2 > tmax or tau2 < -tmax):
             tau1 = tmax if tau1 > tmax else (-tmax if tau1 < -tmax else tau1)
             tau2 = tmax if tau2 > tmax else (-tmax if tau2 < -tmax else tau2)
-            if t is not None:
-                self.warn_once("tau_max", "%s: torque limited to tau_max = %g N.m at t = %.9g s "
-                               "(first time this episode)" % (self.instance_name, tmax, t))
+            self._limited(t)
         self.tau1 = tau1
         self.tau2 = tau2
         self._store_diagnostics(self, diag)
@@ -245,12 +311,3 @@ class ControllerSlave(LawSlave):
         if flags and t is not None:
             self._warn_guard(flags, t)
         return True
-
-    def _warn_guard(self, flags, t):
-        when = "after initialization" if t is None else "at t = %.9g s" % t
-        for bit, text in _GUARD_TEXT.items():
-            if flags & bit:
-                self.warn_once(("guard", bit),
-                               "%s: %s %s (theta2 = %r rad, x_ref = %r m, y_ref = %r m); "
-                               "singular is true while guarding (first time this episode)"
-                               % (self.instance_name, text, when, self.theta2, self.x_ref, self.y_ref))

@@ -1,12 +1,12 @@
 """The CV-SMC FMU: the thesis's complex-valued sliding mode controller of the TCP."""
 
 from . import laws
-from .controller_base import SEMANTICS, ControllerSlave, Gain, smc_gain_error
+from .controller_base import SEMANTICS, ArmControllerSlave, Gain, smc_gain_error
 
 LAWS = ("simplified", "equivalent")
 
 
-class CvSmc(ControllerSlave):
+class CvSmc(ArmControllerSlave):
     """Complex-valued SMC (thesis 4.3), FMI 2.0 co-simulation; see laws.cv_smc."""
 
     description = ("Complex-valued sliding mode controller of the TCP z = x + j y (thesis 4.3): "
@@ -40,7 +40,7 @@ class CvSmc(ControllerSlave):
 
     def evaluate(self):
         tau1, tau2, sigma, flags = laws.cv_smc(
-            self.arm, self.lam, self.k, self.eps, self._equivalent,
+            self.model, self.lam, self.k, self.eps, self._equivalent,
             self.theta1, self.theta2, self.omega1, self.omega2,
             # x + 1j y: exact for finite x, y, and cheaper than complex(x, y)
             self.x_ref + 1j * self.y_ref, self.vx_ref + 1j * self.vy_ref,

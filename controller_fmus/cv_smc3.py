@@ -1,18 +1,20 @@
-"""The CvSmc3 FMU: the complex-valued sliding mode controller of a 3-joint planar chain (issue 12)."""
+"""The CvSmc3 FMU: the complex-valued sliding mode controller of a 3-joint planar chain."""
 
 from . import laws_chain
-from .chain_base import SEMANTICS, ChainControllerSlave, Gain
+from .chain_base import ChainControllerSlave
+from .controller_base import SEMANTICS, Gain
 
 
 class CvSmc3(ChainControllerSlave):
     """Complex-valued SMC for 3 joints, FMI 2.0 co-simulation; see laws_chain.cv_smc_chain."""
 
     description = ("Complex-valued sliding mode controller of the TCP z = x + j y of a 3-joint planar "
-                   "chain (thesis 4.3, simplified law, issue 12): sigma = (z - z_d) + lam (zdot - zdot_d), "
-                   "gamma = Re(conj(sigma) xi) / max(|sigma|, eps) (a 3-vector), tau = -k gamma - d_null N w "
-                   "with N = I - J+ J the null-space projector of J = [Re xi; Im xi], J+ = J^T (J J^T)^-1; "
-                   "d_null in N.m.s/rad (torque per joint rate) damps the self-motion (J+ damped near "
-                   "singularity when d_null > 0, flagged by singular). " + SEMANTICS)
+                   "chain (thesis 4.3, simplified law; docs/models.md, The n-joint CV-SMC): "
+                   "sigma = (z - z_d) + lam (zdot - zdot_d), gamma = Re(conj(sigma) xi) / max(|sigma|, eps) "
+                   "(a 3-vector), tau = -k gamma - d_null N w with N = I - J+ J the null-space projector of "
+                   "J = [Re xi; Im xi], J+ = J^T (J J^T)^-1; d_null in N.m.s/rad (torque per joint rate) damps "
+                   "the self-motion (J+ damped near singularity when d_null > 0, flagged by singular). "
+                   + SEMANTICS)
     GAINS = (
         # a time constant: a loop a times faster has lam / a
         Gain("lam", "s", "sliding-surface time constant lambda (> 0)", 0.05, 0.0, time_exponent=-1),
@@ -30,10 +32,9 @@ class CvSmc3(ChainControllerSlave):
         ("sigma_im", "m", "sliding surface sigma, imaginary part"),
     )
 
-    def evaluate(self):
-        q, w = self.measured()
+    def law(self, q, w):
         tau, sigma, flags = laws_chain.cv_smc_chain(
-            self.chain, self.lam, self.k, self.eps, self.d_null, q, w,
+            self.model, self.lam, self.k, self.eps, self.d_null, q, w,
             # x + 1j y: exact for finite x, y, and cheaper than complex(x, y)
             self.x_ref + 1j * self.y_ref, self.vx_ref + 1j * self.vy_ref)
         return tau, flags, (sigma.real, sigma.imag)

@@ -1,11 +1,12 @@
-"""The sliding-mode laws for an n-joint planar chain (issue 12), as pure functions.
+"""The sliding-mode laws for an n-joint planar chain, as pure functions.
 
-Plain Python (math, cmath) like laws.py. Every law takes the controller's
-NOMINAL model `p` (physics.ChainParams, no friction), its gains, the measured
-state q, w (n-sequences [rad], [rad/s]) and the TCP reference, and returns
-(tau [N.m] as an n-tuple, diagnostics..., flags), flags as in laws.py
-(GUARD_JACOBIAN / GUARD_REACH). Conventions from the notes: sign(0) = 0,
-gamma = 0 when sigma = 0.
+The laws of docs/models.md ("The n-joint CV-SMC", "The n-joint RV-SMC",
+"Pseudo-inverse and null space"), in plain Python (math, cmath) like laws.py.
+Every law takes the controller's NOMINAL model `p` (physics.ChainParams, no
+friction), its gains, the measured state q, w (n-sequences [rad], [rad/s])
+and the TCP reference, and returns (tau [N.m] as an n-tuple, diagnostics...,
+flags), flags as in laws.py (GUARD_JACOBIAN / GUARD_REACH). Conventions
+from the notes: sign(0) = 0, gamma = 0 when sigma = 0.
 
 With J the real 2 x n Jacobian [Re xi; Im xi] (thesis-notes: the n-link xi),
 J+ = J^T (J J^T)^-1 its right pseudo-inverse and N = I - J+ J the projector
@@ -49,7 +50,8 @@ def pseudo_inverse(jr, ji):
     """J+ of the real 2 x n Jacobian J = [jr; ji] [m/rad], guarded; returns (rows, guarded).
 
     rows: n pairs (J+_{k1}, J+_{k2}) [rad/m].
-    # issue 12: J+ = J^T (J J^T)^-1, damped least squares (today's guard) when 1/cond(J) < RHO_MIN
+    docs/models.md, "Pseudo-inverse and null space": J+ = J^T (J J^T)^-1, damped least
+    squares (laws.jacobian_inverse's guard) when 1/cond(J) < RHO_MIN.
     """
     a11 = a12 = a22 = 0.0          # J J^T (2 x 2, symmetric): its eigenvalues are s_max^2, s_min^2
     for r, i in zip(jr, ji):
@@ -75,7 +77,7 @@ def pseudo_inverse(jr, ji):
 def null_projector(jp, jr, ji):
     """N = I - J+ J (n rows) from J+ (pseudo_inverse's rows) and J = [jr; ji].
 
-    # issue 12: N = I - J+ J, the null-space projector
+    docs/models.md, "Pseudo-inverse and null space": N = I - J+ J, the null-space projector.
     """
     n = len(jr)
     return tuple(tuple((1.0 if a == b else 0.0) - (jp[a][0] * jr[b] + jp[a][1] * ji[b]) for b in range(n))
@@ -119,7 +121,8 @@ def cv_smc_chain(p, lam, k, eps, d_null, q, w, z_d, zdot_d):
         zdot += x * wk
     # thesis-notes: CV-SMC sigma = (z - z_d) + lam (zdot - zdot_d)
     sigma = (z - z_d) + lam * (zdot - zdot_d)
-    # issue 12: gamma = Re(conj(sigma) xi) / max(|sigma|, eps), an n-vector; gamma = 0 when sigma = 0
+    # docs/models.md, "The n-joint CV-SMC": gamma = Re(conj(sigma) xi) / max(|sigma|, eps), an n-vector;
+    # gamma = 0 when sigma = 0
     mag = abs(sigma)
     if mag < eps:
         mag = eps
@@ -130,7 +133,7 @@ def cv_smc_chain(p, lam, k, eps, d_null, q, w, z_d, zdot_d):
         tau = [0.0] * len(xi)
     flags = chain_reach_flag(p, z_d.real, z_d.imag)
     if d_null != 0.0:
-        # issue 12: CV-SMC tau = -k gamma - d_null N w (N = I - J+ J, J = [Re xi; Im xi])
+        # docs/models.md, "The n-joint CV-SMC": tau = -k gamma - d_null N w (N = I - J+ J, J = [Re xi; Im xi])
         jr = [x.real for x in xi]
         ji = [x.imag for x in xi]
         jp, guarded = pseudo_inverse(jr, ji)
@@ -157,19 +160,20 @@ def rv_smc_chain(p, lam, k, eps, d_null, q, w, x_d, y_d, vx_d, vy_d, ax_d, ay_d)
         vx += r * wk
         vy += i * wk
     evx, evy = vx - vx_d, vy - vy_d
-    # issue 12: e = p - p_d, sigma = e + lam (pdot - pdot_d); p = (x, y) = (Im xi_1, -Re xi_1)
+    # docs/models.md, "The n-joint RV-SMC": e = p - p_d, sigma = e + lam (pdot - pdot_d);
+    # p = (x, y) = (Im xi_1, -Re xi_1)
     s1 = (ji[0] - x_d) + lam * evx
     s2 = (-jr[0] - y_d) + lam * evy
-    # issue 12: Psi = (pdot - pdot_d) + lam (Jdot w - pdd_d); r = Psi + k sgn(sigma)
+    # docs/models.md, "The n-joint RV-SMC": Psi = (pdot - pdot_d) + lam (Jdot w - pdd_d); r = Psi + k sgn(sigma)
     r1 = evx + lam * (zt.real - ax_d) + k * sgn(s1, eps)
     r2 = evy + lam * (zt.imag - ay_d) + k * sgn(s2, eps)
     jp, guarded = pseudo_inverse(jr, ji)
-    # issue 12: qdd_cmd = -J+ (Psi + k sgn(sigma)) / lam - d_null N w
+    # docs/models.md, "The n-joint RV-SMC": qdd_cmd = -J+ (Psi + k sgn(sigma)) / lam - d_null N w
     qdd = [-(a * r1 + b * r2) / lam for a, b in jp]
     if d_null != 0.0:
         nw = null_motion(jp, jr, ji, w)
         qdd = [v - d_null * x for v, x in zip(qdd, nw)]
-    # issue 12: tau = M qdd_cmd + C w + G (nominal model)
+    # docs/models.md, "The n-joint RV-SMC": tau = M qdd_cmd + C w + G (nominal model)
     mm, cw, gv = physics.chain_model_terms(p, q, w)
     tau = tuple(sum(mij * v for mij, v in zip(row, qdd)) + c + g for row, c, g in zip(mm, cw, gv))
     return tau, s1, s2, GUARD_JACOBIAN if guarded else 0

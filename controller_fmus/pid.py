@@ -1,10 +1,10 @@
 """The PID FMU: PD on joint 1, PID on joint 2, after feedback linearisation."""
 
 from . import laws
-from .controller_base import SEMANTICS, ControllerSlave, Gain
+from .controller_base import SEMANTICS, ArmControllerSlave, Gain
 
 
-class Pid(ControllerSlave):
+class Pid(ArmControllerSlave):
     """PD/PID with feedback linearisation (thesis 4.1.2), FMI 2.0 co-simulation; see laws.pid."""
 
     description = ("PD on joint 1 and PID on joint 2 of the joint error e = q_d - q (q_d by inverse "
@@ -26,7 +26,7 @@ class Pid(ControllerSlave):
                             "(advanced by e2 h after the step)"),
     )
 
-    STATE = ControllerSlave.STATE + ("_int_e2", "_e2")
+    STATE = ArmControllerSlave.STATE + ("_int_e2", "_e2")
 
     def reset_states(self):
         self._int_e2 = 0.0
@@ -38,7 +38,7 @@ class Pid(ControllerSlave):
     def evaluate(self):
         int_e2 = self._int_e2
         tau1, tau2, self._e2, flags = laws.pid(
-            self.arm, self.Kp1, self.Kd1, self.Kp2, self.Ki2, self.Kd2, int_e2,
+            self.model, self.Kp1, self.Kd1, self.Kp2, self.Ki2, self.Kd2, int_e2,
             self.theta1, self.theta2, self.omega1, self.omega2,
             self.x_ref, self.y_ref, self.vx_ref, self.vy_ref)
         return tau1, tau2, flags, (int_e2,)

@@ -1,12 +1,12 @@
 """The RV-SMC FMU: the real-valued sliding mode controller, Cartesian or joint space."""
 
 from . import laws
-from .controller_base import SEMANTICS, ControllerSlave, Gain, smc_gain_error
+from .controller_base import SEMANTICS, ArmControllerSlave, Gain, smc_gain_error
 
 SPACES = ("cartesian", "joint")
 
 
-class RvSmc(ControllerSlave):
+class RvSmc(ArmControllerSlave):
     """Real-valued SMC (thesis 4.2), FMI 2.0 co-simulation; see laws.rv_smc_cartesian / rv_smc_joint."""
 
     description = ("Real-valued sliding mode controller (thesis 4.2): space = cartesian: "
@@ -43,7 +43,7 @@ class RvSmc(ControllerSlave):
 
     def evaluate(self):
         tau1, tau2, s1, s2, flags = self._law(
-            self.arm, self.lam, self.k, self.eps,
+            self.model, self.lam, self.k, self.eps,
             self.theta1, self.theta2, self.omega1, self.omega2,
             self.x_ref, self.y_ref, self.vx_ref, self.vy_ref, self.ax_ref, self.ay_ref)
         return tau1, tau2, flags, (s1, s2)

@@ -1,15 +1,17 @@
-"""The RvSmc3 FMU: the real-valued Cartesian sliding mode controller of a 3-joint planar chain (issue 12)."""
+"""The RvSmc3 FMU: the real-valued Cartesian sliding mode controller of a 3-joint planar chain."""
 
 from . import laws_chain
-from .chain_base import SEMANTICS, ChainControllerSlave, Gain
+from .chain_base import ChainControllerSlave
+from .controller_base import SEMANTICS, Gain
 
 
 class RvSmc3(ChainControllerSlave):
     """Real-valued Cartesian SMC for 3 joints, FMI 2.0 co-simulation; see laws_chain.rv_smc_chain."""
 
-    description = ("Real-valued sliding mode controller of the TCP of a 3-joint planar chain (thesis 4.2.2, "
-                   "issue 12): e = p - p_d, sigma = e + lam (pdot - pdot_d), Psi = (pdot - pdot_d) + "
-                   "lam (Jdot w - pdd_d), qdd_cmd = -J+ (Psi + k sign(sigma)) / lam - d_null N w, "
+    description = ("Real-valued sliding mode controller of the TCP of a 3-joint planar chain "
+                   "(thesis 4.2.2; docs/models.md, The n-joint RV-SMC): e = p - p_d, "
+                   "sigma = e + lam (pdot - pdot_d), Psi = (pdot - pdot_d) + lam (Jdot w - pdd_d), "
+                   "qdd_cmd = -J+ (Psi + k sign(sigma)) / lam - d_null N w, "
                    "tau = M qdd_cmd + C w + G (nominal model; with an exact one sigmadot = -k sign(sigma)), "
                    "J = [Re xi; Im xi], J+ = J^T (J J^T)^-1, N = I - J+ J the null-space projector; "
                    "d_null in 1/s (joint acceleration per joint rate) damps the self-motion. J+ damped "
@@ -31,9 +33,8 @@ class RvSmc3(ChainControllerSlave):
         ("sigma2", "m", "sliding surface, y component"),
     )
 
-    def evaluate(self):
-        q, w = self.measured()
+    def law(self, q, w):
         tau, s1, s2, flags = laws_chain.rv_smc_chain(
-            self.chain, self.lam, self.k, self.eps, self.d_null, q, w,
+            self.model, self.lam, self.k, self.eps, self.d_null, q, w,
             self.x_ref, self.y_ref, self.vx_ref, self.vy_ref, self.ax_ref, self.ay_ref)
         return tau, flags, (s1, s2)

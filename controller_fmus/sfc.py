@@ -1,10 +1,10 @@
 """The SFC FMU: state feedback on (omega1, x) and (omega2, y) after feedback linearisation."""
 
 from . import laws
-from .controller_base import SEMANTICS, ControllerSlave, Gain
+from .controller_base import SEMANTICS, ArmControllerSlave, Gain
 
 
-class Sfc(ControllerSlave):
+class Sfc(ArmControllerSlave):
     """State feedback with feedback linearisation (thesis 4.1.1), FMI 2.0 co-simulation; see laws.sfc."""
 
     description = ("State feedback after feedback linearisation tau = M v + C w + G (thesis 4.1.1): "
@@ -26,7 +26,7 @@ class Sfc(ControllerSlave):
         ("int_ey", "m.s", "integral of y - y_d used in this step's torque (advanced by (y - y_d) h after the step)"),
     )
 
-    STATE = ControllerSlave.STATE + ("_int_ex", "_int_ey", "_ex", "_ey")
+    STATE = ArmControllerSlave.STATE + ("_int_ex", "_int_ey", "_ex", "_ey")
 
     def reset_states(self):
         self._int_ex = self._int_ey = 0.0
@@ -39,6 +39,6 @@ class Sfc(ControllerSlave):
     def evaluate(self):
         int_ex, int_ey = self._int_ex, self._int_ey
         tau1, tau2, self._ex, self._ey, flags = laws.sfc(
-            self.arm, self.K11, self.K12, self.K21, self.K22, self.Ki1, self.Ki2, int_ex, int_ey,
+            self.model, self.K11, self.K12, self.K21, self.K22, self.Ki1, self.Ki2, int_ex, int_ey,
             self.theta1, self.theta2, self.omega1, self.omega2, self.x_ref, self.y_ref)
         return tau1, tau2, flags, (int_ex, int_ey)
