@@ -1,6 +1,7 @@
-"""The n-joint sliding-mode laws (controller_fmus.laws_chain, issue 12) as plain functions.
+"""The n-joint sliding-mode laws (controller_fmus.laws_chain) as plain functions, against
+docs/models.md ("The n-joint CV-SMC", "The n-joint RV-SMC", "Pseudo-inverse and null space").
 
-n = 2: they are today's 2-link laws (laws.cv_smc simplified, laws.rv_smc_cartesian)
+n = 2: they are the 2-link laws (laws.cv_smc simplified, laws.rv_smc_cartesian)
 on many random states and references away from singularity. n = 3: the pseudo-inverse
 and null-space projector identities, the RV-SMC's sliding dynamics with an exact model
 (sigmadot = -k sgn(sigma), through physics.chain_forward_dynamics), the CV-SMC's gamma
@@ -40,7 +41,7 @@ def _close(a, b, tol=1e-12):
     return abs(a - b) <= tol * max(1.0, abs(a))
 
 
-# --- n = 2: today's laws --------------------------------------------------------------
+# --- n = 2: the 2-link laws --------------------------------------------------------------
 
 @pytest.mark.parametrize("d_null", [0.0, 2.0])
 def test_n2_laws_equal_the_two_link_laws(d_null):

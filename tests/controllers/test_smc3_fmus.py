@@ -1,4 +1,4 @@
-"""The 3-joint sliding-mode controller FMUs (CvSmc3, RvSmc3; issue 12) as FMUs.
+"""The 3-joint sliding-mode controller FMUs (CvSmc3, RvSmc3) as FMUs.
 
 Interface and model description (units, descriptions, minima, time exponents,
 the 3-link plant's nominal model), the outputs equal to the laws, the guard,
@@ -26,14 +26,14 @@ MEASURED = ("theta1", "theta2", "theta3", "omega1", "omega2", "omega3")
 REF = ("x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref")
 INPUTS = MEASURED + REF
 DIAGNOSTICS = {"CvSmc3": ("sigma_re", "sigma_im"), "RvSmc3": ("sigma1", "sigma2")}
-# thesis-notes: the 2-link regulation gains as defaults; issue 12: d_null 0
+# thesis-notes: the 2-link regulation gains as defaults; d_null 0 (no null-space damping)
 GAINS = {"CvSmc3": dict(lam=0.05, k=750.0, eps=0.0, d_null=0.0),
          "RvSmc3": dict(lam=0.05, k=25.0, eps=0.0, d_null=0.0)}
 UNITS = {"CvSmc3": dict(lam="s", k="N", eps="m", d_null="N.m.s/rad"),
          "RvSmc3": dict(lam="s", k="m/s", eps="m", d_null="1/s")}
 TIME_EXPONENTS = {"CvSmc3": dict(lam=-1, k=2, d_null=1), "RvSmc3": dict(lam=-1, k=1, d_null=1)}
 NOMINAL = dict(m1=1.5, m2=1.0, m3=1.0, l1=0.1, l2=0.1, l3=0.1, g=9.81)
-# issue 12: regulation from theta = (8 pi/9, pi/12, 0) to the thesis's set point
+# regulation from the thesis's start with link 3 straight, theta = (8 pi/9, pi/12, 0), to its set point
 Q0 = (8 * math.pi / 9, math.pi / 12, 0.0)
 TARGET = (0.1 * math.cos(math.pi / 6), 0.25)
 REGULAR = dict(theta1=0.4, theta2=1.1, theta3=-0.7, omega1=0.3, omega2=-0.2, omega3=0.5,
