@@ -8,7 +8,7 @@ import math
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from controller_fmus import chain_base, controller_base
+from controller_fmus import chain_base, controller_base, references
 from plant_fmu import physics
 from support.fmu_slave import Slave
 
@@ -25,13 +25,7 @@ def test_two_link_tables_are_the_arms():
         ("theta2", "rad", "measured angle of joint 2, relative to link 1"),
         ("omega1", "rad/s", "measured rate of joint 1"),
         ("omega2", "rad/s", "measured rate of joint 2"),
-        ("x_ref", "m", "reference TCP position, x"),
-        ("y_ref", "m", "reference TCP position, y"),
-        ("vx_ref", "m/s", "reference TCP velocity, x"),
-        ("vy_ref", "m/s", "reference TCP velocity, y"),
-        ("ax_ref", "m/s2", "reference TCP acceleration, x"),
-        ("ay_ref", "m/s2", "reference TCP acceleration, y"),
-    )
+    ) + references.SIGNALS
     assert base.TORQUES == (("tau1", "N.m", "torque command of joint 1, held over the step"),
                             ("tau2", "N.m", "torque command of joint 2, held over the step"))
     # thesis-notes, "Plant": the nominal values
