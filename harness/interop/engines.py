@@ -35,7 +35,8 @@ the connections, so every connection has a one-step delay. That is
   starts at 0 and the inputs are set from the connectors before every
   step, so at the first step every connected input is 0 (the plant gets
   no torque, the controller measures a zero state and a zero reference);
-  from the second step on it is Jacobi. `harness_fmpy_convention` runs the
+  from the second step on it is Jacobi.
+  `harness.interop.harness_engine.harness_fmpy_convention` runs the
   harness the same way. It records after each step under the step's start
   time: its row i holds the outputs at t_{i+1}, so there is no row for
   t_0 and `run_fmpy_ssp` returns steps 1..N. It applies no
@@ -47,11 +48,6 @@ the connections, so every connection has a one-step delay. That is
   accumulated too; it is given stop = start + (N - 1/2) h so that its
   `while time < stop` loop takes exactly N steps.
 
-The C++ engines run the FMUs on worker threads, and pythonfmu FMUs take
-the Python lock on every call: threads on different CPUs hand the lock
-back and forth (Ecos unpinned varied from 1x to 3x its pinned time here);
-`python -m harness bench --engines` measures both ways.
-
     python -m harness.interop.engines run ENGINE SSP OUT.npz     # one run, in this process
     python -m harness.interop.engines time ENGINE SSP [--pin]    # µs per step of the stepping loop, as JSON
 """
@@ -61,9 +57,7 @@ import contextlib
 import importlib
 import importlib.util
 import json
-import os
 import sys
-import time as _time
 
 import numpy as np
 
@@ -274,122 +268,6 @@ def run(engine, ssp_path, **kwargs):
     return RUNNERS[engine](ssp_path, **kwargs)
 
 
-# --- the harness configured as an engine ----------------------------------------------------------------
-
-def harness_fmpy_convention(system):
-    """The harness's Jacobi run of `system` with every connection at 0 for the first step, as fmpy.ssp does.
-
-    Each connection gets an additive signal (`Connection.noise`, one value
-    per row) of minus its source's initial output at row 0 and 0 after, so
-    the first step's inputs are exactly 0. The initial outputs are those of
-    this very configuration (a controller's initial torque depends on the
-    zero inputs it then sees), found by 0-step runs until they repeat.
-    Returns the dict of `harness.interop.system.run`.
-    """
-    import dataclasses
-
-    from . import system as hs
-    from ..core.master import Master
-
-    zero_at = {}
-
-    def configured(rows):
-        cons = []
-        for con in system.connections:
-            offset = np.zeros(rows)
-            offset[0] = -zero_at.get(con.src, 0.0)
-            cons.append(dataclasses.replace(con, noise=offset))
-        return cons
-
-    for _ in range(5):
-        first = dataclasses.replace(system, connections=configured(1), stop=system.start)
-        with Master(first, ordering="jacobi") as m:
-            res = m.run()
-        if res.status != "ok":
-            raise EngineError("harness: %s" % res.reason)
-        row0 = dict(zip(res.columns, res.record[0]))
-        new = {con.src: float(row0[con.src]) for con in system.connections}
-        if new == zero_at:
-            break
-        zero_at = new
-    else:
-        raise EngineError("harness: the initial outputs with zero inputs do not settle")
-    return hs.run(dataclasses.replace(system, connections=configured(system.n_steps + 1)), "jacobi")
-
-
-# --- timing ---------------------------------------------------------------------------------------------
-
-def time_stepping(engine, ssp_path, n_steps=None, pin=False):
-    """Microseconds per step of an engine's stepping loop (load and initialization excluded).
-
-    engine: "libcosim", "ecos" or "harness" (harness.core.master, Jacobi, on the
-    archive's own FMUs and start values as `harness.interop.system` would wire them:
-    here rebuilt from the SSD). pin: first restrict this process (and the
-    threads it will start) to CPU 0.
-    """
-    if pin:
-        os.sched_setaffinity(0, {0})
-    start, step, n = _experiment(ssp_path, None, None, None)
-    n = n_steps or n
-    if engine == "libcosim":
-        ex, h_ns = _libcosim_execution(ssp_path, step)
-        ex.step(1)  # initializes
-        t0 = _time.perf_counter()
-        ok = ex.step(n)
-        wall = _time.perf_counter() - t0
-        if not ok:
-            raise EngineError("libcosim: the simulation failed")
-    elif engine == "ecos":
-        sim = _ecos_simulation(ssp_path, step)
-        sim.init(start, _ssp.PARAMETER_SET)
-        sim.step(1)
-        t0 = _time.perf_counter()
-        sim.step(n)
-        wall = _time.perf_counter() - t0
-        sim.terminate()
-        sim.free()
-    elif engine == "harness":
-        import tempfile
-
-        from ..core.master import Master
-
-        with tempfile.TemporaryDirectory(prefix="armcosim-ssp-") as folder:
-            stamps = []
-            diagram = _diagram_of_archive(ssp_path, folder, start, step, n)
-            with Master(diagram, ordering="jacobi") as m:
-                res = m.run(on_progress=lambda k, _: stamps.append((k, _time.perf_counter())))
-        if res.status != "ok":
-            raise EngineError("harness: %s" % res.reason)
-        if len(stamps) < 2:
-            raise EngineError("harness: give at least 2000 steps to time")
-        (k0, t0), (k1, t1) = stamps[0], stamps[-1]
-        return 1e6 * (t1 - t0) / (k1 - k0)
-    else:
-        raise EngineError("unknown engine %r" % engine)
-    return 1e6 * wall / n
-
-
-def _diagram_of_archive(ssp_path, folder, start, step, n_steps):
-    """The harness.core.diagram.Diagram of an archive, n_steps of step [s] from start; its files are
-    extracted into folder."""
-    import zipfile
-
-    from fmpy.ssp.ssd import find_components, get_connections, read_ssd
-
-    from ..core.diagram import Component, Connection, Diagram
-
-    with zipfile.ZipFile(ssp_path) as z:
-        z.extractall(folder)
-    pset = [(p.name.partition("."), p.value) for p in _fmpy_parameter_set(ssp_path).parameters]
-    system = read_ssd(str(ssp_path)).system
-    comps = [Component(c.name, os.path.join(folder, c.source),
-                       {var: value for (comp, _, var), value in pset if comp == c.name})
-             for c in find_components(system)]
-    cons = [Connection("%s.%s" % (a.parent.name, a.name), "%s.%s" % (b.parent.name, b.name))
-            for a, b in get_connections(system)]
-    return Diagram(str(ssp_path), comps, cons, start, start + n_steps * step, step)
-
-
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m harness.interop.engines",
                                      description="Run or time an SSP archive in libcosim, Ecos or fmpy.ssp.")
@@ -404,6 +282,8 @@ def main(argv=None):
     p.add_argument("--steps", type=int, default=None)
     p.add_argument("--pin", action="store_true", help="restrict the process to CPU 0 first")
     args = parser.parse_args(argv)
+    from .harness_engine import time_stepping  # here: harness_engine imports this module
+
     rc = 0
     try:
         if args.cmd == "run":
@@ -420,5 +300,6 @@ def main(argv=None):
 
 if __name__ == "__main__":
     from ..core.fmi import exit_process
+    from . import engines  # the module proper, not __main__: harness_engine raises its EngineError
 
-    exit_process(main())
+    exit_process(engines.main())

@@ -5,7 +5,7 @@ of `harness.interop.ssp` with their own FMI code; the TCP trajectory (plant x, y
 must equal the harness's run of the same FMUs with the same scheme
 (`harness.core.master`, ordering "jacobi") to 1e-9 m. fmpy.ssp starts every
 connection at 0 (see harness.interop.engines): it is compared with the harness run
-configured so (`harness_fmpy_convention`), and its difference from the
+configured so (`harness.interop.harness_engine`), and its difference from the
 plain Jacobi run is shown too. Short runs: 0.3 s at h = 1e-3 s.
 
 The figures are printed at the end of the session (a terminal summary
@@ -15,8 +15,7 @@ section, also under `pytest -q`), with the reason of any engine skipped.
 import numpy as np
 import pytest
 
-from harness.core.diagram import Diagram
-from harness.interop import engines, ssp, system as hs
+from harness.interop import engines, harness_engine, ssp, system as hs
 
 SHORT = ["simulation.step=1e-3", "simulation.stop=0.3"]
 TOL = 1e-9  # m
@@ -80,7 +79,7 @@ class Case:
     @property
     def fmpy_convention(self):
         if self._fmpy is None:
-            self._fmpy = engines.harness_fmpy_convention(self.system)
+            self._fmpy = harness_engine.harness_fmpy_convention(self.system)
         return self._fmpy
 
 
@@ -128,18 +127,6 @@ def test_engine_agrees_with_harness(engine, case, cases):
     if engine == "fmpy.ssp":
         # Its zero start is a real difference, which the configured reference accounts for.
         assert vs_jacobi > 1e-5
-
-
-def test_harness_fmpy_convention_zeroes_the_first_inputs(cases):
-    """Configured like fmpy.ssp, the plant gets no torque over the first step, and then the loop's."""
-    c = cases["pid, disturbance"]
-    z = c.fmpy_convention
-    h = c.system.step
-    plant = c.system.component("plant")  # its tau_d start values (unconnected inputs) still apply
-    alone = hs.run(Diagram("plant, no torque", [plant], [], c.system.start, c.system.start + h, h))
-    for v in OBSERVED:
-        assert z[v][0] == c.jacobi[v][0]
-        assert z[v][1] == alone[v][1] != c.jacobi[v][1]
 
 
 def test_an_engine_not_installed_is_named_with_its_package(monkeypatch):

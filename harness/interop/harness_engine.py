@@ -1,0 +1,135 @@
+"""The harness set beside the engines of `harness.interop.engines`: configured as fmpy.ssp starts, and timed.
+
+`harness_fmpy_convention` is the harness's reference for fmpy.ssp, which
+starts every connection at 0. `time_stepping` measures the stepping loop of
+libcosim, Ecos or the harness in µs per step (`python -m
+harness.interop.engines time`). The C++ engines run the FMUs on worker
+threads, and pythonfmu FMUs take the Python lock on every call: threads on
+different CPUs hand the lock back and forth (Ecos unpinned varied from 1x to
+3x its pinned time here); `python -m harness bench --engines` measures both
+ways.
+"""
+
+import os
+import time as _time
+
+import numpy as np
+
+from . import ssp as _ssp
+from .engines import EngineError, _ecos_simulation, _experiment, _fmpy_parameter_set, _libcosim_execution
+
+
+# --- the harness configured as an engine ----------------------------------------------------------------
+
+def harness_fmpy_convention(system):
+    """The harness's Jacobi run of `system` with every connection at 0 for the first step, as fmpy.ssp does.
+
+    Each connection gets an additive signal (`Connection.noise`, one value
+    per row) of minus its source's initial output at row 0 and 0 after, so
+    the first step's inputs are exactly 0. The initial outputs are those of
+    this very configuration (a controller's initial torque depends on the
+    zero inputs it then sees), found by 0-step runs until they repeat.
+    Returns the dict of `harness.interop.system.run`.
+    """
+    import dataclasses
+
+    from . import system as hs
+    from ..core.master import Master
+
+    zero_at = {}
+
+    def configured(rows):
+        cons = []
+        for con in system.connections:
+            offset = np.zeros(rows)
+            offset[0] = -zero_at.get(con.src, 0.0)
+            cons.append(dataclasses.replace(con, noise=offset))
+        return cons
+
+    for _ in range(5):
+        first = dataclasses.replace(system, connections=configured(1), stop=system.start)
+        with Master(first, ordering="jacobi") as m:
+            res = m.run()
+        if res.status != "ok":
+            raise EngineError("harness: %s" % res.reason)
+        row0 = dict(zip(res.columns, res.record[0]))
+        new = {con.src: float(row0[con.src]) for con in system.connections}
+        if new == zero_at:
+            break
+        zero_at = new
+    else:
+        raise EngineError("harness: the initial outputs with zero inputs do not settle")
+    return hs.run(dataclasses.replace(system, connections=configured(system.n_steps + 1)), "jacobi")
+
+
+# --- timing ---------------------------------------------------------------------------------------------
+
+def time_stepping(engine, ssp_path, n_steps=None, pin=False):
+    """Microseconds per step of an engine's stepping loop (load and initialization excluded).
+
+    engine: "libcosim", "ecos" or "harness" (harness.core.master, Jacobi, on the
+    archive's own FMUs and start values as `harness.interop.system` would wire them:
+    here rebuilt from the SSD). pin: first restrict this process (and the
+    threads it will start) to CPU 0.
+    """
+    if pin:
+        os.sched_setaffinity(0, {0})
+    start, step, n = _experiment(ssp_path, None, None, None)
+    n = n_steps or n
+    if engine == "libcosim":
+        ex, h_ns = _libcosim_execution(ssp_path, step)
+        ex.step(1)  # initializes
+        t0 = _time.perf_counter()
+        ok = ex.step(n)
+        wall = _time.perf_counter() - t0
+        if not ok:
+            raise EngineError("libcosim: the simulation failed")
+    elif engine == "ecos":
+        sim = _ecos_simulation(ssp_path, step)
+        sim.init(start, _ssp.PARAMETER_SET)
+        sim.step(1)
+        t0 = _time.perf_counter()
+        sim.step(n)
+        wall = _time.perf_counter() - t0
+        sim.terminate()
+        sim.free()
+    elif engine == "harness":
+        import tempfile
+
+        from ..core.master import Master
+
+        with tempfile.TemporaryDirectory(prefix="armcosim-ssp-") as folder:
+            stamps = []
+            diagram = _diagram_of_archive(ssp_path, folder, start, step, n)
+            with Master(diagram, ordering="jacobi") as m:
+                res = m.run(on_progress=lambda k, _: stamps.append((k, _time.perf_counter())))
+        if res.status != "ok":
+            raise EngineError("harness: %s" % res.reason)
+        if len(stamps) < 2:
+            raise EngineError("harness: give at least 2000 steps to time")
+        (k0, t0), (k1, t1) = stamps[0], stamps[-1]
+        return 1e6 * (t1 - t0) / (k1 - k0)
+    else:
+        raise EngineError("unknown engine %r" % engine)
+    return 1e6 * wall / n
+
+
+def _diagram_of_archive(ssp_path, folder, start, step, n_steps):
+    """The harness.core.diagram.Diagram of an archive, n_steps of step [s] from start; its files are
+    extracted into folder."""
+    import zipfile
+
+    from fmpy.ssp.ssd import find_components, get_connections, read_ssd
+
+    from ..core.diagram import Component, Connection, Diagram
+
+    with zipfile.ZipFile(ssp_path) as z:
+        z.extractall(folder)
+    pset = [(p.name.partition("."), p.value) for p in _fmpy_parameter_set(ssp_path).parameters]
+    system = read_ssd(str(ssp_path)).system
+    comps = [Component(c.name, os.path.join(folder, c.source),
+                       {var: value for (comp, _, var), value in pset if comp == c.name})
+             for c in find_components(system)]
+    cons = [Connection("%s.%s" % (a.parent.name, a.name), "%s.%s" % (b.parent.name, b.name))
+            for a, b in get_connections(system)]
+    return Diagram(str(ssp_path), comps, cons, start, start + n_steps * step, step)
