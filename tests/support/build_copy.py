@@ -1,0 +1,57 @@
+"""What the build tests of both FMI versions share: the plant's spec, `python -m harness` in a
+subprocess, an isolated copy of the plant's sources to build from, and a variant of its physics."""
+
+import shutil
+import subprocess
+import sys
+import textwrap
+import zipfile
+from pathlib import Path
+
+from harness.core import build
+
+ROOT = Path(build.__file__).resolve().parents[2]
+PLANT = next(s for s in build.SPECS if s.identifier == "Manipulator")
+
+
+def run_harness(*args, cwd=ROOT):
+    """`python -m harness ARGS` from the project root, its output captured."""
+    return subprocess.run([sys.executable, "-m", "harness", *args], cwd=cwd,
+                          capture_output=True, text=True, timeout=120)
+
+
+def plant_source_copy(tmp_path, monkeypatch):
+    """A copy of the plant's shipped sources; harness.core.build pointed at it (FMUs into copy/fmus)."""
+    root = tmp_path / "src"
+    for rel in PLANT.files:
+        dest = root / rel
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(ROOT / rel, dest)
+    monkeypatch.setattr(build, "ROOT", root)
+    monkeypatch.setattr(build, "FMU_DIR", root / "fmus")
+    # build_one's default dest_dir was bound to the real fmus/ at import time: never
+    # let a build of the copy land there.
+    real_build_one = build.build_one
+    monkeypatch.setattr(build, "build_one",
+                        lambda spec, dest_dir=None: real_build_one(spec, dest_dir or build.FMU_DIR))
+    return root
+
+
+def slave_module(path):
+    """The private slave module name a built FMU names in resources/slavemodule.txt."""
+    with zipfile.ZipFile(path) as z:
+        return z.read("resources/slavemodule.txt").decode().strip()
+
+
+def shift_tcp_x(root):
+    """Make the copy's physics a variant (same module name, same package layout) whose TCP x is offset by 1 m."""
+    physics = root / "plant_fmu" / "physics.py"
+    physics.write_text(physics.read_text() + textwrap.dedent("""
+
+        _tcp_xy_unshifted = tcp_xy
+
+
+        def tcp_xy(p, theta1, theta2):  # test variant: x shifted by 1 m
+            x, y = _tcp_xy_unshifted(p, theta1, theta2)
+            return x + 1.0, y
+        """))
