@@ -1,4 +1,5 @@
-"""harness.core.model_info: an FMU's model description, read once per file version per process."""
+"""harness.core.model_info: an FMU's model description, read once per file version per process, and its
+parameters' types, choices and the problems of values they cannot take."""
 
 import shutil
 
@@ -6,6 +7,7 @@ import pytest
 
 from harness.core import model_info, run
 from harness.core.model_info import ModelError, ModelInfo
+from support.toml_text import toml_text
 
 
 def test_read_once_per_file_version(fmu_dir, tmp_path):
@@ -51,3 +53,29 @@ def test_a_run_reads_each_model_description_once(fmu_dir, tmp_path, monkeypatch)
     result, _ = run.simulate(prepared)
     assert result.status == "ok"
     assert sorted(str(p).rsplit("/", 1)[-1] for p in calls) == ["Manipulator.fmu", "Pid.fmu"]
+
+
+def test_model_descriptions_carry_the_choices(fmu_dir):
+    from fmpy.validation import validate_fmu
+
+    from controller_fmus import cv_smc, rv_smc, trajectory
+
+    for fmu, name, choices in (("CvSmc.fmu", "law", cv_smc.LAWS), ("RvSmc.fmu", "space", rv_smc.SPACES),
+                               ("Trajectory.fmu", "shape", trajectory.SHAPES)):
+        declared = model_info.parameters(fmu_dir / fmu)
+        assert declared[name].type == "String" and declared[name].choices == tuple(choices)
+        assert validate_fmu(str(fmu_dir / fmu)) == []
+    assert model_info.parameters(fmu_dir / "Pid.fmu")["Kp1"].choices is None
+
+
+def test_integer_boolean_and_free_string_parameters(fmu_dir):
+    seed = model_info.parameters(fmu_dir / "SensorNoise.fmu")["seed"]
+    assert seed.type == "Integer" and seed.problem("noise", 7) is None
+    for bad in (1.5, True, "7", 2 ** 31):
+        assert seed.problem("noise", bad).startswith("[noise] seed = %s must be an integer" % toml_text(bad))
+    table_file = model_info.parameters(fmu_dir / "Trajectory.fmu")["table_file"]
+    assert table_file.problem("trajectory", "") is None
+    assert "must be a string" in table_file.problem("trajectory", 3)
+    flag = model_info.Parameter("flag", "Boolean", "X.fmu")
+    assert flag.problem("plant", True) is None
+    assert flag.problem("plant", 1) == "[plant] flag = 1 must be true or false (X.fmu: Boolean)"

@@ -27,6 +27,7 @@ from harness.core import build, model_info, run, scenario as scn, schema, thesis
 from harness.studies import campaign, campaign_run
 from harness import cli
 from harness.interop import ssp
+from support.toml_text import toml_text as _toml
 
 NAN, INF = math.nan, math.inf
 ROOT = build.ROOT
@@ -97,15 +98,6 @@ MALFORMED = {
     "links": [1, 4, 2.0, 3.0, "3", True, "", [3]],
     "fmi": [1, 4, 2.0, 3.0, "3", True, "", [3]],
 }
-
-
-def _toml(value):
-    """value as TOML on one line (the message's spelling of it)."""
-    if isinstance(value, list):
-        return "[%s]" % ", ".join(_toml(v) for v in value)
-    if isinstance(value, dict):
-        return "{%s}" % ", ".join("%s = %s" % (k, _toml(v)) for k, v in value.items())
-    return tomli_w.dumps({"v": value})[4:].strip()
 
 
 def _malformed(kind):
@@ -349,32 +341,6 @@ def test_well_formed_edge_values_are_taken():
     assert sc["plant"]["m1"] == 2 and sc["plant"]["b1"] == 0.0 and sc["controller"]["law"] == "equivalent"
     assert campaign.load("thesis").tasks  # the built-in campaigns still expand
     assert campaign.load("robustness").tasks and campaign.load("smoke").tasks
-
-
-def test_model_descriptions_carry_the_choices(fmu_dir):
-    from fmpy.validation import validate_fmu
-
-    from controller_fmus import cv_smc, rv_smc, trajectory
-
-    for fmu, name, choices in (("CvSmc.fmu", "law", cv_smc.LAWS), ("RvSmc.fmu", "space", rv_smc.SPACES),
-                               ("Trajectory.fmu", "shape", trajectory.SHAPES)):
-        declared = model_info.parameters(fmu_dir / fmu)
-        assert declared[name].type == "String" and declared[name].choices == tuple(choices)
-        assert validate_fmu(str(fmu_dir / fmu)) == []
-    assert model_info.parameters(fmu_dir / "Pid.fmu")["Kp1"].choices is None
-
-
-def test_integer_boolean_and_free_string_parameters(fmu_dir):
-    seed = model_info.parameters(fmu_dir / "SensorNoise.fmu")["seed"]
-    assert seed.type == "Integer" and seed.problem("noise", 7) is None
-    for bad in (1.5, True, "7", 2 ** 31):
-        assert seed.problem("noise", bad).startswith("[noise] seed = %s must be an integer" % _toml(bad))
-    table_file = model_info.parameters(fmu_dir / "Trajectory.fmu")["table_file"]
-    assert table_file.problem("trajectory", "") is None
-    assert "must be a string" in table_file.problem("trajectory", 3)
-    flag = model_info.Parameter("flag", "Boolean", "X.fmu")
-    assert flag.problem("plant", True) is None
-    assert flag.problem("plant", 1) == "[plant] flag = 1 must be true or false (X.fmu: Boolean)"
 
 
 def test_export_ssp_refuses_a_seed_its_fmu_cannot_take(capsys, tmp_path, nothing_runs):
