@@ -15,8 +15,8 @@ import zipfile
 import pytest
 
 from harness.core import build
-from support.build_copy import (PLANT, ROOT, plant_source_copy, run_harness as _harness, shift_tcp_x,
-                                slave_module as _slave_module)
+from support.build_copy import (PLANT, ROOT, assert_ships_private_sources, plant_source_copy,
+                                run_harness as _harness, shift_tcp_x, slave_module as _slave_module)
 
 
 # --- command line -------------------------------------------------------------------
@@ -105,18 +105,7 @@ def test_built_fmu_ships_a_private_copy_of_its_sources(fmu_dir):
         stub = z.read("resources/%s.py" % module).decode()
         assert re.search(r"^class Manipulator\(Fmi2Slave\):", stub, re.M)   # pythonfmu's loader needs it
         assert "from %s.plant_fmu.manipulator import" % pkg in stub
-        for rel in PLANT.files:
-            shipped = z.read("resources/%s/%s" % (pkg, rel)).decode()
-            # no absolute import of the shared names is left: they would collide across FMUs
-            assert not re.search(r"^\s*(from|import)\s+(plant_fmu|controller_fmus)\b", shipped, re.M), rel
-            source = (ROOT / rel).read_text()
-            unprivate = shipped.replace("from %s.plant_fmu" % pkg, "from plant_fmu")
-            assert unprivate == source, rel
-        # every Python module of the FMU sits under the private package, the stub or pythonfmu
-        for n in names:
-            if n.endswith(".py"):
-                assert (n.startswith("resources/%s/" % pkg) or n == "resources/%s.py" % module
-                        or n.startswith("resources/pythonfmu/")), n
+        assert_ships_private_sources(z, pkg, module, "pythonfmu", lambda rel: (ROOT / rel).read_text())
 
 
 _TWO_BUILDS = textwrap.dedent("""

@@ -14,8 +14,8 @@ import zipfile
 import pytest
 
 from harness.core import build
-from support.build_copy import (PLANT, ROOT, plant_source_copy, run_harness as _harness, shift_tcp_x,
-                                slave_module as _slave_module)
+from support.build_copy import (PLANT, ROOT, assert_ships_private_sources, plant_source_copy,
+                                run_harness as _harness, shift_tcp_x, slave_module as _slave_module)
 
 
 _BUILD_ONE = build.build_one   # before any test patches it
@@ -88,6 +88,14 @@ def test_the_versions_have_their_own_private_names():
         build.build_one(PLANT, fmi="1.0")
 
 
+def _fmi3_source(rel):
+    """A shipped file's source as the FMI 3.0 build ships it."""
+    source = (ROOT / rel).read_text()
+    if rel == build.VERSION_MODULE:   # the one line that makes it an FMI 3.0 FMU
+        source = source.replace('FMI_VERSION = "2.0"', 'FMI_VERSION = "3.0"')
+    return source
+
+
 def test_built_fmi3_fmu_ships_a_private_copy_of_its_sources(fmu3_dir):
     fmu = fmu3_dir / "Manipulator.fmu"
     module = _slave_module(fmu)
@@ -99,19 +107,8 @@ def test_built_fmi3_fmu_ships_a_private_copy_of_its_sources(fmu3_dir):
         stub = z.read("resources/%s.py" % module).decode()
         assert re.search(r"^class Manipulator\(Fmi3Slave\):", stub, re.M)   # pythonfmu3's loader needs it
         assert "from %s.plant_fmu.manipulator import" % pkg in stub
-        for rel in PLANT.files:
-            shipped = z.read("resources/%s/%s" % (pkg, rel)).decode()
-            assert not re.search(r"^\s*(from|import)\s+(plant_fmu|controller_fmus)\b", shipped, re.M), rel
-            unprivate = shipped.replace("from %s.plant_fmu" % pkg, "from plant_fmu")
-            source = (ROOT / rel).read_text()
-            if rel == build.VERSION_MODULE:   # the one line that makes it an FMI 3.0 FMU
-                source = source.replace('FMI_VERSION = "2.0"', 'FMI_VERSION = "3.0"')
-                assert 'FMI_VERSION = "3.0"' in shipped
-            assert unprivate == source, rel
-        for n in names:
-            if n.endswith(".py"):
-                assert (n.startswith("resources/%s/" % pkg) or n == "resources/%s.py" % module
-                        or n.startswith("resources/pythonfmu3/")), n
+        assert_ships_private_sources(z, pkg, module, "pythonfmu3", _fmi3_source)
+        assert 'FMI_VERSION = "3.0"' in z.read("resources/%s/%s" % (pkg, build.VERSION_MODULE)).decode()
         assert "binaries/x86_64-linux/Manipulator.so" in names
         assert ET.fromstring(z.read("modelDescription.xml")).get("fmiVersion") == "3.0"
 

@@ -1,6 +1,7 @@
 """What the build tests of both FMI versions share: the plant's spec, `python -m harness` in a
 subprocess, an isolated copy of the plant's sources to build from, and a variant of its physics."""
 
+import re
 import shutil
 import subprocess
 import sys
@@ -41,6 +42,22 @@ def slave_module(path):
     """The private slave module name a built FMU names in resources/slavemodule.txt."""
     with zipfile.ZipFile(path) as z:
         return z.read("resources/slavemodule.txt").decode().strip()
+
+
+def assert_ships_private_sources(z, pkg, module, pythonfmu, source_of):
+    """A built plant FMU (open ZipFile z) ships each of the plant's files under the private package pkg, equal
+    to source_of(rel) once un-privatized, and every Python module it has is under pkg, the stub `module` or
+    the `pythonfmu` package."""
+    for rel in PLANT.files:
+        shipped = z.read("resources/%s/%s" % (pkg, rel)).decode()
+        # no absolute import of the shared names is left: they would collide across FMUs
+        assert not re.search(r"^\s*(from|import)\s+(plant_fmu|controller_fmus)\b", shipped, re.M), rel
+        unprivate = shipped.replace("from %s.plant_fmu" % pkg, "from plant_fmu")
+        assert unprivate == source_of(rel), rel
+    for n in z.namelist():
+        if n.endswith(".py"):
+            assert (n.startswith("resources/%s/" % pkg) or n == "resources/%s.py" % module
+                    or n.startswith("resources/%s/" % pythonfmu)), n
 
 
 def shift_tcp_x(root):
