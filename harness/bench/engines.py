@@ -19,8 +19,8 @@ ENGINE_STEPS = 5000
 
 
 def _time_engine(engine, ssp_path, steps, pin):
-    """µs/step of one engine's stepping loop, in a fresh process (`python -m harness.interop.engines time`)."""
-    cmd = [sys.executable, "-m", "harness.interop.engines", "time", engine, str(ssp_path), "--steps", str(steps)]
+    """µs/step of one engine's stepping loop, in a fresh process (`python -m harness.interop.engine_cli time`)."""
+    cmd = [sys.executable, "-m", "harness.interop.engine_cli", "time", engine, str(ssp_path), "--steps", str(steps)]
     if pin:
         cmd.append("--pin")
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=str(ROOT))  # where `harness` imports from

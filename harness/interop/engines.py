@@ -48,16 +48,12 @@ the connections, so every connection has a one-step delay. That is
   accumulated too; it is given stop = start + (N - 1/2) h so that its
   `while time < stop` loop takes exactly N steps.
 
-    python -m harness.interop.engines run ENGINE SSP OUT.npz     # one run, in this process
-    python -m harness.interop.engines time ENGINE SSP [--pin]    # µs per step of the stepping loop, as JSON
+From the command line: harness.interop.engine_cli (run, time).
 """
 
-import argparse
 import contextlib
 import importlib
 import importlib.util
-import json
-import sys
 
 import numpy as np
 
@@ -266,40 +262,3 @@ def run(engine, ssp_path, **kwargs):
     if engine not in RUNNERS:
         raise EngineError("unknown engine %r (engines: %s)" % (engine, ", ".join(ENGINES)))
     return RUNNERS[engine](ssp_path, **kwargs)
-
-
-def main(argv=None):
-    parser = argparse.ArgumentParser(prog="python -m harness.interop.engines",
-                                     description="Run or time an SSP archive in libcosim, Ecos or fmpy.ssp.")
-    sub = parser.add_subparsers(dest="cmd", required=True)
-    p = sub.add_parser("run")
-    p.add_argument("engine", choices=ENGINES)
-    p.add_argument("ssp")
-    p.add_argument("out", help="an .npz file for the arrays")
-    p = sub.add_parser("time")
-    p.add_argument("engine", choices=("harness", "libcosim", "ecos"))
-    p.add_argument("ssp")
-    p.add_argument("--steps", type=int, default=None)
-    p.add_argument("--pin", action="store_true", help="restrict the process to CPU 0 first")
-    args = parser.parse_args(argv)
-    from .harness_engine import time_stepping  # here: harness_engine imports this module
-
-    rc = 0
-    try:
-        if args.cmd == "run":
-            out = run(args.engine, args.ssp)
-            np.savez(args.out, **{k.replace(".", "__"): v for k, v in out.items()})
-        else:
-            us = time_stepping(args.engine, args.ssp, args.steps, args.pin)
-            print(json.dumps({"engine": args.engine, "pinned": args.pin, "us_per_step": us}))
-    except (EngineError, _ssp.SspError, OSError) as exc:
-        print("error: %s" % exc, file=sys.stderr)
-        rc = 1
-    return rc
-
-
-if __name__ == "__main__":
-    from ..core.fmi import exit_process
-    from . import engines  # the module proper, not __main__: harness_engine raises its EngineError
-
-    exit_process(engines.main())

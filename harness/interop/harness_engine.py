@@ -1,13 +1,8 @@
 """The harness set beside the engines of `harness.interop.engines`: configured as fmpy.ssp starts, and timed.
 
 `harness_fmpy_convention` is the harness's reference for fmpy.ssp, which
-starts every connection at 0. `time_stepping` measures the stepping loop of
-libcosim, Ecos or the harness in µs per step (`python -m
-harness.interop.engines time`). The C++ engines run the FMUs on worker
-threads, and pythonfmu FMUs take the Python lock on every call: threads on
-different CPUs hand the lock back and forth (Ecos unpinned varied from 1x to
-3x its pinned time here); `python -m harness bench --engines` measures both
-ways.
+starts every connection at 0; `time_harness` times its stepping loop on an
+archive, as harness.interop.engine_cli times the others'.
 """
 
 import os
@@ -15,8 +10,7 @@ import time as _time
 
 import numpy as np
 
-from . import ssp as _ssp
-from .engines import EngineError, _ecos_simulation, _experiment, _fmpy_parameter_set, _libcosim_execution
+from .engines import EngineError, _fmpy_parameter_set
 
 
 # --- the harness configured as an engine ----------------------------------------------------------------
@@ -64,54 +58,24 @@ def harness_fmpy_convention(system):
 
 # --- timing ---------------------------------------------------------------------------------------------
 
-def time_stepping(engine, ssp_path, n_steps=None, pin=False):
-    """Microseconds per step of an engine's stepping loop (load and initialization excluded).
+def time_harness(ssp_path, start, step, n):
+    """Microseconds per step of the harness's stepping loop (harness.core.master, Jacobi) on an archive's own
+    FMUs and start values, wired as `harness.interop.system` would wire them (here rebuilt from the SSD)."""
+    import tempfile
 
-    engine: "libcosim", "ecos" or "harness" (harness.core.master, Jacobi, on the
-    archive's own FMUs and start values as `harness.interop.system` would wire them:
-    here rebuilt from the SSD). pin: first restrict this process (and the
-    threads it will start) to CPU 0.
-    """
-    if pin:
-        os.sched_setaffinity(0, {0})
-    start, step, n = _experiment(ssp_path, None, None, None)
-    n = n_steps or n
-    if engine == "libcosim":
-        ex, h_ns = _libcosim_execution(ssp_path, step)
-        ex.step(1)  # initializes
-        t0 = _time.perf_counter()
-        ok = ex.step(n)
-        wall = _time.perf_counter() - t0
-        if not ok:
-            raise EngineError("libcosim: the simulation failed")
-    elif engine == "ecos":
-        sim = _ecos_simulation(ssp_path, step)
-        sim.init(start, _ssp.PARAMETER_SET)
-        sim.step(1)
-        t0 = _time.perf_counter()
-        sim.step(n)
-        wall = _time.perf_counter() - t0
-        sim.terminate()
-        sim.free()
-    elif engine == "harness":
-        import tempfile
+    from ..core.master import Master
 
-        from ..core.master import Master
-
-        with tempfile.TemporaryDirectory(prefix="armcosim-ssp-") as folder:
-            stamps = []
-            diagram = _diagram_of_archive(ssp_path, folder, start, step, n)
-            with Master(diagram, ordering="jacobi") as m:
-                res = m.run(on_progress=lambda k, _: stamps.append((k, _time.perf_counter())))
-        if res.status != "ok":
-            raise EngineError("harness: %s" % res.reason)
-        if len(stamps) < 2:
-            raise EngineError("harness: give at least 2000 steps to time")
-        (k0, t0), (k1, t1) = stamps[0], stamps[-1]
-        return 1e6 * (t1 - t0) / (k1 - k0)
-    else:
-        raise EngineError("unknown engine %r" % engine)
-    return 1e6 * wall / n
+    with tempfile.TemporaryDirectory(prefix="armcosim-ssp-") as folder:
+        stamps = []
+        diagram = _diagram_of_archive(ssp_path, folder, start, step, n)
+        with Master(diagram, ordering="jacobi") as m:
+            res = m.run(on_progress=lambda k, _: stamps.append((k, _time.perf_counter())))
+    if res.status != "ok":
+        raise EngineError("harness: %s" % res.reason)
+    if len(stamps) < 2:
+        raise EngineError("harness: give at least 2000 steps to time")
+    (k0, t0), (k1, t1) = stamps[0], stamps[-1]
+    return 1e6 * (t1 - t0) / (k1 - k0)
 
 
 def _diagram_of_archive(ssp_path, folder, start, step, n_steps):

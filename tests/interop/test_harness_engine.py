@@ -35,9 +35,9 @@ def test_harness_fmpy_convention_zeroes_the_first_inputs(pid_disturbance):
 
 
 def test_timing_too_short_a_run_is_an_error_of_the_engines_command(pid_disturbance, tmp_path):
-    """`python -m harness.interop.engines time harness` reports the harness's EngineError as an error line."""
+    """`python -m harness.interop.engine_cli time harness` reports the harness's EngineError as an error line."""
     archive = ssp.export(pid_disturbance, tmp_path / "pid.ssp")
-    proc = subprocess.run([sys.executable, "-m", "harness.interop.engines", "time", "harness", str(archive)],
+    proc = subprocess.run([sys.executable, "-m", "harness.interop.engine_cli", "time", "harness", str(archive)],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 1, proc.stderr
     assert proc.stderr.strip().splitlines()[-1] == "error: harness: give at least 2000 steps to time"
