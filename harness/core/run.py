@@ -1,5 +1,6 @@
 """One closed-loop run: scenario -> master -> timeseries.csv, kpis.json, scenario.toml."""
 
+import errno
 import json
 import os
 import shutil
@@ -8,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import closed_loop, gains, kpis, native, scenario as scn, schema, signals
+from . import budget, closed_loop, gains, kpis, native, scenario as scn, schema, signals
 from .closed_loop import REFERENCE, measured, torques
 from .diagram import ConfigError
 from .master import Master
@@ -28,6 +29,10 @@ class RunError(ValueError):
     """The scenario cannot be run (bad input); nothing was simulated."""
 
 
+class NoSpaceError(RunError):
+    """A file of the run could not be written: no space left on its device (errno ENOSPC)."""
+
+
 def _fmu_defaults(path):
     """Start values of an FMU's parameters, by name, typed."""
     return {name: p.start for name, p in ModelInfo.of(path).parameters.items() if p.start is not None}
@@ -39,7 +44,8 @@ def resolve_scenario(raw, base_dir, unknown_parameters=True):
     Every value is checked (harness.core.schema) before anything runs: ScenarioError
     or RunError, one line; a parameter the FMU does not have too, unless
     unknown_parameters is False. harness.studies.campaign checks each run's scenario so.
-    The [plant] and [controller] tables are then filled with the FMUs' start values.
+    The [plant] and [controller] tables are then filled with the FMUs' start values,
+    and a run too big for this machine is refused (harness.core.budget).
     """
     sc = scn.resolve(raw, base_dir)
     fmus = {section: scn.find_fmu(sc[section]["fmu"], base_dir, sc["simulation"]["fmi"])
@@ -62,6 +68,9 @@ def resolve_scenario(raw, base_dir, unknown_parameters=True):
         gains.apply_time_scale(sc["controller"], declared["controller"])
     except gains.GainsError as exc:
         raise RunError(str(exc)) from None
+    problem = budget.problem(sc, infos)
+    if problem:
+        raise RunError(problem)
     return sc, fmus["plant"], fmus["controller"]
 
 
@@ -159,7 +168,11 @@ def compute_kpis(table):
 
 def _atomic_write(path, text):
     tmp = path.with_name("." + path.name + ".tmp")
-    tmp.write_text(text)
+    try:
+        tmp.write_text(text)
+    except OSError:
+        tmp.unlink(missing_ok=True)  # a file cut short by a full disk does not stay to fill it
+        raise
     os.replace(tmp, path)
 
 
@@ -183,9 +196,23 @@ def execute(prepared, out_dir, on_progress=None, store_decimation=None, on_table
     """Simulate and write the run's three files into out_dir; returns the kpis.json dict.
 
     on_table(table), if given, receives the full-rate table (CSV column -> array)
-    before the decimated CSV is written.
+    before the decimated CSV is written. A time series that would not fit out_dir's
+    free space is refused before the run (RunError); a write that finds no space
+    left ends the run with NoSpaceError.
     """
-    out_dir = Path(out_dir)
+    infos = {"plant": ModelInfo.of(prepared.plant_fmu), "controller": ModelInfo.of(prepared.ctrl_fmu)}
+    problem = budget.disk_problem(prepared.scenario, infos, out_dir, store_decimation)
+    if problem:
+        raise RunError(problem)
+    try:
+        return _execute(prepared, Path(out_dir), on_progress, store_decimation, on_table)
+    except OSError as exc:
+        if exc.errno == errno.ENOSPC:
+            raise NoSpaceError("no space left on device") from None
+        raise
+
+
+def _execute(prepared, out_dir, on_progress, store_decimation, on_table):
     out_dir.mkdir(parents=True, exist_ok=True)
     sc = prepared.scenario
     resolved = dict(sc)

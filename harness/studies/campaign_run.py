@@ -12,7 +12,7 @@ import sys
 import time
 from pathlib import Path
 
-from ..core import scenario as scn
+from ..core import budget, scenario as scn
 from .campaign_file import CampaignError
 from .results import (_write_json, error_report, group_not_ok, run_dir, run_status,
                       write_summary)
@@ -199,10 +199,13 @@ def run_campaign(campaign, out_dir, jobs=None, scheduler=None, resume=False, pro
                                 % (out, len(have), n["ok"], n["failed"], n["error"]))
         if not meta_path.is_file() and (out / "runs").is_dir() and any((out / "runs").iterdir()):
             raise CampaignError("%s/runs holds runs of no known campaign: use another --out" % out)
-        _write_json(meta_path, campaign.meta())
-        _clean_partials(out)
         again = rerun_statuses(resume, retry_failed)
         todo = [t for t in campaign.tasks if saved[t["id"]] in again]
+        problem = budget.campaign_disk_problem(todo, campaign.blobs, out)  # before anything is written
+        if problem:
+            raise CampaignError(problem)
+        _write_json(meta_path, campaign.meta())
+        _clean_partials(out)
         kept = [t for t in have if t not in todo]
         if resume and have:
             redo = {st: sum(saved[t["id"]] == st for t in todo) for st in ("error", "failed")}
