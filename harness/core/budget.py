@@ -180,7 +180,7 @@ def substep_limit():
 def size(n_bytes):
     """A size for a message: '1.2e+306 bytes', or '3.1e+09 bytes (2.9 GiB)'."""
     text = "%.2g bytes" % n_bytes
-    return text + (" (%.1f GiB)" % (n_bytes / GIB) if 1e6 <= n_bytes < 1e18 else "")
+    return text + (" (%.1f GiB)" % (n_bytes / GIB) if 1e8 <= n_bytes < 1e18 else "")
 
 
 def memory_problem(sc, est):
@@ -191,7 +191,7 @@ def memory_problem(sc, est):
     if est.memory_bytes <= limit:
         return None
     sim = sc["simulation"]
-    over = "over the limit of %.1f GiB (%s)" % (limit / GIB, how)
+    over = "over the limit of %s (%s)" % ("%.1f GiB" % (limit / GIB) if limit >= GIB / 10 else size(limit), how)
     if est.full_rate_bytes > limit:
         # the span is too long if it would be so at the default step too; else the step is too short
         key = "stop" if est.full_rate_bytes * sim["step"] / SIMULATION["step"] > limit else "step"
@@ -238,12 +238,13 @@ def disk_problem(sc, infos, folder, store_decimation=None):
     free = free_space(folder)
     if est.csv_bytes <= free:
         return None
+    name = "store_decimation" if store_decimation else "decimation"
     key = ("store_decimation = %d" % store_decimation if store_decimation
            else "[simulation] decimation = %d" % sc["simulation"]["decimation"])
     return ("%s: the run would store %.3g rows x %d columns, up to %s of timeseries.csv, more than the %s "
             "free in %s; raise %s, shorten stop, or free space"
             % (key, est.stored_rows, est.csv_columns, size(est.csv_bytes), size(free), folder,
-               key.split(" = ")[0]))
+               name))
 
 
 def campaign_bytes(tasks, blobs):
