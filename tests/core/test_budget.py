@@ -153,6 +153,7 @@ def test_a_csv_over_the_free_disk_is_refused_before_the_run(fmu_dir, tmp_path, m
     assert "of timeseries.csv, more than the 1e+05 bytes free in" in err[0] and "raise decimation" in err[0]
     assert not out.parent.exists()   # refused before anything is written
     prepared = run.Prepared(CELL, ["simulation.stop=0.1"])
+    monkeypatch.setattr(budget.shutil, "disk_usage", _little_free(10 ** 4))
     with pytest.raises(run.RunError, match=r"^store_decimation = 10: .* raise store_decimation"):
         run.execute(prepared, out, store_decimation=10)
 
