@@ -25,10 +25,10 @@ from pathlib import Path
 
 from plant_fmu.physics import substep_count
 
+from . import scenario as scn, schema, signals
 from .closed_loop import REFERENCE, measured
-from . import schema
-from .schema import as_toml
 from .model_info import ModelInfo
+from .schema import as_toml
 
 MEMORY_FRACTION = 0.25
 MEMORY_ENV = "ARMCOSIM_MAX_MEMORY"
@@ -119,8 +119,6 @@ def csv_columns(plant, controller):
 
 def estimate(sc, infos, decimation=None):
     """The Estimate of a resolved scenario whose FMUs' ModelInfo are infos {"plant": ..., "controller": ...}."""
-    from . import scenario as scn, signals
-
     sim, plant, controller = sc["simulation"], infos["plant"], infos["controller"]
     links = len(plant.torques("input"))
     try:
@@ -185,8 +183,6 @@ def size(n_bytes):
 
 def memory_problem(sc, est):
     """The refusal of a run whose memory is over the limit, as one line; None if it fits."""
-    from .scenario import SIMULATION
-
     limit, how = memory_limit()
     if est.memory_bytes <= limit:
         return None
@@ -194,7 +190,7 @@ def memory_problem(sc, est):
     over = "over the limit of %s (%s)" % ("%.1f GiB" % (limit / GIB) if limit >= GIB / 10 else size(limit), how)
     if est.full_rate_bytes > limit:
         # the span is too long if it would be so at the default step too; else the step is too short
-        key = "stop" if est.full_rate_bytes * sim["step"] / SIMULATION["step"] > limit else "step"
+        key = "stop" if est.full_rate_bytes * sim["step"] / scn.SIMULATION["step"] > limit else "step"
         return ("[simulation] %s = %s: the run would take %.3g steps, whose record needs %s of memory, %s; "
                 "shorten stop, or raise the step" % (key, as_toml(sim[key]), est.steps, size(est.memory_bytes), over))
     return ("[simulation] decimation = %d: the run would take %.3g steps and store %.3g rows, whose record and "
