@@ -3,7 +3,8 @@
 A run holds its whole record in memory (harness.core.master: (steps + 1) rows of
 float64 columns, and the Boolean record of int8), then writes every decimation-th
 row as CSV text (harness.core.run.write_csv); the plant integrates each step in
-ceil(step / max_step) RK4 substeps (plant_fmu.physics.substep_count). The limits
+ceil(step / max_step) RK4 substeps (an upper bound of the plant's count, which
+leaves out an exact multiple rounded up by one ulp). The limits
 (docs/scenarios.md, "Limits"):
 
 * memory: MEMORY_FRACTION of the machine's physical memory, or the environment
@@ -22,8 +23,6 @@ import os
 import shutil
 import tempfile
 from pathlib import Path
-
-from plant_fmu.physics import substep_count
 
 from . import scenario as scn, schema, signals
 from .closed_loop import REFERENCE, measured
@@ -130,7 +129,7 @@ def estimate(sc, infos, decimation=None):
     per_step = 1.0
     if schema.is_number(max_step) and max_step > 0:
         ratio = sim["step"] / max_step
-        per_step = float(substep_count(sim["step"], max_step)) if math.isfinite(ratio) else math.inf
+        per_step = float(max(1, math.ceil(ratio))) if math.isfinite(ratio) else math.inf
     return Estimate(steps, real_columns(plant, controller, noisy), bool_columns(plant, controller),
                     stored_rows(steps, decimation or sim["decimation"]), csv_columns(plant, controller), per_step)
 
