@@ -2,6 +2,7 @@
 
 import os
 
+from plant_fmu.fmi_states import INSTANTIATED
 from plant_fmu.fmu_base import ArmSlave, DefaultExperiment
 
 from . import references
@@ -49,9 +50,11 @@ class Trajectory(ArmSlave):
 
     STATE = ("time",)
 
-    def setup_experiment(self, start_time, stop_time, tolerance):
-        self.time = start_time
-        self.refresh()
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        super().setup_experiment(start_time, stop_time, tolerance)
+        if self._state == INSTANTIATED:   # else refused by the base
+            self.time = start_time
+            self.refresh()
 
     def table_path(self):
         if self.table_file:

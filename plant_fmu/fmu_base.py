@@ -18,26 +18,29 @@ doStep result (FMI 3.0: fmi3Discard with terminateSimulation set, see
 `do_step`); the model description's differences are plant_fmu.model_description's,
 which `to_xml` calls.
 
-Errors: pythonfmu turns any Python exception into fmi2Fatal (the instance is
-then unusable, for every FMU of the process) and a False `do_step` into
-fmi2Discard (pythonfmu3 likewise: fmi3Fatal, fmi3Discard). So no method here
+Errors: pythonfmu turns any Python exception into fmi2Fatal and a False
+`do_step` into fmi2Discard (pythonfmu3 likewise: fmi3Fatal, fmi3Discard;
+and a do_step result with status Error into fmi3Error). So no method here
 raises. A non-finite value is logged at once, with the variable's name and
 value, at status Error, and not taken; an invalid parameter (a non-positive
 mass, say) is kept but, unless corrected before, reported the same way when
 initialization ends. Either latches the instance into error: every later
 doStep returns Discard and leaves the outputs at their last finite values.
 
-FMU state (Get/SetFMUstate, serialization): the values of every declared
-variable, the base's own bookkeeping (error latch, phase, warnings given) and
-the attributes a subclass names in STATE, as plain JSON-able values; after a
-restore, `rebuild` recomputes what derives from parameters.
+Calls the standard forbids (plant_fmu.fmi_states: the state machine;
+plant_fmu.value_access: which variable may be set when) are refused, logged
+at Error with the function and the state; what each answers, as far as the
+binaries allow: docs/fmus.md, "What a misused FMU answers". The FMU state
+and its serialization: plant_fmu.fmu_state.
 """
 
 import math
-import operator
 
-from . import model_description
+from . import fmi_states, model_description
+from .fmi_states import INITIALIZATION, INSTANTIATED, STEP, TERMINATED
 from .fmi_version import FMI_VERSION
+from .fmu_state import FmuStateAccess
+from .value_access import ValueAccess, attribute_setter
 
 FMI3 = FMI_VERSION == "3.0"
 if FMI3:
@@ -68,9 +71,12 @@ _CAUSALITY = {
     "parameter": Causality.parameter,
 }
 _TYPES = {float: Real, bool: Boolean, int: Integer, str: String}
-# the standard's names of the types, for messages
-_REAL, _INTEGER = ("Float64", "Int32") if FMI3 else ("Real", "Integer")
 _INF = math.inf
+# How far a doStep's currentCommunicationPoint may be from the FMU's time (the previous
+# doStep's t + h, or the start time), relative to max(1 s, |t|): the FMU takes its time
+# from the importer's own t + h, so no sum of steps accumulates on this side; an importer
+# computing t as start + k h, or as a running sum, is within a few ulps of it.
+TIME_TOLERANCE = 1e-9
 
 
 def angle_origin(joint):
@@ -78,22 +84,11 @@ def angle_origin(joint):
     return "from +x" if joint == 1 else "relative to link %d" % (joint - 1)
 
 
-def attribute_setter(names):
-    """store(obj, values): one unpacking assignment of values into obj's attributes `names`.
+class ArmSlave(ValueAccess, FmuStateAccess, _Slave):
+    """Base slave: variables from declarations, values as attributes, the FMI state machine."""
 
-    On the per-step paths this is about three times faster than setattr by name
-    or updating __dict__; the names are the FMU's own declared identifiers.
-    """
-    if not names:
-        return lambda obj, values: None
-    target = ", ".join("obj." + name for name in names)
-    namespace = {}
-    exec("def store(obj, values):\n    %s, = values\n" % target, namespace)
-    return namespace["store"]
-
-
-class ArmSlave(_Slave):
-    """Base slave: variables from declarations, values as attributes."""
+    STATES = fmi_states.STATES
+    _function = staticmethod(fmi_states.function)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -110,22 +105,28 @@ class ArmSlave(_Slave):
         self._fixed = set()         # value references of fixed parameters
         self._parameter_vrs = set()
         self._error = None          # latched error message
-        self._stepping = False      # True after exitInitializationMode
+        self._state = INSTANTIATED  # the FMI state (plant_fmu.fmi_states)
+        self._stepping = False      # in step mode or terminated: past exitInitializationMode
+        self._readable = False      # getters allowed in this state
         self._warned = set()
         self._fast_set_vrs = None   # see set_real / _read
         self._fast_set = None
         self._fast_get = {}         # kind -> (value references, getter)
-        self._readonly = {}         # value reference -> name, of what an importer cannot set
+        self._readonly = {}         # value reference -> what it is, of what an importer cannot set
+        # t + h after each doStep(t, h); the start time before. FMI 2.0: fmi2SetupExperiment's
+        # (pythonfmu passes it on with fmi2EnterInitializationMode); FMI 3.0: pythonfmu3 0.3.4
+        # does not pass it on, so the first doStep's currentCommunicationPoint is taken as it.
+        self._now = 0.0
+        self._clock_known = False
         if FMI3:
             # FMI 3.0 requires exactly one independent variable. It is the first variable
             # (value reference 0, as in the standard's examples), so the value references of
             # the declared variables are those of the FMI 2.0 FMU plus one.
-            self._now = 0.0  # t + h after each doStep(t, h); 0 before (pythonfmu3 0.3.4 does not pass the start time)
             var = Real("time", causality=Causality.independent, variability=Variability.continuous,
                        description="independent variable: simulation time (t + h after doStep(t, h))")
             self.register_variable(var)
             self._real_names[var.value_reference] = "_now"
-            self._readonly[var.value_reference] = "time"
+            self._readonly[var.value_reference] = "the independent variable"
             self._declared.units["time"] = "s"
 
     # --- declaration ------------------------------------------------------
@@ -172,6 +173,10 @@ class ArmSlave(_Slave):
             self._parameter_vrs.add(vr)
             if variability == "fixed":
                 self._fixed.add(vr)
+        if causality == "output":
+            self._readonly[vr] = "an output"
+        elif variability == "constant":
+            self._readonly[vr] = "a constant"
         if choices is not None:
             declared.choices[name] = tuple(choices)
         if time_exponent is not None:
@@ -201,9 +206,10 @@ class ArmSlave(_Slave):
         self.log(message, Status.error)
         return False
 
-    def _refuse_fixed(self, name, value):
-        self.fail("%s is a fixed parameter: it can only be set before "
-                  "exitInitializationMode (got %r)" % (name, value))
+    def refuse(self, message):
+        """Log a refused call at Error; nothing changes, nothing is latched."""
+        self.log(message, Status.error)
+        return False
 
     def warn_once(self, key, message):
         """Log a warning the first time `key` is seen in this episode."""
@@ -223,224 +229,101 @@ class ArmSlave(_Slave):
             return self.fail(message) if self._stepping else False
         return self.refresh()
 
-    # --- FMI life cycle -----------------------------------------------------
+    # --- FMI life cycle (the state machine: plant_fmu.fmi_states) -----------------
+
+    def _enter(self, state):
+        """Move to FMI state `state`; the fast paths are dropped (they hold for one state)."""
+        self._state = state
+        self._stepping = state in (STEP, TERMINATED)
+        self._readable = state in fmi_states.ALLOWED["get"]
+        self._fast_set_vrs = None
+        self._fast_get = {}
+
+    def _allowed(self, call):
+        """True if `call` is allowed in the current state; else the refusal is logged."""
+        message = fmi_states.refusal(call, self._state)
+        return True if message is None else self.refuse(message)
+
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        if self._allowed("SetupExperiment"):
+            self._now, self._clock_known = float(start_time), True
+
+    def enter_initialization_mode(self):
+        if self._allowed("EnterInitializationMode"):
+            self._enter(INITIALIZATION)
 
     def exit_initialization_mode(self):
+        if not self._allowed("ExitInitializationMode"):
+            return
         if self._error is None:
             message = self.validate()
             if message is not None:
                 self.fail(message)
             else:
                 self.refresh()
-        self._stepping = True
+        self._enter(STEP)
+
+    def terminate(self):
+        if self._allowed("Terminate"):
+            self._enter(TERMINATED)
 
     def do_step(self, current_time, step_size):
+        """doStep(t, h): the subclass's step, once the state and the arguments are right.
+
+        A refused call (the wrong state, a step size that is not positive and finite, a t
+        that is not the FMU's time) changes nothing: fmi3Error, FMI 2.0 fmi2Discard (the
+        most pythonfmu allows). A latched instance answers Discard (FMI 3.0: with
+        terminateSimulation) and leaves the outputs at their last finite values, those
+        at t, the lastSuccessfulTime pythonfmu3 reports with fmi3Discard. An importer may
+        still restore an earlier FMU state, which clears the latch.
+        """
+        if self._state is not STEP:
+            return self._refuse_step(fmi_states.refusal("DoStep", self._state))
         if self._error is not None:
             self.log("%s: not stepping after an earlier error: %s"
                      % (self.instance_name, self._error), Status.error)
-            return False
-        if not 0.0 < step_size < _INF:  # also false for NaN
-            return self.fail("communication step size %r is not a positive finite number" % step_size)
-        try:
-            return self.step(current_time, step_size)
-        except Exception as exc:  # never let pythonfmu turn it into fmi2Fatal
-            return self.fail("%s: doStep from t = %.9g s failed: %s: %s"
-                             % (self.instance_name, current_time, type(exc).__name__, exc))
-
-    if FMI3:
-        _do_step = do_step
-
-        def do_step(self, current_time, step_size):
-            """FMI 3.0: the same step; a failure is fmi3Discard with terminateSimulation = true.
-
-            The outputs hold the last finite values, those at current_time, which is the
-            lastSuccessfulTime pythonfmu3 reports with fmi3Discard; terminateSimulation says
-            that this instance, latched in error, will not step on (FMI 2.0 has no such
-            output: its importer would ask fmi2GetBooleanStatus(fmi2Terminated)). An importer
-            may still restore an earlier FMU state, which clears the latch.
-            """
-            if self._do_step(current_time, step_size):
-                self._now = current_time + step_size
-                return True
             return _STEP_REFUSED
-
-    # --- value access (pythonfmu calls these for every fmi2Get/Set, pythonfmu3 for fmi3Get/Set) ---
-
-    def set_real(self, vrs, values):
-        # Fast path for the master's per-step call: the same list of input
-        # references as last time, all values finite (one sum catches any
-        # NaN or inf). Everything else takes the checked path below.
-        if vrs == self._fast_set_vrs:
-            total = sum(values)
-            if total - total == 0.0:
-                self._fast_set(self, values)
-                return
-        names = self._real_names
-        params = False
-        inputs_only = self._stepping
-        for vr, value in zip(vrs, values):
-            name = names.get(vr)
-            if name is None:
-                self.fail("value reference %d is not a %s variable" % (vr, _REAL))
-                inputs_only = False
-                continue
-            if vr in self._readonly:
-                self.fail("%s is the independent variable: an importer cannot set it (got %r)"
-                          % (self._readonly[vr], value))
-                inputs_only = False
-                continue
-            if value - value != 0.0:  # NaN or +-inf, without a call
-                self.fail("%s = %r is not finite; value rejected" % (name, value))
-                inputs_only = False
-                continue
-            if vr in self._parameter_vrs:
-                inputs_only = False
-                if self._stepping and vr in self._fixed:
-                    self._refuse_fixed(name, value)
-                    continue
-                params = True
-            setattr(self, name, value)
-        if inputs_only and self._error is None:
-            self._fast_set_vrs = list(vrs)
-            self._fast_set = attribute_setter([names[vr] for vr in vrs])
-        if params or not self._stepping:  # in initialization, inputs move the initial outputs too
-            self._parameters_changed()
-
-    def _read(self, vrs, names, kind, zero):
-        """Values of `vrs` through one C-level getter, cached per kind for the same list."""
-        cached = self._fast_get.get(kind)
-        if cached is None or vrs != cached[0]:
-            unknown = [vr for vr in vrs if vr not in names]
-            if unknown:
-                self.fail("value reference(s) %s are not %s variables" % (unknown, kind))
-                return [zero] * len(vrs)
-            cached = (list(vrs), operator.attrgetter(*[names[vr] for vr in vrs]) if vrs else None)
-            self._fast_get[kind] = cached
-        if len(vrs) == 1:
-            return [cached[1](self)]
-        return list(cached[1](self)) if vrs else []
-
-    def get_real(self, vrs):
-        # The master asks for the same outputs every step.
-        return self._read(vrs, self._real_names, _REAL, 0.0)
-
-    def set_boolean(self, vrs, values):
-        for vr, value in zip(vrs, values):
-            name = self._bool_names.get(vr)
-            if name is None:
-                self.fail("value reference %d is not a Boolean variable" % vr)
-                continue
-            setattr(self, name, bool(value))
-
-    def get_boolean(self, vrs):
-        # Boolean attributes hold bools: declared so, stored by set_boolean as bool(value).
-        return self._read(vrs, self._bool_names, "Boolean", False)
-
-    def _set_parameters(self, vrs, values, names, kind, convert):
-        """Set String or Integer parameters (checked: kind, allowed values, fixed after init)."""
-        params = False
-        for vr, value in zip(vrs, values):
-            name = names.get(vr)
-            if name is None:
-                self.fail("value reference %d is not a%s %s variable" % (vr, "n" * (kind[0] in "AEIOU"), kind))
-                continue
-            allowed = self._declared.choices.get(name)
-            if allowed is not None and value not in allowed:
-                self.fail("%s = %r is not one of %s" % (name, value, ", ".join(map(repr, allowed))))
-                continue
-            if self._stepping and vr in self._fixed:
-                self._refuse_fixed(name, value)
-                continue
-            params = params or vr in self._parameter_vrs
-            setattr(self, name, convert(value))
-        if params:
-            self._parameters_changed()
-
-    def set_string(self, vrs, values):
-        self._set_parameters(vrs, values, self._string_names, "String", str)
-
-    def get_string(self, vrs):
-        names = self._string_names
-        unknown = [vr for vr in vrs if vr not in names]
-        if unknown:  # a KeyError here would be fmi2Fatal
-            self.fail("value reference(s) %s are not String variables" % unknown)
-            return [""] * len(vrs)
-        return [str(getattr(self, names[vr])) for vr in vrs]
-
-    def get_integer(self, vrs):
-        return self._read(vrs, self._int_names, _INTEGER, 0)
-
-    def set_integer(self, vrs, values):
-        self._set_parameters(vrs, values, self._int_names, _INTEGER, int)
-
-    # pythonfmu3 (FMI 3.0) calls the same hooks by the FMI 3.0 type names
-    get_float64, set_float64 = get_real, set_real
-    get_int32, set_int32 = get_integer, set_integer
-
-    if FMI3:
-        # No variable of these types: a call is an error to report, not (pythonfmu3's
-        # TypeError) fmi3Fatal.
-        def _no_such(self, vrs, kind):
-            self.fail("value reference(s) %s are not %s variables (this FMU has none)" % (list(vrs), kind))
-
-        def get_int64(self, vrs):
-            self._no_such(vrs, "Int64")
-            return [0] * len(vrs)
-
-        def set_int64(self, vrs, values):
-            self._no_such(vrs, "Int64")
-
-        def get_uint64(self, vrs):
-            import ctypes  # the binary reads .value of each item
-
-            self._no_such(vrs, "UInt64")
-            return [ctypes.c_uint64(0) for _ in vrs]
-
-        def set_uint64(self, vrs, values):
-            self._no_such(vrs, "UInt64")
-
-    # --- FMU state ------------------------------------------------------------
-
-    STATE = ()  # names of internal attributes that belong to the FMU state
-
-    def rebuild(self):
-        """After a state restore: recompute what derives from the parameters."""
-
-    def _get_fmu_state(self):
-        names = {**self._real_names, **self._bool_names, **self._int_names, **self._string_names}
-        return {
-            "variables": {name: getattr(self, name) for name in names.values()},
-            "internal": {name: _plain(getattr(self, name)) for name in self.STATE},
-            "base": {"error": self._error, "stepping": self._stepping,
-                     "warned": [list(k) if isinstance(k, tuple) else k for k in self._warned]},
-        }
-
-    def _set_fmu_state(self, state):
+        if not 0.0 < step_size < _INF:  # also false for NaN
+            return self._refuse_step("communication step size %r is not a positive finite number" % step_size)
+        now = self._now
+        if current_time != now and self._clock_known:
+            if not abs(current_time - now) <= TIME_TOLERANCE * max(1.0, abs(now)):  # also for NaN
+                return self._refuse_step("currentCommunicationPoint %r s is not this FMU's time %r s "
+                                         "(the last doStep's t + h, or the start time)" % (current_time, now))
         try:
-            for name, value in state["variables"].items():
-                setattr(self, name, value)
-            for name in self.STATE:
-                setattr(self, name, _plain(state["internal"][name], tuples=True))
-            base = state["base"]
-            self._error, self._stepping = base["error"], base["stepping"]
-            self._warned = {tuple(k) if isinstance(k, list) else k for k in base["warned"]}
-            self.rebuild()
-        except Exception as exc:  # a foreign or corrupt state: report, never fmi2Fatal
-            self.fail("%s: cannot restore this FMU state (%s: %s)" % (self.instance_name, type(exc).__name__, exc))
+            ok = self.step(current_time, step_size)
+        except Exception as exc:  # never let pythonfmu turn it into fmi2Fatal
+            ok = self.fail("%s: doStep from t = %.9g s failed: %s: %s"
+                           % (self.instance_name, current_time, type(exc).__name__, exc))
+        if ok:
+            self._now, self._clock_known = current_time + step_size, True
+            return True
+        return _STEP_REFUSED
+
+    def _refuse_step(self, message):
+        name = self._function("DoStep")
+        if not message.startswith(name):
+            message = "%s: %s (state: %s)" % (name, message, self._state)
+        self.refuse(message)
+        return _CALL_REFUSED
 
     # --- model description ----------------------------------------------------
 
     def to_xml(self, model_options=dict()):
         """pythonfmu's (pythonfmu3's) XML completed with the declarations (plant_fmu.model_description)."""
-        return model_description.complete(super().to_xml(model_options), self._declared, FMI_VERSION)
+        # pythonfmu reads the start values through the getters, which the FMI state machine
+        # refuses in instantiated: the builder reads them as in initialization mode
+        state = self._state
+        self._enter(INITIALIZATION)
+        try:
+            xml = super().to_xml(model_options)
+        finally:
+            self._enter(state)
+        return model_description.complete(xml, self._declared, FMI_VERSION)
 
 
 _STEP_REFUSED = Fmi3StepResult(status=Status.discard, terminateSimulation=True) if FMI3 else False
+# a doStep call refused (wrong state or argument): fmi3Error, nothing changed; FMI 2.0: pythonfmu
+# maps a False do_step to fmi2Discard and has no way to answer fmi2Error
+_CALL_REFUSED = Fmi3StepResult(status=Status.error, terminateSimulation=False) if FMI3 else False
 
-
-def _plain(value, tuples=False):
-    """A JSON-able copy of an internal attribute (tuples -> lists), or back (lists -> tuples)."""
-    if isinstance(value, (list, tuple)):
-        items = [_plain(v, tuples) for v in value]
-        return tuple(items) if tuples else items
-    return value

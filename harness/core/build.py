@@ -59,7 +59,8 @@ class FmuSpec:
         return self.path if fmi == "2.0" else fmu_dir(fmi) / (self.identifier + ".fmu")
 
 
-_BASE = ("plant_fmu/__init__.py", VERSION_MODULE, "plant_fmu/model_description.py", "plant_fmu/fmu_base.py")
+_BASE = ("plant_fmu/__init__.py", VERSION_MODULE, "plant_fmu/model_description.py", "plant_fmu/fmi_states.py",
+         "plant_fmu/value_access.py", "plant_fmu/fmu_state.py", "plant_fmu/fmu_base.py")
 _ARM = _BASE + ("plant_fmu/fast.py", "plant_fmu/physics.py")     # the 2-link model
 _CHAIN = _ARM + ("plant_fmu/chain.py",)                          # the n-link model (imports physics)
 _CONTROL = _ARM + ("controller_fmus/__init__.py", "controller_fmus/laws.py",
