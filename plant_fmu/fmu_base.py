@@ -112,7 +112,7 @@ class ArmSlave(ValueAccess, FmuStateAccess, _Slave):
         self._fast_set_vrs = None   # see set_real / _read
         self._fast_set = None
         self._fast_get = {}         # kind -> (value references, getter)
-        self._readonly = {}         # value reference -> what it is, of what an importer cannot set
+        self._readonly = {}         # value reference -> (name, what it is), of what an importer cannot set
         # t + h after each doStep(t, h); the start time before. FMI 2.0: fmi2SetupExperiment's
         # (pythonfmu passes it on with fmi2EnterInitializationMode); FMI 3.0: pythonfmu3 0.3.4
         # does not pass it on, so the first doStep's currentCommunicationPoint is taken as it.
@@ -126,7 +126,7 @@ class ArmSlave(ValueAccess, FmuStateAccess, _Slave):
                        description="independent variable: simulation time (t + h after doStep(t, h))")
             self.register_variable(var)
             self._real_names[var.value_reference] = "_now"
-            self._readonly[var.value_reference] = "the independent variable"
+            self._readonly[var.value_reference] = ("time", "the independent variable")
             self._declared.units["time"] = "s"
 
     # --- declaration ------------------------------------------------------
@@ -174,9 +174,9 @@ class ArmSlave(ValueAccess, FmuStateAccess, _Slave):
             if variability == "fixed":
                 self._fixed.add(vr)
         if causality == "output":
-            self._readonly[vr] = "an output"
+            self._readonly[vr] = (name, "an output")
         elif variability == "constant":
-            self._readonly[vr] = "a constant"
+            self._readonly[vr] = (name, "a constant")
         if choices is not None:
             declared.choices[name] = tuple(choices)
         if time_exponent is not None:
@@ -277,7 +277,7 @@ class ArmSlave(ValueAccess, FmuStateAccess, _Slave):
         at t, the lastSuccessfulTime pythonfmu3 reports with fmi3Discard. An importer may
         still restore an earlier FMU state, which clears the latch.
         """
-        if self._state is not STEP:
+        if self._state != STEP:
             return self._refuse_step(fmi_states.refusal("DoStep", self._state))
         if self._error is not None:
             self.log("%s: not stepping after an earlier error: %s"

@@ -115,7 +115,7 @@ class FmuStateAccess:
         for name in self.STATE:
             setattr(self, name, plain(internal[name], tuples=True))
         self._error, self._now, self._clock_known = base["error"], float(base["now"]), bool(base["clock"])
-        self._enter(base["state"])
+        self._enter(self.STATES[self.STATES.index(base["state"])])   # the module's own string
         self._warned = {tuple(k) if isinstance(k, list) else k for k in base["warned"]}
 
     @staticmethod

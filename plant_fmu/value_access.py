@@ -56,7 +56,7 @@ class ValueAccess:
             if name is None:
                 reasons.append("value reference %d is not %s %s variable" % (vr, _article(type_name), type_name))
             elif vr in self._readonly:
-                reasons.append("%s is %s: an importer cannot set it (got %r)" % (name, self._readonly[vr], value))
+                reasons.append("%s is %s: an importer cannot set it (got %r)" % (*self._readonly[vr], value))
             elif state == fmi_states.STEP and vr in self._fixed:
                 reasons.append("%s is a fixed parameter: it can only be set before exitInitializationMode "
                                "(got %r)" % (name, value))

@@ -251,7 +251,7 @@ def test_wrong_calls_are_errors_not_fatal(fmu3_dir):
         assert s.fmu.getInt64([vr["seed"]]) == [0]             # no Int64 variable in this FMU
         s.fmu.setInt64([vr["seed"]], [1])
         s.fmu.getUInt64([vr["seed"]])
-        assert s.fmu.getFloat64([vr["seed"]]) == [0.0]          # an Int32, by Float64
+        assert math.isnan(s.fmu.getFloat64([vr["seed"]])[0])    # an Int32, by Float64: NaN, not a number made up
         s.fmu.setFloat64([vr["time"]], [5.0])                   # the independent variable
         s.fmu.exitInitializationMode()
         s.fmu.setInt32([vr["seed"]], [7])                       # fixed: refused once stepping
