@@ -29,7 +29,7 @@ class Slave3:
     """One instance of a built FMI 3.0 FMU through fmpy's FMU3Slave, with its log captured."""
 
     def __init__(self, fmu3_dir, identifier, strings=None, params=None, inputs=None, initialize=True,
-                 start_time=0.0, instance_name=None):
+                 start_time=0.0, instance_name=None, enter=True):
         md, unzip = unzipped(fmu3_dir / (identifier + ".fmu"))
         assert md.fmiVersion == "3.0"
         self.md = md
@@ -42,6 +42,8 @@ class Slave3:
         self.fmu = FMU3Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier=md.coSimulation.modelIdentifier,
                              instanceName=instance_name or identifier)
         self.fmu.instantiate(loggingOn=True, logMessage=logger)   # fmpy keeps the callback alive
+        if not enter:   # left instantiated
+            return
         self.fmu.enterInitializationMode(startTime=start_time)
         for name, value in (strings or {}).items():
             self.fmu.setString([self.vr[name]], [value])

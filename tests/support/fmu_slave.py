@@ -16,7 +16,7 @@ class Slave:
     """One instance of a built FMU through fmpy's FMU2Slave, with its log captured."""
 
     def __init__(self, fmu_dir, identifier, strings=None, params=None, inputs=None, initialize=True,
-                 start_time=0.0):
+                 start_time=0.0, enter=True):
         path = str(fmu_dir / (identifier + ".fmu"))
         if path not in _UNZIPPED:
             _UNZIPPED[path] = (read_model_description(path), extract(path, tempfile.mkdtemp()))
@@ -36,6 +36,8 @@ class Slave:
                              modelIdentifier=md.coSimulation.modelIdentifier, instanceName=identifier)
         self.fmu.instantiate(callbacks=self._cb, loggingOn=True)
         self.fmu.setupExperiment(startTime=start_time)
+        if not enter:   # left instantiated
+            return
         self.fmu.enterInitializationMode()
         for name, value in (strings or {}).items():
             self.fmu.setString([self.vr[name]], [value])
