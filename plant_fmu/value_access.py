@@ -34,6 +34,24 @@ def attribute_setter(names):
     return namespace["store"]
 
 
+def _filled(values):
+    """How many leading slots of a list the binary filled: pythonfmu3 0.3.4's SetString makes a
+    list of nvr slots and fills nValues of them, and touching an empty (NULL) slot crashes the
+    process, so the slots are read as pointers (CPython's list layout: the item array follows
+    the variable-size object header of three words)."""
+    import ctypes
+
+    n = len(values)
+    if n == 0:
+        return 0
+    word = ctypes.sizeof(ctypes.c_void_p)
+    items = ctypes.cast(ctypes.c_void_p.from_address(id(values) + 3 * word).value, ctypes.POINTER(ctypes.c_void_p))
+    for i in range(n):
+        if items[i] is None:
+            return i
+    return n
+
+
 def _article(kind):
     return "an" if kind[0] in "AEIOU" else "a"
 
@@ -154,6 +172,10 @@ class ValueAccess:
             self._parameters_changed()
 
     def set_string(self, vrs, values):
+        if FMI3:
+            filled = _filled(values)
+            if filled != len(values):
+                return self._refuse_set("String", ["%d values for %d value references" % (filled, len(vrs))])
         self._set_parameters("String", vrs, values, self._string_names, str)
 
     def get_string(self, vrs):
