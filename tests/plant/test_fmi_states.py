@@ -18,16 +18,6 @@ OUTPUTS = ("theta1", "theta2", "omega1", "omega2", "x", "y")
 START = dict(theta1_0=0.3, theta2_0=0.5)
 
 
-@pytest.fixture(params=[2, 3], ids=["fmi2", "fmi3"])
-def version(request):
-    return request.param
-
-
-@pytest.fixture
-def dirs(fmu_dir, fmu3_dir):
-    return {2: fmu_dir, 3: fmu3_dir}
-
-
 def make(dirs, version, ident="Manipulator", **kwargs):
     slave = (Slave if version == 2 else Slave3)(dirs[version], ident, **kwargs)
     return slave, Raw(slave, version)

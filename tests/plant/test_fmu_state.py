@@ -18,16 +18,6 @@ START = dict(theta1_0=0.3, theta2_0=0.5)
 INPUTS = dict(tau1=0.4, tau2=-0.2)
 
 
-@pytest.fixture(params=[2, 3], ids=["fmi2", "fmi3"])
-def version(request):
-    return request.param
-
-
-@pytest.fixture
-def dirs(fmu_dir, fmu3_dir):
-    return {2: fmu_dir, 3: fmu3_dir}
-
-
 def _slave(dirs, version, ident="Manipulator"):
     return (Slave if version == 2 else Slave3)(dirs[version], ident, params=START if ident == "Manipulator"
                                                else None, inputs=INPUTS if ident == "Manipulator" else None)

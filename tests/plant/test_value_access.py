@@ -14,16 +14,6 @@ from support.raw_fmi import DISCARD, FATAL, OK, Raw
 H = 1e-4
 
 
-@pytest.fixture(params=[2, 3], ids=["fmi2", "fmi3"])
-def version(request):
-    return request.param
-
-
-@pytest.fixture
-def dirs(fmu_dir, fmu3_dir):
-    return {2: fmu_dir, 3: fmu3_dir}
-
-
 def _names(version):
     return ("SetReal", "Real") if version == 2 else ("SetFloat64", "Float64")
 
