@@ -76,13 +76,15 @@ def run_scenario(scenario, set=None, out=None, reference_csv=None):
 
 
 def run_campaign(campaign, out, jobs=None, scheduler=None, resume=False, retry_failed=False, sets=(), gains=None,
-                 make_report=True, compare=None, progress=True, log=None):
+                 make_report=True, compare=None, progress=True, log=None, run_timeout=None):
     """Run a campaign (a built-in name, a campaign file, or a harness.studies.campaign.Campaign) into
     folder out and write its report; returns counts by status and times (as `campaign` prints).
 
     resume / retry_failed: see `python -m harness campaign --help`; sets: --set overrides;
     gains: a gains file (a `tune` output); compare: another campaign's folder, whose claim
-    verdicts the report shows beside this one's.
+    verdicts the report shows beside this one's; run_timeout: each run's wall-time limit in s
+    (default: the campaign's, docs/campaigns.md). SIGINT or SIGTERM raises
+    harness.studies.interrupt.Interrupted once the finished runs and the summaries are saved.
     """
     import time
 
@@ -92,7 +94,8 @@ def run_campaign(campaign, out, jobs=None, scheduler=None, resume=False, retry_f
 
     camp = campaign if isinstance(campaign, campaign_mod.Campaign) else campaign_mod.load(campaign, sets, gains)
     res = campaign_run.run_campaign(camp, out, jobs=jobs, scheduler=scheduler, resume=resume,
-                                    retry_failed=retry_failed, progress=progress, log=log)
+                                    retry_failed=retry_failed, progress=progress, log=log,
+                                    run_timeout=run_timeout)
     t0 = time.perf_counter()
     if make_report:
         report.build(out, jobs=jobs, compare=compare)

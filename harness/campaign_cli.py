@@ -35,6 +35,7 @@ def add_parsers(sub, usage_error):
     p.add_argument("--compare", metavar="DIR2",
                    help="in the report, each claim's verdict beside the one of the campaign in DIR2 "
                         "(e.g. the thesis-gains study)")
+    _add_run_timeout(p)
     p.add_argument("--no-report", action="store_true", help="write the summary but not the report")
     p.add_argument("--quiet", action="store_true", help="no progress display")
     p.set_defaults(func=lambda args: _cmd_campaign(args, usage_error))
@@ -70,10 +71,20 @@ def add_parsers(sub, usage_error):
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask scheduler instead")
     p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="override a scenario value in every run; repeatable")
+    _add_run_timeout(p)
     p.set_defaults(func=lambda args: _cmd_tune(args, usage_error))
 
 
+def _add_run_timeout(p):
+    p.add_argument("--run-timeout", type=float, metavar="SECONDS",
+                   help="stop a run that takes longer than this wall time, kill its worker and count it an "
+                        "error (--resume reruns it); default: max(60 s, 1 ms per co-simulation step) "
+                        "(docs/campaigns.md)")
+
+
 def _check_backend(args, usage_error):
+    if args.run_timeout is not None and not args.run_timeout > 0:  # also NaN
+        raise usage_error("--run-timeout must be a positive number of seconds")
     if args.jobs is not None and args.jobs < 1:
         raise usage_error("--jobs must be at least 1")
     if args.jobs is not None and args.scheduler:
@@ -85,6 +96,7 @@ def _check_backend(args, usage_error):
 def _cmd_campaign(args, usage_error):
     from . import api
     from .studies import campaign, campaign_run
+    from .studies.interrupt import Interrupted
 
     _check_backend(args, usage_error)
     try:
@@ -94,9 +106,13 @@ def _cmd_campaign(args, usage_error):
         camp = campaign.load(args.name, args.set, gains=args.gains)
         res = api.run_campaign(camp, args.out, jobs=args.jobs, scheduler=args.scheduler, resume=args.resume,
                                retry_failed=args.retry_failed, progress=not args.quiet,
-                               make_report=not args.no_report, compare=args.compare)
+                               make_report=not args.no_report, compare=args.compare,
+                               run_timeout=args.run_timeout)
     except CampaignError as exc:
         raise usage_error(exc) from None
+    except Interrupted as exc:
+        print(exc.message(), file=sys.stderr)
+        return exc.exit_code
     print("%s: %d runs (%d ok, %d failed, %d error, %d missing; %d run now, %d already done) in %.1f s "
           "on %s -> %s" % (camp.name, res["runs"], res["ok"], res["failed"], res["error"], res["missing"],
                            res["ran"], res["skipped"], res["wall_s"], res["backend"], args.out))
@@ -131,7 +147,8 @@ def _cmd_tune(args, usage_error):
     controllers = None if args.controllers is None else [c.strip() for c in args.controllers.split(",") if c.strip()]
     try:
         entries = tune.tune(args.problems, args.out, target=args.target, controllers=controllers, jobs=args.jobs,
-                            scheduler=args.scheduler, sets=args.set, campaign=args.campaign)
+                            scheduler=args.scheduler, sets=args.set, campaign=args.campaign,
+                            run_timeout=args.run_timeout)
     except (tune.TuneError, CampaignError) as exc:
         raise usage_error(exc) from None
     info = entries.pop(None)

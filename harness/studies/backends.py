@@ -4,13 +4,15 @@ Both call harness.studies.worker.run_task(task, payloads) in a worker process an
 hand back its result (the run's files as bytes) to the client, which alone
 writes DIR. run() yields (run id, result, error) once per task: result is
 None and error a one-line reason when the infrastructure lost the run
-(a worker process that kept dying), which is not the run's own failure.
+(a worker process that kept dying, a run past its wall-time limit), which
+is not the run's own failure.
 
-Local: concurrent.futures.ProcessPoolExecutor (spawned processes, sized
-to os.cpu_count() or --jobs); the client writes the campaign's snapshot of
-the FMU bytes to a temp folder once and each task reads them from there
-(an FMU rebuilt during the campaign does not leak into it). A worker that
-dies breaks the pool: the unfinished runs go to a fresh pool, each at most
+Local: harness.studies.pool (spawned processes, sized to os.cpu_count()
+or --jobs, one run at a time each); the client writes the campaign's
+snapshot of the FMU bytes to a temp folder once and each task reads them
+from there (an FMU rebuilt during the campaign does not leak into it). A
+run past its limit has its process killed and replaced; a worker that
+dies loses its own run only, which runs again on a fresh process, at most
 MAX_ATTEMPTS times.
 
 Dask: dask.distributed.Client(address). Each file is a task of its own
@@ -34,6 +36,11 @@ import sys
 from pathlib import Path
 
 MAX_ATTEMPTS = 3
+
+
+def timed_out(limit):
+    """The reason of a run stopped at its wall-time limit (s)."""
+    return "timed out after %g s" % limit
 
 
 def make(jobs=None, scheduler=None):
@@ -81,9 +88,10 @@ class LocalBackend:
     def describe(self):
         return "local process pool, %d worker(s)" % self.jobs
 
-    def run(self, tasks, files, work_dir=None):
+    def run(self, tasks, files, work_dir=None, limits=None):
         """files: sha256 -> bytes. Local workers read them from a snapshot folder of this client,
-        DIR/.work-*/ (with their staging and FMU extraction folders), removed at the end."""
+        DIR/.work-*/ (with their staging and FMU extraction folders), removed at the end.
+        limits: run id -> wall-time limit in s (none: no limit)."""
         import shutil
         import tempfile
 
@@ -93,55 +101,35 @@ class LocalBackend:
             for sha, data in files.items():
                 (work / sha).write_bytes(data)
                 payloads[sha] = ("path", str(work / sha))
-            yield from self._run(tasks, payloads, str(work))
+            yield from self._run(tasks, payloads, str(work), limits or {})
         finally:
             shutil.rmtree(work, ignore_errors=True)
 
-    def _run(self, tasks, payloads, work):
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor, as_completed
-        from concurrent.futures.process import BrokenProcessPool
-
+    def _run(self, tasks, payloads, work, limits):
+        from .pool import Pool
         from .worker import run_task
 
-        attempts = {}
-        pending = list(tasks)
-        ctx = multiprocessing.get_context("spawn")
-        while pending:
-            pool = ProcessPoolExecutor(min(self.jobs, len(pending)), mp_context=ctx, initializer=_init_worker,
-                                       initargs=(work,))
-            clean = False
-            try:
-                futures = {}
-                for t in pending:
-                    futures[pool.submit(run_task, t, {sha: payloads[sha] for sha in set(t["files"].values())})] = t
-                pending = []
-                for fut in as_completed(futures):
-                    t = futures.pop(fut)  # the result is the consumer's once yielded: hold no copy
-                    try:
-                        result = fut.result()
-                    except BrokenProcessPool:
-                        attempts[t["id"]] = attempts.get(t["id"], 0) + 1
-                        if attempts[t["id"]] >= MAX_ATTEMPTS:
-                            yield t["id"], None, ("the worker process died %d times running it (a crash in an FMU?)"
-                                                  % attempts[t["id"]])
-                        else:
-                            pending.append(t)
-                        continue
-                    except Exception as exc:  # e.g. a result that cannot be sent back
-                        yield t["id"], None, "%s: %s" % (type(exc).__name__, exc)
-                        continue
-                    yield t["id"], result, None
-                clean = True
-            finally:
-                if clean:
-                    pool.shutdown(wait=True)
-                else:  # interrupted or the consumer stopped: stop the workers now
-                    pool.shutdown(wait=False, cancel_futures=True)
-                    for p in list(getattr(pool, "_processes", {}).values()):
-                        p.terminate()
-            order = {t["id"]: i for i, t in enumerate(tasks)}
-            pending.sort(key=lambda t: order[t["id"]])
+        attempts = {t["id"]: 1 for t in tasks}
+        by_id = {t["id"]: t for t in tasks}
+
+        def job(t):
+            return t["id"], (t, {sha: payloads[sha] for sha in set(t["files"].values())}), limits.get(t["id"])
+
+        queue = [job(t) for t in tasks]
+        pool = Pool(min(self.jobs, len(tasks)) or 1, run_task, initializer=_init_worker, initargs=(work,))
+        for run_id, kind, value in pool.run(queue):
+            if kind == "done":
+                yield run_id, value, None
+            elif kind == "timeout":
+                yield run_id, None, timed_out(value)
+            elif kind == "raised":  # e.g. a result that cannot be sent back
+                yield run_id, None, value
+            elif attempts[run_id] >= MAX_ATTEMPTS:
+                yield run_id, None, ("the worker process died %d times running it (a crash in an FMU?)"
+                                     % attempts[run_id])
+            else:  # a lost worker: the run again, on a fresh process
+                attempts[run_id] += 1
+                queue.append(job(by_id[run_id]))
 
 
 class DaskBackend:
@@ -161,7 +149,7 @@ class DaskBackend:
     def describe(self):
         return "Dask cluster at %s" % self.address
 
-    def run(self, tasks, files, work_dir=None):
+    def run(self, tasks, files, work_dir=None, limits=None):
         """Each file is a task of its own whose value is its bytes (_file), not scattered data.
 
         Scattered data cannot be recomputed: the scheduler's Active Memory Manager

@@ -8,12 +8,14 @@ import json
 import os
 import secrets
 import shutil
+import signal
 import sys
 import time
 from pathlib import Path
 
 from ..core import scenario as scn
 from .campaign_file import CampaignError
+from .interrupt import Interrupted, Terminated, sigterm_raises
 from .results import (_write_json, error_report, group_not_ok, run_dir, run_status,
                       write_summary)
 
@@ -149,6 +151,19 @@ def format_reasons(reasons, most=3):
     return lines
 
 
+# docs/campaigns.md, "Run time limits": a run's default wall-time limit is its steps times a
+# per-step bound, and never less than a floor (start-up, FMU load).
+RUN_TIMEOUT_FLOOR_S = 60.0
+RUN_TIMEOUT_PER_STEP_S = 1e-3
+
+
+def run_limit(task, run_timeout=None):
+    """A run's wall-time limit, s: run_timeout, else max(60 s, 1 ms x its co-simulation steps)."""
+    if run_timeout is not None:
+        return float(run_timeout)
+    return max(RUN_TIMEOUT_FLOOR_S, RUN_TIMEOUT_PER_STEP_S * (task.get("steps") or 0))
+
+
 def _order_longest_first(tasks):
     return sorted(tasks, key=lambda t: -t["steps"])  # stable: equal lengths keep campaign order
 
@@ -160,6 +175,32 @@ def _error_files(task, reason):
             "scenario.toml": scn.dump(task["scenario"]).encode()}
 
 
+def _run_all(backend, todo, blobs, out, bar, run_timeout, written):
+    """Run the tasks on the backend, writing each run as it comes (its id into the set `written`);
+    returns the runs' wall times. SIGTERM raises Terminated meanwhile (in the main thread)."""
+    by_id = {t["id"]: t for t in todo}
+    limits = {t["id"]: run_limit(t, run_timeout) for t in todo}
+    run_walls = []
+    with sigterm_raises():
+        runs = backend.run(_order_longest_first(todo), blobs, work_dir=out, limits=limits)
+        try:
+            for run_id, result, error in runs:
+                if run_id in written:
+                    continue  # a duplicate delivery: the row exists once
+                written.add(run_id)
+                task = by_id[run_id]
+                if error is not None:  # the infrastructure lost the run: it is saved as an error
+                    write_run(out, run_id, _error_files(task, error), replace=True)
+                    bar.update(run_id, "error", task["steps"], error)
+                else:
+                    write_run(out, run_id, result["files"], replace=True)
+                    run_walls.append(result["wall_time_s"])
+                    bar.update(run_id, result["status"], task["steps"], result.get("reason", ""))
+        finally:
+            runs.close()  # an interrupt: the backend stops its runs in flight now
+    return run_walls
+
+
 def rerun_statuses(resume=False, retry_failed=False):
     """The saved outcomes a campaign runs again: none; with resume "error" (and "missing");
     with retry_failed also "failed"."""
@@ -169,11 +210,13 @@ def rerun_statuses(resume=False, retry_failed=False):
 
 
 def run_campaign(campaign, out_dir, jobs=None, scheduler=None, resume=False, progress=True,
-                 log=None, retry_failed=False):
+                 log=None, retry_failed=False, run_timeout=None):
     """Run the campaign into out_dir; returns a dict of counts and times.
 
     A fresh folder runs everything; resume runs what is missing and what ended
     in "error"; retry_failed (implies resume) also reruns "failed" runs.
+    run_timeout: each run's wall-time limit in s (default: run_limit's).
+    SIGINT or SIGTERM stops it (Interrupted): the finished runs and the summaries are kept.
     """
     resume = resume or retry_failed
     from . import backends
@@ -211,23 +254,14 @@ def run_campaign(campaign, out_dir, jobs=None, scheduler=None, resume=False, pro
                    redo["error"], redo["failed"]))
         backend = backends.make(jobs=jobs, scheduler=scheduler)
         bar = Progress(len(todo), sum(t["steps"] for t in todo), enabled=progress)
-        by_id = {t["id"]: t for t in todo}
-        written = set()
-        run_walls = []
         t_runs = time.perf_counter()
+        written = set()
         try:
-            for run_id, result, error in backend.run(_order_longest_first(todo), campaign.blobs, work_dir=out):
-                if run_id in written:
-                    continue  # a duplicate delivery: the row exists once
-                written.add(run_id)
-                task = by_id[run_id]
-                if error is not None:  # the infrastructure lost the run: it is saved as an error
-                    write_run(out, run_id, _error_files(task, error), replace=True)
-                    bar.update(run_id, "error", task["steps"], error)
-                else:
-                    write_run(out, run_id, result["files"], replace=True)
-                    run_walls.append(result["wall_time_s"])
-                    bar.update(run_id, result["status"], task["steps"], result.get("reason", ""))
+            run_walls = _run_all(backend, todo, campaign.blobs, out, bar, run_timeout, written)
+        except (KeyboardInterrupt, Terminated) as exc:
+            bar.close()
+            signum = signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT
+            raise Interrupted(signum, out, write_summary(out)["counts"], len(written)) from None
         finally:
             bar.close()
         runs_wall = time.perf_counter() - t_runs

@@ -230,17 +230,17 @@ def _outcome(result, error):
 
 
 def tune(problems, out_dir, target=None, controllers=None, jobs=None, scheduler=None, sets=(),
-         log=None, campaign=None):
+         log=None, campaign=None, run_timeout=None):
     """Tune each controller on each problem; writes DIR/tuned.toml and DIR/tune.csv.
 
     controllers: default the thesis's four, or with `campaign` (a built-in name or a
     campaign file) that campaign's, run as it runs them (its `set`, its controllers'
     and its ideal and initial variants' `set`: `[plant] links = 3`, a d_null, ...).
-    Returns {(problem, controller): entry} as written into tuned.toml, and
-    the wall time, run count and the Search objects under the key None.
+    run_timeout: each run's wall-time limit in s (default: campaign_run.run_limit's).
+    Returns {(problem, controller): entry} as written into tuned.toml, and the wall time, run count and the Search objects under the key None.
     """
     from . import backends
-    from .campaign_run import write_run
+    from .campaign_run import run_limit, write_run
 
     study = None if campaign is None else study_of(campaign)
     if controllers is None:
@@ -273,7 +273,9 @@ def tune(problems, out_dir, target=None, controllers=None, jobs=None, scheduler=
             for t in camp.tasks:   # ids: <problem>/<start>/<controller>/time_scale=<a>
                 owner[t["id"]] = (s, t)
                 tasks.append(t)
-        for run_id, result, error in backend.run(sorted(tasks, key=lambda t: -t["steps"]), blobs, work_dir=out):
+        limits = {t["id"]: run_limit(t, run_timeout) for t in tasks}
+        for run_id, result, error in backend.run(sorted(tasks, key=lambda t: -t["steps"]), blobs, work_dir=out,
+                                                 limits=limits):
             s, task = owner[run_id]
             a, start = task["axes"]["time_scale"], task["axes"]["variant"]
             s.evaluations.setdefault(a, Evaluation(a)).runs[start] = _outcome(result, error)
