@@ -50,8 +50,7 @@ class Interrupted(BaseException):
     def message(self):
         c = self.counts
         done = c["runs"] - c["missing"]
-        return ("interrupted by %s: %d of %d runs done and kept in %s (%d ok, %d failed, %d error; %d of them "
-                "finished now), %d not finished (the runs in flight were stopped and discarded); summary.csv "
-                "lists them: the same command with --resume runs the rest"
-                % (signal.Signals(self.signum).name, done, c["runs"], self.out, c["ok"], c["failed"], c["error"],
-                   self.finished, c["missing"]))
+        return ("interrupted by %s: kept %d of %d runs in %s (%d ok, %d failed, %d error; %d finished now) and "
+                "summary.csv; the runs in flight were stopped and discarded; the same command with --resume "
+                "runs the %d missing" % (signal.Signals(self.signum).name, done, c["runs"], self.out, c["ok"],
+                                         c["failed"], c["error"], self.finished, c["missing"]))
