@@ -20,7 +20,6 @@ ODD = "dir with spaces ü"  # a folder name that needs quoting and %-escaping in
 def cli(cwd, *args, env=None, timeout=300):
     """`python -m harness ARGS` in cwd, as a subprocess; returns CompletedProcess (text)."""
     full_env = dict(os.environ, **(env or {}))
-    full_env.pop("ARMCOSIM_CRASH_ONCE", None)
     return subprocess.run([sys.executable, "-m", "harness", *args], cwd=cwd, capture_output=True, text=True,
                           timeout=timeout, env=full_env)
 

@@ -56,7 +56,6 @@ def test_python_api_example_runs_as_written(tmp_path, fmu_dir):
     code = re.findall(r"```python\n(.*?)```", section, re.S)
     assert len(shell) == 1 and len(code) == 1
     env = dict(os.environ, PYTHONPATH=str(ROOT))  # this tree's harness, whatever is installed
-    env.pop("ARMCOSIM_CRASH_ONCE", None)
     prep = subprocess.run(shell[0].replace("python", sys.executable, 1), shell=True, cwd=tmp_path,
                           capture_output=True, text=True, timeout=300, env=env)
     assert prep.returncode in (0, 1), prep.stderr  # smoke holds a run that fails by design

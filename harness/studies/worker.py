@@ -54,15 +54,6 @@ def _stage_files(files, payloads):
     return folder
 
 
-def _crash_hook(task_id):
-    """Test hook: ARMCOSIM_CRASH_ONCE=<run id>=<marker file> kills this process once, mid-task."""
-    spec = os.environ.get("ARMCOSIM_CRASH_ONCE", "")
-    rid, _, marker = spec.rpartition("=")
-    if rid == task_id and marker and not os.path.exists(marker):
-        Path(marker).write_text("%s:%d\n" % (socket.gethostname(), os.getpid()))
-        os._exit(17)
-
-
 def run_task(task, payloads):
     """Simulate one run; returns {"id", "files": {name: bytes}, "status", "reason", ...}.
 
@@ -80,7 +71,6 @@ def _run_task(task, payloads):
     from ..core import run, signals
     from ..core.fmi import FmuError
 
-    _crash_hook(task["id"])
     wall = time.perf_counter()
     sc = task["scenario"]
     name = sc.get("name", "")

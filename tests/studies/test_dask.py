@@ -1,8 +1,9 @@
 """The same small campaign on a real Dask cluster (scheduler + 2 workers on 127.0.0.1) as locally.
 
 One of the workers dies (os._exit) in the middle of its first run of
-regulation/ideal/sfc (ARMCOSIM_CRASH_ONCE, a test hook of harness.studies.worker):
-the scheduler runs it again on a worker, and the summary still equals the local one.
+regulation/ideal/sfc (tests/support/worker_crash/sitecustomize.py, on the workers'
+PYTHONPATH): the scheduler runs it again on a worker, and the summary still equals the
+local one.
 """
 
 import ctypes
@@ -22,7 +23,8 @@ from harness.studies import campaign, campaign_run  # noqa: E402
 from support.small_campaign import small_campaign  # noqa: E402
 
 SMALL = small_campaign(0.04, problems=("regulation", "tracking"), store_decimation=4)
-CRASH_RUN = "regulation/ideal/sfc"
+CRASH_RUN = "regulation/ideal/sfc"     # tests/support/worker_crash/sitecustomize.py's
+WORKER_CRASH = Path(__file__).resolve().parents[1] / "support" / "worker_crash"
 
 
 def _die_with_parent():
@@ -86,7 +88,8 @@ def cluster(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("dask")
     marker = tmp / "crashed"
     (tmp / "workertmp").mkdir()
-    env = dict(os.environ, ARMCOSIM_CRASH_ONCE="%s=%s" % (CRASH_RUN, marker),
+    path = [str(WORKER_CRASH)] + [p for p in [os.environ.get("PYTHONPATH")] if p]
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(path), WORKER_CRASH_MARKER=str(marker),
                TMPDIR=str(tmp / "workertmp"),  # what the crashed worker leaves behind stays in pytest's tmp
                # distributed retries a refused connection until this timeout (30 s by default): the
                # scheduler fetching a result from the worker that has just died stalled the campaign
@@ -137,7 +140,7 @@ def test_dask_equals_local(cluster, tmp_path, fmu_dir):
     (tmp_path / "cli.log").write_text(res.stdout + "\n----\n" + res.stderr)
     assert res.returncode == 1, res.stderr        # 1: the campaign holds a failed run (pid_unstable)
     assert "Dask cluster at %s" % cluster["address"] in res.stdout
-    assert cluster["marker"].is_file(), "the crash hook did not fire: no worker died mid-task"
+    assert cluster["marker"].is_file(), "the planted crash did not happen: no worker died mid-task"
 
     # The crash: the scheduler removed a worker while it ran the run, lost no data, and ran it again.
     with distributed.Client(cluster["address"], timeout=30, set_as_default=False) as client:
