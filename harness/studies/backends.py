@@ -132,6 +132,77 @@ class LocalBackend:
                 queue.append(job(by_id[run_id]))
 
 
+def _executing_keys(dask_worker):
+    """On a Dask worker (Client.run): the keys of the tasks its threads execute now."""
+    return [ts.key for ts in dask_worker.state.executing]
+
+
+class _DaskWatch:
+    """Runs on a Dask cluster past their wall-time limit, seen from the client.
+
+    Every POLL_S the client asks each worker what it executes; a run is timed
+    from the first time it is seen executing (so it gets its limit plus up to
+    POLL_S). A run past its limit is cancelled, then its worker restarted by
+    its nanny (a hung FMU holds the worker's thread, which nothing in the
+    process can stop); the scheduler reschedules what else that worker held.
+    A worker without a nanny is removed from the cluster instead, and its
+    process may stay, hung, until whoever started it ends it.
+    """
+
+    POLL_S = 1.0
+    RESTART_TIMEOUT_S = 60
+
+    def __init__(self, client, limits):
+        self.client, self.limits = client, limits
+        self.started = {}   # key -> time.monotonic() first seen executing
+        self.next_poll = 0.0
+
+    def completed(self, pending, futures):
+        """(future, task, None) per future of `pending` (a distributed.as_completed) as it completes,
+        (future, task, limit) per run stopped at its limit; futures: key -> (future, task) of the
+        runs still out, popped as they come (a run stopped at its limit comes again, cancelled,
+        with task None)."""
+        import time
+
+        while not pending.is_empty():
+            if pending.has_ready():
+                fut = next(pending)
+                yield fut, futures.pop(fut.key, (None, None))[1], None
+                continue
+            for key, worker in self._overdue(futures):
+                fut, t = futures.pop(key)
+                fut.cancel()  # first: a run the scheduler still holds would be rescheduled, to hang again
+                self._restart(worker)
+                yield fut, t, self.limits[t["id"]]
+            time.sleep(0.05)
+
+    def _overdue(self, futures):
+        import time
+
+        now = time.monotonic()
+        if not self.limits or now < self.next_poll:
+            return []
+        self.next_poll = now + self.POLL_S
+        try:
+            executing = self.client.run(_executing_keys, on_error="ignore")
+        except Exception:  # a worker going away mid-call: ask again next time
+            return []
+        late = []
+        for worker, keys in executing.items():
+            for key in keys:
+                if key in futures:
+                    limit = self.limits.get(futures[key][1]["id"])
+                    if limit is not None and now - self.started.setdefault(key, now) >= limit:
+                        late.append((key, worker))
+        return late
+
+    def _restart(self, worker):
+        try:
+            self.client.restart_workers([worker], timeout=self.RESTART_TIMEOUT_S, raise_for_error=False)
+        except Exception:  # the worker went away by itself: nothing left to stop
+            pass
+
+
 class DaskBackend:
     FILE_PRIORITY = 2 ** 62  # before any run (a run's priority is its step count)
 
@@ -193,12 +264,17 @@ class DaskBackend:
                 payloads = {sha: stored[sha] for sha in set(t["files"].values())}
                 fut = client.submit(run_task, t, payloads, pure=False, retries=self.retries, priority=t["steps"],
                                     key="armcosim-%s-%s-%d" % (tag, t["id"], attempts[t["id"]]))
-                futures[fut.key] = t
+                futures[fut.key] = (fut, t)
                 return fut
 
             pending = as_completed([submit(t) for t in tasks], loop=client.loop)
-            for fut in pending:
-                t = futures.pop(fut.key)
+            watch = _DaskWatch(client, limits or {})
+            for fut, t, limit in watch.completed(pending, futures):
+                if t is None:  # a run stopped at its limit, now delivered as cancelled
+                    continue
+                if limit is not None:  # stopped at its limit: cancelled, its worker restarted
+                    yield t["id"], None, timed_out(limit)
+                    continue
                 try:
                     result, reason = fut.result(), None
                 except FutureCancelledError as exc:

@@ -3,7 +3,8 @@
 One of the workers dies (os._exit) in the middle of its first run of
 regulation/ideal/sfc (tests/support/worker_crash/sitecustomize.py, on the workers'
 PYTHONPATH): the scheduler runs it again on a worker, and the summary still equals the
-local one.
+local one. Then a run that hangs (tests/support/hung_controller.py) ends at its
+wall-time limit as an error, and its worker is restarted by its nanny.
 """
 
 import ctypes
@@ -20,6 +21,7 @@ import pytest
 distributed = pytest.importorskip("distributed")
 
 from harness.studies import campaign, campaign_run  # noqa: E402
+from support.hung_campaign import HUNG_RUN, OK_RUNS, campaign_cli, hung_file, rows  # noqa: E402, F401 (a fixture)
 from support.small_campaign import small_campaign  # noqa: E402
 
 SMALL = small_campaign(0.04, problems=("regulation", "tracking"), store_decimation=4)
@@ -161,3 +163,31 @@ def test_dask_equals_local(cluster, tmp_path, fmu_dir):
     assert len(rows) == 10 and len({r["run"] for r in rows}) == 10
     assert [r["status"] for r in rows].count("failed") == 2
     assert {r["run"]: r["status"] for r in rows}[CRASH_RUN] == "ok"   # the crashed run, run again
+
+
+def test_a_hung_run_times_out_and_its_worker_is_restarted(cluster, hung_file, tmp_path):
+    res = campaign_cli(tmp_path, str(hung_file), "--out", "o", "--scheduler", cluster["address"],
+                       "--run-timeout", "5", "--no-report")
+    (tmp_path / "cli.log").write_text(res.stdout + "\n----\n" + res.stderr)
+    assert res.returncode == 1, res.stderr
+    got = rows(tmp_path / "o")
+    assert got[HUNG_RUN]["status"] == "error" and got[HUNG_RUN]["reason"] == "timed out after 5 s"
+    assert all(got[r]["status"] == "ok" for r in OK_RUNS)
+    markers = list(cluster["tmp"].glob("hung.*"))   # the workers' current folder
+    assert len(markers) == 1
+    hung_pid = int(markers[0].suffix[1:])
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:
+        try:
+            os.kill(hung_pid, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.1)
+    else:
+        raise AssertionError("the hung worker process %d is still there" % hung_pid)
+    with distributed.Client(cluster["address"], timeout=30, set_as_default=False) as client:
+        client.wait_for_workers(2, timeout=60)     # the nanny started another
+        events = client.get_events()
+    restarts = [msg for _, msg in events.get("all", ()) if isinstance(msg, dict)
+                and msg.get("action") == "restart-workers"]
+    assert len(restarts) == 1 and len(restarts[0]["workers"]) == 1, restarts
