@@ -1,19 +1,12 @@
 """The local backend's wall-time limit per run: a hung FMU's run ends as an error, its worker killed,
 the other runs go on; --resume reruns only it. The hung FMU is tests/support/hung_controller.py."""
 
-import os
 import time
 
 from harness.studies import campaign, campaign_run
 from support.hung_campaign import HUNG_RUN, OK_RUNS, campaign_cli, hung_file, rows  # noqa: F401 (a fixture)
+from support.processes import gone
 
-
-def _alive(pid):
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    return True
 
 
 def test_a_hung_run_times_out_the_others_are_ok_and_resume_reruns_it(hung_file, tmp_path):
@@ -29,7 +22,7 @@ def test_a_hung_run_times_out_the_others_are_ok_and_resume_reruns_it(hung_file, 
     assert "timed out after 5 s" in (out / "summary.csv").read_text()
     assert "timed out after 5 s" in (out / "report.md").read_text()
     markers = list(tmp_path.glob("hung.*"))           # the hung worker said who it was: it is gone
-    assert len(markers) == 1 and not _alive(int(markers[0].suffix[1:]))
+    assert len(markers) == 1 and gone(int(markers[0].suffix[1:]))
     assert time.monotonic() - t0 < 60
 
     kept = {r: (out / "runs" / r / "timeseries.csv").stat().st_mtime_ns for r in OK_RUNS}

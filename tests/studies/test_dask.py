@@ -22,6 +22,7 @@ distributed = pytest.importorskip("distributed")
 
 from harness.studies import campaign, campaign_run  # noqa: E402
 from support.hung_campaign import HUNG_RUN, OK_RUNS, campaign_cli, hung_file, rows  # noqa: E402, F401 (a fixture)
+from support.processes import gone  # noqa: E402
 from support.small_campaign import small_campaign  # noqa: E402
 
 SMALL = small_campaign(0.04, problems=("regulation", "tracking"), store_decimation=4)
@@ -175,16 +176,7 @@ def test_a_hung_run_times_out_and_its_worker_is_restarted(cluster, hung_file, tm
     assert all(got[r]["status"] == "ok" for r in OK_RUNS)
     markers = list(cluster["tmp"].glob("hung.*"))   # the workers' current folder
     assert len(markers) == 1
-    hung_pid = int(markers[0].suffix[1:])
-    deadline = time.monotonic() + 30
-    while time.monotonic() < deadline:
-        try:
-            os.kill(hung_pid, 0)
-        except ProcessLookupError:
-            break
-        time.sleep(0.1)
-    else:
-        raise AssertionError("the hung worker process %d is still there" % hung_pid)
+    assert gone(int(markers[0].suffix[1:]), timeout=30)   # the nanny killed the hung worker process
     with distributed.Client(cluster["address"], timeout=30, set_as_default=False) as client:
         client.wait_for_workers(2, timeout=60)     # the nanny started another
         events = client.get_events()

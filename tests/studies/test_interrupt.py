@@ -10,14 +10,8 @@ import time
 import pytest
 
 from support.hung_campaign import HUNG_RUN, OK_RUNS, campaign_cli, hung_file, rows  # noqa: F401 (a fixture)
+from support.processes import gone
 
-
-def _alive(pid):
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    return True
 
 
 def _wait_for_the_hang(proc, cwd, out, timeout=60):
@@ -57,10 +51,11 @@ def test_a_signal_stops_the_campaign_keeps_the_finished_runs_and_resume_complete
     assert last.startswith("interrupted by %s: kept 2 of 3 runs in o (2 ok, 0 failed, 0 error; 2 finished now)"
                            % signal.Signals(signum).name), stderr
     assert last.endswith("the same command with --resume runs the 1 missing")
-    assert not _alive(hung_pid)                      # its worker was killed, not left hanging
+    assert gone(hung_pid)                      # its worker was killed, not left hanging
     got = rows(out)                                  # the summaries, written for what finished
     assert got[HUNG_RUN]["status"] == "missing" and all(got[r]["status"] == "ok" for r in OK_RUNS)
     assert not (out / "runs" / HUNG_RUN).exists() and not list((out / "runs").rglob("*.tmp-*"))
+    assert not list(out.glob(".work-*"))             # the workers' scratch (FMU extractions) is gone too
 
     res = campaign_cli(tmp_path, str(hung_file), "--out", "o", "--resume", "--run-timeout", "2", "--no-report")
     assert res.returncode == 1, res.stderr           # it completes; the hung run ends as an error

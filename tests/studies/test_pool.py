@@ -1,26 +1,13 @@
 """harness.studies.pool: a job past its limit is killed alone, a dying process loses its own job only,
 leaving the pool early kills its processes."""
 
-import os
 import time
 
 from harness.studies.pool import Pool
 from support import pool_jobs
+from support.processes import gone
 
 
-def _alive(pid):
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    return True
-
-
-def _wait_gone(pid, timeout=5.0):
-    deadline = time.monotonic() + timeout
-    while _alive(pid) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    return not _alive(pid)
 
 
 def test_a_job_past_its_limit_is_killed_and_the_others_go_on():
@@ -66,4 +53,4 @@ def test_leaving_early_kills_the_processes():
     runs.close()            # the consumer stops (an interrupt does the same)
     assert pool.slots == []
     assert all(not p.is_alive() for p in processes)
-    assert _wait_gone(pid)
+    assert gone(pid)
