@@ -1,4 +1,5 @@
-"""The campaign subcommand's help: the built-in campaigns under NAME, the built-in gains files under --gains."""
+"""The campaign subcommand's help: the built-in campaigns under NAME, the built-in gains files under --gains;
+--run-timeout of campaign and tune, and its refusals."""
 
 import pytest
 
@@ -23,3 +24,17 @@ def test_campaign_help_lists_the_campaigns_and_gains_lists_the_gains_files(capsy
     for name in campaign_file.builtin_gains():
         assert name not in description
     assert "docs/campaigns.md" in description
+
+
+@pytest.mark.parametrize("command", [["campaign", "smoke"], ["tune", "regulation"]])
+@pytest.mark.parametrize("value", ["0", "-1", "nan"])
+def test_run_timeout_must_be_a_positive_number(command, value, tmp_path, capsys):
+    code = cli.main([*command, "--out", str(tmp_path / "o"), "--run-timeout", value])
+    assert code == 2
+    assert capsys.readouterr().err == "error: --run-timeout must be a positive number of seconds\n"
+    assert not (tmp_path / "o").exists()
+
+
+def test_run_timeout_is_in_both_helps(capsys, monkeypatch):
+    for command in ("campaign", "tune"):
+        assert "--run-timeout SECONDS" in _help(capsys, monkeypatch, command)
