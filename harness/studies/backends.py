@@ -4,13 +4,15 @@ Both call harness.studies.worker.run_task(task, payloads) in a worker process an
 hand back its result (the run's files as bytes) to the client, which alone
 writes DIR. run() yields (run id, result, error) once per task: result is
 None and error a one-line reason when the infrastructure lost the run
-(a worker process that kept dying), which is not the run's own failure.
+(a worker process that kept dying, a run past its wall-time limit), which
+is not the run's own failure.
 
-Local: concurrent.futures.ProcessPoolExecutor (spawned processes, sized
-to os.cpu_count() or --jobs); the client writes the campaign's snapshot of
-the FMU bytes to a temp folder once and each task reads them from there
-(an FMU rebuilt during the campaign does not leak into it). A worker that
-dies breaks the pool: the unfinished runs go to a fresh pool, each at most
+Local: harness.studies.pool (spawned processes, sized to os.cpu_count()
+or --jobs, one run at a time each); the client writes the campaign's
+snapshot of the FMU bytes to a temp folder once and each task reads them
+from there (an FMU rebuilt during the campaign does not leak into it). A
+run past its limit has its process killed and replaced; a worker that
+dies loses its own run only, which runs again on a fresh process, at most
 MAX_ATTEMPTS times.
 
 Dask: dask.distributed.Client(address). Each file is a task of its own
@@ -34,6 +36,11 @@ import sys
 from pathlib import Path
 
 MAX_ATTEMPTS = 3
+
+
+def timed_out(limit):
+    """The reason of a run stopped at its wall-time limit (s)."""
+    return "timed out after %g s" % limit
 
 
 def make(jobs=None, scheduler=None):
@@ -81,9 +88,10 @@ class LocalBackend:
     def describe(self):
         return "local process pool, %d worker(s)" % self.jobs
 
-    def run(self, tasks, files, work_dir=None):
+    def run(self, tasks, files, work_dir=None, limits=None):
         """files: sha256 -> bytes. Local workers read them from a snapshot folder of this client,
-        DIR/.work-*/ (with their staging and FMU extraction folders), removed at the end."""
+        DIR/.work-*/ (with their staging and FMU extraction folders), removed at the end.
+        limits: run id -> wall-time limit in s (none: no limit)."""
         import shutil
         import tempfile
 
@@ -93,55 +101,106 @@ class LocalBackend:
             for sha, data in files.items():
                 (work / sha).write_bytes(data)
                 payloads[sha] = ("path", str(work / sha))
-            yield from self._run(tasks, payloads, str(work))
+            yield from self._run(tasks, payloads, str(work), limits or {})
         finally:
             shutil.rmtree(work, ignore_errors=True)
 
-    def _run(self, tasks, payloads, work):
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor, as_completed
-        from concurrent.futures.process import BrokenProcessPool
-
+    def _run(self, tasks, payloads, work, limits):
+        from .pool import Pool
         from .worker import run_task
 
-        attempts = {}
-        pending = list(tasks)
-        ctx = multiprocessing.get_context("spawn")
-        while pending:
-            pool = ProcessPoolExecutor(min(self.jobs, len(pending)), mp_context=ctx, initializer=_init_worker,
-                                       initargs=(work,))
-            clean = False
-            try:
-                futures = {}
-                for t in pending:
-                    futures[pool.submit(run_task, t, {sha: payloads[sha] for sha in set(t["files"].values())})] = t
-                pending = []
-                for fut in as_completed(futures):
-                    t = futures.pop(fut)  # the result is the consumer's once yielded: hold no copy
-                    try:
-                        result = fut.result()
-                    except BrokenProcessPool:
-                        attempts[t["id"]] = attempts.get(t["id"], 0) + 1
-                        if attempts[t["id"]] >= MAX_ATTEMPTS:
-                            yield t["id"], None, ("the worker process died %d times running it (a crash in an FMU?)"
-                                                  % attempts[t["id"]])
-                        else:
-                            pending.append(t)
-                        continue
-                    except Exception as exc:  # e.g. a result that cannot be sent back
-                        yield t["id"], None, "%s: %s" % (type(exc).__name__, exc)
-                        continue
-                    yield t["id"], result, None
-                clean = True
-            finally:
-                if clean:
-                    pool.shutdown(wait=True)
-                else:  # interrupted or the consumer stopped: stop the workers now
-                    pool.shutdown(wait=False, cancel_futures=True)
-                    for p in list(getattr(pool, "_processes", {}).values()):
-                        p.terminate()
-            order = {t["id"]: i for i, t in enumerate(tasks)}
-            pending.sort(key=lambda t: order[t["id"]])
+        attempts = {t["id"]: 1 for t in tasks}
+        by_id = {t["id"]: t for t in tasks}
+
+        def job(t):
+            return t["id"], (t, {sha: payloads[sha] for sha in set(t["files"].values())}), limits.get(t["id"])
+
+        queue = [job(t) for t in tasks]
+        pool = Pool(min(self.jobs, len(tasks)) or 1, run_task, initializer=_init_worker, initargs=(work,))
+        for run_id, kind, value in pool.run(queue):
+            if kind == "done":
+                yield run_id, value, None
+            elif kind == "timeout":
+                yield run_id, None, timed_out(value)
+            elif kind == "raised":  # e.g. a result that cannot be sent back
+                yield run_id, None, value
+            elif attempts[run_id] >= MAX_ATTEMPTS:
+                yield run_id, None, ("the worker process died %d times running it (a crash in an FMU?)"
+                                     % attempts[run_id])
+            else:  # a lost worker: the run again, on a fresh process
+                attempts[run_id] += 1
+                queue.append(job(by_id[run_id]))
+
+
+def _executing_keys(dask_worker):
+    """On a Dask worker (Client.run): the keys of the tasks its threads execute now."""
+    return [ts.key for ts in dask_worker.state.executing]
+
+
+class _DaskWatch:
+    """Runs on a Dask cluster past their wall-time limit, seen from the client.
+
+    Every POLL_S the client asks each worker what it executes; a run is timed
+    from the first time it is seen executing (so it gets its limit plus up to
+    POLL_S). A run past its limit is cancelled, then its worker restarted by
+    its nanny (a hung FMU holds the worker's thread, which nothing in the
+    process can stop); the scheduler reschedules what else that worker held.
+    A worker without a nanny is removed from the cluster instead, and its
+    process may stay, hung, until whoever started it ends it.
+    """
+
+    POLL_S = 1.0
+    RESTART_TIMEOUT_S = 60
+
+    def __init__(self, client, limits):
+        self.client, self.limits = client, limits
+        self.started = {}   # key -> time.monotonic() first seen executing
+        self.next_poll = 0.0
+
+    def completed(self, pending, futures):
+        """(future, task, None) per future of `pending` (a distributed.as_completed) as it completes,
+        (future, task, limit) per run stopped at its limit; futures: key -> (future, task) of the
+        runs still out, popped as they come (a run stopped at its limit comes again, cancelled,
+        with task None)."""
+        import time
+
+        while not pending.is_empty():
+            if pending.has_ready():
+                fut = next(pending)
+                yield fut, futures.pop(fut.key, (None, None))[1], None
+                continue
+            for key, worker in self._overdue(futures):
+                fut, t = futures.pop(key)
+                fut.cancel()  # first: a run the scheduler still holds would be rescheduled, to hang again
+                self._restart(worker)
+                yield fut, t, self.limits[t["id"]]
+            time.sleep(0.05)
+
+    def _overdue(self, futures):
+        import time
+
+        now = time.monotonic()
+        if not self.limits or now < self.next_poll:
+            return []
+        self.next_poll = now + self.POLL_S
+        try:
+            executing = self.client.run(_executing_keys, on_error="ignore")
+        except Exception:  # a worker going away mid-call: ask again next time
+            return []
+        late = []
+        for worker, keys in executing.items():
+            for key in keys:
+                if key in futures:
+                    limit = self.limits.get(futures[key][1]["id"])
+                    if limit is not None and now - self.started.setdefault(key, now) >= limit:
+                        late.append((key, worker))
+        return late
+
+    def _restart(self, worker):
+        try:
+            self.client.restart_workers([worker], timeout=self.RESTART_TIMEOUT_S, raise_for_error=False)
+        except Exception:  # the worker went away by itself: nothing left to stop
+            pass
 
 
 class DaskBackend:
@@ -161,7 +220,7 @@ class DaskBackend:
     def describe(self):
         return "Dask cluster at %s" % self.address
 
-    def run(self, tasks, files, work_dir=None):
+    def run(self, tasks, files, work_dir=None, limits=None):
         """Each file is a task of its own whose value is its bytes (_file), not scattered data.
 
         Scattered data cannot be recomputed: the scheduler's Active Memory Manager
@@ -205,12 +264,17 @@ class DaskBackend:
                 payloads = {sha: stored[sha] for sha in set(t["files"].values())}
                 fut = client.submit(run_task, t, payloads, pure=False, retries=self.retries, priority=t["steps"],
                                     key="armcosim-%s-%s-%d" % (tag, t["id"], attempts[t["id"]]))
-                futures[fut.key] = t
+                futures[fut.key] = (fut, t)
                 return fut
 
             pending = as_completed([submit(t) for t in tasks], loop=client.loop)
-            for fut in pending:
-                t = futures.pop(fut.key)
+            watch = _DaskWatch(client, limits or {})
+            for fut, t, limit in watch.completed(pending, futures):
+                if t is None:  # a run stopped at its limit, now delivered as cancelled
+                    continue
+                if limit is not None:  # stopped at its limit: cancelled, its worker restarted
+                    yield t["id"], None, timed_out(limit)
+                    continue
                 try:
                     result, reason = fut.result(), None
                 except FutureCancelledError as exc:

@@ -1,8 +1,10 @@
 """The same small campaign on a real Dask cluster (scheduler + 2 workers on 127.0.0.1) as locally.
 
 One of the workers dies (os._exit) in the middle of its first run of
-regulation/ideal/sfc (ARMCOSIM_CRASH_ONCE, a test hook of harness.studies.worker):
-the scheduler runs it again on a worker, and the summary still equals the local one.
+regulation/ideal/sfc (tests/support/worker_crash/sitecustomize.py, on the workers'
+PYTHONPATH): the scheduler runs it again on a worker, and the summary still equals the
+local one. Then a run that hangs (tests/support/hung_controller.py) ends at its
+wall-time limit as an error, and its worker is restarted by its nanny.
 """
 
 import ctypes
@@ -19,10 +21,13 @@ import pytest
 distributed = pytest.importorskip("distributed")
 
 from harness.studies import campaign, campaign_run  # noqa: E402
+from support.hung_campaign import HUNG_RUN, OK_RUNS, campaign_cli, hung_file, rows  # noqa: E402, F401 (a fixture)
+from support.processes import gone  # noqa: E402
 from support.small_campaign import small_campaign  # noqa: E402
 
 SMALL = small_campaign(0.04, problems=("regulation", "tracking"), store_decimation=4)
-CRASH_RUN = "regulation/ideal/sfc"
+CRASH_RUN = "regulation/ideal/sfc"     # tests/support/worker_crash/sitecustomize.py's
+WORKER_CRASH = Path(__file__).resolve().parents[1] / "support" / "worker_crash"
 
 
 def _die_with_parent():
@@ -86,7 +91,8 @@ def cluster(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("dask")
     marker = tmp / "crashed"
     (tmp / "workertmp").mkdir()
-    env = dict(os.environ, ARMCOSIM_CRASH_ONCE="%s=%s" % (CRASH_RUN, marker),
+    path = [str(WORKER_CRASH)] + [p for p in [os.environ.get("PYTHONPATH")] if p]
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(path), WORKER_CRASH_MARKER=str(marker),
                TMPDIR=str(tmp / "workertmp"),  # what the crashed worker leaves behind stays in pytest's tmp
                # distributed retries a refused connection until this timeout (30 s by default): the
                # scheduler fetching a result from the worker that has just died stalled the campaign
@@ -137,7 +143,7 @@ def test_dask_equals_local(cluster, tmp_path, fmu_dir):
     (tmp_path / "cli.log").write_text(res.stdout + "\n----\n" + res.stderr)
     assert res.returncode == 1, res.stderr        # 1: the campaign holds a failed run (pid_unstable)
     assert "Dask cluster at %s" % cluster["address"] in res.stdout
-    assert cluster["marker"].is_file(), "the crash hook did not fire: no worker died mid-task"
+    assert cluster["marker"].is_file(), "the planted crash did not happen: no worker died mid-task"
 
     # The crash: the scheduler removed a worker while it ran the run, lost no data, and ran it again.
     with distributed.Client(cluster["address"], timeout=30, set_as_default=False) as client:
@@ -158,3 +164,22 @@ def test_dask_equals_local(cluster, tmp_path, fmu_dir):
     assert len(rows) == 10 and len({r["run"] for r in rows}) == 10
     assert [r["status"] for r in rows].count("failed") == 2
     assert {r["run"]: r["status"] for r in rows}[CRASH_RUN] == "ok"   # the crashed run, run again
+
+
+def test_a_hung_run_times_out_and_its_worker_is_restarted(cluster, hung_file, tmp_path):
+    res = campaign_cli(tmp_path, str(hung_file), "--out", "o", "--scheduler", cluster["address"],
+                       "--run-timeout", "5", "--no-report")
+    (tmp_path / "cli.log").write_text(res.stdout + "\n----\n" + res.stderr)
+    assert res.returncode == 1, res.stderr
+    got = rows(tmp_path / "o")
+    assert got[HUNG_RUN]["status"] == "error" and got[HUNG_RUN]["reason"] == "timed out after 5 s"
+    assert all(got[r]["status"] == "ok" for r in OK_RUNS)
+    markers = list(cluster["tmp"].glob("hung.*"))   # the workers' current folder
+    assert len(markers) == 1
+    assert gone(int(markers[0].suffix[1:]), timeout=30)   # the nanny killed the hung worker process
+    with distributed.Client(cluster["address"], timeout=30, set_as_default=False) as client:
+        client.wait_for_workers(2, timeout=60)     # the nanny started another
+        events = client.get_events()
+    restarts = [msg for _, msg in events.get("all", ()) if isinstance(msg, dict)
+                and msg.get("action") == "restart-workers"]
+    assert len(restarts) == 1 and len(restarts[0]["workers"]) == 1, restarts
