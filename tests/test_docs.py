@@ -194,7 +194,6 @@ def _matches(expected, line):
 @pytest.mark.parametrize("page", [p for p in PAGES if examples(p)], ids=_rel)
 def test_marked_examples_run_as_written(page, tmp_path, fmu_dir):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    env.pop("ARMCOSIM_RAISE", None)
     for kind, what, body in examples(page):
         if kind == "file":
             (tmp_path / what).write_text(body, encoding="utf-8")
