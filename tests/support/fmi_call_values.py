@@ -2,7 +2,7 @@
 
 Set and get of every type with random value references (a declared variable, an unknown one,
 one of another type) and values (the start value, a random finite one, a non-finite one, a
-String outside its choices), FMI 3.0's value count differing from the reference count; get,
+String outside its choices), FMI 3.0's value count differing from the reference count (setters); get,
 set, free, serialize and deserialize of FMU states, including bytes no FMU wrote, a truncated
 state and another FMU's state.
 """
@@ -63,8 +63,12 @@ class ValueRules:
     def set_value(self, data):
         kind = data.draw(st.sampled_from(["real", "real", "integer", "boolean", "string"]), "kind")
         own = self._of_kind(kind)
-        target = data.draw(st.sampled_from(["var"] * 4 * bool(own) + ["unknown", "wrong_type"]
-                                           + ["nvr"] * (self.raw.version == 3 and bool(own))), "target")
+        # a value count other than the reference count: not for Strings, whose list pythonfmu3 0.3.4
+        # makes as long as the references and fills with the values (fewer: a NULL the FMU's Python
+        # code reads, a segmentation fault in any FMU)
+        nvr = self.raw.version == 3 and bool(own) and kind != "string"
+        target = data.draw(st.sampled_from(["var"] * 4 * bool(own) + ["unknown", "wrong_type"] + ["nvr"] * nvr),
+                           "target")
         value_class = data.draw(st.sampled_from(["start", "random", "bad"]), "value")
         n_values = None
         if target in ("var", "nvr"):
@@ -103,32 +107,29 @@ class ValueRules:
     def get_value(self, data):
         kind = data.draw(st.sampled_from(["real", "real", "integer", "boolean", "string"]), "kind")
         own = self._of_kind(kind)
-        target = data.draw(st.sampled_from(["var"] * 4 * bool(own) + ["unknown", "wrong_type"]
-                                           + ["nvr"] * (self.raw.version == 3 and bool(own))), "target")
+        # no value count differing from the reference count: pythonfmu3 passes only the references
+        # to the FMU's getter, and reads past the list it returns for a larger count
+        target = data.draw(st.sampled_from(["var"] * 4 * bool(own) + ["unknown", "wrong_type"]), "target")
         where = self._judge("get")
         if where == std.GRAY:
             return
-        n_values = None
-        if target in ("var", "nvr"):
+        if target == "var":
             names = data.draw(st.lists(st.sampled_from([v.name for v in own]), min_size=1, max_size=4), "variables")
             vrs = [self.by_name[n].valueReference for n in names]
-            label = "get" if where == std.ALLOWED else "get@%s" % self.state
-            if target == "nvr":
-                n_values = data.draw(st.sampled_from([0, len(vrs) + 1]), "n_values")
-                label = "get:nvr_mismatch" if where == std.ALLOWED else label
+            label = "get" if where == std.ALLOWED else "get@%s" % self._phase()
         else:
             vrs = [self.unknown_vr if target == "unknown" else self._other_kind_vr(kind)]
             if vrs[0] is None:
                 return
-            label = "get:" + target if where == std.ALLOWED else "get@%s" % self.state
+            label = "get:" + target if where == std.ALLOWED else "get@%s" % self._phase()
         legal = label == "get"
         status, values, refused = self._call(label, "legal" if legal else "illegal", self.raw.get, kind, vrs,
-                                             n_values, function="get")
+                                             function="get")
         if refused is None:
             return
         if legal:
             self._check_outputs(vrs, values, after="a get")
-        elif kind == "real" and not all(math.isnan(x) for x in values[:len(vrs)] if n_values != 0):
+        elif kind == "real" and not all(math.isnan(x) for x in values):
             self._violation("made-up number from a refused getter", label, status, len(self.raw.log))
 
 

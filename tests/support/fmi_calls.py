@@ -217,7 +217,7 @@ class Calls(ValueRules, StateRules, RuleBasedStateMachine):
             return
         legal = expect == std.ALLOWED
         args = (0.0,) if function in ("setup_experiment", "enter_init") else ()
-        kind = function if legal else "%s@%s" % (function, self.state)
+        kind = function if legal else "%s@%s" % (function, self._phase())
         _, _, refused = self._call(kind, "legal" if legal else "illegal", getattr(self.raw, function), *args,
                                    function=function)
         if not legal or refused is None:
@@ -239,7 +239,7 @@ class Calls(ValueRules, StateRules, RuleBasedStateMachine):
         if self.state == "error" and self.latched:
             expect, kind = std.FORBIDDEN, "latched:do_step"
         elif expect == std.FORBIDDEN:
-            kind = "do_step@%s" % self.state
+            kind = "do_step@%s" % self._phase()
         elif expect == std.ALLOWED and variant != "legal":
             expect, kind = std.FORBIDDEN, "do_step:bad_%s" % variant
         else:
@@ -304,16 +304,19 @@ def run(path, strict=True, examples=30, steps=40, derandomize=True, trace=None):
                       derandomize=derandomize, suppress_health_check=list(HealthCheck), print_blob=False,
                       report_multiple_bugs=False)
     failure = None
+    machine.counts["fmi_calls"] = 0
     try:
         run_state_machine_as_test(machine, settings=config)
     except Violation as exc:
         failure = "\n".join([str(exc)] + list(getattr(exc, "__notes__", [])))
+    machine.counts["fmi_calls"] = machine.raw.calls
     return failure, machine.counts
 
 
 def summary(counts):
     """The counts as JSON-able: sequences, calls, illegal calls, refused, violations by kind."""
-    out = {"sequences": counts["sequences"], "calls": 0, "illegal": 0, "refused": 0, "violations": {}}
+    out = {"sequences": counts["sequences"], "fmi_calls": counts["fmi_calls"], "calls": 0, "illegal": 0,
+           "refused": 0, "violations": {}}
     for key, n in counts.items():
         if isinstance(key, tuple):
             what, kind = key

@@ -136,6 +136,12 @@ class RawFMU:
         return name if self.version == 2 else name.replace("FMUstate", "FMUState").replace("DeSerialize",
                                                                                           "Deserialize")
 
+    def _bytes(self, data):
+        """A C byte array holding data (fmi2Byte is char, fmi3Byte uint8_t)."""
+        if self.version == 2:
+            return ctypes.create_string_buffer(data, max(len(data), 1))
+        return (ctypes.c_uint8 * max(len(data), 1)).from_buffer_copy(data or b"\0")
+
     def get_state(self):
         state = c_void_p()
         return self._c(self._state_name("GetFMUstate"), byref(state)), state
@@ -151,13 +157,13 @@ class RawFMU:
         status = self._c(self._state_name("SerializedFMUstateSize"), state, byref(size))
         if status > 1:
             return status, b""
-        buffer = ctypes.create_string_buffer(size.value)
+        buffer = self._bytes(b"\0" * size.value)
         status = self._c(self._state_name("SerializeFMUstate"), state, buffer, size)
-        return status, buffer.raw
+        return status, bytes(buffer)[:size.value]
 
     def deserialize(self, data):
         state = c_void_p()
-        buffer = ctypes.create_string_buffer(data, len(data))
+        buffer = self._bytes(data)
         return self._c(self._state_name("DeSerializeFMUstate"), buffer, c_size_t(len(data)), byref(state)), state
 
 
