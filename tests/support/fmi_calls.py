@@ -114,7 +114,7 @@ class Calls(ValueRules, StateRules, RuleBasedStateMachine):
     def start(self):
         self.state = "start"
         self.underlying = None        # in "error": the state before the refusal
-        self.latched = False          # a refusal by substitute: the next doStep must be refused
+        self.latched = False          # a refused set: the next doStep must be refused
         self.k = 0                    # doSteps completed: the reference row the outputs are at
         self.fresh = True             # the outputs are the reference's (no tunable set since a step)
         self.saved = []               # [c_void_p handle, state, k, fresh]
@@ -162,15 +162,15 @@ class Calls(ValueRules, StateRules, RuleBasedStateMachine):
                 return self._violation("legal call failed", kind, status, mark)
             return status, rest, False
         self.counts[("illegal", kind)] += 1
-        statuses, substitute = std.refusal(self.raw.version, function or kind.split(":")[0])
+        statuses, latches = std.refusal(self.raw.version, function or kind.split(":")[0])
         if kind.startswith("latched"):
-            statuses, substitute = std.LATCHED_STEP[self.raw.version], False
+            statuses, latches = std.LATCHED_STEP[self.raw.version], False
         if status not in statuses or not errors:
             return self._violation("not refused", kind, status, mark)
         self.counts[("refused", kind)] += 1
         if self.state != "error":
             self.underlying, self.state = self.state, "error"
-        self.latched = self.latched or substitute
+        self.latched = self.latched or latches
         return status, rest, True
 
     def _violation(self, what, kind, status, mark):
@@ -234,6 +234,8 @@ class Calls(ValueRules, StateRules, RuleBasedStateMachine):
         if variant == "h":
             h = _BAD_H[pick]
         elif variant == "t":
+            if self.raw.version == 3 and self.k == 0:
+                return    # pythonfmu3 0.3.4 drops the start time: the first doStep's time cannot be checked
             t = t + _BAD_T[pick]
         expect = self._judge("do_step")
         if self.state == "error" and self.latched:

@@ -90,22 +90,30 @@ def settable(version, state, causality, variability):
 # every function calls its Python method; a Python exception becomes Fatal; a normal return is
 # OK, except doStep: FMI 2.0 maps a false result to fmi2Discard, FMI 3.0 takes any status from
 # the result's `status` (Fmi3StepResult). No other function can return Error, so there a
-# refusal is its documented substitute: the call logs at Error (status OK) and latches the
-# instance, whose next doStep is refused. Getters of a Float64 also answer NaN for what they
-# refuse (no made-up number).
+# refusal is its substitute: the call answers OK and logs at Error; a refused getter of a
+# Float64 answers NaN (no made-up number); a refused set also latches the instance, whose next
+# doStep is refused (fmi2Discard / fmi3Discard), so that what was not taken cannot go unnoticed.
+# This is the table of docs/fmus.md, "What a misused FMU answers".
 #
-# (version, function) -> (statuses that count as "refused", refused by substitute?)
+# After any refusal the standards put the instance in their error state, where going on is the
+# importer's misuse (FMI 2.0: only get, reset, free and FMU-state calls; FMI 3.0: "restore a
+# previously retrieved FMU state ... Otherwise fmi3FreeInstance or fmi3Reset must be called").
+# The test makes no such call, except the doStep after a latched set, which must be refused.
 OK, WARNING, DISCARD, ERROR, FATAL = range(5)
+
+# (version, function) -> (statuses that count as "refused", whether the refusal latches)
 REFUSAL = {
     (2, "do_step"): ({DISCARD}, False),           # fmi2Error is out of the binary's reach
     (3, "do_step"): ({ERROR}, False),
+    (2, "set"): ({OK, WARNING}, True),
+    (3, "set"): ({OK, WARNING}, True),
 }
-SUBSTITUTE = ({OK, WARNING}, True)                 # every other function, both versions
-# After a refusal by substitute the instance is latched: its next doStep may answer the
-# documented fmi2Discard / fmi3Discard (pythonfmu3's fmi3Error is also a refusal).
+SUBSTITUTE = ({OK, WARNING}, False)                # every other function, both versions: logged only
+# The doStep after a latched refusal: the documented Discard (FMI 3.0 with terminateSimulation);
+# fmi3Error, the standard's answer, is a refusal too.
 LATCHED_STEP = {2: {DISCARD}, 3: {DISCARD, ERROR}}
 
 
 def refusal(version, function):
-    """(statuses counting as refused, whether the refusal is the logged-and-latched substitute)."""
+    """(statuses counting as refused, whether the refusal latches the instance)."""
     return REFUSAL.get((version, function), SUBSTITUTE)
