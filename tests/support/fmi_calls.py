@@ -196,11 +196,19 @@ class Calls(ValueRules, StateRules, RuleBasedStateMachine):
     # --- rules: the life cycle ---------------------------------------------------------------
 
     @precondition(lambda self: self.state == "start")
-    @rule()
-    def instantiate(self):
+    @rule(depth=st.sampled_from(["instantiated", "init", "step", "step", "step"]), n=st.integers(0, 6))
+    def instantiate(self, depth, n):
+        """A new instance, taken legally (mostly) into Step Mode and n steps on: the misuse starts there."""
         self.raw.instantiate()
         self.counts[("calls", "instantiate")] += 1
         self.state, self.underlying, self.latched, self.k, self.fresh = "instantiated", None, False, 0, True
+        if depth != "instantiated":
+            if self.raw.version == 2:
+                self.life_cycle("setup_experiment")
+            self.life_cycle("enter_init")
+        if depth == "step" and self.state == "init":
+            self.life_cycle("exit_init")
+            self.run_steps(n)
 
     @precondition(lambda self: self.state != "start")
     @rule()
@@ -226,6 +234,25 @@ class Calls(ValueRules, StateRules, RuleBasedStateMachine):
         self.state = nxt.get(function, self.state)
         if function == "reset":
             self.underlying, self.latched, self.k, self.fresh = None, False, 0, True
+
+    @precondition(lambda self: self.state in ("instantiated", "init"))
+    @rule()
+    def initialize_fmu(self):
+        """A master's initialization, call by call: setupExperiment (FMI 2.0), enter, exit."""
+        if self.state == "instantiated":
+            if self.raw.version == 2:
+                self.life_cycle("setup_experiment")
+            self.life_cycle("enter_init")
+        if self.state == "init":
+            self.life_cycle("exit_init")
+
+    @precondition(lambda self: self.state == "step")
+    @rule(n=st.integers(1, 8))
+    def run_steps(self, n):
+        """n legal doSteps, each from the start inputs (the reference run's)."""
+        for _ in range(n):
+            if self.state == "step":
+                self.do_step("legal", 0)
 
     @precondition(lambda self: self.state != "start")
     @rule(variant=st.sampled_from(["legal"] * 4 + ["h"] + ["t"]), pick=st.integers(0, 4))
