@@ -113,6 +113,9 @@ def _cmd_campaign(args, usage_error):
     except Interrupted as exc:
         print(exc.message(), file=sys.stderr)
         return exc.exit_code
+    except campaign_run.DiskFull as exc:
+        print("error: %s" % exc, file=sys.stderr)
+        return 1
     print("%s: %d runs (%d ok, %d failed, %d error, %d missing; %d run now, %d already done) in %.1f s "
           "on %s -> %s" % (camp.name, res["runs"], res["ok"], res["failed"], res["error"], res["missing"],
                            res["ran"], res["skipped"], res["wall_s"], res["backend"], args.out))

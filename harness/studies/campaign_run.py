@@ -3,6 +3,7 @@
 The runs themselves run in harness.studies.worker, on a backend (harness.studies.backends).
 """
 
+import errno
 import fcntl
 import json
 import os
@@ -18,6 +19,10 @@ from .campaign_file import CampaignError
 from .interrupt import Interrupted, Terminated, sigterm_raises
 from .results import (_write_json, error_report, group_not_ok, run_dir, run_status,
                       write_summary)
+
+
+class DiskFull(RuntimeError):
+    """The campaign's folder has no space left for a run's files: the campaign stops; what was written stays."""
 
 
 def write_run(out_dir, run_id, files, replace=False):
@@ -37,10 +42,13 @@ def write_run(out_dir, run_id, files, replace=False):
     final.parent.mkdir(parents=True, exist_ok=True)
     tmp = final.with_name(final.name + ".tmp-" + secrets.token_hex(6))
     tmp.mkdir()
-    for name, data in files.items():
-        if "/" in name or name.startswith("."):
-            continue
-        (tmp / name).write_bytes(data)
+    try:
+        for name, data in files.items():
+            if "/" not in name and not name.startswith("."):
+                _write_file(tmp / name, data)
+    except OSError:
+        shutil.rmtree(tmp, ignore_errors=True)  # no half-written run is left behind
+        raise
     if "kpis.json" not in files:
         shutil.rmtree(tmp)
         raise RuntimeError("run %s returned no kpis.json" % run_id)
@@ -51,6 +59,22 @@ def write_run(out_dir, run_id, files, replace=False):
     else:
         os.rename(tmp, final)
     return True
+
+
+def _write_file(path, data):
+    path.write_bytes(data)
+
+
+def _write_or_stop(out, run_id, files, written):
+    """write_run, replacing; a folder out of space stops the campaign (DiskFull), one line, what was written kept."""
+    try:
+        write_run(out, run_id, files, replace=True)
+    except OSError as exc:
+        if exc.errno != errno.ENOSPC:
+            raise
+        written.discard(run_id)
+        raise DiskFull("no space left on device writing run %s into %s: the %d run(s) written before it are kept; "
+                       "free space, then the same command with --resume" % (run_id, out, len(written))) from None
 
 
 def _clean_partials(out_dir):
@@ -190,10 +214,10 @@ def _run_all(backend, todo, blobs, out, bar, run_timeout, written):
                 written.add(run_id)
                 task = by_id[run_id]
                 if error is not None:  # the infrastructure lost the run: it is saved as an error
-                    write_run(out, run_id, _error_files(task, error), replace=True)
+                    _write_or_stop(out, run_id, _error_files(task, error), written)
                     bar.update(run_id, "error", task["steps"], error)
                 else:
-                    write_run(out, run_id, result["files"], replace=True)
+                    _write_or_stop(out, run_id, result["files"], written)
                     run_walls.append(result["wall_time_s"])
                     bar.update(run_id, result["status"], task["steps"], result.get("reason", ""))
         finally:

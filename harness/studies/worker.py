@@ -94,6 +94,8 @@ def _run_task(task, payloads):
                 (out / series.ENVELOPE_FILE).write_text(series.envelope_csv(series.envelope(captured[0])))
     except FmuError as exc:  # an FMU refused its set-up or a step: the simulation failed
         report = _failed_report(name, str(exc))
+    except run.RunError as exc:  # the run could not be written (no space left on device): its own words
+        report = error_report(name, str(exc))
     except Exception as exc:  # any other failure of one run is that run's outcome, not the campaign's
         report = error_report(name, "%s: %s" % (type(exc).__name__, exc))
     finally:

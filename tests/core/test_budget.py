@@ -216,5 +216,31 @@ def test_no_space_left_in_a_campaign_worker_is_the_runs_error(fmu_dir, tmp_path,
     _no_space_for(".timeseries.csv.tmp", monkeypatch)
     result = worker.run_task(task, camp.blobs)
     assert result["status"] == "error"
-    assert "no space left on device" in result["reason"]
+    assert result["reason"] == "no space left on device"
     assert b"no space left on device" in result["files"]["kpis.json"]
+
+
+def test_a_campaign_folder_out_of_space_stops_the_campaign_in_one_line(fmu_dir, tmp_path, monkeypatch, capsys):
+    """The client's own write of a run's files hits ENOSPC: one line, exit 1, what was written kept, resumable."""
+    from harness.studies import campaign_run
+
+    real, calls = campaign_run._write_file, []
+
+    def write_file(path, data):
+        calls.append(path)
+        if len({p.parent for p in calls}) >= 2:   # the second run's first file
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+        real(path, data)
+
+    monkeypatch.setattr(campaign_run, "_write_file", write_file)
+    out = tmp_path / "out"
+    code = cli.main(["campaign", str(_small(tmp_path)), "--out", str(out), "--jobs", "1", "--quiet"])
+    err = capsys.readouterr().err.splitlines()
+    assert code == 1 and len(err) == 1, err
+    assert err[0].startswith("error: no space left on device writing run ") and "--resume" in err[0]
+    assert "the 1 run(s) written before it are kept" in err[0] and "Traceback" not in err[0]
+    assert len(list(out.glob("runs/**/kpis.json"))) == 1 and not list(out.glob("runs/**/*.tmp-*"))
+    monkeypatch.setattr(campaign_run, "_write_file", real)
+    assert cli.main(["campaign", str(_small(tmp_path)), "--out", str(out), "--jobs", "1", "--quiet",
+                     "--resume"]) in (0, 1)
+    assert len(list(out.glob("runs/**/kpis.json"))) == 5
