@@ -34,7 +34,7 @@ PROJECT = {
 
 # SI decomposition of the unit atoms used here (FMI 2.0 BaseUnit exponents).
 _ATOMS = {"kg": {"kg": 1}, "m": {"m": 1}, "s": {"s": 1}, "rad": {"rad": 1},
-          "N": {"kg": 1, "m": 1, "s": -2}}
+          "N": {"kg": 1, "m": 1, "s": -2}, "Hz": {"s": -1}}
 
 
 def base_unit(unit):
@@ -80,6 +80,11 @@ class _Fmi2:
         return ((i, node, node.find("Real")) for i, node in enumerate(root.iter("ScalarVariable"), start=1))
 
     @staticmethod
+    def integer(node):
+        """The element carrying an Integer variable's min, or None."""
+        return node.find("Integer")
+
+    @staticmethod
     def annotate(node, annotations):
         node.append(annotations)  # fmi2ScalarVariable: Annotations after the type element
 
@@ -106,6 +111,10 @@ class _Fmi3:
     def variables(root):
         return ((int(node.get("valueReference")), node, node if node.tag == "Float64" else None)
                 for node in root.find("ModelVariables"))
+
+    @staticmethod
+    def integer(node):
+        return node if node.tag == "Int32" else None
 
     @staticmethod
     def annotate(node, annotations):
@@ -141,8 +150,8 @@ def complete(root, declared, fmi_version=FMI_VERSION):
             outputs.append(name)
         if typed is not None and name in declared.units:
             typed.set("unit", declared.units[name])
-        if typed is not None and name in declared.minimums:
-            typed.set("min", repr(float(declared.minimums[name])))
+        if name in declared.minimums:
+            _set_minimum(typed, emit.integer(node), declared.minimums[name])
         if name in declared.choices or name in declared.time_exponents:
             emit.annotate(node, tool_annotation(declared.choices.get(name), declared.time_exponents.get(name),
                                                 fmi_version))
@@ -154,6 +163,14 @@ def complete(root, declared, fmi_version=FMI_VERSION):
                for name in outputs]
     emit.structure(structure, [refs[name] for name in outputs], initial)
     return root
+
+
+def _set_minimum(real, integer, minimum):
+    """Write `min` on a Real (Float64) as a float, on an Integer (Int32) as an integer."""
+    if real is not None:
+        real.set("min", repr(float(minimum)))
+    elif integer is not None:
+        integer.set("min", str(int(minimum)))
 
 
 def _unit_definitions(root, cosim, units):

@@ -67,6 +67,7 @@ _CONTROL = _ARM + ("controller_fmus/__init__.py", "controller_fmus/laws.py",
                    "controller_fmus/references.py", "controller_fmus/controller_base.py")
 # the 3-joint controllers: the chain laws and base on top of the 2-link controllers' modules they import
 _CONTROL3 = _CONTROL + ("plant_fmu/chain.py", "controller_fmus/laws_chain.py", "controller_fmus/chain_base.py")
+_DEVICES = _BASE + ("plant_fmu/devices.py",)                    # the encoder's and actuator's models
 
 SPECS = [
     FmuSpec("Manipulator", "plant_fmu.manipulator", _ARM + ("plant_fmu/plant_base.py", "plant_fmu/manipulator.py")),
@@ -82,6 +83,10 @@ SPECS = [
             _BASE + ("controller_fmus/__init__.py", "controller_fmus/references.py",
                      "controller_fmus/trajectory.py", "controller_fmus/reference_table.csv")),
     FmuSpec("SensorNoise", "plant_fmu.sensor_noise", _BASE + ("plant_fmu/sensor_noise.py",)),
+    FmuSpec("Encoder", "plant_fmu.encoder", _DEVICES + ("plant_fmu/encoder.py",)),
+    FmuSpec("Encoder3", "plant_fmu.encoder", _DEVICES + ("plant_fmu/encoder.py",)),
+    FmuSpec("Actuator", "plant_fmu.actuator", _DEVICES + ("plant_fmu/actuator.py",)),
+    FmuSpec("Actuator3", "plant_fmu.actuator", _DEVICES + ("plant_fmu/actuator.py",)),
 ]
 
 
