@@ -140,3 +140,13 @@ def test_state_replays_delay_line_and_torques(version, dirs):
     finally:
         s.close()
     assert again == first and any(sat for _, sat in first) and not all(sat for _, sat in first)
+
+
+@pytest.mark.parametrize("ident", ["Actuator", "Actuator3"])
+def test_model_description_minima(version, dirs, ident):
+    from harness.core.model_info import parameters
+
+    p = parameters(dirs[version] / (ident + ".fmu"))
+    assert {n: p[n].minimum for n in ("tau_max", "bits", "slew", "tau_a", "delay")} == dict(
+        tau_max=0.0, bits=0, slew=0.0, tau_a=0.0, delay=0)
+    assert p["bits"].type == "Integer" and all(p[n].start == 0 for n in p)

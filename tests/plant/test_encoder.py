@@ -157,3 +157,12 @@ def test_state_replays_ring_buffer_and_filter(version, dirs):
     finally:
         s.close()
     assert again == first and len({tuple(r) for r in first}) > 20
+
+
+@pytest.mark.parametrize("ident", ["Encoder", "Encoder3"])
+def test_model_description_minima_and_choices(version, dirs, ident):
+    from harness.core.model_info import parameters
+
+    p = parameters(dirs[version] / (ident + ".fmu"))
+    assert (p["counts"].type, p["counts"].minimum, p["delay"].minimum) == ("Integer", 0, 0)
+    assert (p["cutoff"].minimum, p["rate"].choices, p["rate"].start) == (0.0, ("exact", "difference"), "exact")

@@ -40,6 +40,12 @@ INITIAL = {
     "Trajectory": ({"shape": "circle"}, dict(center_x=0.12, radius=0.04, period=1.5, phase=0.3), {}),
     "SensorNoise": ({}, dict(std_theta1=0.1, std_omega2=0.2, theta1=0.3, theta2=-0.2, omega1=1.0, omega2=0.5),
                     {"seed": 7}),
+    "Encoder": ({"rate": "difference"}, dict(cutoff=50.0, theta1=0.3, theta2=-0.2, omega1=1.0, omega2=0.5),
+                {"counts": 4096, "delay": 1}),
+    "Encoder3": ({}, dict(theta1=0.3, theta2=-0.2, theta3=0.7, omega1=1.0, omega2=0.5, omega3=-0.4),
+                 {"counts": 1000}),
+    "Actuator": ({}, dict(tau_max=2.0, tau_a=5e-3, slew=100.0, tau_cmd1=3.0, tau_cmd2=-0.7), {"bits": 8}),
+    "Actuator3": ({}, dict(tau_max=1.0, tau_cmd1=0.4, tau_cmd2=-2.0, tau_cmd3=0.1), {"delay": 2}),
 }
 
 

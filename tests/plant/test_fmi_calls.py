@@ -6,7 +6,7 @@ pythonfmu's binaries let a refusal look like). Each FMU's machine runs in a proc
 own: a crash (a segmentation fault in a binary) fails that FMU's test with the signal and the
 last calls made, instead of taking the test session down.
 
-The budget is small for CI (all 20 FMUs within about a minute); `ARMCOSIM_SOAK=N` multiplies
+The budget is small for CI (all 28 FMUs within about a minute); `ARMCOSIM_SOAK=N` multiplies
 the number of sequences by N and draws them at random instead of the fixed CI sequences; with
 `-s` each FMU prints its counts (sequences, FMI calls, illegal calls and how many were refused).
 """
@@ -20,7 +20,7 @@ from pathlib import Path
 import pytest
 
 NAMES = ["Manipulator", "Manipulator3", "CvSmc", "RvSmc", "Sfc", "Pid", "CvSmc3", "RvSmc3", "Trajectory",
-         "SensorNoise"]
+         "SensorNoise", "Encoder", "Encoder3", "Actuator", "Actuator3"]
 SOAK = int(os.environ.get("ARMCOSIM_SOAK", "0") or 0)
 EXAMPLES, STEPS = 25 * max(SOAK, 1), 40
 TESTS = Path(__file__).resolve().parents[1]
