@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from support.device_slave import boolean, get_state, make, set_state, step_refused
+from support.device_slave import boolean, make, replay, step_refused
 
 H = 1e-3
 H2 = 2.0 ** -10     # a binary step, s: sums of slew h are exact
@@ -123,7 +123,6 @@ def test_state_replays_delay_line_and_torques(version, dirs):
              ints=dict(bits=10, delay=3))
     try:
         _run(s, commands[:30])
-        state = get_state(s)
 
         def rest():
             out = []
@@ -133,9 +132,7 @@ def test_state_replays_delay_line_and_torques(version, dirs):
                 out.append((s.get(*TAUS), boolean(s, "saturated")))
             return out
 
-        first = rest()
-        set_state(s, state)
-        again = rest()
+        first, again = replay(s, rest)
         assert s.errors() == []
     finally:
         s.close()

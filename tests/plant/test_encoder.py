@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from support.device_slave import get_state, make, set_state, step_refused
+from support.device_slave import make, replay, step_refused
 
 H2 = 2.0 ** -10     # a binary step, s: k h is exact
 ANGLES, RATES = ("theta1", "theta2"), ("omega1", "omega2")
@@ -140,7 +140,6 @@ def test_state_replays_ring_buffer_and_filter(version, dirs):
              ints=dict(counts=2000, delay=2))
     try:
         _run(s, inputs[:30])
-        state = get_state(s)
 
         def rest():
             rows = []
@@ -150,9 +149,7 @@ def test_state_replays_ring_buffer_and_filter(version, dirs):
                 rows.append(s.get(*MEAS))
             return rows
 
-        first = rest()
-        set_state(s, state)
-        again = rest()
+        first, again = replay(s, rest)
         assert s.errors() == []
     finally:
         s.close()

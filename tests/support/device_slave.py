@@ -39,3 +39,11 @@ def get_state(s):
 
 def set_state(s, state):
     (s.fmu.setFMUState if isinstance(s, Slave3) else s.fmu.setFMUstate)(state)
+
+
+def replay(s, rest):
+    """(rest(), rest() again after restoring the FMU state saved before the first): both runs' results."""
+    state = get_state(s)
+    first = rest()
+    set_state(s, state)
+    return first, rest()
