@@ -6,15 +6,28 @@ the trapezoid rule over the communication points. A KPI that does not
 exist for a run (a settling time that never comes) is None; so is one
 that cannot be computed (no sample, or a value that is not finite).
 A run whose state turned non-finite is measured up to its last finite sample.
+Every KPI, its formula and unit: docs/scenarios.md, "KPIs".
 """
 
 import math
 
 import numpy as np
+from scipy import signal as _signal
 
 NAMES = ("int_avg_error", "int_einf", "max_uinf", "int_uinf", "settling_time",
-         "overshoot_x", "overshoot_y", "final_error", "rms_error", "chattering")
+         "overshoot_x", "overshoot_y", "final_error", "rms_error", "chattering",
+         "chattering_inf", "hf_share", "saturated_time", "rms_error_after_transient")
 BAND = 0.02  # settling band, fraction of |z_d|
+HF_CUTOFF = 50.0  # [Hz]: hf_share is the torques' power above it
+# the initial transient's end [s] after the start, per problem: rms_error_after_transient from there on
+TRANSIENT = {"regulation": 0.5, "tracking": 1.0}
+
+
+def problem_of(reference_type):
+    """The problem a [reference] type poses: a "point" is regulation, any other type tracking; None for None."""
+    if reference_type is None:
+        return None
+    return "regulation" if reference_type == "point" else "tracking"
 
 
 def finite(v):
@@ -96,20 +109,69 @@ def final_error(ex, ey):
     return float(math.hypot(ex[-1], ey[-1]))
 
 
-def rms_error(t, ex, ey, t_settle):
-    """RMS of |e| over the samples at and after the settling time [m]; None if never settled."""
-    if t_settle is None:
+def rms_error(t, ex, ey, t_from):
+    """RMS of |e| over the samples at and after t_from [s] from the start [m]; None if t_from is None.
+
+    The one RMS error: rms_error from the settling time, rms_error_after_transient from TRANSIENT.
+    """
+    if t_from is None:
         return None
-    after = (t - t[0]) >= t_settle - 1e-12
-    return float(np.sqrt(np.mean(ex[after] ** 2 + ey[after] ** 2)))
+    after = (t - t[0]) >= t_from - 1e-12
+    return float(np.sqrt(np.mean(ex[after] ** 2 + ey[after] ** 2))) if after.any() else None
 
 
 def chattering(t, *taus):
-    """Total variation of u per second, sum_k sum_i |dtau_i| / duration [N.m/s]."""
+    """Total variation of u per second in the 1-norm, sum_k sum_i |dtau_i| / duration [N.m/s].
+
+    Over every row: a row where the controller did not sample (a controller at its own
+    step d h changes u every d-th row) holds u and adds 0, so the sum is the same as over
+    the controller's samples.
+    """
     duration = t[-1] - t[0]
     if duration <= 0:
         return 0.0
     return float(sum(np.abs(np.diff(u)).sum() for u in taus) / duration)
+
+
+def chattering_inf(t, *taus):
+    """Total variation of u per second in the infinity norm, sum_k max_i |dtau_i| / duration [N.m/s].
+
+    The largest joint's torque step at each sample, summed: what the fastest-moving actuator
+    must follow. Held rows add 0, as in chattering.
+    """
+    duration = t[-1] - t[0]
+    if duration <= 0 or len(t) < 2:
+        return 0.0
+    return float(np.abs(np.diff(np.vstack(taus), axis=1)).max(axis=0).sum() / duration)
+
+
+def hf_share(t, *taus):
+    """Fraction [-] of the torques' power above HF_CUTOFF: sum_i P_i(f > 50 Hz) / sum_i P_i(f).
+
+    P_i: the one-sided periodogram (scipy.signal.periodogram, boxcar window) of tau_i minus its
+    mean, sampled at the base step (the communication points, uniform); summed over the joints.
+    A torque with no power at all (constant, or under two samples) has none above 50 Hz: 0.
+    """
+    if len(t) < 2 or t[-1] <= t[0]:
+        return 0.0
+    fs = (len(t) - 1) / (t[-1] - t[0])
+    f, p = _signal.periodogram(np.vstack(taus), fs=fs, detrend="constant", axis=1)
+    total = float(p.sum())
+    return float(p[:, f > HF_CUTOFF].sum() / total) if total > 0 else 0.0
+
+
+def saturated_time(t, saturated):
+    """Time [s] the actuator was saturated: sum of t_k+1 - t_k over the rows k where `saturated` is 1.
+
+    A row's flag holds over [t_k, t_k+1), like the torque. The master reads Boolean outputs only
+    at stored rows (-1 elsewhere): an unread row holds the last read flag (0 before the first).
+    None without a `saturated` column (no actuator).
+    """
+    if saturated is None:
+        return None
+    flag = np.asarray(saturated, dtype=float)
+    held = flag[np.maximum.accumulate(np.where(flag >= 0, np.arange(len(flag)), 0))]
+    return float(np.sum(np.diff(t) * (held[:-1] > 0.5))) if len(t) > 1 else 0.0
 
 
 def finite_prefix(*signals):
@@ -123,13 +185,22 @@ def finite_prefix(*signals):
     return [a[:n] for a in arrays]
 
 
-def compute(t, x, y, x_ref, y_ref, *taus):
-    """Every KPI, as a dict keyed by NAMES (all None without a finite sample); taus: tau1, ..., tauN."""
+def compute(t, x, y, x_ref, y_ref, *taus, problem=None, saturated=None):
+    """Every KPI, as a dict keyed by NAMES (all None without a finite sample); taus: tau1, ..., tauN.
+
+    problem: "regulation" or "tracking" (problem_of), where the transient ends; None gives no
+    rms_error_after_transient. saturated: the run's `saturated` column, or None without an actuator.
+    """
     t, x, y, x_ref, y_ref, *taus = finite_prefix(t, x, y, x_ref, y_ref, *taus)
     if not len(t):
         return {name: None for name in NAMES}
+    if saturated is not None:
+        saturated = np.asarray(saturated)[:len(t)]
     with np.errstate(over="ignore", invalid="ignore"):  # an overflow becomes None below, not a warning
         out = _all(t, x, y, x_ref, y_ref, taus)
+        out.update(chattering_inf=chattering_inf(t, *taus), hf_share=hf_share(t, *taus),
+                   saturated_time=saturated_time(t, saturated),
+                   rms_error_after_transient=rms_error(t, x - x_ref, y - y_ref, TRANSIENT.get(problem)))
     # finite inputs can still overflow (an integral of 1e308 N.m): kpis.json holds no NaN or inf
     return {k: finite(v) for k, v in out.items()}
 

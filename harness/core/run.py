@@ -159,11 +159,17 @@ def _fail_on_guard(result, table):
                      "runs ok): %s" % (result.failed_at, warnings[0] if warnings else "no warning logged"))
 
 
-def compute_kpis(table):
+def compute_kpis(table, reference_type=None):
+    """The KPIs of a full-rate table (harness.core.kpis); reference_type ([reference] type) sets the problem.
+
+    A "point" reference is regulation, any other tracking (kpis.problem_of); None leaves
+    rms_error_after_transient None. The time saturated comes from a `saturated` column (an actuator's).
+    """
     if len(table["time"]) < 2:
         return {name: None for name in kpis.NAMES}
     taus = [table[name] for name in torques(MAX_LINKS) if name in table]
-    return kpis.compute(table["time"], table["x"], table["y"], table["x_ref"], table["y_ref"], *taus)
+    return kpis.compute(table["time"], table["x"], table["y"], table["x_ref"], table["y_ref"], *taus,
+                        problem=kpis.problem_of(reference_type), saturated=table.get("saturated"))
 
 
 def _atomic_write(path, text):
@@ -245,7 +251,7 @@ def _execute(prepared, out_dir, on_progress, store_decimation, on_table):
         report["failed_at"] = result.failed_at
     report["name"] = sc.get("name", "")
     report["steps"] = max(len(table["time"]) - 1, 0)
-    report["kpis"] = compute_kpis(table)
+    report["kpis"] = compute_kpis(table, sc["reference"].get("type", schema.default_type("reference")))
     report["singular_fraction"] = (float(np.mean(table["singular"][table["singular"] >= 0]))
                                    if "singular" in table and (table["singular"] >= 0).any() else None)
     _atomic_write(out_dir / "kpis.json", json.dumps(report, indent=2, allow_nan=False) + "\n")
