@@ -41,8 +41,13 @@ KPI_INFO = {  # name: (label, unit, scale to the unit shown)
     "overshoot_y": ("overshoot in y", "%", 1.0),
     "final_error": ("final |e|", "mm", 1e3),
     "rms_error": ("RMS |e| after settling", "mm", 1e3),
-    "chattering": ("chattering: total variation of u per second", "N.m/s", 1.0),
+    "chattering": ("chattering: total variation of u per second, sum over joints", "N.m/s", 1.0),
+    "chattering_inf": ("total variation of u per second, largest joint", "N.m/s", 1.0),
+    "hf_share": ("share of torque power above 50 Hz", "%", 100.0),
+    "saturated_time": ("time saturated", "s", 1.0),
+    "rms_error_after_transient": ("RMS |e| after the transient (0.5 s / 1 s)", "mm", 1e3),
 }
+KPI_NONE = {"saturated_time": "no actuator"}  # what a KPI's None means, where it is not "no value"
 
 
 BOX_KPIS = ("int_avg_error", "final_error", "max_uinf", "int_uinf", "settling_time")

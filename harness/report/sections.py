@@ -13,7 +13,7 @@ from . import fronts
 from ..core import kpis as kpi_mod
 from ..studies import results
 from .grouping import slug
-from .plotting import BOX_KPIS, KPI_INFO, NO_DATA, label
+from .plotting import BOX_KPIS, KPI_INFO, KPI_NONE, NO_DATA, label
 
 NO_VALUE = "\u2014"  # an em dash: the KPI tables' mark for a value that does not exist or is not finite
 STATUS_ORDER = ("ok", "failed", "error", "missing")  # the statuses of harness.studies.results, in this order
@@ -123,7 +123,12 @@ def kpi_tables(doc, rows, problems, controllers, grouping):
           "(trapezoid rule over every 0.1 ms sample); '%s' = no value: the KPI does not exist for the run "
           "(never settles, no constant target), was not recorded, or is not a finite number; a run that is "
           "not ok shows its status (failed, error, missing). Monte Carlo cells: median [5th, 95th percentile] "
-          "over the ok runs with a value." % NO_VALUE)
+          "over the ok runs with a value. One formula per quantity: chattering and chattering_inf are the "
+          "total variation of u per second, summed over the joints (sum_k sum_i |dtau_i|) and of the largest "
+          "joint (sum_k max_i |dtau_i|); rms_error and rms_error_after_transient are the RMS of |e| from the "
+          "settling time and from t = 0.5 s (regulation) or 1 s (tracking); hf_share is the share of the "
+          "torques' power (periodogram, mean removed, summed over the joints) above 50 Hz; saturated_time "
+          "says '%s' for a run without a `saturated` column." % (NO_VALUE, KPI_NONE["saturated_time"]))
     for p in problems:
         columns = list(dict.fromkeys(grouping.column(r) for r in rows if r["problem"] == p))
         doc.h(3, "Problem: %s" % p)
@@ -155,7 +160,8 @@ def _kpi_table_rows(rows, problem, columns, controllers, k, grouping):
                     cells.append(r["status"])  # as saved: failed, error, missing
                     cls.append("failed")
                 else:
-                    cells.append(_fmt(r.get(k), scale))
+                    v = r.get(k)
+                    cells.append(KPI_NONE[k] if v is None and k in KPI_NONE else _fmt(v, scale))
                     cls.append("num")
             else:
                 cells.append(_spread_cell(members, k, scale))
@@ -168,11 +174,14 @@ def _kpi_table_rows(rows, problem, columns, controllers, k, grouping):
 def _spread_cell(members, k, scale):
     """Median [5th, 95th percentile] of KPI k over the ok runs with a finite value, and how many
     runs are not ok, per status."""
-    vals = [kpi_mod.finite(r.get(k)) for r in members if r["status"] == "ok"]
+    ok = [r.get(k) for r in members if r["status"] == "ok"]
+    vals = [kpi_mod.finite(v) for v in ok]
     vals = np.array([v for v in vals if v is not None], dtype=float) * scale
     if vals.size:
         p5, p50, p95 = np.percentile(vals, [5, 50, 95])
         cell = "%s [%s, %s]" % (_fmt(p50), _fmt(p5), _fmt(p95))
+    elif ok and k in KPI_NONE and all(v is None for v in ok):
+        cell = KPI_NONE[k]
     else:
         cell = NO_VALUE
     bad = _status_counts(r["status"] for r in members if r["status"] != "ok")

@@ -104,3 +104,82 @@ def test_overflow_is_none():
     sig[5] = sig[5] * 1e308  # finite torques whose integral overflows (the trapezoid sums 1e308 + 1e308)
     out = kpis.compute(*sig)
     assert out["int_uinf"] is None and out["max_uinf"] == pytest.approx(1e308)
+
+
+# --- the hardware KPIs: torque variation, high-frequency power, saturation, steady RMS ----------
+
+def test_chattering_inf_of_a_square_wave_is_exact():
+    # tau1 a +-3 N.m square wave switching every 10 samples, tau2 half of it: the largest step is tau1's 6 N.m
+    t = np.arange(101) * 1e-3
+    u1 = np.where((np.arange(101) // 10) % 2 == 0, 3.0, -3.0)
+    u2 = 0.5 * u1
+    steps = 10  # switches at samples 10, 20, ..., 100
+    assert kpis.chattering_inf(t, u1, u2) == pytest.approx(steps * 6.0 / 0.1, rel=1e-12)
+    assert kpis.chattering(t, u1, u2) == pytest.approx(steps * 9.0 / 0.1, rel=1e-12)
+
+
+def test_held_rows_add_nothing_to_the_variation():
+    # a controller at 10 h: the torque sampled every 10th row and held gives the variation of its samples
+    t = np.arange(201) * 1e-4
+    samples = np.sin(np.arange(21))
+    held = np.repeat(samples, 10)[:201]
+    assert kpis.chattering_inf(t, held) == pytest.approx(np.abs(np.diff(held)).sum() / 0.02, rel=1e-12)
+    assert kpis.chattering_inf(t, held) == pytest.approx(np.abs(np.diff(samples[:21])).sum() / 0.02, rel=1e-12)
+
+
+@pytest.mark.parametrize("hz, share", [(10.0, 0.0), (200.0, 1.0)])
+def test_hf_share_of_pure_sines(hz, share):
+    t = np.arange(10001) * 1e-4  # the base step, 1 s
+    u = 5.0 + np.sin(2 * np.pi * hz * t)  # the mean does not count
+    assert kpis.hf_share(t, u, 0.5 * u) == pytest.approx(share, abs=1e-5)
+
+
+def test_hf_share_of_a_mix_and_of_a_constant():
+    t = np.arange(10001) * 1e-4
+    low, high = np.sin(2 * np.pi * 10 * t), 2 * np.sin(2 * np.pi * 200 * t)
+    assert kpis.hf_share(t, low, high) == pytest.approx(4.0 / 5.0, abs=1e-4)  # power ratio 4 : 1
+    assert kpis.hf_share(t, np.ones_like(t)) == 0.0
+
+
+def test_saturated_time_from_a_flag_column():
+    t = np.arange(11) * 0.1
+    flag = np.array([0, 1, 1, 0, 0, 1, 0, 0, 1, 1, 1], dtype=np.int8)  # rows 1, 2, 5, 8, 9 hold over 0.1 s
+    assert kpis.saturated_time(t, flag) == pytest.approx(0.5, rel=1e-12)
+    assert kpis.saturated_time(t, None) is None
+
+
+def test_saturated_time_holds_the_flag_between_read_rows():
+    # the master reads Booleans at stored rows only (-1 elsewhere): the flag read holds until the next read
+    t = np.arange(11) * 0.1
+    flag = np.array([0, -1, 1, -1, -1, 0, -1, 1, -1, -1, 1], dtype=np.int8)
+    assert kpis.saturated_time(t, flag) == pytest.approx(0.3 + 0.3, rel=1e-12)  # rows 2-4, 7-9
+
+
+def test_rms_error_after_the_transient():
+    t = np.arange(30001) * 1e-4  # 3 s
+    x_ref, y_ref = 0.2 + 0 * t, 0.1 + 0 * t
+    ex = np.where(t < 0.5, 0.05, 0.001 * np.sin(2 * np.pi * 7 * t))  # a 1 mm sine after 0.5 s
+    ey = np.where(t < 1.0, 0.02, 0.0)
+    z = np.zeros_like(t)
+    reg = kpis.compute(t, x_ref + ex, y_ref + ey, x_ref, y_ref, z, problem="regulation")
+    after = t >= 0.5
+    assert reg["rms_error_after_transient"] == pytest.approx(np.sqrt(np.mean(ex[after] ** 2 + ey[after] ** 2)))
+    trk = kpis.compute(t, x_ref + ex, y_ref + ey, x_ref, y_ref, z, problem="tracking")
+    assert trk["rms_error_after_transient"] == pytest.approx(0.001 / np.sqrt(2), rel=1e-3)  # sine alone
+    assert kpis.compute(t, x_ref + ex, y_ref + ey, x_ref, y_ref, z)["rms_error_after_transient"] is None
+
+
+def test_a_point_reference_is_regulation():
+    assert kpis.problem_of("point") == "regulation"
+    assert kpis.problem_of("circle") == kpis.problem_of("thesis_tracking") == kpis.problem_of("csv") == "tracking"
+    assert kpis.problem_of(None) is None
+
+
+def test_compute_passes_the_saturated_column_and_cuts_it_with_the_rest():
+    sig = _signals(101)
+    flag = np.ones(101, dtype=np.int8)
+    assert kpis.compute(*sig, saturated=flag)["saturated_time"] == pytest.approx(1.0)
+    sig[1] = sig[1].copy()
+    sig[1][51:] = math.nan  # measured up to t = 0.5 s
+    assert kpis.compute(*sig, saturated=flag)["saturated_time"] == pytest.approx(0.5)
+    assert kpis.compute(*sig)["saturated_time"] is None

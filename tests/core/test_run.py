@@ -35,7 +35,10 @@ def test_run_writes_the_three_files(fmu_dir, tmp_path):
     report = json.loads((out / "kpis.json").read_text())
     assert report["status"] == "ok"
     assert set(report["kpis"]) >= {"int_avg_error", "int_einf", "max_uinf", "int_uinf", "settling_time",
-                                   "overshoot_x", "overshoot_y", "final_error", "rms_error", "chattering"}
+                                   "overshoot_x", "overshoot_y", "final_error", "rms_error", "chattering",
+                                   "chattering_inf", "hf_share", "saturated_time", "rms_error_after_transient"}
+    assert report["kpis"]["saturated_time"] is None  # no actuator, no saturated column
+    assert report["kpis"]["rms_error_after_transient"] is None  # the 0.02 s run ends in the transient
     assert (out / "scenario.toml").read_text().count("[controller]") == 1
 
 
@@ -263,3 +266,17 @@ def test_each_3_link_controller_regulates_and_tracks_the_thesis_problems(fmu_dir
     assert result.status == "ok"
     assert final < 2e-3
     assert k["settling_time"] is not None and k["rms_error"] < 5e-3
+
+
+def test_compute_kpis_takes_the_problem_from_the_reference_type_and_saturation_from_its_column():
+    t = np.arange(15001) * 1e-4  # 1.5 s
+    e = np.where(t < 0.5, 0.1, np.where(t < 1.0, 0.01, 0.001))
+    table = {"time": t, "x": 0.2 + e, "y": 0.1 + 0 * t, "x_ref": 0.2 + 0 * t, "y_ref": 0.1 + 0 * t,
+             "tau1": np.sin(t), "tau2": np.cos(t)}
+    assert run.compute_kpis(table, "circle")["rms_error_after_transient"] == pytest.approx(0.001)
+    regulation = run.compute_kpis(table, "point")["rms_error_after_transient"]
+    after = t >= 0.5
+    assert regulation == pytest.approx(np.sqrt(np.mean(e[after] ** 2)))
+    assert run.compute_kpis(table, "point")["saturated_time"] is None
+    table["saturated"] = (t >= 1.0).astype(np.int8)
+    assert run.compute_kpis(table, "point")["saturated_time"] == pytest.approx(0.5)

@@ -273,8 +273,11 @@ def test_report_over_kpi_values_that_are_not_numbers(kind, tmp_path):
     kpis = _section(md, "KPI tables")
     shown = "0" if KINDS[kind] == 0.0 else NO_VALUE
     assert "'%s' = no value" % NO_VALUE in kpis
-    assert kpis.count("| PID | %s |" % shown) == len(KPI_NAMES)
-    assert kpis.count("| SFC | %s |" % shown) == len(KPI_NAMES)
+    # a run without a saturated_time (None, or not recorded) had no actuator: said so, not a dash
+    no_actuator = int(KINDS[kind] is None or KINDS[kind] is MISSING)
+    for c in ("PID", "SFC"):
+        assert kpis.count("| %s | %s |" % (c, shown)) == len(KPI_NAMES) - no_actuator
+        assert kpis.count("| %s | no actuator |" % c) == no_actuator
     assert kpis.count("| CV-SMC | failed |") == len(KPI_NAMES)
     assert "nan" not in kpis.lower() and "inf |" not in kpis
     # no positive KPI value: no KPI overview, said; the time-series figures of the runs with data are drawn
