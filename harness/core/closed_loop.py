@@ -75,7 +75,8 @@ def diagram(prepared, sources="arrays"):
     sc, links = prepared.scenario, prepared.links
     sim = sc["simulation"]
     plant = Component("plant", prepared.plant_fmu, schema.fmu_parameters("plant", sc["plant"]))
-    ctrl = Component("controller", prepared.ctrl_fmu, schema.fmu_parameters("controller", sc["controller"]))
+    ctrl = Component("controller", prepared.ctrl_fmu, schema.fmu_parameters("controller", sc["controller"]),
+                     factor=scn.factor(sc, "controller"))
     feedback = [Connection("controller." + tau, "plant." + tau) for tau in torques(links)]
     name = sc.get("name") or ""
     if sources == "arrays":
@@ -105,7 +106,7 @@ def _with_signal_fmus(prepared, ctrl, plant, feedback, name):
     if ref["type"] == "csv":
         ref["path"] = str((prepared.base_dir / ref["path"]).resolve())
     # The trajectory, listed after the controller, published ref(t_k) at the end of its previous step.
-    components = [Component("controller", check_fmu(ctrl.path), ctrl.parameters),
+    components = [Component("controller", check_fmu(ctrl.path), ctrl.parameters, factor=ctrl.factor),
                   Component("plant", check_fmu(plant.path), plant.parameters),
                   Component("trajectory", project_fmu(TRAJECTORY_FMU, sim["fmi"]), _trajectory_parameters(ref))]
     connections = [Connection("trajectory.%s" % r, "controller.%s" % r) for r in REFERENCE]

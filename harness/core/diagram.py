@@ -3,7 +3,8 @@
 Each component declares its FMU and start values; a connection wires one
 component's Real output to another's Real input, optionally with additive
 noise; the inputs nothing connects may be driven by external signals
-(one value per communication point). `check` is the one wiring check, made
+(one value per communication point). A component steps every `factor` base
+steps (docs/models.md, "Multi-rate co-simulation"). `check` is the one wiring check, made
 from the FMUs' model descriptions before anything is instantiated: the
 master, SSP export and the engines all rely on it.
 """
@@ -21,13 +22,15 @@ class ConfigError(ValueError):
 
 @dataclasses.dataclass
 class Component:
-    """An FMU instance of the diagram: name, FMU file, start values, recorded outputs."""
+    """An FMU instance of the diagram: name, FMU file, start values, recorded outputs, and its
+    communication step as a multiple `factor` of the diagram's base step."""
 
     name: str
     path: object
     parameters: dict = dataclasses.field(default_factory=dict)
     outputs: list = None        # Real outputs to record; default: all Real outputs
     bool_outputs: list = None   # Boolean outputs, read at stored rows; default: all
+    factor: int = 1             # steps at base steps k with k % factor == 0, over factor * step [s]
 
 
 @dataclasses.dataclass
@@ -42,6 +45,26 @@ class Connection:
 def n_steps(start, stop, step):
     """The number of fixed steps of `step` [s] from start to stop [s]."""
     return int(round((stop - start) / step))
+
+
+WHOLE = 1e-9  # relative round-off within which a ratio of times counts as a whole number
+
+
+def factor(what, step, base, span):
+    """The multiple of the base step [s] that a component's communication step [s] is.
+
+    ConfigError (one line, naming both steps) unless step is positive, at most the
+    run's span [s] and a whole multiple of base within WHOLE relative round-off.
+    """
+    if not (isinstance(step, (int, float)) and step > 0 and step <= span * (1 + WHOLE)):
+        raise ConfigError("%s = %r must be positive and at most the run's %r s (base step %r s)"
+                          % (what, step, span, base))
+    ratio = step / base
+    d = int(round(ratio))
+    if d < 1 or abs(ratio - d) > WHOLE * ratio:
+        raise ConfigError("%s = %r is not a whole multiple of the base step [simulation] step = %r (ratio %.12g)"
+                          % (what, step, base, ratio))
+    return d
 
 
 @dataclasses.dataclass
@@ -70,6 +93,9 @@ class Diagram:
             raise ConfigError("component names must be unique: %s" % ", ".join(names))
         if not self.step > 0:
             raise ConfigError("step must be positive, got %r" % self.step)
+        for c in self.components:
+            if not (isinstance(c.factor, int) and c.factor >= 1):
+                raise ConfigError("%s: factor must be an integer >= 1, got %r" % (c.name, c.factor))
         infos = {c.name: _info(c) for c in self.components}
         driven = set()
         for con in self.connections:
@@ -142,4 +168,4 @@ def _lookup(infos, ref, causality):
         raise ConfigError("%s is %s; only Real signals can be wired" % (ref, v.type))
 
 
-__all__ = ["Component", "Connection", "ConfigError", "Diagram", "n_steps", "split"]
+__all__ = ["Component", "Connection", "ConfigError", "Diagram", "WHOLE", "factor", "n_steps", "split"]

@@ -127,7 +127,9 @@ class _Comp(Structure):
                 ("version", c_int64), ("n_in", c_int64), ("in_vrs", c_void_p), ("direct", c_int64), ("in_rel", c_int64),
                 ("gather", c_void_p), ("scratch", c_void_p), ("n_noisy", c_int64), ("noisy_dst", c_void_p),
                 ("noisy_src", c_void_p), ("noise", c_void_p), ("n_out", c_int64), ("out_vrs", c_void_p),
-                ("out_rel", c_int64), ("shift", c_int64)]
+                ("out_rel", c_int64), ("shift", c_int64), ("factor", c_int64), ("h", c_double), ("lead", c_int64),
+                ("n_hold", c_int64), ("hold", c_void_p), ("aligned", c_int64), ("gather_align", c_void_p),
+                ("noisy_align", c_void_p)]
 
 
 class _Bool(Structure):
@@ -139,7 +141,7 @@ class _Loop(Structure):
     _fields_ = [("comps", c_void_p), ("n_comps", c_int64), ("rec", c_void_p), ("n_cols", c_int64),
                 ("brec", c_void_p), ("n_bools", c_int64), ("bools", c_void_p), ("logs", c_void_p),
                 ("n_logs", c_int64), ("t0", c_double), ("h", c_double), ("n_steps", c_int64),
-                ("decimation", c_int64), ("jacobi", c_int64), ("seen", c_int64), ("fail_k", c_int64),
+                ("decimation", c_int64), ("jacobi", c_int64), ("multirate", c_int64), ("seen", c_int64), ("fail_k", c_int64),
                 ("fail_comp", c_int64), ("fail_call", c_int64), ("fail_status", c_int64)]
 
 
@@ -166,14 +168,19 @@ class Loop:
             c.set_real, c.get_real, c.do_step = (w.inst.address(what) for what in ("set_real", "get_real", "do_step"))
             c.version = w.inst.version
             c.n_in, c.in_vrs, c.direct, c.in_rel = w.n_in, ptr(w.in_vrs), int(w.direct), w.in_rel or 0
-            c.gather = ptr(_array(c_int64, (rel for _, rel in w.gather)))
+            c.gather = ptr(_array(c_int64, (rel for _, rel, _ in w.gather)))
+            c.gather_align = ptr(_array(c_int64, (a for _, _, a in w.gather)))
             c.scratch = ptr((c_double * max(w.n_in, 1))())
             c.n_noisy = len(w.noisy)
-            c.noisy_dst = ptr(_array(c_int64, (dst for dst, _, _ in w.noisy)))
-            c.noisy_src = ptr(_array(c_int64, (src for _, src, _ in w.noisy)))
-            keep.extend(noise for _, _, noise in w.noisy)
-            c.noise = ptr(_array(c_void_p, (noise.ctypes.data for _, _, noise in w.noisy)))
+            c.noisy_dst = ptr(_array(c_int64, (dst for dst, _, _, _ in w.noisy)))
+            c.noisy_src = ptr(_array(c_int64, (src for _, src, _, _ in w.noisy)))
+            c.noisy_align = ptr(_array(c_int64, (a for _, _, _, a in w.noisy)))
+            keep.extend(noise for _, _, noise, _ in w.noisy)
+            c.noise = ptr(_array(c_void_p, (noise.ctypes.data for _, _, noise, _ in w.noisy)))
             c.n_out, c.out_vrs, c.out_rel = w.n_out, ptr(w.out_vrs), w.out_rel or 0
+            c.factor, c.h, c.lead = w.factor, w.factor * s.h, w.lead
+            c.n_hold, c.hold = len(w.hold), ptr(_array(c_int64, w.hold))
+            c.aligned = int(any(a > 1 for _, _, a in w.gather) or any(a > 1 for *_, a in w.noisy))
         table = (_Bool * max(len(bools), 1))()
         for b, read in zip(table, bools):
             b.get_bool, b.comp, b.vr = read.inst.address("get_boolean"), read.inst.component, read.vr
@@ -183,7 +190,7 @@ class Loop:
         self.state = _Loop(comps=ptr(comps), n_comps=len(wirings), rec=rec.ctypes.data, n_cols=rec.shape[1],
                            brec=brec.ctypes.data, n_bools=len(bools), bools=ptr(table), logs=ptr(counters),
                            n_logs=len(logs), t0=s.t0, h=s.h, n_steps=s.n_steps, decimation=s.decimation,
-                           jacobi=int(s.jacobi), seen=sum(log.count.value for log in logs))
+                           jacobi=int(s.jacobi), multirate=int(s.multirate), seen=sum(log.count.value for log in logs))
         self._keep = keep
         self.versions = [w.inst.version for w in wirings]
         self._arg = ctypes.addressof(self.state)

@@ -6,6 +6,10 @@
  * The Python side (harness.core.native) lays out the structures below from the master's plan
  * and calls arm_run once per block of steps; between blocks it reports progress and checks
  * that the block's rows are finite, as the Python loop does every 1000 steps.
+ *
+ * A component of factor d steps at base steps k % d == 0 over d h; in the other rows its held
+ * columns are copied from the row before, first thing in the step (docs/models.md,
+ * "Multi-rate co-simulation").
  */
 #include <stdbool.h>
 #include <stddef.h>
@@ -44,6 +48,14 @@ typedef struct {
     const unsigned int *out_vrs;
     int64_t out_rel;            /* the outputs' first column, plus shift rows */
     int64_t shift;              /* 1: publishes into the next row (a plant); 0: into this one */
+    int64_t factor;             /* steps at k % factor == 0 ... */
+    double h;                   /* ... over factor base steps [s] */
+    int64_t lead;               /* shift * factor: the rows ahead its outputs land in */
+    int64_t n_hold;             /* columns copied from the row before where it does not step */
+    const int64_t *hold;
+    int64_t aligned;            /* some input is read in row k - k % align (Jacobi, non-harmonic) */
+    const int64_t *gather_align;
+    const int64_t *noisy_align;
 } arm_comp;
 
 /* A Boolean output read at stored rows and after a log message. */
@@ -68,6 +80,7 @@ typedef struct {
     int64_t n_logs;
     double t0, h;
     int64_t n_steps, decimation, jacobi;
+    int64_t multirate;          /* some component has factor > 1 */
     int64_t seen;               /* messages counted at the last Boolean read */
     /* a failed call: step, component, which call (0 set, 1 step, 2 get), its status */
     int64_t fail_k, fail_comp, fail_call, fail_status;
@@ -93,10 +106,21 @@ static int set_reals(arm_comp *c, const double *values)
     return ((set_real_fn)c->set_real)(c->comp, c->in_vrs, n, values);
 }
 
-static int set_inputs(arm_comp *c, double *row, int64_t k)
+static int set_aligned(arm_comp *c, double *row, int64_t k, int64_t n_cols)
+{
+    for (int64_t i = 0; i < c->n_noisy; i++)
+        row[c->noisy_dst[i]] = row[c->noisy_src[i] - (k % c->noisy_align[i]) * n_cols] + c->noise[i][k];
+    for (int64_t i = 0; i < c->n_in; i++)
+        c->scratch[i] = row[c->gather[i] - (k % c->gather_align[i]) * n_cols];
+    return set_reals(c, c->scratch);
+}
+
+static int set_inputs(arm_comp *c, double *row, int64_t k, int64_t n_cols)
 {
     if (!c->n_in)
         return 0;
+    if (c->aligned)
+        return set_aligned(c, row, k, n_cols);
     for (int64_t i = 0; i < c->n_noisy; i++)
         row[c->noisy_dst[i]] = row[c->noisy_src[i]] + c->noise[i][k];
     if (c->direct)
@@ -104,6 +128,24 @@ static int set_inputs(arm_comp *c, double *row, int64_t k)
     for (int64_t i = 0; i < c->n_in; i++)
         c->scratch[i] = row[c->gather[i]];
     return set_reals(c, c->scratch);
+}
+
+/* Whether c steps at base step k (a factor-1 component steps at every one). */
+static int due(const arm_comp *c, int64_t k)
+{
+    return c->factor == 1 || k % c->factor == 0;
+}
+
+/* The held columns of the components not stepping at k, copied from row k - 1. */
+static void hold_rows(arm_loop *L, int64_t k, double *row)
+{
+    for (int64_t c = 0; c < L->n_comps; c++) {
+        arm_comp *p = &L->comps[c];
+        if (due(p, k))
+            continue;
+        for (int64_t j = 0; j < p->n_hold; j++)
+            row[p->hold[j]] = row[p->hold[j] - L->n_cols];
+    }
 }
 
 static int step(arm_comp *c, double t, double h)
@@ -116,10 +158,10 @@ static int step(arm_comp *c, double t, double h)
     return ((do_step_fn)c->do_step)(c->comp, t, h, 1);
 }
 
-static int get_outputs(arm_comp *c, double *row)
+static int get_outputs(arm_comp *c, double *row, int64_t k, int64_t n_steps)
 {
     size_t n = (size_t)c->n_out;
-    if (!n)
+    if (!n || k + c->lead > n_steps)   /* past the stop time: outside the record */
         return 0;
     if (c->version == 3)
         return ((get_float64_fn)c->get_real)(c->comp, c->out_vrs, n, row + c->out_rel, n);
@@ -165,29 +207,31 @@ int arm_run(arm_loop *L, int64_t k_from, int64_t k_to)
         double *row = L->rec + k * L->n_cols;
         int last = k == L->n_steps;
         int read;
+        if (L->multirate)
+            hold_rows(L, k, row);
         if (L->jacobi) {
             if (last)
                 return ARM_END;
             for (int64_t c = 0; c < L->n_comps; c++)
-                if ((st = set_inputs(&L->comps[c], row, k)) > 1)
+                if (due(&L->comps[c], k) && (st = set_inputs(&L->comps[c], row, k, L->n_cols)) > 1)
                     return fail(L, k, c, CALL_SET, st);
             for (int64_t c = 0; c < L->n_comps; c++)
-                if ((st = step(&L->comps[c], t, L->h)) > 1)
+                if (due(&L->comps[c], k) && (st = step(&L->comps[c], t, L->comps[c].h)) > 1)
                     return fail(L, k, c, CALL_STEP, st);
             for (int64_t c = 0; c < L->n_comps; c++)
-                if ((st = get_outputs(&L->comps[c], row)) > 1)
+                if (due(&L->comps[c], k) && (st = get_outputs(&L->comps[c], row, k, L->n_steps)) > 1)
                     return fail(L, k, c, CALL_GET, st);
             read = k % L->decimation == 0 || k == L->n_steps - 1;
         } else {
             for (int64_t c = 0; c < L->n_comps; c++) {
                 arm_comp *p = &L->comps[c];
-                if (last && p->shift == 1)
+                if ((last && p->shift == 1) || !due(p, k))
                     continue;   /* a plant's state at t_N is already in the last row */
-                if ((st = set_inputs(p, row, k)) > 1)
+                if ((st = set_inputs(p, row, k, L->n_cols)) > 1)
                     return fail(L, k, c, CALL_SET, st);
-                if ((st = step(p, t, L->h)) > 1)
+                if ((st = step(p, t, p->h)) > 1)
                     return fail(L, k, c, CALL_STEP, st);
-                if ((st = get_outputs(p, row)) > 1)
+                if ((st = get_outputs(p, row, k, L->n_steps)) > 1)
                     return fail(L, k, c, CALL_GET, st);
             }
             read = k % L->decimation == 0 || last;
@@ -217,7 +261,7 @@ int arm_floor(arm_loop *L, int64_t k_from, int64_t k_to)
                 set_reals(p, p->scratch);
             }
             step(p, t, L->h);
-            get_outputs(p, row);
+            get_outputs(p, row, k, L->n_steps);
         }
         if (k % L->decimation == 0)
             for (int64_t j = 0; j < L->n_bools; j++) {

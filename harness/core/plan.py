@@ -12,10 +12,17 @@ component that feeds a later one in the same step (a sampled controller,
 Gauss-Seidel) that is what it published after stepping from t_k (shift 0);
 for the others (a plant) what it published at t_k, i.e. after the previous
 step (shift 1).
+
+A component of factor d > 1 steps at rows k % d == 0 only, over d base steps;
+in the rows between, its outputs and noisy inputs are copied from the row
+before (held), and a Jacobi input whose source's and target's factors are not
+multiples of each other reads the row of their last common point
+(docs/models.md, "Multi-rate co-simulation").
 """
 
 import dataclasses
 import enum
+import math
 from ctypes import c_uint
 
 import numpy as np
@@ -41,22 +48,25 @@ class Column(enum.Enum):
 
 @dataclasses.dataclass(frozen=True)
 class Input:
-    """One input as the loops set it: the column it reads, this row (0) or the row before (-1)."""
+    """One input as the loops set it: the column it reads, this row (0) or the row before (-1),
+    of row k - k % align."""
 
     var: str
     source: Source
     column: int
     row_offset: int
+    align: int = 1
 
 
 @dataclasses.dataclass(frozen=True)
 class Noise:
-    """A noisy wire: row[column] = row[source + row_offset rows] + values[k]."""
+    """A noisy wire: row[column] = row[source + row_offset rows] + values[k], source of row k - k % align."""
 
     column: int
     source: int
     row_offset: int
     values: np.ndarray
+    align: int = 1
 
 
 @dataclasses.dataclass
@@ -70,6 +80,7 @@ class ComponentPlan:
     outputs: list      # the Real outputs it publishes, in the order of their columns
     out_column: int    # the first output's column (None without outputs)
     shift: int         # 1: publishes into the next row (a plant); 0: into this one (a sampled controller)
+    factor: int = 1    # steps at rows k % factor == 0, over factor base steps
 
 
 @dataclasses.dataclass
@@ -88,6 +99,7 @@ class Plan:
 def layout(components, connections, external, ordering, real_outputs):
     """The Plan of a diagram's parts; real_outputs(name) lists a component's Real outputs."""
     order = {c.name: i for i, c in enumerate(components)}
+    factor = {c.name: c.factor for c in components}
     outputs = {c.name: list(c.outputs) if c.outputs is not None else list(real_outputs(c.name)) for c in components}
     feeds_later = {c.name: False for c in components}
     into = {c.name: [] for c in components}  # dst comp -> [(dst var, Source, connection or signal name)]
@@ -138,6 +150,13 @@ def layout(components, connections, external, ordering, real_outputs):
         # (a sampled controller feeding an earlier component) is read from the row before.
         return 0 if order[src_comp] < order[dst_comp] or shift[src_comp] == 1 else -1
 
+    def align(src_comp, dst_comp):
+        # Jacobi transfers a value at the multiples of lcm(d_src, d_dst); the held rows give
+        # the same value unless neither factor is a multiple of the other.
+        d_s, d_t = factor[src_comp], factor[dst_comp]
+        common = math.lcm(d_s, d_t)
+        return common if ordering == "jacobi" and common != max(d_s, d_t) else 1
+
     plans = []
     for c in components:
         inputs, noise = [], []
@@ -147,16 +166,18 @@ def layout(components, connections, external, ordering, real_outputs):
                 inputs.append(Input(v, kind, own, 0))
                 continue
             offset = row_offset(split(payload.src)[0], c.name)
+            every = align(split(payload.src)[0], c.name)
             if kind is Source.NOISY:
                 inputs.append(Input(v, kind, own, 0))
-                noise.append(Noise(own, index[payload.src], offset, np.asarray(payload.noise, dtype=float)))
+                noise.append(Noise(own, index[payload.src], offset, np.asarray(payload.noise, dtype=float), every))
             else:
-                inputs.append(Input(v, kind, index[payload.src], offset))
-        direct = (bool(inputs) and all(i.row_offset == 0 for i in inputs) and
+                inputs.append(Input(v, kind, index[payload.src], offset, every))
+        direct = (bool(inputs) and all(i.row_offset == 0 and i.align == 1 for i in inputs) and
                   [i.column for i in inputs] == list(range(inputs[0].column, inputs[0].column + len(inputs))))
         out = outputs[c.name]
         plans.append(ComponentPlan(c.name, inputs, direct, noise, out,
-                                   index["%s.%s" % (c.name, out[0])] if out else None, shift[c.name]))
+                                   index["%s.%s" % (c.name, out[0])] if out else None, shift[c.name],
+                                   factor[c.name]))
     return Plan(columns, kinds, index, plans)
 
 
@@ -172,11 +193,15 @@ class Wiring:
     in_vrs: object        # their value references (c_uint array)
     direct: bool          # the inputs are one contiguous run of the row, from in_rel
     in_rel: int
-    gather: list          # else (input index, offset) each
-    noisy: list           # (destination offset, source offset, noise per row): row[dst] = row[src] + noise[k]
+    gather: list          # else (input index, offset, align) each, read in row k - k % align
+    noisy: list           # (destination offset, source offset, noise per row, align):
+                          # row[dst] = row[src] + noise[k], src in row k - k % align
     n_out: int
     out_vrs: object
-    out_rel: int          # the outputs' first column, plus shift rows
+    out_rel: int          # the outputs' first column, plus shift * factor rows
+    factor: int = 1       # steps at rows k % factor == 0, over factor base steps
+    lead: int = 1         # shift * factor: the rows ahead its outputs land in
+    hold: list = ()       # the columns copied from the row before in rows where it does not step
 
 
 def wiring(plan, inst, rec):
@@ -193,11 +218,14 @@ def wiring(plan, inst, rec):
         inst=inst, comp=inst.component, shift=plan.shift, n_in=n_in,
         in_vrs=(c_uint * max(n_in, 1))(*[inst.vr(i.var) for i in plan.inputs[:n_in]]),
         direct=plan.direct, in_rel=plan.inputs[0].column if plan.direct else None,
-        gather=[(j, i.column + i.row_offset * ncol) for j, i in enumerate(plan.inputs[:n_in])],
-        noisy=[(n.column, n.source + n.row_offset * ncol, np.ascontiguousarray(n.values, dtype=float))
+        gather=[(j, i.column + i.row_offset * ncol, i.align) for j, i in enumerate(plan.inputs[:n_in])],
+        noisy=[(n.column, n.source + n.row_offset * ncol, np.ascontiguousarray(n.values, dtype=float), n.align)
                for n in plan.noise],
         n_out=n_out, out_vrs=(c_uint * max(n_out, 1))(*[inst.vr(v) for v in plan.outputs]),
-        out_rel=plan.out_column + plan.shift * ncol if n_out else None)
+        out_rel=plan.out_column + plan.shift * plan.factor * ncol if n_out else None,
+        factor=plan.factor, lead=plan.shift * plan.factor,
+        hold=[] if plan.factor == 1 else
+        list(range(plan.out_column, plan.out_column + n_out) if n_out else []) + [n.column for n in plan.noise])
 
 
 @dataclasses.dataclass(frozen=True)
@@ -224,6 +252,11 @@ class Stepping:
     n_steps: int
     decimation: int    # Booleans are read at rows k % decimation == 0 (and the last, and wherever an FMU logged)
     jacobi: bool
+
+    @property
+    def multirate(self):
+        """Whether some component steps less often than every base step."""
+        return any(w.factor > 1 for w in self.wirings)
 
 
 __all__ = ["BoolRead", "Column", "Stepping", "ComponentPlan", "Input", "Noise", "Plan", "Source", "Wiring", "layout", "wiring"]

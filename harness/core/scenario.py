@@ -7,7 +7,8 @@ controller raised `singular` is failed; "warn": it stays ok), loop (the stepping
 project's FMUs a scenario names, fmus/ or fmus/fmi3/); [plant] and [controller] the FMUs'
 parameters by their FMU names ([plant] also `links`, 2 (default) or 3, which
 picks the plant and controller FMUs; [controller] also `type`; either may
-name its `fmu` file); [reference], [disturbance], [noise] (see
+name its `fmu` file; [controller] also `step` [s], its own communication step, a whole
+multiple of [simulation] step: `factor`); [reference], [disturbance], [noise] (see
 harness.core.signals). Optional top-level `name` and `description`.
 
 A resolved scenario lists every value the run used, FMU start values
@@ -195,7 +196,24 @@ def resolve(scenario, base_dir="."):
     out["reference"].setdefault("type", schema.default_type("reference"))
     out["disturbance"].setdefault("type", schema.default_type("disturbance"))
     out["noise"].setdefault("seed", 0)
+    for section in schema.RATED:
+        factor(out, section)
     return out
+
+
+def factor(scenario, section):
+    """The multiple of [simulation] step that a section's component steps at: its `step` [s] over
+    the base step, 1 without one (harness.core.diagram.factor; ScenarioError in one line)."""
+    table, sim = scenario[section], scenario["simulation"]
+    if "step" not in table:
+        return 1
+    problem = schema.key_problem(section, "step", table["step"], schema.POSITIVE)
+    if problem:
+        raise ScenarioError(problem)
+    try:
+        return diagram.factor("[%s] step" % section, float(table["step"]), sim["step"], sim["stop"] - sim["start"])
+    except diagram.ConfigError as exc:
+        raise ScenarioError(str(exc)) from None
 
 
 def n_steps(sim):

@@ -106,12 +106,16 @@ class Key:
 
 
 # The keys of [plant] and [controller] that are not FMU parameters: which FMU and how many
-# links, which controller, and the time scaling of its gains (harness.core.gains).
-STRUCTURAL = {"plant": ("fmu", "links"), "controller": ("fmu", "type", "time_scale", "base_gains")}
+# links, which controller, the time scaling of its gains (harness.core.gains) and its own
+# communication step (docs/models.md, "Multi-rate co-simulation").
+STRUCTURAL = {"plant": ("fmu", "links"), "controller": ("fmu", "type", "time_scale", "base_gains", "step")}
+# The sections that may give their component's own communication `step` [s], a whole multiple
+# of [simulation] step (harness.core.scenario.factor).
+RATED = ("controller",)
 LINKS = (2, 3)  # the planar arms the project builds (plant_fmu.manipulator, plant_fmu.manipulator3)
 MAX_JOINTS = max(LINKS)
 PLANT = {"links": Kind("2 or 3 (the number of links of the planar arm)", lambda v: is_integer(v) and v in LINKS)}
-CONTROLLER = {"time_scale": POSITIVE}
+CONTROLLER = {"time_scale": POSITIVE, "step": POSITIVE}
 
 
 def fmu_parameters(section, table):
