@@ -20,7 +20,7 @@ CASES = {  # (problem, stop) -> scenario overrides
 }
 
 
-def harness_and_reference(problem, controller, sets=(), delay=False):
+def harness_and_reference(problem, controller, sets=(), delay=False, hold=1, rk4=False):
     prepared = run.Prepared("thesis/%s/ideal/%s" % (problem, controller), list(CASES[problem]) + list(sets))
     result, table = run.simulate(prepared)
     assert result.status == "ok", result.reason
@@ -32,7 +32,7 @@ def harness_and_reference(problem, controller, sets=(), delay=False):
                 np.array([ref.ax[k], ref.ay[k]]))
 
     x, y, u1, u2 = R.closed_loop(controller, sc["controller"], (sc["plant"]["theta1_0"], sc["plant"]["theta2_0"]),
-                                 at, prepared.t, delay=delay)
+                                 at, prepared.t, delay=delay, hold=hold, rk4=rk4)
     return table, {"time": prepared.t, "x": x, "y": y, "tau1": u1, "tau2": u2,
                    "x_ref": ref.x, "y_ref": ref.y}
 
@@ -77,6 +77,18 @@ def test_discontinuous_smc_matches_early_and_in_kpis(fmu_dir, problem, controlle
     theirs = kpis.compute(ref["time"], ref["x"], ref["y"], ref["x_ref"], ref["y_ref"], ref["tau1"], ref["tau2"])
     for name in THESIS_KPIS:
         assert ours[name] == pytest.approx(theirs[name], rel=0.05), name
+
+
+@pytest.mark.parametrize("problem", ["regulation", "tracking"])
+def test_pid_at_1_ms_matches_the_monolithic_loop_with_the_torque_held(fmu_dir, problem):
+    """The controller at 1e-3 s, the plant at 1e-4 s: the same sampled-data loop integrated
+    monolithically by the plant's own scheme (one RK4 step per 1e-4 s), the torque held 1e-3 s."""
+    table, ref = harness_and_reference(problem, "pid", ["controller.step=1e-3"], hold=10, rk4=True)
+    assert len(table["time"]) == 10001
+    assert max_position_gap(table, ref) < 1e-12
+    assert np.max(np.abs(table["tau1"] - ref["tau1"])) < 1e-9
+    assert np.all(table["tau1"][1:10] == table["tau1"][0])   # held between samples
+    assert table["tau1"][10] != table["tau1"][0]
 
 
 def test_jacobi_ordering_applies_the_previous_torque(fmu_dir):

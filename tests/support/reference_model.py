@@ -114,18 +114,21 @@ def sfc(q, w, p, v, a, integrals, gains, nominal=NOMINAL):
     return M @ vv + Cw + G, (ex, ey)
 
 
-def closed_loop(controller, params, q0, ref, t, plant=NOMINAL, rtol=1e-10, delay=False):
+def closed_loop(controller, params, q0, ref, t, plant=NOMINAL, rtol=1e-10, delay=False, hold=1, rk4=False):
     """Monolithic sampled-data loop: law at t_k, solve_ivp over [t_k, t_k+1] with tau held.
 
     delay=True models a Jacobi master: over [t_k, t_k+1] the torque computed
     at t_(k-1) is applied (over [t_0, t_1] the one of the initial state).
+    hold: the law is evaluated at k % hold == 0 only and its torque held over
+    [t_k, t_k+hold] (its integrals advance by hold steps then); rk4: the plant
+    is integrated by one classical RK4 step per interval (the plant FMU's
+    scheme at max_step = h) instead of solve_ivp.
 
     controller: "cv_smc" | "rv_smc" | "pid" | "sfc"; params: its gains (and eps,
     law, space); ref(k) -> (p, v, a) numpy arrays at t_k. Returns (x, y, tau1, tau2) arrays
     over t (tau on row k is the one held over [t_k, t_k+1]; last row computed at t_N).
     """
     from plant_fmu import physics
-    from support.physics_reference import forward_dynamics
 
     arm = physics.ArmParams(plant["m1"], plant["m2"], plant["l1"], plant["l2"], plant["g"])
     state = np.array([q0[0], q0[1], 0.0, 0.0])
@@ -136,6 +139,12 @@ def closed_loop(controller, params, q0, ref, t, plant=NOMINAL, rtol=1e-10, delay
     for k in range(n):
         q, w = state[:2], state[2:]
         p, v, a = ref(k)
+        z = physics.tcp(arm, state[0], state[1])
+        if k % hold:    # between the controller's samples: its torque is held
+            out[k] = (z.real, z.imag, tau[0], tau[1])
+            if k < n - 1:
+                state = _interval(arm, state, tau, t[k], t[k + 1], rtol, rk4)
+            continue
         if controller == "cv_smc":
             tau, _ = cv_smc(q, w, p, v, a, params["lam"], params["k"], params.get("eps", 0.0),
                             params.get("law", "simplified"))
@@ -146,23 +155,30 @@ def closed_loop(controller, params, q0, ref, t, plant=NOMINAL, rtol=1e-10, delay
             tau, e2 = pid(q, w, p, v, a, integ[1], params)
         else:
             tau, e = sfc(q, w, p, v, a, integ, params)
-        z = physics.tcp(arm, state[0], state[1])
         held = tau if not delay or k == 0 else previous
         previous = tau
         tau = held
         out[k] = (z.real, z.imag, tau[0], tau[1])
         if k == n - 1:
             break
-        h = t[k + 1] - t[k]
+        h = hold * (t[k + 1] - t[k])
         if controller == "pid":
             integ[1] += e2 * h
         elif controller == "sfc":
             integ += np.array(e) * h
-        t1, t2 = float(tau[0]), float(tau[1])
-
-        def rhs(_, s):
-            return [s[2], s[3], *forward_dynamics(arm, s[0], s[1], s[2], s[3], t1, t2)]
-
-        sol = solve_ivp(rhs, (t[k], t[k + 1]), state, method="DOP853", rtol=rtol, atol=1e-12)
-        state = sol.y[:, -1]
+        state = _interval(arm, state, tau, t[k], t[k + 1], rtol, rk4)
     return out.T
+
+
+def _interval(arm, state, tau, t0, t1, rtol, rk4):
+    """The plant's state at t1 [s] from state at t0 with tau held."""
+    from support.physics_reference import forward_dynamics, rk4_step
+
+    u1, u2 = float(tau[0]), float(tau[1])
+    if rk4:
+        return np.array(rk4_step(arm, tuple(state), u1, u2, 0.0, 0.0, t1 - t0))
+
+    def rhs(_, s):
+        return [s[2], s[3], *forward_dynamics(arm, s[0], s[1], s[2], s[3], u1, u2)]
+
+    return solve_ivp(rhs, (t0, t1), state, method="DOP853", rtol=rtol, atol=1e-12).y[:, -1]
