@@ -14,6 +14,7 @@ import math
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from harness.core import build, native, run, thesis
@@ -76,6 +77,39 @@ def test_a_whole_tracking_run_with_noise_is_bit_identical():
 ], ids=["csv reference", "3-link, noise, white disturbance", "decimation 7"])
 def test_other_scenarios_are_bit_identical(sets):
     assert_identical(_both("thesis/tracking/ideal/cv_smc", sets))
+
+
+@pytest.mark.parametrize("ordering", ["gauss-seidel", "jacobi"])
+def test_a_controller_at_factor_10_is_bit_identical(ordering):
+    pair = _both("thesis/tracking/noise/cv_smc", ["controller.step=1e-3", "simulation.stop=0.25",
+                                                  "simulation.ordering=%s" % ordering, "simulation.decimation=7"])
+    assert_identical(pair)
+    result = pair["native"][0]
+    tau = result.record[:, result.columns.index("controller.tau1")]
+    assert (tau == tau[np.arange(len(tau)) // 10 * 10]).all() and len(set(tau[::10])) > 20
+
+
+@pytest.mark.parametrize("ordering", ["gauss-seidel", "jacobi"])
+@pytest.mark.parametrize("plant, controller", [(2, 3), (3, 2)])
+def test_a_non_harmonic_pair_is_bit_identical(ordering, plant, controller):
+    """The plant every 2 (3) base steps, the controller every 3 (2), noise on the wires; not
+    a whole number of either's steps (0.2501 s): the last rows hold."""
+    from harness.core import closed_loop
+    from harness.core.master import Master
+
+    out = {}
+    for loop in ("python", "native"):
+        prepared = run.Prepared("thesis/regulation/noise/rv_smc", ["simulation.stop=0.2501"])
+        d = closed_loop.diagram(prepared)
+        d.component("plant").factor, d.component("controller").factor = plant, controller
+        with Master(d, ordering, loop) as m:
+            out[loop] = m.run()
+        assert out[loop].status == "ok" and out[loop].loop == loop
+    a, b = out["python"], out["native"]
+    assert a.columns == b.columns and a.record.tobytes() == b.record.tobytes()
+    assert a.bool_record.tobytes() == b.bool_record.tobytes() and a.messages == b.messages
+    theta = a.record[:, a.columns.index("plant.theta1")]
+    assert len(theta) == 2502 and (theta == theta[np.arange(len(theta)) // plant * plant]).all()
 
 
 @pytest.mark.parametrize("name, sets, reason", [
