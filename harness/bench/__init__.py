@@ -6,7 +6,9 @@ Four figures, printed from one invocation:
   (thesis/tracking/ideal/cv_smc), timed per block of 1000 steps (the
   master's progress callback, timing.py), median over the blocks, in
   microseconds per step, with the native stepping loop (harness.core.native,
-  if built) and with the Python loop;
+  if built) and with the Python loop, and with the controller at its own
+  step of 1e-3 s (`[controller] step`, the first of those loops) against
+  1e-4 s;
 * floors (floors.py): the same sequence of FMI calls on the same two FMUs
   with nothing else (no signals, no recording, no checks), likewise per
   block of 1000 steps: in C (native_loop.c's arm_floor, GIL held, on the

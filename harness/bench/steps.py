@@ -1,5 +1,6 @@
-"""Per step (`python -m harness bench`): the master's native and Python loops against the floors, and a
-whole `python -m harness run` of the tracking scenario."""
+"""Per step (`python -m harness bench`): the master's native and Python loops against the floors, the
+controller at its own step of 1e-3 s against 1e-4 s, and a whole `python -m harness run` of the tracking
+scenario."""
 
 import json
 import os
@@ -13,6 +14,8 @@ import time
 from ..core import choices, native
 from .floors import FLOORS, c_floor_blocks, python_floor_blocks
 from .timing import BLOCK, SCENARIO, harness_blocks
+
+RATED = "controller.step=1e-3"   # the controller every 10 base steps (docs/models.md, "Multi-rate co-simulation")
 
 
 def _whole_run():
@@ -32,17 +35,19 @@ def _whole_run():
 
 
 def _samples(rounds, steps, built):
-    """({loop: [µs/step per block]}, [C floor's], {floor: [...]}), the kinds taking turns in each round."""
+    """({loop: [µs/step per block]}, [C floor's], {floor: [...]}, [µs/step with RATED, the first loop]),
+    the kinds taking turns in each round."""
     loops = {loop: [] for loop in (choices.STEPPING_LOOPS if built else ("python",))}
-    c_floor, floors = [], {kind: [] for kind in FLOORS}
+    c_floor, floors, rated = [], {kind: [] for kind in FLOORS}, []
     for _ in range(rounds):
         for loop in loops:
             loops[loop] += harness_blocks(steps, sets=["simulation.loop=" + loop])
+        rated += harness_blocks(steps, sets=["simulation.loop=" + next(iter(loops)), RATED])
         if built:
             c_floor += c_floor_blocks(steps)
         for kind in FLOORS:
             floors[kind] += python_floor_blocks(steps, kind)
-    return loops, c_floor, floors
+    return loops, c_floor, floors, rated
 
 
 def _print_steps(res, built, out):
@@ -63,6 +68,9 @@ def _print_steps(res, built, out):
     for kind in FLOORS:
         out("  floor, Python ctypes, %-26s %6.2f us/step   python loop / floor = %.3f"
             % (kind, med[kind], med_loop["python"] / med[kind]))
+    loop = next(iter(med_loop))
+    out("  harness, %-6s loop, controller at 1e-3 s     %6.2f us/step   / controller at 1e-4 s = %.3f"
+        % (loop, res["rated_us_per_step"], res["rated_us_per_step"] / med_loop[loop]))
     out("%s (%d steps) via `python -m harness run`: %.2f s wall including start-up and FMU load, "
         "peak RSS %.0f MB" % (SCENARIO, res["tracking_run_steps"], res["tracking_run_wall_s"],
                               res["tracking_run_peak_mb"]))
@@ -75,7 +83,7 @@ def bench_steps(rounds=5, steps=10000, out=print):
     the C floor (if the native loop is built) and the three Python ctypes floors.
     """
     built = native.library() is not None
-    loops, c_floor, floors = _samples(rounds, steps, built)
+    loops, c_floor, floors, rated = _samples(rounds, steps, built)
     med_loop = {loop: statistics.median(v) for loop, v in loops.items()}
     med = {kind: statistics.median(v) for kind, v in floors.items()}
     c_med = statistics.median(c_floor) if c_floor else None
@@ -84,7 +92,7 @@ def bench_steps(rounds=5, steps=10000, out=print):
     res = {"harness_us_per_step": h, "loops_us_per_step": med_loop, "c_floor_us_per_step": c_med,
            "floors_us_per_step": med, "ratio_to_floor": {kind: h / v for kind, v in med.items()},
            "tracking_run_wall_s": wall, "tracking_run_steps": n, "tracking_run_peak_mb": peak_mb,
-           "blocks": len(loops["python"])}
+           "blocks": len(loops["python"]), "rated_us_per_step": statistics.median(rated)}
     _print_steps(res, built, out)
     return res
 

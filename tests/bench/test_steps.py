@@ -27,3 +27,5 @@ def test_bench_steps_times_both_loops_and_both_floors(fmu_dir, monkeypatch):
         assert any(line.strip().startswith("floor, C (native_loop.c arm_floor)") for line in lines)
     assert all(math.isfinite(v) and v > 0 for v in values)
     assert res["blocks"] == 2   # 3000 steps: the progress callback at 1000, 2000, 3000
+    assert math.isfinite(res["rated_us_per_step"]) and res["rated_us_per_step"] > 0
+    assert any("controller at 1e-3 s" in line and "/ controller at 1e-4 s = " in line for line in lines)
