@@ -150,13 +150,6 @@ def layout(components, connections, external, ordering, real_outputs):
         # (a sampled controller feeding an earlier component) is read from the row before.
         return 0 if order[src_comp] < order[dst_comp] or shift[src_comp] == 1 else -1
 
-    def align(src_comp, dst_comp):
-        # Jacobi transfers a value at the multiples of lcm(d_src, d_dst); the held rows give
-        # the same value unless neither factor is a multiple of the other.
-        d_s, d_t = factor[src_comp], factor[dst_comp]
-        common = math.lcm(d_s, d_t)
-        return common if ordering == "jacobi" and common != max(d_s, d_t) else 1
-
     plans = []
     for c in components:
         inputs, noise = [], []
@@ -166,7 +159,7 @@ def layout(components, connections, external, ordering, real_outputs):
                 inputs.append(Input(v, kind, own, 0))
                 continue
             offset = row_offset(split(payload.src)[0], c.name)
-            every = align(split(payload.src)[0], c.name)
+            every = _align(ordering, factor[split(payload.src)[0]], factor[c.name])
             if kind is Source.NOISY:
                 inputs.append(Input(v, kind, own, 0))
                 noise.append(Noise(own, index[payload.src], offset, np.asarray(payload.noise, dtype=float), every))
@@ -179,6 +172,14 @@ def layout(components, connections, external, ordering, real_outputs):
                                    index["%s.%s" % (c.name, out[0])] if out else None, shift[c.name],
                                    factor[c.name]))
     return Plan(columns, kinds, index, plans)
+
+
+def _align(ordering, d_src, d_dst):
+    """The `align` of an input of factor d_dst fed by a source of factor d_src: Jacobi transfers a
+    value at the multiples of lcm(d_src, d_dst), which the held rows show unless neither factor
+    is a multiple of the other (docs/models.md, "Multi-rate co-simulation")."""
+    common = math.lcm(d_src, d_dst)
+    return common if ordering == "jacobi" and common != max(d_src, d_dst) else 1
 
 
 @dataclasses.dataclass

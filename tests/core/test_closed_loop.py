@@ -51,3 +51,12 @@ def test_what_fmus_cannot_carry_is_one_line():
 def test_names_of_the_loop():
     assert closed_loop.measured(3) == ("theta1", "theta2", "theta3", "omega1", "omega2", "omega3")
     assert closed_loop.torques(2) == ("tau1", "tau2")
+
+
+def test_the_controller_step_is_its_factor_in_both_forms():
+    prepared = run.Prepared("thesis/tracking/noise/cv_smc", SHORT + ["controller.step=2e-3"])
+    for sources in closed_loop.SOURCES:
+        d = closed_loop.diagram(prepared, sources)
+        assert {c.name: c.factor for c in d.components}["controller"] == 20
+        assert all(c.factor == 1 for c in d.components if c.name != "controller")
+        assert "step" not in d.component("controller").parameters   # not an FMU parameter

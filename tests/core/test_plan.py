@@ -43,3 +43,34 @@ def test_noise_has_columns_of_its_own():
 def test_jacobi_shifts_every_component():
     plan = _plan("thesis/regulation/ideal/pid", ordering="jacobi")
     assert [p.shift for p in plan.components] == [1, 1]
+
+
+def test_factors_and_where_a_jacobi_input_of_non_harmonic_factors_reads():
+    from harness.core.plan import layout
+    from harness.core.diagram import Component, Connection
+
+    def plan_of(ordering, plant, ctrl):
+        parts = [Component("controller", None, factor=ctrl), Component("plant", None, factor=plant)]
+        wires = [Connection("plant.theta1", "controller.theta1"), Connection("controller.tau1", "plant.tau1")]
+        return layout(parts, wires, {}, ordering, lambda name: [])
+
+    plan = plan_of("jacobi", 2, 3)
+    assert [p.factor for p in plan.components] == [3, 2]
+    assert [i.align for p in plan.components for i in p.inputs] == [6, 6]
+    assert not any(p.direct for p in plan.components)   # an aligned input is gathered
+    assert [i.align for p in plan_of("jacobi", 1, 10).components for i in p.inputs] == [1, 1]
+    assert [i.align for p in plan_of("gauss-seidel", 2, 3).components for i in p.inputs] == [1, 1]
+
+
+def test_a_controller_step_holds_its_columns(fmu_dir):
+    prepared = run.Prepared("thesis/regulation/noise/cv_smc", ["simulation.stop=0.01", "controller.step=1e-3"])
+    with Master(prepared.diagram()) as m:
+        m.load()
+        plan = m.plan()
+        s = m.stepping(plan)
+    ctrl, plant = s.wirings
+    assert (ctrl.factor, ctrl.lead, plant.factor, plant.lead) == (10, 0, 1, 1) and s.multirate
+    held = [plan.columns[j] for j in ctrl.hold]
+    assert held == ["controller.%s" % o for o in plan.of("controller").outputs] + \
+        ["controller.theta1", "controller.theta2"]
+    assert plant.hold == []
