@@ -10,6 +10,12 @@ Two orderings (harness.core.choices.ORDERINGS):
 * "jacobi": at t_k every component takes the outputs all published at t_k,
   then all step.
 
+A component of factor d (harness.core.diagram.Component.factor; a
+scenario's `[controller] step`) steps at every d-th base step only, over d
+base steps, its outputs held in between; Jacobi then transfers values as
+libcosim's fixed-step algorithm does (docs/models.md, "Multi-rate
+co-simulation").
+
 Where each signal sits in the record row is harness.core.plan's. Two
 stepping loops run the plan, the same FMI calls in the same order on the
 same array, so with the same results bit for bit: harness.core.native's C
