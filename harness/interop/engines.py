@@ -18,13 +18,18 @@ the connections, so every connection has a one-step delay. That is
   harness's k * h up to an ulp), the step as the difference of two such
   doubles, t_{k+1} - t_k (libcosim's `to_double_duration`), which differs
   from h by ulps of t: the source of libcosim's ~1e-15 m from the harness.
-  h must be a whole number of nanoseconds; "step" is the sample's step
-  number and "time" its nanoseconds / 1e9.
+  h must be a whole number of nanoseconds; "step" is the step number and
+  "time" its nanoseconds / 1e9.
   Initialization copies the connections as the harness does, so the first
-  step already sees the sources' initial outputs. Its time-series
-  observer's sample reader (libcosimpy 0.0.6) trims a sample list at its
-  zeros, dropping the last sample of a read that starts at step 0; the
-  last sample is therefore read on its own.
+  step already sees the sources' initial outputs. A component with an OSP
+  step size hint of d h (`harness.interop.ssp`) steps every d-th base step
+  over d h, with the connection rule of the harness's multi-rate Jacobi
+  (docs/models.md, "Multi-rate co-simulation"); the time-series observer
+  samples it at its own steps only, so its values are held in between, as
+  the harness's record holds them. That observer's sample reader
+  (libcosimpy 0.0.6) trims a sample list at its zeros, dropping the last
+  sample of a read that starts at step 0; reads go on from the last step
+  returned.
 * Ecos (`ecospy`; needs Debian's libtbb12): variables are named
   "component::variable"; a parameter set applies only if `init` names it
   (every .ssv of ours is the set `harness.interop.ssp.PARAMETER_SET`); time is
@@ -143,18 +148,32 @@ def run_libcosim(ssp_path, outputs=OBSERVED, start=None, stop=None, step=None):
     t0_ns = int(round(start * 1e9))
     if not ex.simulate_until(t0_ns + n * h_ns):
         raise EngineError("libcosim: the simulation failed (status %s)" % ex.status().error_code)
-    out = {}
+    out = {"step": np.arange(n + 1), "time": (t0_ns + np.arange(n + 1) * h_ns) * 1e-9}
     for ref, slave, vr in refs:
-        times, steps, values = (list(x) for x in obs.time_series_real_samples(slave, vr, 0, n + 1))
-        if steps and steps[-1] == n - 1:  # libcosimpy 0.0.6 trimmed the last sample away
-            for have, more in zip((times, steps, values), obs.time_series_real_samples(slave, vr, n, 1)):
-                have.extend(more)
-        out[ref] = np.array(values)
-        out.setdefault("step", np.array(steps))
-        out.setdefault("time", np.array(times) * 1e-9)
-    if len(out["step"]) != n + 1 or (out["step"] != np.arange(n + 1)).any():
-        raise EngineError("libcosim: expected samples of steps 0..%d, got %d" % (n, len(out["step"])))
+        out[ref] = _libcosim_held(obs, slave, vr, n, ref)
     return out
+
+
+def _libcosim_held(obs, slave, vr, n, ref):
+    """A variable's values at base steps 0..n from its samples, held between a decimated slave's steps.
+
+    The observer samples a slave at the steps it takes (every d-th base step for a step size hint of
+    d h); a read from step 0 can come back without its last sample (libcosimpy 0.0.6), so reads go on
+    from the last step returned until nothing new comes.
+    """
+    steps, values = [], []
+    while True:
+        first = steps[-1] + 1 if steps else 0
+        _, more_steps, more_values = obs.time_series_real_samples(slave, vr, first, n + 1)
+        fresh = [(s, v) for s, v in zip(more_steps, more_values) if s >= first and s <= n]
+        if not fresh:
+            break
+        steps.extend(s for s, _ in fresh)
+        values.extend(v for _, v in fresh)
+    if not steps or steps[0] != 0:
+        raise EngineError("libcosim: no sample of %s at step 0" % ref)
+    at = np.searchsorted(np.array(steps), np.arange(n + 1), side="right") - 1
+    return np.array(values)[at]
 
 
 # --- Ecos ---------------------------------------------------------------------------------------------

@@ -79,20 +79,23 @@ def time_harness(ssp_path, start, step, n):
 
 
 def _diagram_of_archive(ssp_path, folder, start, step, n_steps):
-    """The harness.core.diagram.Diagram of an archive, n_steps of step [s] from start; its files are
-    extracted into folder."""
+    """The harness.core.diagram.Diagram of an archive, n_steps of step [s] from start, each component at
+    the factor of its step size hint; its files are extracted into folder."""
     import zipfile
 
     from fmpy.ssp.ssd import find_components, get_connections, read_ssd
 
-    from ..core.diagram import Component, Connection, Diagram
+    from ..core.diagram import Component, Connection, Diagram, factor
+    from .ssp import step_hints
 
     with zipfile.ZipFile(ssp_path) as z:
         z.extractall(folder)
     pset = [(p.name.partition("."), p.value) for p in _fmpy_parameter_set(ssp_path).parameters]
+    hints = step_hints(ssp_path)
     system = read_ssd(str(ssp_path)).system
     comps = [Component(c.name, os.path.join(folder, c.source),
-                       {var: value for (comp, _, var), value in pset if comp == c.name})
+                       {var: value for (comp, _, var), value in pset if comp == c.name},
+                       factor=factor(c.name, hints[c.name], step, n_steps * step) if c.name in hints else 1)
              for c in find_components(system)]
     cons = [Connection("%s.%s" % (a.parent.name, a.name), "%s.%s" % (b.parent.name, b.name))
             for a, b in get_connections(system)]

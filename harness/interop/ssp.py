@@ -152,7 +152,7 @@ def build_documents(system):
     elements = etree.SubElement(sysel, _q("ssd", "Elements"))
     ssvs = {}
     for c in system.components:
-        ssv = _component(elements, c, models[c.name], driven.get(c.name, ()), units)
+        ssv = _component(elements, c, models[c.name], driven.get(c.name, ()), units, system.step)
         if ssv is not None:
             ssvs["resources/%s.ssv" % c.name] = ssv
     conns = etree.SubElement(sysel, _q("ssd", "Connections")) if system.connections else None
@@ -182,8 +182,9 @@ def _fmus(system):
     return fmus, models
 
 
-def _component(elements, c, info, driven, units):
-    """Write component c's ssd:Component (connectors, parameter binding); its ssv:ParameterSet or None."""
+def _component(elements, c, info, driven, units, step):
+    """Write component c's ssd:Component (connectors, parameter binding, step hint); its ssv:ParameterSet
+    or None."""
     from lxml import etree
 
     comp = etree.SubElement(elements, _q("ssd", "Component"), name=c.name, type="application/x-fmu-sharedlibrary",
@@ -201,11 +202,14 @@ def _component(elements, c, info, driven, units):
             etree.SubElement(el, _q("ssc", "Real"), unit=unit)
         else:
             etree.SubElement(el, _q("ssc", value_type(v)))
-    if not values:
-        return None
-    bindings = etree.SubElement(comp, _q("ssd", "ParameterBindings"))
-    etree.SubElement(bindings, _q("ssd", "ParameterBinding"), source="resources/%s.ssv" % c.name)
-    return ssv_tree(values)
+    if values:
+        bindings = etree.SubElement(comp, _q("ssd", "ParameterBindings"))
+        etree.SubElement(bindings, _q("ssd", "ParameterBinding"), source="resources/%s.ssv" % c.name)
+    if c.factor != 1:  # the schema puts a component's Annotations after its ParameterBindings
+        ann = etree.SubElement(etree.SubElement(comp, _q("ssd", "Annotations")), _q("ssc", "Annotation"),
+                               type=OSP_ANNOTATION)
+        etree.SubElement(ann, _q("osp", "StepSizeHint"), value=repr(c.factor * float(step)))
+    return ssv_tree(values) if values else None
 
 
 def _units(root, units):
@@ -324,3 +328,17 @@ def experiment(ssp_path):
                     % OSP_ANNOTATION, NS)
     step = float(algo.get("baseStepSize")) if algo is not None else None
     return float(exp.get("startTime", 0.0)), float(exp.get("stopTime")), step
+
+
+def step_hints(ssp_path):
+    """{component: its communication step [s]} of the components with an OSP StepSizeHint."""
+    from lxml import etree
+
+    with zipfile.ZipFile(ssp_path) as z:
+        root = etree.fromstring(z.read(SSD_NAME))
+    out = {}
+    for comp in root.findall("ssd:System/ssd:Elements/ssd:Component", NS):
+        hint = comp.find("ssd:Annotations/ssc:Annotation[@type='%s']/osp:StepSizeHint" % OSP_ANNOTATION, NS)
+        if hint is not None:
+            out[comp.get("name")] = float(hint.get("value"))
+    return out
