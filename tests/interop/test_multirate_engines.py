@@ -113,7 +113,8 @@ def test_libcosim_runs_the_controller_at_its_own_rate(cases):
     base = hs.run(_with_factors(c.system, {"controller": 1}), "jacobi")
     assert np.max(np.abs(base["plant.x"] - c.jacobi["plant.x"])) > 1e-5
     torque = c.jacobi["controller.tau1"]
-    assert (torque[1:10] == torque[0]).all() and torque[10] != torque[0]   # held between its steps
+    k = np.arange(len(torque))
+    assert (torque == torque[k - k % 10]).all() and np.ptp(torque) > 1.0   # held between its steps
 
 
 def test_ecos_shows_a_decimated_output_from_the_base_step_after_its_step(fmu_dir, tmp_path):
