@@ -35,12 +35,18 @@ the connections, so every connection has a one-step delay. That is
   (every .ssv of ours is the set `harness.interop.ssp.PARAMETER_SET`); time is
   accumulated by repeated addition (t_300 at h = 1e-3 is
   0.3000000000000002), so "time" drifts by ulps while "step" is exact.
-  Initialization copies the connections like libcosim's.
+  Initialization copies the connections like libcosim's. It reads the
+  step size hint too and steps a component of factor d at base steps
+  m % d == 0, but reads its outputs right after that step and copies the
+  connections at every base step: the value for t_m + d h is seen from
+  t_{m+1} on, where the harness and libcosim hold that of t_m until t_{m+d}
+  (docs/interop.md, "Multi-rate systems").
 * FMPy's `fmpy.ssp` (pure Python, no delay-free option): every connector
   starts at 0 and the inputs are set from the connectors before every
   step, so at the first step every connected input is 0 (the plant gets
   no torque, the controller measures a zero state and a zero reference);
-  from the second step on it is Jacobi.
+  from the second step on it is Jacobi. It ignores step size hints: every
+  component steps at h.
   `harness.interop.harness_engine.harness_fmpy_convention` runs the
   harness the same way. It records after each step under the step's start
   time: its row i holds the outputs at t_{i+1}, so there is no row for

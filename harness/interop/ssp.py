@@ -10,6 +10,11 @@ The archive (a zip, as SSP 1.0 specifies) holds
   the fixed-step master as the Open Simulation Platform's annotation
   (`com.opensimulationplatform`: `osp:FixedStepAlgorithm baseStepSize`),
   the one standard way SSP 1.0 leaves for naming a master algorithm;
+* for a component stepping at a multiple d of the base step
+  (`harness.core.diagram.Component.factor`), the OSP annotation
+  `osp:StepSizeHint value` = d h [s] (libcosim and Ecos read it; none at the
+  base step, so a single-rate archive has none; docs/interop.md,
+  "Multi-rate systems");
 * `resources/<component>.ssv`: the component's start values (parameters,
   and the start values of inputs such as the plant's constant disturbance
   `tau_d1`, `tau_d2`), one parameter set named `PARAMETER_SET`, bound to the
