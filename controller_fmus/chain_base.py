@@ -13,7 +13,7 @@ import operator
 from plant_fmu import chain
 
 from . import laws, laws_chain
-from .controller_base import ControllerSlave, smc_gain_error, variables
+from .controller_base import DISCRETIZATION, ControllerSlave, SlidingMode, smc_gain_error, variables
 
 __all__ = ["ChainControllerSlave", "N", "JOINTS", "MASSES", "LENGTHS", "NULL_SPEED"]
 
@@ -26,11 +26,14 @@ NULL_SPEED = ("null_speed", "rad/s", "|N w|, the 2-norm of the self-motion part 
                                      "rates (N = I - J+ J of the nominal chain): joint speed that leaves the TCP still")
 
 
-class ChainControllerSlave(ControllerSlave):
-    """Base of the N-joint controller FMUs (see the module docstring)."""
+class ChainControllerSlave(SlidingMode, ControllerSlave):
+    """Base of the N-joint controller FMUs (see the module docstring); both are sliding-mode
+    laws, with the options `discretization` and `delay` (controller_base.SlidingMode)."""
 
     INPUTS, TORQUES, NOMINAL = variables(N, MASSES, LENGTHS)
     SHARED_DIAGNOSTICS = (NULL_SPEED,)
+    OPTIONS = (DISCRETIZATION,)
+    STATE = ControllerSlave.STATE + SlidingMode.STATE
     GUARD_TEXT = {
         laws.GUARD_JACOBIAN: "near-singular Jacobian (1/cond(J) < %g): damped least squares replaces "
                              "the pseudo-inverse J+" % laws.RHO_MIN,
@@ -55,7 +58,7 @@ class ChainControllerSlave(ControllerSlave):
         laws have: an error message or None."""
         if self.d_null < 0.0:
             return "d_null = %r must not be negative (0 = no null-space damping)" % self.d_null
-        return smc_gain_error(self.lam, self.k, self.eps)
+        return smc_gain_error(self.lam, self.k, self.eps) or self.smc_option_error()
 
     def evaluate(self):
         q, w = self._get_q(self), self._get_w(self)

@@ -31,7 +31,8 @@ from plant_fmu.fmu_base import ArmSlave, DefaultExperiment, angle_origin, attrib
 
 from . import laws, references
 
-__all__ = ["ControllerSlave", "ArmControllerSlave", "Gain", "SEMANTICS", "variables", "smc_gain_error"]
+__all__ = ["ControllerSlave", "ArmControllerSlave", "Gain", "SEMANTICS", "variables", "smc_gain_error",
+           "SlidingMode", "DISCRETIZATION"]
 
 
 class Gain(NamedTuple):
@@ -106,6 +107,7 @@ class ControllerSlave(ArmSlave):
     DIAGNOSTICS = ()         # (name, unit, description): Real outputs beside the torques
     SHARED_DIAGNOSTICS = ()  # the same, after DIAGNOSTICS: those of every controller of this joint count
     OPTIONS = ()             # (name, start, choices, description): fixed String parameters
+    INTEGERS = ()            # (name, start, description, minimum): fixed Integer parameters
     GUARD_TEXT = {}          # laws.GUARD_* bit -> what the guard did, for its warning
     POSE = ()                # the joint angles a guard's warning quotes
     FORMULA = "the formula"  # what `singular` says the torque departs from
@@ -131,6 +133,9 @@ class ControllerSlave(ArmSlave):
                      variability="tunable", minimum=0.0)
         for name, start, choices, text in self.OPTIONS:
             self.declare(name, "parameter", start, None, text, choices=choices)
+        for name, start, text, minimum in self.INTEGERS:
+            self.declare(name, "parameter", start, None, text, minimum=minimum)
+        self._h = 0.0            # the step of the doStep being taken, s (0 in initialization)
         self._tau_names = tuple(t[0] for t in self.TORQUES)
         self._diag_names = tuple(d[0] for d in diagnostics)
         self._store_taus = attribute_setter(self._tau_names)
@@ -188,6 +193,7 @@ class ControllerSlave(ArmSlave):
     def refresh(self):
         """Take the parameters; in initialization mode, also the outputs for the current inputs."""
         if not self._stepping:
+            self._h = 0.0
             self.rebuild()
             self.reset_states()
             try:
@@ -203,6 +209,7 @@ class ControllerSlave(ArmSlave):
 
     def step(self, t, h):
         """ArmSlave's hook: the torque of the inputs at t, then the integral states advance."""
+        self._h = h
         try:
             if not self._publish(t):
                 return False
@@ -311,3 +318,55 @@ class ArmControllerSlave(ControllerSlave):
         if flags and t is not None:
             self._warn_guard(flags, t)
         return True
+
+
+# docs/models.md, "Implicit sliding modes": the sliding-mode controllers' String option and delay
+DISCRETIZATION = ("discretization", "explicit", laws.DISCRETIZATIONS,
+                  "discretisation of the switching term: explicit (the sampled sign, as in the thesis) or "
+                  "implicit (backward Euler: each doStep(t, h) the switching value that puts the predicted "
+                  "sigma of the next sample on the surface, saturated; docs/models.md, Implicit sliding modes)")
+DELAY = ("delay", 0, "known loop delay in controller samples between a measurement and its torque taking "
+                     "effect, >= 0: the implicit law predicts sigma over the torques already sent "
+                     "(0 = none; unused by the explicit law)", 0)
+
+
+class SlidingMode:
+    """Mixin of the sliding-mode FMUs (before their ControllerSlave base): the options
+    `discretization` and `delay` and the delay line of the switching values already sent.
+
+    A law stores its switching value (a 2-tuple) in self._u; `self._sent` is None until the
+    first evaluation fills the line with it (the torque of initialization, held by a delay).
+    """
+
+    INTEGERS = (DELAY,)
+    STATE = ("_sent", "_u")
+
+    def smc_option_error(self):
+        """The options' check: a message or None."""
+        if self.delay < 0:
+            return "delay = %r must not be negative" % self.delay
+        if self.discretization == "implicit" and self.eps != 0.0:
+            return ("eps = %r: the implicit law has no boundary layer (set eps = 0 with "
+                    "discretization = implicit)" % self.eps)
+        return None
+
+    def configure(self):
+        self._implicit = self.discretization == "implicit"
+
+    def reset_states(self):
+        self._sent = None
+        self._u = (0.0, 0.0)
+
+    def sent(self):
+        """The switching values already sent and not yet acting, oldest first (delay of them)."""
+        return (self._u,) * self.delay if self._sent is None else self._sent
+
+    def keep(self, u):
+        """Store the switching value just computed (the first one fills the delay line)."""
+        if self._sent is None:
+            self._sent = (u,) * self.delay
+        self._u = u
+
+    def advance(self, h):
+        if self._implicit:
+            self._sent = laws.delay_push(self._sent, self._u)

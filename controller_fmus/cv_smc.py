@@ -1,12 +1,12 @@
 """The CV-SMC FMU: the thesis's complex-valued sliding mode controller of the TCP."""
 
 from . import laws
-from .controller_base import SEMANTICS, ArmControllerSlave, Gain, smc_gain_error
+from .controller_base import DISCRETIZATION, SEMANTICS, ArmControllerSlave, Gain, SlidingMode, smc_gain_error
 
 LAWS = ("simplified", "equivalent")
 
 
-class CvSmc(ArmControllerSlave):
+class CvSmc(SlidingMode, ArmControllerSlave):
     """Complex-valued SMC (thesis 4.3), FMI 2.0 co-simulation; see laws.cv_smc."""
 
     description = ("Complex-valued sliding mode controller of the TCP z = x + j y (thesis 4.3): "
@@ -30,15 +30,25 @@ class CvSmc(ArmControllerSlave):
     OPTIONS = (
         ("law", "simplified", LAWS,
          "control law: simplified (tau = -k gamma, the thesis's) or equivalent (tau_eq - k gamma)"),
+        DISCRETIZATION,
     )
+    STATE = ArmControllerSlave.STATE + SlidingMode.STATE
 
     def validate_gains(self):
-        return smc_gain_error(self.lam, self.k, self.eps)
+        return smc_gain_error(self.lam, self.k, self.eps) or self.smc_option_error()
 
     def configure(self):
+        SlidingMode.configure(self)
         self._equivalent = self.law == "equivalent"
 
     def evaluate(self):
+        if self._implicit:
+            tau1, tau2, sigma, flags, u = laws.cv_smc_implicit(
+                self.model, self.lam, self.k, self._equivalent, self._h, self.sent(),
+                self.theta1, self.theta2, self.omega1, self.omega2, self.x_ref + 1j * self.y_ref,
+                self.vx_ref + 1j * self.vy_ref, self.ax_ref + 1j * self.ay_ref)
+            self.keep(u)
+            return tau1, tau2, flags, (sigma.real, sigma.imag)
         tau1, tau2, sigma, flags = laws.cv_smc(
             self.model, self.lam, self.k, self.eps, self._equivalent,
             self.theta1, self.theta2, self.omega1, self.omega2,

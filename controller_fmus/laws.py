@@ -31,6 +31,7 @@ __all__ = [
     "GUARD_JACOBIAN", "GUARD_REACH", "RHO_MIN",
     "reach_flag", "sgn", "jacobian_inverse", "joint_reference",
     "cv_smc", "rv_smc_cartesian", "rv_smc_joint", "pid", "sfc",
+    "DISCRETIZATIONS", "solve_disk", "delay_push", "implicit_switch", "cv_smc_implicit",
 ]
 
 GUARD_JACOBIAN = 1   # damped least squares replaced J^-1
@@ -156,10 +157,12 @@ def cv_smc(p, lam, k, eps, equivalent, theta1, theta2, omega1, omega2, z_d, zdot
 
 
 def rv_smc_cartesian(p, lam, k, eps, theta1, theta2, omega1, omega2,
-                     x_d, y_d, vx_d, vy_d, ax_d, ay_d):
+                     x_d, y_d, vx_d, vy_d, ax_d, ay_d, o1=0.0, o2=0.0):
     """Real-valued SMC on the TCP (thesis 4.2.2). Returns (tau1, tau2 [N.m], sigma1, sigma2 [m], flags).
 
-    lam [s] > 0, k [m/s] >= 0, eps [m] >= 0 (0: sign law).
+    lam [s] > 0, k [m/s] >= 0, eps [m] >= 0 (0: sign law); o1, o2 [m]: an offset
+    taken off sigma inside the sign only (0: the notes' law; docs/models.md,
+    "Implicit sliding modes": the switching values already sent).
     # thesis-notes: RV-SMC Cartesian: e = p - p_d, sigma = e + lam (pdot - pdot_d),
     #   Psi = (pdot - pdot_d) + lam (Jdot w - pdd_d), Gam = lam J,
     #   tau = -M Gam^-1 Psi + C w + G - k M Gam^-1 sign(sigma),
@@ -173,8 +176,8 @@ def rv_smc_cartesian(p, lam, k, eps, theta1, theta2, omega1, omega2,
     evy = j21 * omega1 + j22 * omega2 - vy_d
     s1 = (j21 - x_d) + lam * evx
     s2 = (-j11 - y_d) + lam * evy
-    r1 = evx + lam * (zt.real - ax_d) + k * sgn(s1, eps)
-    r2 = evy + lam * (zt.imag - ay_d) + k * sgn(s2, eps)
+    r1 = evx + lam * (zt.real - ax_d) + k * sgn(s1 - o1, eps)
+    r2 = evy + lam * (zt.imag - ay_d) + k * sgn(s2 - o2, eps)
     k11, k12, k21, k22, guarded = jacobian_inverse(j11, j12, j21, j22)
     u1 = (k11 * r1 + k12 * r2) / lam
     u2 = (k21 * r1 + k22 * r2) / lam
@@ -184,10 +187,11 @@ def rv_smc_cartesian(p, lam, k, eps, theta1, theta2, omega1, omega2,
 
 
 def rv_smc_joint(p, lam, k, eps, theta1, theta2, omega1, omega2,
-                 x_d, y_d, vx_d, vy_d, ax_d, ay_d):
+                 x_d, y_d, vx_d, vy_d, ax_d, ay_d, o1=0.0, o2=0.0):
     """Real-valued SMC in joint space (thesis 4.2.1). Returns (tau1, tau2 [N.m], sigma1, sigma2 [rad], flags).
 
-    lam [s] > 0, k [rad/s] >= 0, eps [rad] >= 0 (0: sign law).
+    lam [s] > 0, k [rad/s] >= 0, eps [rad] >= 0 (0: sign law); o1, o2 [rad]: an offset
+    taken off sigma inside the sign only, as in rv_smc_cartesian.
     # thesis-notes: RV-SMC joint: e = q - q_d (IK), sigma = e + lam (w - qd_d),
     #   tau = M (qdd_d - (w - qd_d) / lam) + C w + G - (k / lam) M sign(sigma)
     """
@@ -196,8 +200,8 @@ def rv_smc_joint(p, lam, k, eps, theta1, theta2, omega1, omega2,
     s1 = (theta1 - q1d) + lam * ed1
     s2 = (theta2 - q2d) + lam * ed2
     kl = k / lam
-    v1 = qdd1 - ed1 / lam - kl * sgn(s1, eps)
-    v2 = qdd2 - ed2 / lam - kl * sgn(s2, eps)
+    v1 = qdd1 - ed1 / lam - kl * sgn(s1 - o1, eps)
+    v2 = qdd2 - ed2 / lam - kl * sgn(s2 - o2, eps)
     m11, m12, m22, n1, n2 = physics.model_terms(p, theta1, theta2, omega1, omega2)
     return m11 * v1 + m12 * v2 + n1, m12 * v1 + m22 * v2 + n2, s1, s2, flags
 
@@ -240,3 +244,118 @@ def sfc(p, k11, k12, k21, k22, ki1, ki2, int_ex, int_ey, theta1, theta2, omega1,
     v2 = -(k21 * omega2 + k22 * ey + ki2 * int_ey)
     m11, m12, m22, n1, n2 = physics.model_terms(p, theta1, theta2, omega1, omega2)
     return m11 * v1 + m12 * v2 + n1, m12 * v1 + m22 * v2 + n2, ex, ey, reach_flag(p, x_d, y_d)
+
+
+# --- implicit (backward-Euler) switching: docs/models.md, "Implicit sliding modes" -------------
+# A sign law sampled every h with the torque held rattles in a band of order k h about its
+# surface; the implicit law solves, each sample, for the switching value that lands the
+# predicted next sample of sigma on the surface if it can, and saturates otherwise. The
+# RV-SMC's implicit law is sgn with eps = h k on the predicted sigma (the laws' offset o1, o2).
+
+DISCRETIZATIONS = ("explicit", "implicit")
+
+
+def _eigen(a11, a12, a22):
+    """(l_max, l_min, c, s) of the symmetric 2 x 2 [[a11, a12], [a12, a22]]: A = Q diag(l) Q^T,
+    Q = [[c, -s], [s, c]]; l_min from the determinant (no cancellation at large condition numbers)."""
+    half = 0.5 * (a11 - a22)
+    root = math.hypot(half, a12)
+    lmax = 0.5 * (a11 + a22) + root
+    lmin = (a11 * a22 - a12 * a12) / lmax
+    # the eigenvector of l_max from the better-conditioned of A - l_max I's two rows
+    v1, v2 = (a12, lmax - a11) if abs(lmax - a11) >= abs(lmax - a22) else (lmax - a22, a12)
+    norm = math.hypot(v1, v2)
+    if norm == 0.0:                  # A = a I
+        return lmax, lmin, 1.0, 0.0
+    return lmax, lmin, v1 / norm, v2 / norm
+
+
+def solve_disk(a11, a12, a22, s1, s2):
+    """u = (u1, u2) and mu = |x| >= 0 solving x = st - A u, u in Sgn(x), for A SPD.
+
+    docs/models.md, "Implicit sliding modes": if |A^-1 st| <= 1, u = A^-1 st (x = 0);
+    otherwise u = (A + mu I)^-1 st with the unique mu > 0 where |u| = 1, found by
+    safeguarded Newton on 1 - 1/|u(mu)| (increasing and concave) in the bracket
+    [max(|st| - l_max, 0), |st| - l_min].
+    """
+    lmax, lmin, c, s = _eigen(a11, a12, a22)
+    b1, b2 = c * s1 + s * s2, c * s2 - s * s1          # Q^T st
+    if math.hypot(b1 / lmax, b2 / lmin) <= 1.0:
+        y1, y2 = b1 / lmax, b2 / lmin
+        return c * y1 - s * y2, s * y1 + c * y2, 0.0
+    norm = math.hypot(s1, s2)
+    lo, hi = max(norm - lmax, 0.0), norm - lmin
+    mu = lo
+    for _ in range(100):
+        p1, p2 = b1 / (lmax + mu), b2 / (lmin + mu)
+        size = math.hypot(p1, p2)
+        g = 1.0 - 1.0 / size
+        if g < 0.0:
+            lo = mu
+        else:
+            hi = mu
+        # d|u|/dmu = -(p1^2 / (l1 + mu) + p2^2 / (l2 + mu)) / |u|; g' = -|u|' / |u|^2
+        slope = (p1 * p1 / (lmax + mu) + p2 * p2 / (lmin + mu)) / (size * size * size)
+        new = mu - g / slope if slope > 0.0 else hi
+        if not lo <= new <= hi:
+            new = 0.5 * (lo + hi)
+        if new == mu or hi - lo <= 4e-16 * hi:
+            break
+        mu = new
+    y1, y2 = b1 / (lmax + mu), b2 / (lmin + mu)
+    size = math.hypot(y1, y2)
+    y1, y2 = y1 / size, y2 / size                       # |u| = 1 to round-off
+    return c * y1 - s * y2, s * y1 + c * y2, mu
+
+
+def delay_push(sent, u):
+    """The switching values already sent, oldest first, after sending u: a line of fixed length."""
+    return sent[1:] + (u,) if sent else sent
+
+
+def implicit_switch(lam1, lam2, lam3, drift, sigma, hk, steps, sent):
+    """The implicit switching value (u1, u2) from Lam = [[lam1, lam2], [lam2, lam3]] (sigma' = D - k Lam u),
+    h times the drift D and sigma (2-vectors), h k, steps = d + 1 and the d sent values.
+
+    docs/models.md, "Implicit sliding modes": st = sigma_k + (d + 1) h D_k - h k Lam sum(sent), A = h k Lam.
+    """
+    o1 = sum(v[0] for v in sent)
+    o2 = sum(v[1] for v in sent)
+    a11, a12, a22 = hk * lam1, hk * lam2, hk * lam3
+    st1 = sigma[0] + steps * drift[0] - (a11 * o1 + a12 * o2)
+    st2 = sigma[1] + steps * drift[1] - (a12 * o1 + a22 * o2)
+    if not a11 * a22 - a12 * a12 > 0.0:          # h k = 0 (initialization): the explicit unit vector
+        size = math.hypot(st1, st2)
+        return (st1 / size, st2 / size) if size > 0.0 else (0.0, 0.0)
+    u1, u2, _ = solve_disk(a11, a12, a22, st1, st2)
+    return u1, u2
+
+
+def cv_smc_implicit(p, lam, k, equivalent, h, sent, theta1, theta2, omega1, omega2, z_d, zdot_d, zddot_d):
+    """The 2-link CV-SMC with the implicit switching value. Returns (tau1, tau2 [N.m], sigma, flags, u).
+
+    h [s]: the controller's step (0: the explicit law, u = sigma / |sigma|); sent: the
+    switching values (u1, u2) already sent and not yet acting (the delay line, oldest first).
+    docs/models.md, "Implicit sliding modes": tau = [tau_eq] - k J^T u.
+    """
+    t1, t2, sigma, flags = cv_smc(p, lam, 0.0, 0.0, equivalent, theta1, theta2, omega1, omega2,
+                                       z_d, zdot_d, zddot_d)
+    xi1, xi2, zt = physics.xi_zeta(p, theta1, theta2, omega1, omega2)
+    j11, j12, j21, j22 = xi1.real, xi2.real, xi1.imag, xi2.imag
+    m11, m12, m22, n1, n2 = physics.model_terms(p, theta1, theta2, omega1, omega2)
+    det = m11 * m22 - m12 * m12
+    # X = M^-1 J^T (columns x1, x2); Lam = lam J X
+    x11, x21 = (m22 * j11 - m12 * j12) / det, (m11 * j12 - m12 * j11) / det
+    x12, x22 = (m22 * j21 - m12 * j22) / det, (m11 * j22 - m12 * j21) / det
+    lam1 = lam * (j11 * x11 + j12 * x21)
+    lam2 = lam * (j11 * x12 + j12 * x22)
+    lam3 = lam * (j21 * x12 + j22 * x22)
+    if equivalent:                               # tau_eq cancels the nominal drift
+        drift = (0.0, 0.0)
+    else:
+        # D = Psi - lam J M^-1 (C w + G), Psi = (zdot - zdot_d) + lam (zeta - zddot_d); J M^-1 = X^T
+        psi = (xi1 * omega1 + xi2 * omega2 - zdot_d) + lam * (zt - zddot_d)
+        drift = (h * (psi.real - lam * (x11 * n1 + x21 * n2)), h * (psi.imag - lam * (x12 * n1 + x22 * n2)))
+    u = implicit_switch(lam1, lam2, lam3, drift, (sigma.real, sigma.imag), h * k, len(sent) + 1, sent)
+    # tau = -k J^T u
+    return (t1 - k * (j11 * u[0] + j21 * u[1]), t2 - k * (j12 * u[0] + j22 * u[1]), sigma, flags, u)

@@ -24,10 +24,10 @@ import math
 
 from plant_fmu import chain
 
-from .laws import GUARD_JACOBIAN, GUARD_REACH, RHO_MIN, sgn
+from .laws import GUARD_JACOBIAN, GUARD_REACH, RHO_MIN, implicit_switch, sgn
 
 __all__ = ["chain_reach", "chain_reach_flag", "pseudo_inverse", "null_projector", "null_motion",
-           "null_speed", "cv_smc_chain", "rv_smc_chain"]
+           "null_speed", "cv_smc_chain", "rv_smc_chain", "cv_smc_chain_implicit"]
 
 
 def chain_reach(p):
@@ -144,11 +144,12 @@ def cv_smc_chain(p, lam, k, eps, d_null, q, w, z_d, zdot_d):
     return tuple(tau), sigma, flags
 
 
-def rv_smc_chain(p, lam, k, eps, d_null, q, w, x_d, y_d, vx_d, vy_d, ax_d, ay_d):
+def rv_smc_chain(p, lam, k, eps, d_null, q, w, x_d, y_d, vx_d, vy_d, ax_d, ay_d, o1=0.0, o2=0.0):
     """Real-valued Cartesian SMC of an n-joint chain. Returns (tau [N.m] n-tuple, sigma1, sigma2 [m], flags).
 
     lam [s] > 0, k [m/s] >= 0, eps [m] >= 0 (0: sign law), d_null [1/s] >= 0
-    (0: no null-space damping). With the exact model, sigmadot = -k sgn(sigma).
+    (0: no null-space damping); o1, o2 [m]: an offset taken off sigma inside the sign
+    only (laws.rv_smc_cartesian). With the exact model, sigmadot = -k sgn(sigma).
     flags: GUARD_JACOBIAN when J+ is damped (as laws.rv_smc_cartesian).
     """
     xi = chain.xi(p, q)
@@ -165,8 +166,8 @@ def rv_smc_chain(p, lam, k, eps, d_null, q, w, x_d, y_d, vx_d, vy_d, ax_d, ay_d)
     s1 = (ji[0] - x_d) + lam * evx
     s2 = (-jr[0] - y_d) + lam * evy
     # docs/models.md, "The n-joint RV-SMC": Psi = (pdot - pdot_d) + lam (Jdot w - pdd_d); r = Psi + k sgn(sigma)
-    r1 = evx + lam * (zt.real - ax_d) + k * sgn(s1, eps)
-    r2 = evy + lam * (zt.imag - ay_d) + k * sgn(s2, eps)
+    r1 = evx + lam * (zt.real - ax_d) + k * sgn(s1 - o1, eps)
+    r2 = evy + lam * (zt.imag - ay_d) + k * sgn(s2 - o2, eps)
     jp, guarded = pseudo_inverse(jr, ji)
     # docs/models.md, "The n-joint RV-SMC": qdd_cmd = -J+ (Psi + k sgn(sigma)) / lam - d_null N w
     qdd = [-(a * r1 + b * r2) / lam for a, b in jp]
@@ -177,3 +178,30 @@ def rv_smc_chain(p, lam, k, eps, d_null, q, w, x_d, y_d, vx_d, vy_d, ax_d, ay_d)
     mm, cw, gv = chain.model_terms(p, q, w)
     tau = tuple(sum(mij * v for mij, v in zip(row, qdd)) + c + g for row, c, g in zip(mm, cw, gv))
     return tau, s1, s2, GUARD_JACOBIAN if guarded else 0
+
+
+def cv_smc_chain_implicit(p, lam, k, d_null, h, sent, q, w, z_d, zdot_d, zddot_d):
+    """The n-joint CV-SMC with the implicit switching value. Returns (tau n-tuple [N.m], sigma, flags, u).
+
+    As cv_smc_implicit; the null-space damping torque -d_null N w stays as in the
+    explicit law, and its effect on sigma enters the drift:
+    D = Psi - lam J M^-1 (C w + G + d_null N w). J is 2 x n, J M^-1 J^T still 2 x 2 SPD.
+    """
+    tau0, sigma, flags = cv_smc_chain(p, lam, 0.0, 0.0, d_null, q, w, z_d, zdot_d)
+    xi = chain.xi(p, q)
+    jr = [x.real for x in xi]
+    ji = [x.imag for x in xi]
+    mm, cw, gv = chain.model_terms(p, q, w)
+    xr = chain.solve_spd(mm, jr)                 # M^-1 J^T, column by column
+    xim = chain.solve_spd(mm, ji)
+    lam1 = lam * sum(a * b for a, b in zip(jr, xr))
+    lam2 = lam * sum(a * b for a, b in zip(jr, xim))
+    lam3 = lam * sum(a * b for a, b in zip(ji, xim))
+    zdot = sum((x * wk for x, wk in zip(xi, w)), 0j)
+    psi = (zdot - zdot_d) + lam * (chain.zeta(p, q, w) - zddot_d)
+    rest = [c + g - t for c, g, t in zip(cw, gv, tau0)]     # C w + G minus the null-space torque
+    drift = (h * (psi.real - lam * sum(a * b for a, b in zip(xr, rest))),
+             h * (psi.imag - lam * sum(a * b for a, b in zip(xim, rest))))
+    u = implicit_switch(lam1, lam2, lam3, drift, (sigma.real, sigma.imag), h * k, len(sent) + 1, sent)
+    tau = tuple(t - k * (r * u[0] + i * u[1]) for t, r, i in zip(tau0, jr, ji))
+    return tau, sigma, flags, u

@@ -1,12 +1,12 @@
 """The RV-SMC FMU: the real-valued sliding mode controller, Cartesian or joint space."""
 
 from . import laws
-from .controller_base import SEMANTICS, ArmControllerSlave, Gain, smc_gain_error
+from .controller_base import DISCRETIZATION, SEMANTICS, ArmControllerSlave, Gain, SlidingMode, smc_gain_error
 
 SPACES = ("cartesian", "joint")
 
 
-class RvSmc(ArmControllerSlave):
+class RvSmc(SlidingMode, ArmControllerSlave):
     """Real-valued SMC (thesis 4.2), FMI 2.0 co-simulation; see laws.rv_smc_cartesian / rv_smc_joint."""
 
     description = ("Real-valued sliding mode controller (thesis 4.2): space = cartesian: "
@@ -33,17 +33,34 @@ class RvSmc(ArmControllerSlave):
         ("space", "cartesian", SPACES,
          "sliding surface on the TCP (cartesian, the thesis's comparison) or on the joints "
          "(joint, reference through inverse kinematics, elbow theta2 >= 0)"),
+        DISCRETIZATION,
     )
+    STATE = ArmControllerSlave.STATE + SlidingMode.STATE
 
     def validate_gains(self):
-        return smc_gain_error(self.lam, self.k, self.eps)
+        return smc_gain_error(self.lam, self.k, self.eps) or self.smc_option_error()
 
     def configure(self):
+        SlidingMode.configure(self)
         self._law = laws.rv_smc_joint if self.space == "joint" else laws.rv_smc_cartesian
 
     def evaluate(self):
+        if self._implicit:
+            return self._evaluate_implicit()
         tau1, tau2, s1, s2, flags = self._law(
             self.model, self.lam, self.k, self.eps,
             self.theta1, self.theta2, self.omega1, self.omega2,
             self.x_ref, self.y_ref, self.vx_ref, self.vy_ref, self.ax_ref, self.ay_ref)
+        return tau1, tau2, flags, (s1, s2)
+
+    def _evaluate_implicit(self):
+        # docs/models.md, "Implicit sliding modes": v = clip(st / (h k), -1, 1), st = sigma - h k sum(sent)
+        hk = self._h * self.k
+        sent = self.sent()
+        o1, o2 = hk * sum(v[0] for v in sent), hk * sum(v[1] for v in sent)
+        tau1, tau2, s1, s2, flags = self._law(
+            self.model, self.lam, self.k, hk,
+            self.theta1, self.theta2, self.omega1, self.omega2,
+            self.x_ref, self.y_ref, self.vx_ref, self.vy_ref, self.ax_ref, self.ay_ref, o1, o2)
+        self.keep((laws.sgn(s1 - o1, hk), laws.sgn(s2 - o2, hk)))
         return tau1, tau2, flags, (s1, s2)

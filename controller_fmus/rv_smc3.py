@@ -1,6 +1,6 @@
 """The RvSmc3 FMU: the real-valued Cartesian sliding mode controller of a 3-joint planar chain."""
 
-from . import laws_chain
+from . import laws, laws_chain
 from .chain_base import ChainControllerSlave
 from .controller_base import SEMANTICS, Gain
 
@@ -34,7 +34,17 @@ class RvSmc3(ChainControllerSlave):
     )
 
     def law(self, q, w):
+        if not self._implicit:
+            tau, s1, s2, flags = laws_chain.rv_smc_chain(
+                self.model, self.lam, self.k, self.eps, self.d_null, q, w,
+                self.x_ref, self.y_ref, self.vx_ref, self.vy_ref, self.ax_ref, self.ay_ref)
+            return tau, flags, (s1, s2)
+        # docs/models.md, "Implicit sliding modes": v = clip(st / (h k), -1, 1), st = sigma - h k sum(sent)
+        hk = self._h * self.k
+        sent = self.sent()
+        o1, o2 = hk * sum(v[0] for v in sent), hk * sum(v[1] for v in sent)
         tau, s1, s2, flags = laws_chain.rv_smc_chain(
-            self.model, self.lam, self.k, self.eps, self.d_null, q, w,
-            self.x_ref, self.y_ref, self.vx_ref, self.vy_ref, self.ax_ref, self.ay_ref)
+            self.model, self.lam, self.k, hk, self.d_null, q, w,
+            self.x_ref, self.y_ref, self.vx_ref, self.vy_ref, self.ax_ref, self.ay_ref, o1, o2)
+        self.keep((laws.sgn(s1 - o1, hk), laws.sgn(s2 - o2, hk)))
         return tau, flags, (s1, s2)
