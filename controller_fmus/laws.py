@@ -275,7 +275,7 @@ def solve_disk(a11, a12, a22, s1, s2):
 
     docs/models.md, "Implicit sliding modes": if |A^-1 st| <= 1, u = A^-1 st (x = 0);
     otherwise u = (A + mu I)^-1 st with the unique mu > 0 where |u| = 1, found by
-    safeguarded Newton on 1 - 1/|u(mu)| (increasing and concave) in the bracket
+    safeguarded Newton on 1/|u(mu)| - 1 (increasing and concave) in the bracket
     [max(|st| - l_max, 0), |st| - l_min].
     """
     lmax, lmin, c, s = _eigen(a11, a12, a22)
@@ -289,12 +289,12 @@ def solve_disk(a11, a12, a22, s1, s2):
     for _ in range(100):
         p1, p2 = b1 / (lmax + mu), b2 / (lmin + mu)
         size = math.hypot(p1, p2)
-        g = 1.0 - 1.0 / size
+        g = 1.0 / size - 1.0
         if g < 0.0:
             lo = mu
         else:
             hi = mu
-        # d|u|/dmu = -(p1^2 / (l1 + mu) + p2^2 / (l2 + mu)) / |u|; g' = -|u|' / |u|^2
+        # d|u|/dmu = -(p1^2 / (l1 + mu) + p2^2 / (l2 + mu)) / |u|; g' = -|u|' / |u|^2 > 0
         slope = (p1 * p1 / (lmax + mu) + p2 * p2 / (lmin + mu)) / (size * size * size)
         new = mu - g / slope if slope > 0.0 else hi
         if not lo <= new <= hi:
