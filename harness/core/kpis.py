@@ -16,7 +16,8 @@ from scipy import signal as _signal
 
 NAMES = ("int_avg_error", "int_einf", "max_uinf", "int_uinf", "settling_time",
          "overshoot_x", "overshoot_y", "final_error", "rms_error", "chattering",
-         "chattering_inf", "hf_share", "saturated_time", "rms_error_after_transient")
+         "chattering_inf", "hf_share", "saturated_time", "rms_error_after_transient",
+         "chattering_inf_after_transient")
 BAND = 0.02  # settling band, fraction of |z_d|
 HF_CUTOFF = 50.0  # [Hz]: hf_share is the torques' power above it
 # the initial transient's end [s] after the start, per problem: rms_error_after_transient from there on
@@ -133,16 +134,22 @@ def chattering(t, *taus):
     return float(sum(np.abs(np.diff(u)).sum() for u in taus) / duration)
 
 
-def chattering_inf(t, *taus):
+def chattering_inf(t, *taus, t_from=0.0):
     """Total variation of u per second in the infinity norm, sum_k max_i |dtau_i| / duration [N.m/s].
 
     The largest joint's torque step at each sample, summed: what the fastest-moving actuator
-    must follow. Held rows add 0, as in chattering.
+    must follow. Held rows add 0, as in chattering. t_from [s after the start]: only the steps
+    that end at or after it, over the duration from it (chattering_inf_after_transient: from
+    TRANSIENT); None gives None.
     """
-    duration = t[-1] - t[0]
+    if t_from is None:
+        return None
+    start = t[0] + t_from
+    duration = t[-1] - start
     if duration <= 0 or len(t) < 2:
-        return 0.0
-    return float(np.abs(np.diff(np.vstack(taus), axis=1)).max(axis=0).sum() / duration)
+        return 0.0 if t_from == 0.0 else None
+    steps = np.abs(np.diff(np.vstack(taus), axis=1)).max(axis=0)
+    return float(steps[(t[1:] - t[0]) >= t_from - 1e-12].sum() / duration)
 
 
 def hf_share(t, *taus):
@@ -200,7 +207,8 @@ def compute(t, x, y, x_ref, y_ref, *taus, problem=None, saturated=None):
         out = _all(t, x, y, x_ref, y_ref, taus)
         out.update(chattering_inf=chattering_inf(t, *taus), hf_share=hf_share(t, *taus),
                    saturated_time=saturated_time(t, saturated),
-                   rms_error_after_transient=rms_error(t, x - x_ref, y - y_ref, TRANSIENT.get(problem)))
+                   rms_error_after_transient=rms_error(t, x - x_ref, y - y_ref, TRANSIENT.get(problem)),
+                   chattering_inf_after_transient=chattering_inf(t, *taus, t_from=TRANSIENT.get(problem)))
     # finite inputs can still overflow (an integral of 1e308 N.m): kpis.json holds no NaN or inf
     return {k: finite(v) for k, v in out.items()}
 

@@ -46,6 +46,8 @@ KPI_INFO = {  # name: (label, unit, scale to the unit shown)
     "hf_share": ("share of torque power above 50 Hz", "%", 100.0),
     "saturated_time": ("time saturated", "s", 1.0),
     "rms_error_after_transient": ("RMS |e| after the transient (0.5 s / 1 s)", "mm", 1e3),
+    "chattering_inf_after_transient": ("total variation of u per second after the transient, largest joint",
+                                       "N.m/s", 1.0),
 }
 KPI_NONE = {"saturated_time": "no actuator"}  # what a KPI's None means, where it is not "no value"
 

@@ -183,3 +183,15 @@ def test_compute_passes_the_saturated_column_and_cuts_it_with_the_rest():
     sig[1][51:] = math.nan  # measured up to t = 0.5 s
     assert kpis.compute(*sig, saturated=flag)["saturated_time"] == pytest.approx(0.5)
     assert kpis.compute(*sig)["saturated_time"] is None
+
+
+def test_chattering_inf_after_the_transient_counts_only_the_window():
+    t = np.linspace(0.0, 2.0, 2001)
+    u = np.where(t < 0.5, 100.0 * np.sin(40 * t), 0.0) + np.where(t >= 1.0, np.floor(t * 100) % 2, 0.0)
+    after = np.abs(np.diff(u))[t[1:] >= 1.0].sum() / 1.0
+    assert kpis.chattering_inf(t, u, t_from=1.0) == pytest.approx(after, rel=1e-12)
+    assert kpis.chattering_inf(t, u, t_from=0.0) == kpis.chattering_inf(t, u)
+    assert kpis.chattering_inf(t, u, t_from=None) is None
+    assert kpis.chattering_inf(t, u, t_from=5.0) is None   # the run ends inside the transient
+    reg = kpis.compute(t, t * 0, t * 0, t * 0, t * 0, u, problem="tracking")
+    assert reg["chattering_inf_after_transient"] == pytest.approx(after, rel=1e-12)

@@ -36,7 +36,8 @@ def test_run_writes_the_three_files(fmu_dir, tmp_path):
     assert report["status"] == "ok"
     assert set(report["kpis"]) >= {"int_avg_error", "int_einf", "max_uinf", "int_uinf", "settling_time",
                                    "overshoot_x", "overshoot_y", "final_error", "rms_error", "chattering",
-                                   "chattering_inf", "hf_share", "saturated_time", "rms_error_after_transient"}
+                                   "chattering_inf", "hf_share", "saturated_time", "rms_error_after_transient",
+                                   "chattering_inf_after_transient"}
     assert report["kpis"]["saturated_time"] is None  # no actuator, no saturated column
     assert report["kpis"]["rms_error_after_transient"] is None  # the 0.02 s run ends in the transient
     assert (out / "scenario.toml").read_text().count("[controller]") == 1
