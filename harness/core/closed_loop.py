@@ -21,6 +21,17 @@ and the signals around it come in one of two forms:
 
 The controller comes first, then the plant: in this order a Gauss-Seidel
 master runs the thesis's sampled-data loop (harness.core.master).
+
+A scenario's optional [sensor] and [actuator] put the encoder and the actuator FMUs in the loop:
+
+    plant (or the noise) -> sensor.{theta,omega}i, sensor.*_meas -> controller.*
+    controller.tau_i -> actuator.tau_cmd_i, actuator.tau_i -> plant.tau_i
+
+in the Gauss-Seidel order (noise,) sensor, controller, actuator, plant: each samples what the one
+before it published at t_k, so the controller computes tau_k from the sensor's sample of y(t_k),
+the actuator turns tau_k into the torque it holds over the plant's step, and devices that are
+identities (docs/scenarios.md, "[sensor]" and "[actuator]") leave the loop as it was. In the
+arrays form the harness noise rides on the plant -> sensor wires.
 """
 
 from pathlib import Path
@@ -77,18 +88,50 @@ def diagram(prepared, sources="arrays"):
     plant = Component("plant", prepared.plant_fmu, schema.fmu_parameters("plant", sc["plant"]))
     ctrl = Component("controller", prepared.ctrl_fmu, schema.fmu_parameters("controller", sc["controller"]),
                      factor=scn.factor(sc, "controller"))
-    feedback = [Connection("controller." + tau, "plant." + tau) for tau in torques(links)]
+    devices = _devices(prepared)
+    feedback = _feedback(links, devices)
     name = sc.get("name") or ""
     if sources == "arrays":
-        connections = [Connection("plant.%s" % m, "controller.%s" % m, prepared.noise.get(m))
-                       for m in measured(links)] + feedback
+        sensed = "sensor" if "sensor" in devices else "controller"
+        connections = [Connection("plant.%s" % m, "%s.%s" % (sensed, m), prepared.noise.get(m))
+                       for m in measured(links)] + _sensed(links, devices) + feedback
         external = {"controller.%s" % k: v for k, v in prepared.ref.columns().items()}
         external.update({"plant.tau_d%d" % (i + 1): d for i, d in enumerate(prepared.tau_d)})
-        return Diagram(name, [ctrl, plant], connections, sim["start"], sim["stop"], sim["step"], external)
-    return _with_signal_fmus(prepared, ctrl, plant, feedback, name)
+        components = _in_order(ctrl, plant, devices)
+        return Diagram(name, components, connections, sim["start"], sim["stop"], sim["step"], external)
+    return _with_signal_fmus(prepared, ctrl, plant, feedback, name, devices)
 
 
-def _with_signal_fmus(prepared, ctrl, plant, feedback, name):
+def _devices(prepared):
+    """{"sensor": Component, "actuator": Component} of the scenario's devices, those it has."""
+    sc = prepared.scenario
+    return {section: Component(section, path, schema.fmu_parameters(section, sc[section]),
+                               factor=scn.factor(sc, section))
+            for section, path in getattr(prepared, "device_fmus", {}).items()}
+
+
+def _in_order(ctrl, plant, devices):
+    """The loop's components in Gauss-Seidel order: sensor, controller, actuator, plant."""
+    return ([devices["sensor"]] if "sensor" in devices else []) + [ctrl] + (
+        [devices["actuator"]] if "actuator" in devices else []) + [plant]
+
+
+def _sensed(links, devices):
+    """The sensor's outputs to the controller (none without a sensor)."""
+    if "sensor" not in devices:
+        return []
+    return [Connection("sensor.%s_meas" % m, "controller.%s" % m) for m in measured(links)]
+
+
+def _feedback(links, devices):
+    """controller.tau_i -> plant.tau_i, through the actuator if there is one."""
+    if "actuator" not in devices:
+        return [Connection("controller." + tau, "plant." + tau) for tau in torques(links)]
+    return ([Connection("controller.tau%d" % i, "actuator.tau_cmd%d" % i) for i in range(1, links + 1)]
+            + [Connection("actuator." + tau, "plant." + tau) for tau in torques(links)])
+
+
+def _with_signal_fmus(prepared, ctrl, plant, feedback, name, devices):
     sc, links = prepared.scenario, prepared.links
     sim = sc["simulation"]
     if sim["fmi"] == 3 and sim["start"] != 0.0:
@@ -106,13 +149,16 @@ def _with_signal_fmus(prepared, ctrl, plant, feedback, name):
     if ref["type"] == "csv":
         ref["path"] = str((prepared.base_dir / ref["path"]).resolve())
     # The trajectory, listed after the controller, published ref(t_k) at the end of its previous step.
-    components = [Component("controller", check_fmu(ctrl.path), ctrl.parameters, factor=ctrl.factor),
-                  Component("plant", check_fmu(plant.path), plant.parameters),
-                  Component("trajectory", project_fmu(TRAJECTORY_FMU, sim["fmi"]), _trajectory_parameters(ref))]
+    checked = {k: Component(c.name, check_fmu(c.path), c.parameters, factor=c.factor) for k, c in devices.items()}
+    components = _in_order(Component("controller", check_fmu(ctrl.path), ctrl.parameters, factor=ctrl.factor),
+                           Component("plant", check_fmu(plant.path), plant.parameters), checked)
+    components.append(Component("trajectory", project_fmu(TRAJECTORY_FMU, sim["fmi"]), _trajectory_parameters(ref)))
     connections = [Connection("trajectory.%s" % r, "controller.%s" % r) for r in REFERENCE]
+    connections += _sensed(links, devices)
+    sensed = "sensor" if "sensor" in devices else "controller"
     noise = _noise_parameters(sc["noise"])
     if noise is None:
-        connections += [Connection("plant.%s" % m, "controller.%s" % m) for m in measured(links)]
+        connections += [Connection("plant.%s" % m, "%s.%s" % (sensed, m)) for m in measured(links)]
     elif links != 2:
         raise LoopError("[noise] cannot be expressed with FMUs for a %d-link arm: %s measures the "
                         "2-link arm's channels %s only" % (links, NOISE_FMU, ", ".join(measured(2))))
@@ -120,7 +166,7 @@ def _with_signal_fmus(prepared, ctrl, plant, feedback, name):
         # The noise FMU samples y(t_k) before the controller computes tau_k from it.
         components.insert(0, Component("noise", project_fmu(NOISE_FMU, sim["fmi"]), noise))
         connections += [Connection("plant.%s" % m, "noise.%s" % m) for m in measured(links)]
-        connections += [Connection("noise.%s_meas" % m, "controller.%s" % m) for m in measured(links)]
+        connections += [Connection("noise.%s_meas" % m, "%s.%s" % (sensed, m)) for m in measured(links)]
     for component in components:
         _check_start_values(component)
     return Diagram(name, components, connections + feedback, sim["start"], sim["stop"], sim["step"])

@@ -33,6 +33,23 @@ class NoSpaceError(RunError):
     """A file of the run could not be written: no space left on its device (errno ENOSPC)."""
 
 
+def device_fmus(sc, base_dir):
+    """{section: FMU path} of a resolved scenario's [sensor] and [actuator], those it has."""
+    return {section: scn.find_fmu(sc[section]["fmu"], base_dir, sc["simulation"]["fmi"])
+            for section in schema.DEVICES if section in sc}
+
+
+def device_columns(links=2, sections=schema.DEVICES):
+    """The columns a scenario's devices add to timeseries.csv, after the others: with a sensor, the
+    controller's inputs as it measured them; with an actuator, the applied torques and `saturated`."""
+    columns = ()
+    if "sensor" in sections:
+        columns += tuple(m + "_meas" for m in measured(links))
+    if "actuator" in sections:
+        columns += tuple("tau_act%d" % i for i in range(1, links + 1)) + ("saturated",)
+    return columns
+
+
 def _fmu_defaults(path):
     """Start values of an FMU's parameters, by name, typed."""
     return {name: p.start for name, p in ModelInfo.of(path).parameters.items() if p.start is not None}
@@ -50,6 +67,7 @@ def resolve_scenario(raw, base_dir, unknown_parameters=True):
     sc = scn.resolve(raw, base_dir)
     fmus = {section: scn.find_fmu(sc[section]["fmu"], base_dir, sc["simulation"]["fmi"])
             for section in ("plant", "controller")}
+    fmus.update(device_fmus(sc, base_dir))
     infos = {section: ModelInfo.of(path) for section, path in fmus.items()}
     declared = {section: info.parameters for section, info in infos.items()}
     problem = (schema.scenario_problem(sc, declared, unknown_parameters)
@@ -84,6 +102,7 @@ class Prepared:
             raw["reference"] = {"type": "csv", "path": str(Path(reference_csv).resolve())}
         self.base_dir = base_dir
         sc, self.plant_fmu, self.ctrl_fmu = resolve_scenario(raw, base_dir)
+        self.device_fmus = device_fmus(sc, base_dir)  # {"sensor": path, "actuator": path}, those given
         sim = sc["simulation"]
         self.n = scn.n_steps(sim)
         self.t = sim["start"] + sim["step"] * np.arange(self.n + 1)
@@ -133,11 +152,28 @@ def simulate(prepared, on_progress=None, decimation=None):
         if comp == "controller" and var not in torques(links) and var not in REFERENCE and var not in plant_side:
             table[var] = column
     for j, name in enumerate(result.bool_columns):
-        table[name.partition(".")[2]] = result.bool_record[:, j]
+        if name.partition(".")[0] not in schema.DEVICES:
+            table[name.partition(".")[2]] = result.bool_record[:, j]
     for i in range(1, links + 1):
         table["tau_d%d" % i] = rec[:, cols["plant.tau_d%d" % i]]
+    if prepared.device_fmus:
+        table.update(_device_table(result, prepared, cols))
     assert all(len(v) == rows for v in table.values())
     return result, table
+
+
+def _device_table(result, prepared, cols):
+    """The device columns (device_columns) of a run: the sensor's outputs, the actuator's torques
+    and its `saturated` (-1 where not read, as every Boolean)."""
+    table = {}
+    for name in device_columns(prepared.links, tuple(prepared.device_fmus)):
+        if name == "saturated":
+            table[name] = result.bool_record[:, result.bool_columns.index("actuator.saturated")]
+        elif name.startswith("tau_act"):
+            table[name] = result.record[:, cols["actuator.tau" + name[len("tau_act"):]]]
+        else:
+            table[name] = result.record[:, cols["sensor." + name]]
+    return table
 
 
 def _fail_on_guard(result, table):
@@ -228,7 +264,8 @@ def _execute(prepared, out_dir, on_progress, store_decimation, on_table):
         if src.resolve() != (out_dir / "reference.csv").resolve():
             shutil.copyfile(src, out_dir / "reference.csv")
         resolved = dict(sc, reference={"type": "csv", "path": "reference.csv"})
-    for section, path in (("plant", prepared.plant_fmu), ("controller", prepared.ctrl_fmu)):
+    for section, path in (("plant", prepared.plant_fmu), ("controller", prepared.ctrl_fmu),
+                          *prepared.device_fmus.items()):
         # An FMU given by bare name, or one of the project's, by name (a run folder moves between
         # machines); one given by a path elsewhere by its absolute path, which runs again from
         # wherever the written scenario is read.

@@ -9,7 +9,9 @@ parameters by their FMU names ([plant] also `links`, 2 (default) or 3, which
 picks the plant and controller FMUs; [controller] also `type`; either may
 name its `fmu` file; [controller] also `step` [s], its own communication step, a whole
 multiple of [simulation] step: `factor`); [reference], [disturbance], [noise] (see
-harness.core.signals). Optional top-level `name` and `description`.
+harness.core.signals). Optional: [sensor] and [actuator], the encoder and the actuator FMUs'
+parameters (`fmu` and `step` as the controller's; absent, the loop has no devices and the
+resolved scenario no such tables), and top-level `name` and `description`.
 
 A resolved scenario lists every value the run used, FMU start values
 included, so writing it back (`dump`) and running that file reproduces
@@ -23,7 +25,7 @@ from pathlib import Path
 
 from . import build, diagram, schema, thesis
 
-SECTIONS = ("simulation", "plant", "controller", "reference", "disturbance", "noise")
+SECTIONS = ("simulation", "plant", "controller", "reference", "disturbance", "noise") + schema.DEVICES
 TOP_KEYS = ("name", "description")
 SIMULATION = {"start": 0.0, "stop": 1.0, "step": 1e-4, "ordering": "gauss-seidel", "decimation": 1,
               "on_singular": "fail", "loop": "auto", "fmi": 2}
@@ -31,6 +33,8 @@ SIMULATION = {"start": 0.0, "stop": 1.0, "step": 1e-4, "ordering": "gauss-seidel
 PLANT_FMUS = {2: "Manipulator.fmu", 3: "Manipulator3.fmu"}
 CONTROLLER_FMUS = {2: {"cv_smc": "CvSmc.fmu", "rv_smc": "RvSmc.fmu", "sfc": "Sfc.fmu", "pid": "Pid.fmu"},
                    3: {"cv_smc": "CvSmc3.fmu", "rv_smc": "RvSmc3.fmu"}}
+# The device FMUs by section and number of links.
+DEVICE_FMUS = {"sensor": {2: "Encoder.fmu", 3: "Encoder3.fmu"}, "actuator": {2: "Actuator.fmu", 3: "Actuator3.fmu"}}
 CONTROLLER_TYPES = tuple(CONTROLLER_FMUS[2])
 # Why a type has no FMU for more links (README, "The 3-link arm").
 NOT_BUILT = {"sfc": "it feedback-linearises the joint coordinates of a unique inverse kinematics, which a "
@@ -145,6 +149,8 @@ def resolve(scenario, base_dir="."):
     if problem:
         raise ScenarioError(problem)
     for section in SECTIONS:
+        if section in schema.DEVICES and section not in scenario:
+            continue
         value = scenario.get(section, {})
         if not isinstance(value, dict):
             raise ScenarioError("[%s] must be a table" % section)
@@ -188,7 +194,8 @@ def resolve(scenario, base_dir="."):
     # the structural keys first, in one order however the scenario was put together
     out["plant"] = plant = dict({"fmu": plant.get("fmu", PLANT_FMUS[links]), "links": links},
                                 **{k: v for k, v in plant.items() if k not in ("fmu", "links")})
-    for section in ("plant", "controller"):
+    _resolve_devices(out, links)
+    for section in ("plant", "controller") + tuple(d for d in schema.DEVICES if d in out):
         problem = schema.key_problem(section, "fmu", out[section]["fmu"], schema.PATH)
         if problem:
             raise ScenarioError(problem)
@@ -197,8 +204,22 @@ def resolve(scenario, base_dir="."):
     out["disturbance"].setdefault("type", schema.default_type("disturbance"))
     out["noise"].setdefault("seed", 0)
     for section in schema.RATED:
-        factor(out, section)
+        if section in out:
+            factor(out, section)
     return out
+
+
+def _resolve_devices(out, links):
+    """[sensor] and [actuator], where given: their FMU and their step [s] first. The sensor samples
+    at the controller's step unless told otherwise, the actuator at the plant's (the base step)."""
+    steps = {"sensor": out["controller"].get("step", out["simulation"]["step"]),
+             "actuator": out["simulation"]["step"]}
+    for section in schema.DEVICES:
+        if section in out:
+            table = out[section]
+            out[section] = dict({"fmu": table.get("fmu", DEVICE_FMUS[section][links]),
+                                 "step": table.get("step", steps[section])},
+                                **{k: v for k, v in table.items() if k not in ("fmu", "step")})
 
 
 def factor(scenario, section):
@@ -231,7 +252,8 @@ def dump(scenario):
 
 
 # Scenario keys whose value is a file path (a relative one is relative to the scenario file).
-PATH_KEYS = (("reference", "path"), ("plant", "fmu"), ("controller", "fmu"))
+PATH_KEYS = (("reference", "path"), ("plant", "fmu"), ("controller", "fmu"), ("sensor", "fmu"),
+             ("actuator", "fmu"))
 
 
 def anchor_paths(assignments, base_dir):

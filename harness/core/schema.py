@@ -108,18 +108,24 @@ class Key:
 # The keys of [plant] and [controller] that are not FMU parameters: which FMU and how many
 # links, which controller, the time scaling of its gains (harness.core.gains) and its own
 # communication step (docs/models.md, "Multi-rate co-simulation").
-STRUCTURAL = {"plant": ("fmu", "links"), "controller": ("fmu", "type", "time_scale", "base_gains", "step")}
+STRUCTURAL = {"plant": ("fmu", "links"), "controller": ("fmu", "type", "time_scale", "base_gains", "step"),
+              "sensor": ("fmu", "step"), "actuator": ("fmu", "step")}
+# The optional device sections: the encoder between plant and controller, the actuator between
+# controller and plant (docs/scenarios.md, "[sensor]" and "[actuator]").
+DEVICES = ("sensor", "actuator")
 # The sections that may give their component's own communication `step` [s], a whole multiple
 # of [simulation] step (harness.core.scenario.factor).
-RATED = ("controller",)
+RATED = ("controller",) + DEVICES
 LINKS = (2, 3)  # the planar arms the project builds (plant_fmu.manipulator, plant_fmu.manipulator3)
 MAX_JOINTS = max(LINKS)
 PLANT = {"links": Kind("2 or 3 (the number of links of the planar arm)", lambda v: is_integer(v) and v in LINKS)}
 CONTROLLER = {"time_scale": POSITIVE, "step": POSITIVE}
+DEVICE = {"step": POSITIVE}
 
 
 def fmu_parameters(section, table):
-    """The FMU parameters of a [plant] or [controller] table: its keys less the structural ones."""
+    """The FMU parameters of a [plant], [controller], [sensor] or [actuator] table: its keys less the
+    structural ones."""
     return {k: v for k, v in table.items() if k not in STRUCTURAL[section]}
 
 
@@ -319,4 +325,35 @@ def scenario_problem(scenario, declared, unknown=True):
     problem = problem or joint_problem(scenario, scenario["plant"].get("links", LINKS[0]))
     for section in ("plant", "controller"):
         problem = problem or parameters_problem(section, scenario[section], declared[section], unknown)
-    return problem or table_problem("controller", scenario["controller"], CONTROLLER)
+    problem = problem or table_problem("controller", scenario["controller"], CONTROLLER)
+    for section in DEVICES:
+        if problem is None and section in scenario:
+            problem = (table_problem(section, scenario[section], DEVICE)
+                       or parameters_problem(section, scenario[section], declared[section], unknown))
+    return problem or devices_problem(scenario)
+
+
+# --- the devices ---------------------------------------------------------------------------
+
+def devices_problem(scenario):
+    """What the device FMUs' model descriptions cannot say of a [sensor] or [actuator], as one line;
+    or None. The FMUs refuse the same at their first doStep (docs/fmus.md, "The encoder and
+    actuator FMUs"); here it is refused before the run."""
+    sensor, actuator = scenario.get("sensor"), scenario.get("actuator")
+    if sensor is not None and is_number(sensor.get("cutoff")) and sensor["cutoff"] > 0:
+        if sensor.get("rate", "exact") != "difference":
+            return refusal("sensor", "cutoff", sensor["cutoff"], "must be 0 unless rate = \"difference\" "
+                           "(it filters the difference estimate of the rate)")
+        step = sensor.get("step", scenario["controller"].get("step", scenario["simulation"]["step"]))
+        if is_number(step) and step > 0 and sensor["cutoff"] > 1.0 / (2.0 * step):
+            return refusal("sensor", "cutoff", sensor["cutoff"], "must be at most half the sampling rate, "
+                           "1 / (2 step) = %s Hz (the sensor's step %s s)" % (as_toml(1.0 / (2.0 * step)),
+                                                                             as_toml(step)))
+    if actuator is not None and is_integer(actuator.get("bits")):
+        bits = actuator["bits"]
+        if bits == 1:
+            return refusal("actuator", "bits", bits, "must be 0 (no quantiser) or at least 2")
+        if bits > 0 and actuator.get("tau_max", 0.0) == 0:
+            return refusal("actuator", "bits", bits, "needs tau_max > 0: the quantiser spans "
+                           "[-tau_max, tau_max] (tau_max = 0 is no saturation)")
+    return None
