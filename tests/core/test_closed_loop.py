@@ -60,3 +60,38 @@ def test_the_controller_step_is_its_factor_in_both_forms():
         assert {c.name: c.factor for c in d.components}["controller"] == 20
         assert all(c.factor == 1 for c in d.components if c.name != "controller")
         assert "step" not in d.component("controller").parameters   # not an FMU parameter
+
+
+DEVICES = ["sensor.counts=4096", "sensor.rate=difference", "sensor.delay=1", "actuator.tau_max=5.0",
+           "actuator.tau_a=1e-3"]
+
+
+@pytest.mark.parametrize("cell, sets, links", [("thesis/tracking/noise/cv_smc", [], 2),
+                                               ("thesis/tracking/ideal/cv_smc", ["plant.links=3"], 3)])
+def test_the_devices_sit_in_the_same_place_in_both_forms(cell, sets, links):
+    prepared = run.Prepared(cell, SHORT + ["controller.step=1e-3", "actuator.step=2e-4"] + sets + DEVICES)
+    arrays, fmus = prepared.diagram("arrays"), closed_loop.diagram(prepared, "fmus")
+    assert _names(arrays) == ["sensor", "controller", "actuator", "plant"]
+    noise = ["noise"] if links == 2 else []
+    if links == 3:   # no noise FMU for 3 links: run the 3-link cell without noise
+        assert not prepared.noise
+    assert _names(fmus) == noise + ["sensor", "controller", "actuator", "plant", "trajectory"]
+    factors = {c.name: c.factor for c in arrays.components}
+    assert factors == {"sensor": 10, "controller": 10, "actuator": 2, "plant": 1}
+    assert factors == {c.name: c.factor for c in fmus.components if c.name in factors}
+    wires = {(c.src, c.dst) for c in arrays.connections}
+    assert wires == {(c.src, c.dst) for c in fmus.connections if not c.src.startswith(("noise.", "trajectory."))
+                     and not c.dst.startswith("noise.")} | ({("plant.%s" % m, "sensor.%s" % m) for m in
+                                                             closed_loop.measured(links)} if noise else set())
+    for m in closed_loop.measured(links):
+        assert ("sensor.%s_meas" % m, "controller.%s" % m) in wires
+    for i in range(1, links + 1):
+        assert {("controller.tau%d" % i, "actuator.tau_cmd%d" % i), ("actuator.tau%d" % i, "plant.tau%d" % i)} <= wires
+        assert ("controller.tau%d" % i, "plant.tau%d" % i) not in wires
+    if noise:   # the harness noise rides on the plant -> sensor wires; the noise FMU feeds the sensor
+        assert sorted(c.dst for c in arrays.connections if c.noise is not None) == ["sensor.theta1", "sensor.theta2"]
+        assert ("noise.theta1_meas", "sensor.theta1") in [(c.src, c.dst) for c in fmus.connections]
+    assert fmus.component("sensor").parameters == arrays.component("sensor").parameters
+    assert arrays.component("actuator").parameters["tau_max"] == 5.0
+    for d in (arrays, fmus):
+        d.check()

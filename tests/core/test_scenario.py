@@ -75,3 +75,19 @@ def test_unknown_section():
         scn.resolve({"plnt": {}})
     with pytest.raises(scn.ScenarioError, match="unknown section"):
         scn.apply_sets({}, ["plnt.m1=1"])
+
+
+def test_devices_are_optional_and_resolve_with_their_fmu_and_step(fmu_dir):
+    raw = thesis.scenario("regulation", "ideal", "cv_smc")
+    plain = scn.resolve(raw)
+    assert "sensor" not in plain and "actuator" not in plain
+    assert "[sensor]" not in scn.dump(plain) and "[actuator]" not in scn.dump(plain)
+    with_devices = scn.resolve(scn.apply_sets(raw, ["controller.step=1e-3", "sensor.counts=4096",
+                                                    "actuator.tau_max=5.0"]))
+    assert with_devices["sensor"] == {"fmu": "Encoder.fmu", "step": 1e-3, "counts": 4096}
+    assert with_devices["actuator"] == {"fmu": "Actuator.fmu", "step": 1e-4, "tau_max": 5.0}
+    three = scn.resolve(scn.apply_sets(raw, ["plant.links=3", "sensor.step=2e-4", "actuator.fmu=Actuator3.fmu"]))
+    assert three["sensor"] == {"fmu": "Encoder3.fmu", "step": 2e-4}
+    assert scn.factor(three, "sensor") == 2 and scn.factor(three, "actuator") == 1
+    with pytest.raises(scn.ScenarioError, match=r"^\[sensor\] must be a table$"):
+        scn.resolve(dict(raw, sensor=3))

@@ -56,6 +56,12 @@ EXTRA_HOSTS = {
     "3-link rv_smc": ("thesis/regulation/ideal/rv_smc", ["plant.links=3", "disturbance.type=constant",
                                                          "disturbance.tau3=0.25", "noise.theta3_deg=0.03",
                                                          "noise.omega3=0.01"]),
+    # the devices: every parameter of the encoder and the actuator FMUs, and their own keys
+    "devices": ("thesis/regulation/ideal/cv_smc", ["sensor.step=1e-3", "sensor.counts=4096",
+                                                   "sensor.rate=difference", "sensor.cutoff=200.0",
+                                                   "sensor.delay=1", "actuator.tau_max=5.0", "actuator.bits=8",
+                                                   "actuator.slew=100.0", "actuator.tau_a=1e-3",
+                                                   "actuator.delay=1"]),
 }
 
 # What the harness's own keys must be (an independent statement of harness.core.values' tables).
@@ -84,6 +90,8 @@ HARNESS_KINDS = {
     **{("noise", c + unit): ("non-negative",) for c in ("theta1", "theta2", "omega1", "omega2", "theta3", "omega3")
        for unit in ("", "_deg")},
     ("plant", "links"): ("links",),
+    ("sensor", "fmu"): ("path",), ("sensor", "step"): ("positive",),
+    ("actuator", "fmu"): ("path",), ("actuator", "step"): ("positive",),
 }
 
 NOT_A_NUMBER = ["abc", True, [1.0], "", {"a": 1}, NAN, INF, -INF]
@@ -150,7 +158,7 @@ def _hosts():
 
 def _key_id(sc, section, key):
     """A key as the table counts it: the FMU's parameter, or the signal type's key."""
-    if section in ("plant", "controller"):
+    if section in ("plant", "controller") + schema.DEVICES:
         return (section, sc[section]["fmu"], key)
     if section in ("reference", "disturbance"):
         return (section, sc[section]["type"], key)
@@ -164,12 +172,12 @@ def _cases():
     for label, (name, sets) in _hosts().items():
         sc = run.Prepared(name, sets).scenario
         entries = [(None, k) for k in scn.TOP_KEYS if k in sc]
-        entries += [(section, k) for section in scn.SECTIONS for k in sc[section]]
+        entries += [(section, k) for section in scn.SECTIONS for k in sc.get(section, {})]
         for section, key in entries:
             key_id = _key_id(sc, section, key) if section else (None, None, key)
             if key_id in seen:
                 continue
-            if section in ("plant", "controller") and key not in ("fmu", "type", "links"):
+            if section in ("plant", "controller") + schema.DEVICES and key not in ("fmu", "type", "links", "step"):
                 kind = _fmu_kinds(sc[section]["fmu"])[key]
             else:
                 kind = HARNESS_KINDS[(section, key)]
@@ -233,8 +241,9 @@ def test_the_table_covers_every_key():
     assert N_CASES >= 700 and len(keys) >= 95, (N_CASES, len(keys))
     # every parameter of every controller and of the plant, as its FMU declares them
     for fmu in ("Manipulator.fmu", "CvSmc.fmu", "RvSmc.fmu", "Sfc.fmu", "Pid.fmu",
-                "Manipulator3.fmu", "CvSmc3.fmu", "RvSmc3.fmu"):
-        structural = {"fmu", "links"} if fmu.startswith("Manipulator") else {"fmu", "type"}
+                "Manipulator3.fmu", "CvSmc3.fmu", "RvSmc3.fmu", "Encoder.fmu", "Actuator.fmu"):
+        structural = ({"fmu", "links"} if fmu.startswith("Manipulator") else
+                      {"fmu", "step"} if fmu in ("Encoder.fmu", "Actuator.fmu") else {"fmu", "type"})
         assert {k for _, f, k in keys if f == fmu} == set(_fmu_kinds(fmu)) | structural, fmu
     # every signal kind's keys, as a host scenario of each has them
     assert {(s, f) for s, f, _ in keys if s in ("reference", "disturbance")} == {
@@ -376,3 +385,14 @@ def test_an_int_for_a_real_still_runs(tmp_path, fmu_dir):
     proc = _cli("run", "thesis/regulation/ideal/pid", "--out", tmp_path / "r", "--set", "plant.m1=2",
                 "--set", "simulation.stop=0.01")
     assert proc.returncode == 0, proc.stderr
+
+
+def test_what_the_device_fmus_cannot_declare_is_refused_before_the_run():
+    sc = {"simulation": {"step": 1e-4}, "controller": {"step": 1e-3}}
+    assert schema.devices_problem(dict(sc, sensor={"cutoff": 500.0, "rate": "difference"})) is None
+    assert "1 / (2 step) = 500.0 Hz" in schema.devices_problem(dict(sc, sensor={"cutoff": 501.0,
+                                                                               "rate": "difference"}))
+    assert schema.devices_problem(dict(sc, sensor={"cutoff": 5.0})).startswith("[sensor] cutoff = 5.0 must be 0")
+    assert schema.devices_problem(dict(sc, actuator={"bits": 2, "tau_max": 1.0})) is None
+    assert schema.devices_problem(dict(sc, actuator={"bits": 1, "tau_max": 1.0})).startswith("[actuator] bits = 1")
+    assert "needs tau_max > 0" in schema.devices_problem(dict(sc, actuator={"bits": 8}))
