@@ -109,3 +109,16 @@ def test_without_devices_the_table_has_no_device_columns(fmu_dir):
     assert not set(run.device_columns()) & set(table)
     only = run.simulate(run.Prepared("thesis/regulation/ideal/cv_smc", SHORT + ["sensor.counts=0"]))[1]
     assert list(only)[-4:] == list(run.device_columns(2, ("sensor",)))
+
+
+def test_both_forms_run_the_same_loop_with_devices(fmu_dir):
+    from harness.interop import system
+
+    both = SHORT + ["sensor.counts=4096", "sensor.rate=difference", "sensor.delay=1", "actuator.tau_max=5.0",
+                    "actuator.tau_a=1e-3"]
+    table = run.simulate(run.Prepared("thesis/regulation/ideal/cv_smc", both))[1]
+    signals = system.run(system.from_scenario("thesis/regulation/ideal/cv_smc", both), "gauss-seidel")
+    for name in ("x", "y", "theta1_meas", "tau_act2"):
+        source = "plant.x" if name == "x" else "plant.y" if name == "y" else (
+            "sensor." + name if name.endswith("_meas") else "actuator.tau2")
+        assert np.array_equal(signals[source], table[name]), name
