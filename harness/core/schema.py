@@ -297,17 +297,29 @@ def joint_problem(scenario, links):
 
 
 def links_problem(links, fmus):
-    """The plant or controller FMU that does not have `links` joints, as one line; or None.
+    """The plant, controller or device FMU that does not have `links` joints, as one line; or None.
 
-    fmus: {"plant": ModelInfo, "controller": ModelInfo} (harness.core.model_info).
+    fmus: {"plant": ModelInfo, "controller": ModelInfo} (harness.core.model_info), and those of
+    "sensor" and "actuator" where the scenario has them.
     """
     for section, causality, what in (("plant", "input", "a %d-link plant (inputs %s)"),
-                                     ("controller", "output", "a controller of %d joints (outputs %s)")):
-        names = fmus[section].torques(causality)
+                                     ("controller", "output", "a controller of %d joints (outputs %s)"),
+                                     ("sensor", "input", "an encoder of %d joints (angle inputs %s)"),
+                                     ("actuator", "output", "an actuator of %d joints (outputs %s)")):
+        if section not in fmus:
+            continue
+        names = _joint_names(fmus[section], section, causality)
         if len(names) != links:
             return ("[plant] links = %d, but [%s] fmu = %s is %s" % (links, section, fmus[section].path.name,
                                                                     what % (len(names), ", ".join(names) or "none")))
     return None
+
+
+def _joint_names(info, section, causality):
+    """The per-joint variables a component's joints are counted by: torques, or a sensor's angles."""
+    if section == "sensor":
+        return tuple(n for n in info.named(causality, "Real") if n[:5] == "theta" and n[5:].isdigit())
+    return info.torques(causality)
 
 
 # --- the whole scenario ------------------------------------------------------------------

@@ -43,6 +43,8 @@ def sets(*assignments):
     ("sensor.step=1.5e-4", "[sensor] step = 0.00015 is not a whole multiple of the base step"),
     ("actuator.step=0", "[actuator] step = 0 must be positive"),
     ("sensor.fmu=Nope.fmu", "FMU file 'Nope.fmu' not found"),
+    ("sensor.fmu=Encoder3.fmu", "[plant] links = 2, but [sensor] fmu = Encoder3.fmu is an encoder of 3 joints"),
+    ("actuator.fmu=Actuator3.fmu", "[plant] links = 2, but [actuator] fmu = Actuator3.fmu is an actuator of 3"),
 ])
 def test_each_refusal_is_one_line_exit_2(fmu_dir, tmp_path, assignment, message):
     proc = cli("run", "thesis/regulation/ideal/cv_smc", "--out", tmp_path / "r", *sets(*SHORT, *DEVICES, assignment))
