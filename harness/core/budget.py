@@ -96,29 +96,32 @@ def stored_rows(steps, decimation):
     return -(-rows // decimation) + (1 if (rows - 1) % decimation else 0)
 
 
-def real_columns(plant, controller, noisy):
-    """The record's float64 columns: both FMUs' Real outputs, the reference and disturbance signals,
-    and one column per noisy measurement (harness.core.closed_loop, harness.core.plan)."""
+def real_columns(plant, controller, noisy, *devices):
+    """The record's float64 columns: the FMUs' Real outputs (plant, controller, the sensor's and actuator's
+    if any), the reference and disturbance signals, and one column per noisy measurement
+    (harness.core.closed_loop, harness.core.plan)."""
     links = len(plant.torques("input"))
-    return len(plant.named("output", "Real")) + len(controller.named("output", "Real")) + len(REFERENCE) \
+    return sum(len(info.named("output", "Real")) for info in (plant, controller) + devices) + len(REFERENCE) \
         + links + noisy
 
 
-def bool_columns(plant, controller):
-    """The Boolean record's int8 columns: both FMUs' Boolean outputs."""
-    return len(plant.named("output", "Boolean")) + len(controller.named("output", "Boolean"))
+def bool_columns(plant, controller, *devices):
+    """The Boolean record's int8 columns: the FMUs' Boolean outputs."""
+    return sum(len(info.named("output", "Boolean")) for info in (plant, controller) + devices)
 
 
-def csv_columns(plant, controller):
-    """timeseries.csv's columns, at most: time, both FMUs' outputs, x_ref and y_ref, the disturbance
+def csv_columns(plant, controller, *devices):
+    """timeseries.csv's columns, at most: time, the FMUs' outputs, x_ref and y_ref, the disturbance
     torques (harness.core.run.simulate)."""
     links = len(plant.torques("input"))
-    return 1 + len(plant.named("output")) + len(controller.named("output")) + 2 + links
+    return 1 + sum(len(info.named("output")) for info in (plant, controller) + devices) + 2 + links
 
 
 def estimate(sc, infos, decimation=None):
-    """The Estimate of a resolved scenario whose FMUs' ModelInfo are infos {"plant": ..., "controller": ...}."""
+    """The Estimate of a resolved scenario whose FMUs' ModelInfo are infos {"plant": ..., "controller": ...,
+    and "sensor", "actuator" where the scenario has them}."""
     sim, plant, controller = sc["simulation"], infos["plant"], infos["controller"]
+    devices = tuple(infos[section] for section in schema.DEVICES if section in infos)
     links = len(plant.torques("input"))
     try:
         noisy = sum(1 for channel in signals.noise_std(sc["noise"]) if channel in measured(links))
@@ -130,8 +133,9 @@ def estimate(sc, infos, decimation=None):
     if schema.is_number(max_step) and max_step > 0:
         ratio = sim["step"] / max_step
         per_step = float(max(1, math.ceil(ratio))) if math.isfinite(ratio) else math.inf
-    return Estimate(steps, real_columns(plant, controller, noisy), bool_columns(plant, controller),
-                    stored_rows(steps, decimation or sim["decimation"]), csv_columns(plant, controller), per_step)
+    return Estimate(steps, real_columns(plant, controller, noisy, *devices), bool_columns(plant, controller, *devices),
+                    stored_rows(steps, decimation or sim["decimation"]), csv_columns(plant, controller, *devices),
+                    per_step)
 
 
 def physical_memory():
@@ -252,7 +256,8 @@ def campaign_bytes(tasks, blobs):
     with tempfile.TemporaryDirectory(prefix="budget-") as scratch:
         for task in tasks:
             sc, files = task["scenario"], task["files"]
-            pair = tuple(files[sc[section]["fmu"]] for section in ("plant", "controller"))
+            pair = tuple(files[sc[section]["fmu"]] for section in ("plant", "controller") + schema.DEVICES
+                         if section in sc)
             if pair not in columns:
                 infos = []
                 for sha in pair:

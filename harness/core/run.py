@@ -243,6 +243,7 @@ def execute(prepared, out_dir, on_progress=None, store_decimation=None, on_table
     left ends the run with NoSpaceError.
     """
     infos = {"plant": ModelInfo.of(prepared.plant_fmu), "controller": ModelInfo.of(prepared.ctrl_fmu)}
+    infos.update({section: ModelInfo.of(path) for section, path in prepared.device_fmus.items()})
     problem = budget.disk_problem(prepared.scenario, infos, out_dir, store_decimation)
     if problem:
         raise RunError(problem)

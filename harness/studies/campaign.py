@@ -72,12 +72,14 @@ def _check_values(raw, base_dir, where):
 
     So a bad value in a set, a sweep or a draw stops the campaign before any run starts.
     A parameter the run's FMU does not have fails only that run: a sweep may cover
-    controllers that lack its key. Returns the (plant, controller) FMU paths.
+    controllers that lack its key. Returns {section: FMU path} of the plant, the controller and the
+    sensor and actuator where the run has them.
     """
-    from ..core.run import RunError, resolve_scenario
+    from ..core.run import RunError, device_fmus, resolve_scenario
 
     try:
-        return resolve_scenario(raw, base_dir, unknown_parameters=False)[1:]
+        sc, plant, controller = resolve_scenario(raw, base_dir, unknown_parameters=False)
+        return dict({"plant": plant, "controller": controller}, **device_fmus(sc, base_dir))
     except (scn.ScenarioError, RunError) as exc:
         raise CampaignError("%s: %s" % (where, exc)) from None
 
@@ -229,7 +231,7 @@ class Campaign:
         where = "run %s" % (rid + ("/" + ",".join(extra) if extra else ""))
         raw = _apply_sets(raw, sets, where)
         # Every value checked before any run starts; this also finds the run's FMUs.
-        fmus = dict(zip(("plant", "controller"), _check_values(raw, base_dir, where)))
+        fmus = _check_values(raw, base_dir, where)
         self._check_gain_names(problem, ctrl, fmus["controller"])
         for section in fmus:
             raw.setdefault(section, {})

@@ -232,3 +232,22 @@ def test_gains_file_sets_the_base_gains(tmp_path, fmu_dir):
     (tmp_path / "h.toml").write_text('[regulation.pid]\nKp1 = 300.0\n')
     other = campaign.load(tmp_path / "c.toml", gains=tmp_path / "h.toml")
     assert other.tasks[0]["scenario"]["controller"]["Kp1"] == 300.0 and other.fingerprint != camp.fingerprint
+
+
+def test_a_campaign_with_an_encoder_and_an_actuator_ships_their_fmus(tmp_path, fmu_dir):
+    """Each run's files carry the sensor's and actuator's FMUs (a Dask worker has no fmus/), and the runs use them."""
+    from harness import cli
+    from harness.core import budget
+
+    path = tmp_path / "devices.toml"
+    path.write_text('name = "devices"\nproblems = ["regulation"]\nvariants = ["ideal"]\ncontrollers = ["pid"]\n'
+                    'set = ["simulation.stop=0.02", "sensor.counts=4096", "actuator.tau_max=5.0"]\n')
+    camp = campaign.load(path)
+    (task,) = camp.tasks
+    assert {task["scenario"]["sensor"]["fmu"], task["scenario"]["actuator"]["fmu"]} == {"Encoder.fmu", "Actuator.fmu"}
+    assert {"Encoder.fmu", "Actuator.fmu"} <= set(task["files"])
+    assert budget.campaign_bytes(camp.tasks, camp.blobs) > 0
+    out = tmp_path / "out"
+    assert cli.main(["campaign", str(path), "--out", str(out), "--jobs", "1", "--quiet", "--no-report"]) == 0
+    header = (out / "runs" / "regulation" / "ideal" / "pid" / "timeseries.csv").read_text().splitlines()[0]
+    assert header.endswith(",theta1_meas,theta2_meas,omega1_meas,omega2_meas,tau_act1,tau_act2,saturated")
