@@ -13,7 +13,7 @@ import operator
 from plant_fmu import chain
 
 from . import laws, laws_chain
-from .controller_base import DISCRETIZATION, ControllerSlave, SlidingMode, smc_gain_error, variables
+from .controller_base import DISCRETIZATION, ControllerSlave, SlidingMode, variables
 
 __all__ = ["ChainControllerSlave", "N", "JOINTS", "MASSES", "LENGTHS", "NULL_SPEED"]
 
@@ -58,7 +58,7 @@ class ChainControllerSlave(SlidingMode, ControllerSlave):
         laws have: an error message or None."""
         if self.d_null < 0.0:
             return "d_null = %r must not be negative (0 = no null-space damping)" % self.d_null
-        return smc_gain_error(self.lam, self.k, self.eps) or self.smc_option_error()
+        return SlidingMode.validate_gains(self)
 
     def evaluate(self):
         q, w = self._get_q(self), self._get_w(self)

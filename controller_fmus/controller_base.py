@@ -341,6 +341,10 @@ class SlidingMode:
     INTEGERS = (DELAY,)
     STATE = ("_sent", "_u")
 
+    def validate_gains(self):
+        """The sliding-mode gains lam, k, eps and the options: an error message or None."""
+        return smc_gain_error(self.lam, self.k, self.eps) or self.smc_option_error()
+
     def smc_option_error(self):
         """The options' check: a message or None."""
         if self.delay < 0:

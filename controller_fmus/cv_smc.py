@@ -1,7 +1,7 @@
 """The CV-SMC FMU: the thesis's complex-valued sliding mode controller of the TCP."""
 
 from . import laws
-from .controller_base import DISCRETIZATION, SEMANTICS, ArmControllerSlave, Gain, SlidingMode, smc_gain_error
+from .controller_base import DISCRETIZATION, SEMANTICS, ArmControllerSlave, Gain, SlidingMode
 
 LAWS = ("simplified", "equivalent")
 
@@ -33,9 +33,6 @@ class CvSmc(SlidingMode, ArmControllerSlave):
         DISCRETIZATION,
     )
     STATE = ArmControllerSlave.STATE + SlidingMode.STATE
-
-    def validate_gains(self):
-        return smc_gain_error(self.lam, self.k, self.eps) or self.smc_option_error()
 
     def configure(self):
         SlidingMode.configure(self)

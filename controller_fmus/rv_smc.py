@@ -1,7 +1,7 @@
 """The RV-SMC FMU: the real-valued sliding mode controller, Cartesian or joint space."""
 
 from . import laws
-from .controller_base import DISCRETIZATION, SEMANTICS, ArmControllerSlave, Gain, SlidingMode, smc_gain_error
+from .controller_base import DISCRETIZATION, SEMANTICS, ArmControllerSlave, Gain, SlidingMode
 
 SPACES = ("cartesian", "joint")
 
@@ -36,9 +36,6 @@ class RvSmc(SlidingMode, ArmControllerSlave):
         DISCRETIZATION,
     )
     STATE = ArmControllerSlave.STATE + SlidingMode.STATE
-
-    def validate_gains(self):
-        return smc_gain_error(self.lam, self.k, self.eps) or self.smc_option_error()
 
     def configure(self):
         SlidingMode.configure(self)
