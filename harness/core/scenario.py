@@ -11,7 +11,9 @@ name its `fmu` file; [controller] also `step` [s], its own communication step, a
 multiple of [simulation] step: `factor`); [reference], [disturbance], [noise] (see
 harness.core.signals). Optional: [sensor] and [actuator], the encoder and the actuator FMUs'
 parameters (`fmu` and `step` as the controller's; absent, the loop has no devices and the
-resolved scenario no such tables), and top-level `name` and `description`.
+resolved scenario no such tables); [hardware] `preset`, a named set of [sensor], [actuator] and
+[controller] keys (schema.HARDWARE_PRESETS) expanded first, the scenario's own keys winning; and
+top-level `name` and `description`.
 
 A resolved scenario lists every value the run used, FMU start values
 included, so writing it back (`dump`) and running that file reproduces
@@ -25,7 +27,8 @@ from pathlib import Path
 
 from . import build, diagram, schema, thesis
 
-SECTIONS = ("simulation", "plant", "controller", "reference", "disturbance", "noise") + schema.DEVICES
+SECTIONS = ("simulation", "plant", "controller", "reference", "disturbance", "noise") + schema.DEVICES + ("hardware",)
+OPTIONAL = schema.DEVICES + ("hardware",)  # sections a resolved scenario has only where the scenario gives them
 TOP_KEYS = ("name", "description")
 SIMULATION = {"start": 0.0, "stop": 1.0, "step": 1e-4, "ordering": "gauss-seidel", "decimation": 1,
               "on_singular": "fail", "loop": "auto", "fmi": 2}
@@ -144,12 +147,13 @@ def resolve(scenario, base_dir="."):
     unknown = sorted(set(scenario) - set(SECTIONS) - set(TOP_KEYS))
     if unknown:
         raise ScenarioError("unknown section(s) %s (sections: %s)" % (", ".join(unknown), ", ".join(SECTIONS)))
+    scenario = expand_hardware(scenario)
     out = {k: scenario[k] for k in TOP_KEYS if k in scenario}
     problem = schema.table_problem(None, out, schema.TOP)
     if problem:
         raise ScenarioError(problem)
     for section in SECTIONS:
-        if section in schema.DEVICES and section not in scenario:
+        if section in OPTIONAL and section not in scenario:
             continue
         value = scenario.get(section, {})
         if not isinstance(value, dict):
@@ -206,6 +210,38 @@ def resolve(scenario, base_dir="."):
     for section in schema.RATED:
         if section in out:
             factor(out, section)
+    return out
+
+
+def expand_hardware(scenario):
+    """The scenario with its [hardware] preset's keys filled in where it does not give them (a copy;
+    the scenario itself without a [hardware] table). The controller's `delay` (the sliding-mode
+    FMUs' known loop delay, in controller samples) is the encoder's, converted from sensor samples."""
+    hardware = scenario.get("hardware")
+    if hardware is None:
+        return scenario
+    if not isinstance(hardware, dict):
+        raise ScenarioError("[hardware] must be a table")
+    bad = sorted(set(hardware) - set(schema.HARDWARE))
+    if bad:
+        raise ScenarioError("[hardware] unknown key(s) %s (keys: %s)" % (", ".join(bad), ", ".join(schema.HARDWARE)))
+    if "preset" not in hardware:
+        raise ScenarioError("[hardware] preset is missing: it must be %s"
+                            % schema.alternatives(tuple(schema.HARDWARE_PRESETS)))
+    problem = schema.table_problem("hardware", hardware, schema.HARDWARE)
+    if problem:
+        raise ScenarioError(problem)
+    out = copy.deepcopy(scenario)
+    for section, keys in schema.HARDWARE_PRESETS[hardware["preset"]].items():
+        table = out.setdefault(section, {})
+        if not isinstance(table, dict):
+            raise ScenarioError("[%s] must be a table" % section)
+        out[section] = dict(keys, **table)
+    ctrl, sensor = out["controller"], out["sensor"]
+    if "delay" not in ctrl and "fmu" not in ctrl and ctrl.get("type") in ("cv_smc", "rv_smc"):
+        steps = [sensor.get("step", ctrl["step"]), ctrl["step"], sensor["delay"]]
+        if all(schema.is_number(v) and v > 0 for v in steps[:2]) and schema.is_integer(steps[2]):
+            ctrl["delay"] = round(steps[2] * steps[0] / steps[1])
     return out
 
 
