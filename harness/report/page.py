@@ -7,6 +7,8 @@ redraws it without simulating. Contents:
   with --compare DIR2 beside the other campaign's verdicts and what changed (harness.report.findings);
   for a 3-link campaign, what the redundant arm shows (harness.report.redundancy);
 * error-effort fronts (harness.report.fronts) for a campaign that sweeps controller.time_scale;
+* on realistic hardware (harness.report.hardware): KPIs against the controller's step for a campaign
+  that sweeps controller.step, a KPI table per preset for one that sweeps hardware.preset;
 * the runs that are not ok (failed, error, missing), grouped by status and reason;
 * KPI tables, controllers x variants, per problem;
 * Monte Carlo statistics and box plots (campaigns with samples);
@@ -27,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from . import claims as claims_mod
-from . import figure_plan, findings, fronts, redundancy, sections
+from . import figure_plan, findings, fronts, hardware, redundancy, sections
 from ..studies import results
 from .document import Doc
 from .grouping import Grouping
@@ -70,6 +72,7 @@ def build(out_dir, jobs=None, compare=None):
         front = fronts.rows(rows, fronts.axis(meta))
         _write(out / "fronts.csv", fronts.csv_text(front))
         sections.error_effort(doc, fig_dir, front)
+    hardware.sections(doc, fig_dir, meta, rows)
     sections.kpi_tables(doc, rows, problems, controllers, grouping)
     if "sample" in meta["axes"]:
         sections.monte_carlo(doc, meta, rows, grouping, plan.boxes, drawn)

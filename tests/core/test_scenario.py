@@ -91,3 +91,43 @@ def test_devices_are_optional_and_resolve_with_their_fmu_and_step(fmu_dir):
     assert scn.factor(three, "sensor") == 2 and scn.factor(three, "actuator") == 1
     with pytest.raises(scn.ScenarioError, match=r"^\[sensor\] must be a table$"):
         scn.resolve(dict(raw, sensor=3))
+
+
+def _preset(name, *sets, controller="cv_smc"):
+    sc = scn.apply_sets(thesis.scenario("regulation", "ideal", controller), ["hardware.preset=" + name] + list(sets))
+    return scn.resolve(sc)
+
+
+@pytest.mark.parametrize("name, counts", [("lab", 4096), ("industrial", 2 ** 17)])
+def test_a_hardware_preset_expands_to_devices_and_a_1khz_loop(fmu_dir, name, counts):
+    sc = _preset(name)
+    assert sc["hardware"] == {"preset": name}
+    assert sc["sensor"] == {"fmu": "Encoder.fmu", "step": 1e-3, "counts": counts, "rate": "difference",
+                            "cutoff": 200.0, "delay": 1}
+    assert sc["actuator"] == {"fmu": "Actuator.fmu", "step": 1e-4, "tau_max": 5.0, "tau_a": 1e-3}
+    assert sc["controller"]["step"] == 1e-3 and sc["controller"]["delay"] == 1
+    again = scn.resolve(tomllib.loads(scn.dump(sc)))
+    assert again == sc
+
+
+def test_a_preset_key_is_overridden_by_the_scenario(fmu_dir):
+    sc = _preset("lab", "sensor.counts=1024", "actuator.tau_max=2.0", "controller.step=2e-3", "sensor.step=1e-3")
+    assert sc["sensor"]["counts"] == 1024 and sc["actuator"]["tau_max"] == 2.0
+    assert sc["controller"]["step"] == 2e-3
+    assert sc["controller"]["delay"] == 0  # one 1 ms encoder sample is half a 2 ms controller sample: rounded
+    assert _preset("lab", "controller.delay=3")["controller"]["delay"] == 3
+
+
+def test_the_pid_and_sfc_get_no_delay(fmu_dir):
+    for controller in ("pid", "sfc"):
+        assert "delay" not in _preset("lab", controller=controller)["controller"]
+
+
+@pytest.mark.parametrize("sets, message", [
+    (["hardware.preset=nope"], '[hardware] preset = "nope" is not lab or industrial'),
+    (["hardware.counts=3"], "[hardware] unknown key(s) counts (keys: preset)"),
+])
+def test_a_bad_hardware_table_is_refused_in_one_line(fmu_dir, sets, message):
+    with pytest.raises(scn.ScenarioError) as exc:
+        scn.resolve(scn.apply_sets(thesis.scenario("regulation", "ideal", "pid"), sets))
+    assert str(exc.value) == message
