@@ -9,7 +9,6 @@ rows of the source's column.
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 
 from harness.core import build, diagram as dg, native, scenario as scn
