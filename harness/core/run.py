@@ -56,12 +56,13 @@ def _fmu_defaults(path):
 
 
 def resolve_scenario(raw, base_dir, unknown_parameters=True):
-    """Resolve, check and fill a scenario: (scenario, plant FMU path, controller FMU path).
+    """Resolve, check and fill a scenario: (scenario, {section: FMU path}) of the plant, the controller and
+    the sensor and actuator where it has them.
 
     Every value is checked (harness.core.schema) before anything runs: ScenarioError
     or RunError, one line; a parameter the FMU does not have too, unless
     unknown_parameters is False. harness.studies.campaign checks each run's scenario so.
-    The [plant] and [controller] tables are then filled with the FMUs' start values,
+    Each FMU's table is then filled with its start values,
     and a run too big for this machine is refused (harness.core.budget).
     """
     sc = scn.resolve(raw, base_dir)
@@ -89,7 +90,7 @@ def resolve_scenario(raw, base_dir, unknown_parameters=True):
     problem = budget.problem(sc, infos)
     if problem:
         raise RunError(problem)
-    return sc, fmus["plant"], fmus["controller"]
+    return sc, fmus
 
 
 class Prepared:
@@ -101,8 +102,9 @@ class Prepared:
         if reference_csv is not None:
             raw["reference"] = {"type": "csv", "path": str(Path(reference_csv).resolve())}
         self.base_dir = base_dir
-        sc, self.plant_fmu, self.ctrl_fmu = resolve_scenario(raw, base_dir)
-        self.device_fmus = device_fmus(sc, base_dir)  # {"sensor": path, "actuator": path}, those given
+        sc, fmus = resolve_scenario(raw, base_dir)
+        self.plant_fmu, self.ctrl_fmu = fmus["plant"], fmus["controller"]
+        self.device_fmus = {s: fmus[s] for s in schema.DEVICES if s in fmus}  # those the scenario has
         sim = sc["simulation"]
         self.n = scn.n_steps(sim)
         self.t = sim["start"] + sim["step"] * np.arange(self.n + 1)

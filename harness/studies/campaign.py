@@ -75,11 +75,10 @@ def _check_values(raw, base_dir, where):
     controllers that lack its key. Returns {section: FMU path} of the plant, the controller and the
     sensor and actuator where the run has them.
     """
-    from ..core.run import RunError, device_fmus, resolve_scenario
+    from ..core.run import RunError, resolve_scenario
 
     try:
-        sc, plant, controller = resolve_scenario(raw, base_dir, unknown_parameters=False)
-        return dict({"plant": plant, "controller": controller}, **device_fmus(sc, base_dir))
+        return resolve_scenario(raw, base_dir, unknown_parameters=False)[1]
     except (scn.ScenarioError, RunError) as exc:
         raise CampaignError("%s: %s" % (where, exc)) from None
 
