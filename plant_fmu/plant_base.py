@@ -63,12 +63,13 @@ class PlantSlave(ArmSlave):
     N = 0
     PHYSICAL = INITIAL_STATE = INPUTS = OUTPUTS = STATE_NAMES = ()
     STATE = ("state",)  # (theta1..thetaN, omega1..omegaN): the integrator's state
+    MAX_STEP = 1e-4     # s: max_step's start value
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         for name, unit, text, start, minimum in self.PHYSICAL + self.INITIAL_STATE:
             self.declare(name, "parameter", start, unit, text, minimum=minimum)
-        self.declare("max_step", "parameter", 1e-4, "s", "largest internal RK4 substep, > 0",
+        self.declare("max_step", "parameter", self.MAX_STEP, "s", "largest internal RK4 substep, > 0",
                      variability="tunable", minimum=0.0)
         for name, unit, text in self.INPUTS:
             self.declare(name, "input", 0.0, unit, text)

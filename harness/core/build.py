@@ -67,12 +67,16 @@ _CONTROL = _ARM + ("controller_fmus/__init__.py", "controller_fmus/laws.py",
                    "controller_fmus/references.py", "controller_fmus/controller_base.py")
 # the 3-joint controllers: the chain laws and base on top of the 2-link controllers' modules they import
 _CONTROL3 = _CONTROL + ("plant_fmu/chain.py", "controller_fmus/laws_chain.py", "controller_fmus/chain_base.py")
-_DEVICES = _BASE + ("plant_fmu/devices.py",)                    # the encoder's and actuator's models
+_DEVICES = _BASE + ("plant_fmu/devices.py",)
+# the spatial chain and the UR5's constants (physics for its substep count)
+_SPATIAL = _ARM + ("plant_fmu/quaternion.py", "plant_fmu/spatial_chain.py", "plant_fmu/spatial_dynamics.py",
+                   "plant_fmu/spatial.py", "plant_fmu/ur5_model.py")                    # the encoder's and actuator's models
 
 SPECS = [
     FmuSpec("Manipulator", "plant_fmu.manipulator", _ARM + ("plant_fmu/plant_base.py", "plant_fmu/manipulator.py")),
     FmuSpec("Manipulator3", "plant_fmu.manipulator3", _CHAIN + ("plant_fmu/plant_base.py",
                                                                  "plant_fmu/manipulator3.py")),
+    FmuSpec("Ur5", "plant_fmu.ur5", _SPATIAL + ("plant_fmu/plant_base.py", "plant_fmu/ur5.py")),
     FmuSpec("CvSmc", "controller_fmus.cv_smc", _CONTROL + ("controller_fmus/cv_smc.py",)),
     FmuSpec("RvSmc", "controller_fmus.rv_smc", _CONTROL + ("controller_fmus/rv_smc.py",)),
     FmuSpec("CvSmc3", "controller_fmus.cv_smc3", _CONTROL3 + ("controller_fmus/cv_smc3.py",)),

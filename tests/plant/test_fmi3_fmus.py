@@ -31,6 +31,7 @@ INPUTS3 = dict(theta1=0.4, theta2=1.1, theta3=-0.7, omega1=0.3, omega2=-0.2, ome
 INITIAL = {
     "Manipulator": ({}, dict(l1=0.3, l2=0.25, theta1_0=0.7, theta2_0=-0.4, omega1_0=1.5, omega2_0=-0.3), {}),
     "Manipulator3": ({}, dict(l3=0.15, theta1_0=0.7, theta2_0=-0.4, theta3_0=0.9, omega3_0=0.2), {}),
+    "Ur5": ({}, dict(theta2_0=-1.2, theta3_0=0.9, theta5_0=0.4, omega1_0=0.3, payload=1.0, b2=0.2), {}),
     "CvSmc": ({"law": "equivalent"}, dict(m1=1.8, l2=0.22, **INPUTS2), {}),
     "RvSmc": ({"space": "joint"}, dict(m2=2.2, **INPUTS2), {}),
     "Sfc": ({}, dict(m1=1.8, **INPUTS2), {}),

@@ -32,10 +32,11 @@ SI = {
     "1/s": {"s": -1}, "1/s2": {"s": -2}, "1/s3": {"s": -3},
     "rad.s": {"rad": 1, "s": 1}, "m.s": {"m": 1, "s": 1}, "m2": {"m": 2},
     "rad/(m.s2)": {"rad": 1, "m": -1, "s": -2}, "rad/(m.s3)": {"rad": 1, "m": -1, "s": -3},
-    "Hz": {"s": -1}, "N.m/s": {"kg": 1, "m": 2, "s": -3},
+    "Hz": {"s": -1}, "N.m/s": {"kg": 1, "m": 2, "s": -3}, "1": {},
 }
 POSITIVE = {"Manipulator": ("m1", "m2", "l1", "l2", "max_step"),
             "Manipulator3": ("m1", "m2", "m3", "l1", "l2", "l3", "max_step"),
+            "Ur5": ("max_step",),
             **{c: ("m1", "m2", "l1", "l2") for c in CONTROLLERS},
             "Trajectory": ("period",)}
 
