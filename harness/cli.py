@@ -123,6 +123,12 @@ def _cmd_bench(args):
             raise UsageError(exc) from None
         print(bench.format_campaign_bench(result))
         return 0
+    if args.ur5 or args.ur5_steps:
+        if args.ur5:
+            bench.bench_ur5(rounds=args.rounds)
+        if args.ur5_steps:
+            bench.step_accuracy()
+        return 0
     if args.links:
         bench.bench_links(rounds=args.rounds)
         return 0
@@ -191,6 +197,12 @@ def make_parser():
                    help="instead: harness (Jacobi) vs libcosim vs Ecos on the same exported loop, pinned "
                         "to one CPU and not, each run in its own process")
     p.add_argument("--repeats", type=int, default=3, help="with --engines: runs per engine and pinning")
+    p.add_argument("--ur5", action="store_true",
+                   help="only the UR5 plant: its doStep alone at max_step = 1e-4 s and its physics calls "
+                        "(mass matrix, bias, forward dynamics)")
+    p.add_argument("--ur5-steps", action="store_true",
+                   help="only the UR5 plant's accuracy against its max_step (1e-4 to 2e-3 s, against 1e-5 s) "
+                        "on a free swing and a PD motion of 1 s")
     p.set_defaults(func=_cmd_bench)
 
     p = sub.add_parser("export-ssp", help="write a scenario as an SSP 1.0 archive (FMUs, .ssd, .ssv)",

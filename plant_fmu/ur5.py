@@ -63,7 +63,10 @@ class Ur5(plant_base.PlantSlave):
     description = ("UR5 6-joint arm (URDF of example-robot-data 6.0.0, gravity along -z): "
                    "M(q) qdd + C(q,w) w + diag(b) w + G(q) + tau_d = tau; each doStep "
                    "integrates over the step with inputs held in ceil(h/max_step) RK4 substeps")
-    default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0, step_size=1e-4)
+    # docs/performance.md, "The UR5 plant": the largest measured max_step whose joint and tool
+    # errors stay under 1e-6 rad and 1e-6 m; the default experiment steps at it
+    MAX_STEP = 2e-3
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0, step_size=MAX_STEP)
 
     N = N
     PHYSICAL, INITIAL_STATE, INPUTS, OUTPUTS, STATE_NAMES = variables()

@@ -77,11 +77,14 @@ def test_both_versions_validate_and_declare_the_contracts_variables(fmu_dir, fmu
                 units["qw"], units["joint3_y"], units["g"]) == (
             "rad", "rad/s", "N.m", "N.m.s/rad", "kg", "m", "1", "m", "m/s2")
         assert by_name["payload"].min == "0.0" and by_name["b6"].min == "0.0"
+        # the default substep, docs/performance.md's choice, is also the default experiment's step
+        assert float(by_name["max_step"].start) == float(md.defaultExperiment.stepSize) == 2e-3
 
 
-@pytest.mark.parametrize("params", [{}, dict(b1=0.3, b4=0.05, payload=1.5, g=9.5, omega2_0=0.4)])
-def test_free_fall_equals_spatial_integrate_in_both_versions(make_plant, fmu3_dir, params):
+@pytest.mark.parametrize("params", [{}, dict(b1=0.3, b4=0.05, payload=1.5, g=9.5, omega2_0=0.4, max_step=2.5e-4)])
+def test_free_fall_equals_spatial_integrate_in_both_versions(make_plant, unzipped, fmu3_dir, params):
     values = dict(START, **params)
+    max_step = values.get("max_step", float(next(v.start for v in unzipped[0].modelVariables if v.name == "max_step")))
     plant = make_plant()
     plant.init(**values)
     three = Slave3(fmu3_dir, "Ur5", params=values)
@@ -92,7 +95,7 @@ def test_free_fall_equals_spatial_integrate_in_both_versions(make_plant, fmu3_di
     assert tuple(plant.outputs()) == expected_outputs(chain, state)
     try:
         for k in range(40):
-            state = spatial.integrate(chain, state, (0.0,) * 6, None, h, 1e-4)[0]
+            state = spatial.integrate(chain, state, (0.0,) * 6, None, h, max_step)[0]
             assert plant.step(h) == OK
             plant.t = (k + 1) * h
             three.fmu.doStep(k * h, h)
