@@ -29,7 +29,7 @@ from . import fast, physics
 
 __all__ = [
     "ChainParams", "THREE_LINK_MASSES", "THREE_LINK_LENGTHS", "model_terms", "solve_spd",
-    "forward_dynamics", "integrate", "tcp", "xi", "zeta", "jacobian", "jdot_w",
+    "forward_dynamics", "integrate", "rk4", "tcp", "xi", "zeta", "jacobian", "jdot_w",
 ]
 
 # The 3-link arm's nominal parameters: the plant's defaults and its controllers' model.
@@ -188,14 +188,17 @@ def integrate(p, state, tau, tau_d, h, max_step):
     None, or (substep index, the non-finite state it produced) with state the
     last finite one. The dynamics are fast.qdd_of(p)'s.
     """
-    n = p.n
+    return rk4(fast.qdd_of(p), p, p.n, state, tau, tau_d, h, max_step)
+
+
+def rk4(fd, p, n, state, tau, tau_d, h, max_step):
+    """integrate's substeps for any n-joint model: fd(p, q, w, u) -> qdd, u = tau - tau_d (a list)."""
     nsub = physics.substep_count(h, max_step)
     dt = h / nsub
     hh = 0.5 * dt
     h6 = dt / 6.0
     u = list(tau) if tau_d is None else [t - d for t, d in zip(tau, tau_d)]
     isfinite = math.isfinite
-    fd = fast.qdd_of(p)
     q = [float(v) for v in state[:n]]
     w = [float(v) for v in state[n:]]
     rn = range(n)

@@ -10,7 +10,7 @@ The equations are docs/models.md's, "The spatial chain":
 
 import math
 
-from . import physics
+from .chain import rk4 as chain_rk4
 from .spatial_chain import kinematics
 
 __all__ = ["mass_matrix", "bias", "gravity", "inverse_dynamics", "forward_dynamics", "model_terms",
@@ -240,34 +240,11 @@ def integrate(chain, state, tau, tau_d, h, max_step):
     """Integrate over h [s] in ceil(h / max_step) equal RK4 substeps, inputs held.
 
     state = (theta_1..theta_n, omega_1..omega_n); tau, tau_d n-sequences (tau_d None: zero).
-    Returns (state, failure) as plant_fmu.chain.integrate does: failure is None, or (substep
-    index, the non-finite state it produced) with state the last finite one.
+    Returns (state, failure) as plant_fmu.chain.integrate does (its substeps, chain.rk4):
+    failure is None, or (substep index, the non-finite state it produced) with state the last
+    finite one.
     """
-    n = chain.n
-    nsub = physics.substep_count(h, max_step)
-    dt = h / nsub
-    hh = 0.5 * dt
-    h6 = dt / 6.0
-    u = list(tau) if tau_d is None else [t - d for t, d in zip(tau, tau_d)]
-    isfinite = math.isfinite
-    q = [float(v) for v in state[:n]]
-    w = [float(v) for v in state[n:]]
-    rn = range(n)
-    for s in range(nsub):
-        k1 = _qdd(chain, q, w, u)
-        v = [w[i] + hh * k1[i] for i in rn]
-        k2 = _qdd(chain, [q[i] + hh * w[i] for i in rn], v, u)
-        x = [w[i] + hh * k2[i] for i in rn]
-        k3 = _qdd(chain, [q[i] + hh * v[i] for i in rn], x, u)
-        y = [w[i] + dt * k3[i] for i in rn]
-        k4 = _qdd(chain, [q[i] + dt * x[i] for i in rn], y, u)
-        nq = [q[i] + h6 * (w[i] + 2.0 * v[i] + 2.0 * x[i] + y[i]) for i in rn]
-        nw = [w[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) for i in rn]
-        new = nq + nw
-        if not all(isfinite(z) for z in new):
-            return tuple(q + w), (s, tuple(new))
-        q, w = nq, nw
-    return tuple(q + w), None
+    return chain_rk4(_qdd, chain, chain.n, state, tau, tau_d, h, max_step)
 
 
 def energy(chain, q, w):

@@ -68,8 +68,8 @@ _CONTROL = _ARM + ("controller_fmus/__init__.py", "controller_fmus/laws.py",
 # the 3-joint controllers: the chain laws and base on top of the 2-link controllers' modules they import
 _CONTROL3 = _CONTROL + ("plant_fmu/chain.py", "controller_fmus/laws_chain.py", "controller_fmus/chain_base.py")
 _DEVICES = _BASE + ("plant_fmu/devices.py",)
-# the spatial chain and the UR5's constants (physics for its substep count)
-_SPATIAL = _ARM + ("plant_fmu/quaternion.py", "plant_fmu/spatial_chain.py", "plant_fmu/spatial_dynamics.py",
+# the spatial chain and the UR5's constants (the n-link chain's RK4 substeps)
+_SPATIAL = _CHAIN + ("plant_fmu/quaternion.py", "plant_fmu/spatial_chain.py", "plant_fmu/spatial_dynamics.py",
                    "plant_fmu/spatial.py", "plant_fmu/ur5_model.py")                    # the encoder's and actuator's models
 
 SPECS = [
