@@ -180,6 +180,25 @@ def test_planar_two_link_arm_as_a_spatial_chain_equals_physics():
         np.testing.assert_allclose(spatial.tcp_pose(chain, q)[0], (x, 0.0, y), rtol=0, atol=1e-15)
 
 
+def test_rk4_converges_to_scipys_solution_at_fourth_order():
+    solve_ivp = pytest.importorskip("scipy.integrate").solve_ivp
+    chain = ur5_model.ur5(friction=(0.5, 0.5, 0.5, 0.1, 0.1, 0.1))
+    start = (0.0, -math.pi / 4, math.pi / 3, -math.pi / 2, -math.pi / 2, 0.0, 0.5, -0.3, 0.8, 1.0, -1.2, 0.7)
+    tau = (5.0, -20.0, 8.0, 1.0, -0.5, 0.2)
+
+    def rhs(t, y):
+        return np.concatenate([y[6:], spatial.forward_dynamics(chain, y[:6], y[6:], tau)])
+
+    exact = solve_ivp(rhs, (0.0, 0.2), start, method="DOP853", rtol=1e-12, atol=1e-12).y[:, -1]
+    errors = {}
+    for max_step in (1e-3, 2e-3):
+        state, failure = spatial.integrate(chain, start, tau, None, 0.2, max_step)
+        assert failure is None
+        errors[max_step] = np.abs(np.subtract(state, exact)).max()
+    assert errors[1e-3] < 1e-8, errors
+    assert 10.0 < errors[2e-3] / errors[1e-3] < 22.0, errors    # 2^4 = 16
+
+
 def test_integrate_reports_a_non_finite_state_and_holds_the_last_finite_one():
     chain = ur5_model.UR5
     state = (0.1,) * 6 + (0.0,) * 6
