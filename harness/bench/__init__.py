@@ -37,7 +37,7 @@ libcosim and Ecos, pinned to one CPU and not, then the thread-state probe
 (probe.py). `bench_campaign` (campaign.py) times a whole campaign
 (`--campaign thesis`): wall time of the runs and of the report, peak memory
 of the process tree, the speed-up over one worker (`--speedup`) and of the
-native loop over the Python one (`--loops`). `bench_ur5` (ur5.py, `--ur5`) times the UR5
+native loop over the Python one (`--loops`). `bench_ur5` (ur5_plant.py, `--ur5`) times the UR5
 plant's doStep alone and its physics calls; `step_accuracy` (`--ur5-steps`) measures its
 accuracy against max_step, for the plant's default.
 """
@@ -48,7 +48,7 @@ import importlib
 # figure needs, so `--campaign`'s memory figures are of the campaign, not of the other benches.
 _HOMES = {"bench_campaign": "campaign", "format_campaign_bench": "campaign", "bench_engines": "engines",
           "bench_fmi": "fmi_versions", "bench_links": "links", "thread_state_probe": "probe",
-          "bench_steps": "steps", "bench_ur5": "ur5", "step_accuracy": "ur5"}
+          "bench_steps": "steps", "bench_ur5": "ur5_plant", "step_accuracy": "ur5_plant"}
 
 
 def __getattr__(name):

@@ -1,4 +1,4 @@
-"""harness.bench.ur5: the UR5 plant's bench and its step-accuracy study run, on short versions.
+"""harness.bench.ur5_plant: the UR5 plant's bench and its step-accuracy study run, on short versions.
 
 The bench's timings: structure only (the machine is shared). The accuracy study: the errors
 must fall with max_step as RK4's do (the full table is docs/performance.md's).
@@ -9,7 +9,7 @@ import math
 import pytest
 
 from harness.bench.timing import BLOCK
-from harness.bench.ur5 import MOTIONS, bench_ur5, step_accuracy
+from harness.bench.ur5_plant import MOTIONS, bench_ur5, step_accuracy
 
 
 def test_bench_ur5_times_the_do_step_and_the_physics_calls(fmu_dir):
@@ -37,3 +37,12 @@ def test_step_accuracy_errors_fall_with_the_step(fmu_dir):
     assert len(lines) == 2 + 2 * len(MOTIONS)
     with pytest.raises(ValueError, match="must lie in"):
         step_accuracy(max_steps=(1e-2,), h=5e-3)
+
+
+def test_the_command_line_runs_the_ur5_bench_alone(fmu_dir, capsys):
+    from harness import cli
+
+    assert cli.main(["bench", "--ur5", "--rounds", "1"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("UR5 plant (fmus/Ur5.fmu") and "forward_dynamics" in out
+    assert "3-link" not in out and "max_step against" not in out
