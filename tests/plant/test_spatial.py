@@ -225,3 +225,51 @@ def test_bad_chain_descriptions_are_refused():
         spatial.SpatialChain((j, j), (link,), (0, 0, 0), (0, 0, 0))
     with pytest.raises(ValueError, match="inertia"):
         spatial.Link(1.0, (0, 0, 0), (1, 0, 0))
+
+
+def test_a_general_chain_against_pinocchio(tmp_path):
+    """The UR5's URDF made general: every joint origin turned by a random rpy, random unit axes,
+    every inertial origin with a random rpy and the inertias with products, read back here
+    independently of ur5_model (support.ur5_reference.chain_from_urdf) and by Pinocchio."""
+    import xml.etree.ElementTree as ET
+
+    from support.ur5_reference import chain_from_urdf, urdf_path
+
+    pin = pytest.importorskip("pinocchio")
+    rng = np.random.default_rng(25)
+    tree = ET.parse(urdf_path())
+    for joint in tree.getroot().findall("joint"):
+        if joint.get("type") == "revolute":
+            joint.find("origin").set("rpy", " ".join(repr(float(v)) for v in rng.uniform(-math.pi, math.pi, 3)))
+            joint.find("axis").set("xyz", " ".join(repr(float(v)) for v in rng.normal(size=3)))
+    for link in tree.getroot().findall("link"):
+        inertial = link.find("inertial")
+        if inertial is None or float(inertial.find("mass").get("value")) == 0.0:
+            continue
+        inertial.find("origin").set("rpy", " ".join(repr(float(v)) for v in rng.uniform(-math.pi, math.pi, 3)))
+        inertial.find("origin").set("xyz", " ".join(repr(float(v)) for v in rng.uniform(-0.1, 0.1, 3)))
+        a = rng.normal(size=(3, 3))
+        i = a @ a.T * 0.01 + 0.01 * np.eye(3)   # symmetric positive definite
+        for key, value in zip(("ixx", "ixy", "ixz", "iyy", "iyz", "izz"),
+                              (i[0, 0], i[0, 1], i[0, 2], i[1, 1], i[1, 2], i[2, 2])):
+            inertial.find("inertia").set(key, repr(float(value)))
+    path = tmp_path / "general.urdf"
+    tree.write(path)
+    model = pin.buildModelFromUrdf(str(path))
+    data, fid = model.createData(), model.getFrameId("ee_link")
+    chain = chain_from_urdf(tree.getroot())
+    # Pinocchio normalizes a URDF axis as we do
+    for _ in range(100):
+        q, w = random_state(rng)
+        tau = rng.uniform(-50.0, 50.0, 6)
+        m_ref = pin.crba(model, data, q)
+        m_ref = np.triu(m_ref) + np.triu(m_ref, 1).T
+        assert rel(spatial.mass_matrix(chain, q), m_ref) < 1e-10
+        assert rel(spatial.bias(chain, q, w), pin.rnea(model, data, q, w, np.zeros(6))) < 1e-10
+        assert rel(spatial.forward_dynamics(chain, q, w, tau), pin.aba(model, data, q, w, tau)) < 1e-10
+        pin.framesForwardKinematics(model, data, q)
+        p, quat = spatial.tcp_pose(chain, q)
+        assert rel(p, data.oMf[fid].translation) < 1e-10
+        assert rel(qt.to_matrix(quat), data.oMf[fid].rotation) < 1e-10
+        jac = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)
+        assert rel(spatial.jacobian(chain, q), jac) < 1e-10

@@ -39,3 +39,31 @@ def pinocchio_model(payload=0.0, tool_xyz=None):
         point = pin.Inertia(payload, np.array(tool_xyz, float), np.zeros((3, 3)))
         model.inertias[model.njoints - 1] = model.inertias[model.njoints - 1] + point
     return pin, model, model.createData(), model.getFrameId("ee_link")
+
+
+def chain_from_urdf(root, tool_link="ee_link"):
+    """A SpatialChain read from a URDF's element tree (xml.etree root), an independent reading for
+    the tests: the revolute joints from the root's child to tool_link's parent, the tool link's
+    fixed joint as the tool frame."""
+    from plant_fmu import spatial
+
+    def floats(element, key, default="0 0 0"):
+        return tuple(float(v) for v in (element.get(key) if element is not None and element.get(key) else
+                                        default).split())
+
+    joints = {j.find("child").get("link"): j for j in root.findall("joint")}
+    links = {li.get("name"): li for li in root.findall("link")}
+    chain_joints, chain_links = [], []
+    name = joints[tool_link].find("parent").get("link")
+    tool = joints[tool_link].find("origin")
+    while joints[name].get("type") == "revolute":
+        j = joints[name]
+        chain_joints.append(spatial.Joint(floats(j.find("origin"), "xyz"), floats(j.find("origin"), "rpy"),
+                                          floats(j.find("axis"), "xyz", "1 0 0")))
+        inertial = links[name].find("inertial")
+        i = inertial.find("inertia")
+        chain_links.append(spatial.Link(float(inertial.find("mass").get("value")), floats(inertial.find("origin"), "xyz"),
+                                        tuple(float(i.get(k)) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")),
+                                        floats(inertial.find("origin"), "rpy")))
+        name = j.find("parent").get("link")
+    return spatial.SpatialChain(chain_joints[::-1], chain_links[::-1], floats(tool, "xyz"), floats(tool, "rpy"))
