@@ -67,6 +67,11 @@ class SpatialChain:
     frame; g [m/s^2] along -z of the base; friction: n viscous coefficients b_k [N.m.s/rad]
     (None: zero); payload [kg]: a point mass at the tool point. Values are not validated beyond
     their counts (the FMU validates and names bad ones).
+
+    Derived once, for the kinematics and dynamics: origin_q (each joint origin's rotation as a
+    quaternion), unit_axes, tool_q, and per link its mass, first moment m c [kg.m] and inertia
+    about its frame's origin (xx, xy, xz, yy, yz, zz) [kg.m^2] in its axes, the payload included:
+    body_mass, body_moment, body_inertia.
     """
 
     __slots__ = ("n", "joints", "links", "tool_xyz", "tool_rpy", "g", "friction", "payload",

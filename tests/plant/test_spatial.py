@@ -227,6 +227,13 @@ def test_bad_chain_descriptions_are_refused():
         spatial.Link(1.0, (0, 0, 0), (1, 0, 0))
 
 
+def test_replace_changes_only_what_it_is_given():
+    heavier = ur5_model.UR5.replace(payload=1.0, g=1.62)
+    assert (heavier.payload, heavier.g, heavier.joints) == (1.0, 1.62, ur5_model.UR5.joints)
+    assert heavier.body_mass[-1] == ur5_model.UR5.body_mass[-1] + 1.0
+    assert heavier.body_mass[:-1] == ur5_model.UR5.body_mass[:-1]
+
+
 def test_a_general_chain_against_pinocchio(tmp_path):
     """The UR5's URDF made general: every joint origin turned by a random rpy, random unit axes,
     every inertial origin with a random rpy and the inertias with products, read back here
