@@ -237,7 +237,9 @@ def expand_hardware(scenario):
         if not isinstance(table, dict):
             raise ScenarioError("[%s] must be a table" % section)
         out[section] = dict(keys, **table)
-    ctrl, sensor = out["controller"], out["sensor"]
+    ctrl, sensor = out.get("controller", {}), out.get("sensor")
+    if sensor is None:   # the exact preset: no encoder, no delay to know
+        return out
     if "delay" not in ctrl and "fmu" not in ctrl and ctrl.get("type") in ("cv_smc", "rv_smc"):
         steps = [sensor.get("step", ctrl["step"]), ctrl["step"], sensor["delay"]]
         if all(schema.is_number(v) and v > 0 for v in steps[:2]) and schema.is_integer(steps[2]):

@@ -127,12 +127,14 @@ DEVICE = {"step": POSITIVE}
 # expands before its other checks, each overridable by the scenario's own keys (docs/scenarios.md,
 # "[hardware]": a 4096-count encoder as on Dynamixel X-series servos, a 17-bit industrial one; the
 # 1 kHz loop of a Franka Emika arm; rates by backward difference through a 200 Hz first-order
-# filter, one sample of delay, a 5 N.m limit and a 1 ms motor lag).
+# filter, one sample of delay, a 5 N.m limit and a 1 ms motor lag). "exact" sets nothing: the
+# thesis's exact sensing and actuation, the reference of a preset sweep.
 _LAB = {"sensor": {"counts": 4096, "rate": "difference", "cutoff": 200.0, "delay": 1},
         "actuator": {"tau_max": 5.0, "tau_a": 1e-3},
         "controller": {"step": 1e-3}}
 HARDWARE_PRESETS = {"lab": _LAB,
-                    "industrial": dict(_LAB, sensor=dict(_LAB["sensor"], counts=2 ** 17))}
+                    "industrial": dict(_LAB, sensor=dict(_LAB["sensor"], counts=2 ** 17)),
+                    "exact": {}}
 HARDWARE = {"preset": Choice(tuple(HARDWARE_PRESETS))}
 
 

@@ -110,6 +110,14 @@ def test_a_hardware_preset_expands_to_devices_and_a_1khz_loop(fmu_dir, name, cou
     assert again == sc
 
 
+def test_the_exact_preset_is_the_scenario_without_hardware(fmu_dir):
+    for controller in ("cv_smc", "pid"):
+        sc = _preset("exact", controller=controller)
+        plain = scn.resolve(thesis.scenario("regulation", "ideal", controller))
+        assert sc["hardware"] == {"preset": "exact"}
+        assert {k: v for k, v in sc.items() if k != "hardware"} == plain
+
+
 def test_a_preset_key_is_overridden_by_the_scenario(fmu_dir):
     sc = _preset("lab", "sensor.counts=1024", "actuator.tau_max=2.0", "controller.step=2e-3", "sensor.step=1e-3")
     assert sc["sensor"]["counts"] == 1024 and sc["actuator"]["tau_max"] == 2.0
@@ -124,7 +132,7 @@ def test_the_pid_and_sfc_get_no_delay(fmu_dir):
 
 
 @pytest.mark.parametrize("sets, message", [
-    (["hardware.preset=nope"], '[hardware] preset = "nope" is not lab or industrial'),
+    (["hardware.preset=nope"], '[hardware] preset = "nope" is not one of lab, industrial, exact'),
     (["hardware.counts=3"], "[hardware] unknown key(s) counts (keys: preset)"),
 ])
 def test_a_bad_hardware_table_is_refused_in_one_line(fmu_dir, sets, message):
