@@ -20,7 +20,7 @@ def comparison(compare):
     return meta, folder, claims_mod.evaluate(results.load_runs(folder, meta))
 
 
-def _gains_label(meta):
+def gains_label(meta):
     """How a campaign's gains are named in a comparison: its gains file, or the thesis's."""
     return "the tuned gains (%s)" % Path(meta["gains"]).name if meta.get("gains") else "the thesis's gains"
 
@@ -59,7 +59,7 @@ def thesis_claims(doc, claims, meta=None, other=None):
         return
     other_meta, folder, theirs = other
     name = other_meta["name"]
-    here, there = _gains_label(meta or {}), _gains_label(other_meta)
+    here, there = gains_label(meta or {}), gains_label(other_meta)
     doc.p("Beside each verdict: the verdict of campaign %s (%s, in %s) and what changed." % (name, there, folder))
     by_id = {c["id"]: c for c in theirs}
     rows, classes = [], []

@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from ..core.kpis import finite
-from . import plotting
+from . import findings, plotting, preset_claims
 
 RATE_KEY, PRESET_KEY = "controller.step", "hardware.preset"
 RATE_KPIS = ("rms_error_after_transient", "chattering_inf", "chattering_inf_after_transient")
@@ -172,10 +172,14 @@ def preset_sections(doc, rows, preset_axis):
             _reasons(doc, group)
 
 
-def sections(doc, fig_dir, meta, rows):
-    """The hardware sections the campaign's axes call for (none without a step or preset sweep)."""
+def sections(doc, fig_dir, meta, rows, runs=()):
+    """The hardware sections the campaign's axes call for (none without a step or preset sweep); with a
+    preset sweep, the thesis's claims per preset (harness.report.preset_claims) from the runs.
+    Returns {preset: claims} ({} without a preset sweep)."""
     step_axis, preset_axis = axis(meta, RATE_KEY), axis(meta, PRESET_KEY)
     if step_axis:
         rate_sections(doc, fig_dir, rows, step_axis)
-    if preset_axis:
-        preset_sections(doc, rows, preset_axis)
+    if not preset_axis:
+        return {}
+    preset_sections(doc, rows, preset_axis)
+    return preset_claims.section(doc, runs, preset_axis, findings.gains_label(meta))

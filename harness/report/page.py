@@ -72,7 +72,9 @@ def build(out_dir, jobs=None, compare=None):
         front = fronts.rows(rows, fronts.axis(meta))
         _write(out / "fronts.csv", fronts.csv_text(front))
         sections.error_effort(doc, fig_dir, front)
-    hardware.sections(doc, fig_dir, meta, rows)
+    per_preset = hardware.sections(doc, fig_dir, meta, rows, runs)
+    if per_preset:
+        (out / "claims_presets.json").write_text(json.dumps(per_preset, indent=2, default=_json_default) + "\n")
     sections.kpi_tables(doc, rows, problems, controllers, grouping)
     if "sample" in meta["axes"]:
         sections.monte_carlo(doc, meta, rows, grouping, plan.boxes, drawn)

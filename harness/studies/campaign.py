@@ -178,10 +178,11 @@ class Campaign:
                     raise CampaignError("gains file %s: [%s.%s] is not a controller of this campaign (%s)"
                                         % (path, problem, controller, ", ".join(names)))
                 status = entry.get("status", "ok")
-                if status != "ok":
+                if status != "ok" and not self.spec.get("gains_best"):
                     raise CampaignError("gains file %s: [%s.%s] was not tuned (status = %r)"
                                         % (path, problem, controller, status))
-                out[(problem, controller)] = gains_mod.gains_of(entry)
+                # gains_best: a table not tuned sets the best gains its search found, or none
+                out[(problem, controller)] = gains_mod.gains_of(entry) if "time_scale" in entry else {}
         for problem in self.spec["problems"]:
             for c in self.spec["controllers"]:
                 if (problem, c["name"]) not in out and (problem, c["from"]) not in out:

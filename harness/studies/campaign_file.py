@@ -17,7 +17,7 @@ from ..core import thesis
 BUILTIN_DIR = Path(__file__).resolve().parents[1] / "campaigns"
 GAINS_DIR = BUILTIN_DIR / "gains"
 _NAME = re.compile(r"^[A-Za-z0-9_.+-]+$")
-TOP_KEYS = {"name", "description", "base", "problem", "problems", "variants", "variant", "gains",
+TOP_KEYS = {"name", "description", "base", "problem", "problems", "variants", "variant", "gains", "gains_best",
             "controllers", "controller", "set", "store_decimation", "sweep", "monte_carlo"}
 
 
@@ -130,6 +130,10 @@ def normalize(raw, base_dir, default_name="campaign"):
     if gains_file is not None and (not isinstance(gains_file, str) or not gains_file):
         raise CampaignError("gains = %r must be the name of a gains file (a `tune` output)" % (gains_file,))
     spec["gains"] = None if gains_file is None else str((Path(base_dir) / gains_file).resolve())
+    best = raw.get("gains_best", False)
+    if not isinstance(best, bool) or (best and gains_file is None):
+        raise CampaignError("gains_best = %r must be true or false, and true only with a gains file" % (best,))
+    spec["gains_best"] = best
     spec["sweeps"] = _sweeps(raw.get("sweep", []))
     spec["monte_carlo"] = _monte_carlo(raw.get("monte_carlo"))
     names = ["problem", "variant", "controller"] + [s["name"] for s in spec["sweeps"]]
