@@ -7,9 +7,11 @@ of the terms of x = st - A u (x itself can be far smaller than st, and carry st'
 import math
 import random
 
+import numpy as np
 import pytest
 
 from controller_fmus import laws
+from harness.core import run as run_mod
 from support.fmu_slave import Slave
 
 TOL = 1e-13
@@ -112,3 +114,34 @@ def test_implicit_differs_and_is_finite(fmu_dir, ident):
     imp = run(fmu_dir, ident, {"discretization": "implicit"})
     assert imp != run(fmu_dir, ident, {})
     assert all(math.isfinite(v) for row in imp for v in row)
+
+
+# An encoder one controller sample late at 1 kHz, otherwise exact; the implicit CV-SMC, regulation, 1 s.
+DELAYED = ["simulation.stop=1.0", "controller.step=1e-3", "controller.discretization=implicit", "controller.eps=0.0",
+           "sensor.delay=1", "sensor.rate=exact", "sensor.counts=0"]
+
+
+def _delayed_loop(delay):
+    """(RMS |e| [m], max |sigma|, torque TV per second [N.m/s] over t >= 0.8 s; sigma at each sample from 0.5 s)."""
+    table = run_mod.simulate(run_mod.Prepared("thesis/regulation/ideal/cv_smc",
+                                              DELAYED + ["controller.delay=%d" % delay]))[1]
+    t = table["time"]
+    e = np.hypot(table["x"] - table["x_ref"], table["y"] - table["y_ref"])
+    late = t >= 0.8
+    tv = np.abs(np.diff(table["tau1"][late])).sum() / (t[late][-1] - t[late][0])
+    sigma = np.hypot(table["sigma_re"], table["sigma_im"])
+    per_sample = table["sigma_re"][t >= 0.5][::10]   # stored every 0.1 ms: one row per controller sample
+    return math.sqrt(np.mean(e[late] ** 2)), sigma[late].max(), tv, per_sample
+
+
+def test_the_prediction_over_the_sent_torques_converges_where_the_plain_law_oscillates(fmu_dir):
+    # docs/models.md, "Implicit sliding modes", "Delay": without the prediction, on the surface
+    # sigma_k+1 = sigma_k - sigma_k-1, poles z^2 - z + 1 = 0 on the unit circle: period 6 samples.
+    e1, s1, tv1, _ = _delayed_loop(1)
+    e0, s0, tv0, sig0 = _delayed_loop(0)
+    assert s1 < 1e-8 and e1 < 1e-6 and tv1 < 1.0          # on the surface, at rest: no chattering
+    assert s0 > 1e-2 and e0 > 1e-4 and tv0 > 1e4          # a sustained oscillation of sigma and the torque
+    assert e0 > 1e3 * e1 and tv0 > 1e4 * tv1
+    spectrum = np.abs(np.fft.rfft(sig0 - sig0.mean()))
+    period = len(sig0) / int(np.argmax(spectrum))
+    assert abs(period - 6.0) < 0.3
