@@ -181,8 +181,10 @@ class Campaign:
                 if status != "ok" and not self.spec.get("gains_best"):
                     raise CampaignError("gains file %s: [%s.%s] was not tuned (status = %r)"
                                         % (path, problem, controller, status))
-                # gains_best: a table not tuned sets the best gains its search found, or none
-                out[(problem, controller)] = gains_mod.gains_of(entry) if "time_scale" in entry else {}
+                # gains_best: a table not tuned sets the best gains its search found (time_scale
+                # written), or none (no evaluation ran ok: the scenario's gains)
+                found = status == "ok" or "time_scale" in entry
+                out[(problem, controller)] = gains_mod.gains_of(entry) if found else {}
         for problem in self.spec["problems"]:
             for c in self.spec["controllers"]:
                 if (problem, c["name"]) not in out and (problem, c["from"]) not in out:

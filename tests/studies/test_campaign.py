@@ -234,6 +234,23 @@ def test_gains_file_sets_the_base_gains(tmp_path, fmu_dir):
     assert other.tasks[0]["scenario"]["controller"]["Kp1"] == 300.0 and other.fingerprint != camp.fingerprint
 
 
+def test_gains_best_runs_the_best_gains_of_a_table_not_tuned(tmp_path, fmu_dir):
+    (tmp_path / "g.toml").write_text('[regulation.pid]\nKp1 = 400.0\ntime_scale = 0.9\nstatus = "not reached: ..."\n'
+                                     '[regulation.sfc]\nevaluations = 9\nstatus = "not reached: no evaluation ran ok"\n')
+    text = 'problems = ["regulation"]\nvariants = ["ideal"]\ncontrollers = ["pid", "sfc"]\ngains = "g.toml"\n'
+    (tmp_path / "c.toml").write_text(text)
+    with pytest.raises(campaign.CampaignError, match="was not tuned"):
+        campaign.load(tmp_path / "c.toml")
+    (tmp_path / "c.toml").write_text(text + "gains_best = true\n")
+    pid, sfc = campaign.load(tmp_path / "c.toml").tasks
+    assert pid["scenario"]["controller"]["Kp1"] == 400.0
+    plain = campaign.load("thesis").tasks[2]                   # regulation/ideal/sfc: the thesis's gains
+    assert plain["id"] == "regulation/ideal/sfc" and sfc["scenario"]["controller"] == plain["scenario"]["controller"]
+    (tmp_path / "c.toml").write_text(text.replace('gains = "g.toml"\n', "") + "gains_best = true\n")
+    with pytest.raises(campaign.CampaignError, match="true only with a gains file"):
+        campaign.load(tmp_path / "c.toml")
+
+
 def test_a_campaign_with_an_encoder_and_an_actuator_ships_their_fmus(tmp_path, fmu_dir):
     """Each run's files carry the sensor's and actuator's FMUs (a Dask worker has no fmus/), and the runs use them."""
     from harness import cli
