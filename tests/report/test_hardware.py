@@ -1,5 +1,7 @@
 """The report's hardware sections: a short rate sweep and a short preset campaign, end to end."""
 
+import json
+
 import pytest
 
 from harness import cli
@@ -49,7 +51,13 @@ def test_a_short_rate_sweep_reports_its_figure_slopes_and_failures(tmp_path, fmu
 
 
 def test_a_short_preset_campaign_has_a_table_per_preset(tmp_path, fmu_dir):
-    out = _campaign(tmp_path, "presets", "hardware.preset", "preset", '["lab", "industrial"]')
+    out = _campaign(tmp_path, "presets", "hardware.preset", "preset", '["exact", "lab", "industrial"]')
     md = (out / "report.md").read_text()
-    assert "### lab, regulation" in md and "### industrial, regulation" in md
+    assert "### lab, regulation" in md and "### industrial, regulation" in md and "### exact, regulation" in md
     assert "saturated_time [s]" in md
+    # the claims per preset: this short campaign lacks most of the matrix, so each says which run it needs
+    assert "### The thesis's claims per preset, the thesis's gains" in md
+    per = json.loads((out / "claims_presets.json").read_text())
+    assert list(per) == ["exact", "lab", "industrial"]
+    assert {c["verdict"] for cs in per.values() for c in cs} == {"not evaluated"}
+    assert "| lab | (a) | not evaluated | not evaluated | Not evaluated here: needs run regulation/ideal/rv_smc" in md
