@@ -17,7 +17,8 @@ REFERENCE = "exact"   # the preset of the ideal study
 
 
 def by_preset(runs, preset_axis):
-    """{preset: claims.evaluate of its runs with the preset axis removed}, presets in campaign order."""
+    """{preset: claims.evaluate of its runs with the preset axis removed}, presets in campaign order; each
+    claim of a preset but the reference with its `exact_verdict` and the sentence on what `change`d."""
     groups = {}
     for r in runs:
         if preset_axis not in r.axes:
@@ -25,7 +26,14 @@ def by_preset(runs, preset_axis):
         mine = copy.copy(r)
         mine.axes = {k: v for k, v in r.axes.items() if k != preset_axis}
         groups.setdefault(r.axes[preset_axis], []).append(mine)
-    return {preset: claims_mod.evaluate(group) for preset, group in groups.items()}
+    per_preset = {preset: claims_mod.evaluate(group) for preset, group in groups.items()}
+    ideal = {c["id"]: c for c in per_preset.get(REFERENCE, [])}
+    for preset, claims in per_preset.items():
+        for c in claims if preset != REFERENCE else ():
+            ref = ideal.get(c["id"])
+            c["exact_verdict"] = ref["verdict"] if ref else "not run"
+            c["change"] = change_sentence(c, ref)
+    return per_preset
 
 
 def _s(v):
@@ -114,16 +122,8 @@ def _verb(verdict):
 
 def rows(per_preset):
     """Table rows [preset, claim, verdict, exact's verdict, what changed], every preset but the reference."""
-    ideal = {c["id"]: c for c in per_preset.get(REFERENCE, [])}
-    out = []
-    for preset, claims in per_preset.items():
-        if preset == REFERENCE:
-            continue
-        for c in claims:
-            ref = ideal.get(c["id"])
-            out.append([preset, "(%s)" % c["id"], c["verdict"], ref["verdict"] if ref else "not run",
-                        change_sentence(c, ref)])
-    return out
+    return [[preset, "(%s)" % c["id"], c["verdict"], c["exact_verdict"], c["change"]]
+            for preset, claims in per_preset.items() if preset != REFERENCE for c in claims]
 
 
 def section(doc, runs, preset_axis, gains_label):
