@@ -8,7 +8,8 @@ redraws it without simulating. Contents:
   for a 3-link campaign, what the redundant arm shows (harness.report.redundancy);
 * error-effort fronts (harness.report.fronts) for a campaign that sweeps controller.time_scale;
 * on realistic hardware (harness.report.hardware): KPIs against the controller's step for a campaign
-  that sweeps controller.step, a KPI table per preset for one that sweeps hardware.preset;
+  that sweeps controller.step, a KPI table per preset for one that sweeps hardware.preset, and the
+  thesis's claims per preset beside the exact preset's (harness.report.preset_claims, claims_presets.json);
 * the runs that are not ok (failed, error, missing), grouped by status and reason;
 * KPI tables, controllers x variants, per problem;
 * Monte Carlo statistics and box plots (campaigns with samples);
