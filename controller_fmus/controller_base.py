@@ -128,9 +128,7 @@ class ControllerSlave(ArmSlave):
         for gain in self.GAINS:
             self.declare(gain.name, "parameter", gain.start, gain.unit, gain.description, variability="tunable",
                          minimum=gain.minimum, time_exponent=gain.time_exponent)
-        self.declare("tau_max", "parameter", 0.0, "N.m",
-                     "torque limit per joint, |tau_i| <= tau_max (0 = no limit)",
-                     variability="tunable", minimum=0.0)
+        self.declare_limits()
         for name, start, choices, text in self.OPTIONS:
             self.declare(name, "parameter", start, None, text, choices=choices)
         for name, start, text, minimum in self.INTEGERS:
@@ -146,6 +144,12 @@ class ControllerSlave(ArmSlave):
         self.refresh()
 
     # --- hooks ----------------------------------------------------------------
+
+    def declare_limits(self):
+        """Declare the torque limit (between the gains and the options): one tau_max for all joints."""
+        self.declare("tau_max", "parameter", 0.0, "N.m",
+                     "torque limit per joint, |tau_i| <= tau_max (0 = no limit)",
+                     variability="tunable", minimum=0.0)
 
     def nominal_model(self):
         """The law's nominal model from the parameters (physics.ArmParams or ChainParams)."""

@@ -1,0 +1,126 @@
+"""The base of the spatial controller FMUs (QuatSmc, RvSmc6) of the 6-joint UR5.
+
+Beside controller_base.ControllerSlave's machinery (sampled-data semantics,
+the checks, the outputs, the reports of a failed law and of a guard, the FMU
+state), a spatial controller has: the inputs theta1..theta6 [rad],
+omega1..omega6 [rad/s] and the pose reference (pose_references.SPATIAL_SIGNALS);
+the outputs tau1..tau6 [N.m], laws_spatial.DIAGNOSTICS and `singular`; its
+nominal model, the UR5 of plant_fmu.ur5_model with the parameters g and
+payload; a torque limit per joint, tau_max1..tau_max6 (defaults the UR5's
+effort limits); and the orientation sign s (docs/models.md, "The quaternion
+CV-SMC"), FMU state: set from the initial inputs, then carried from sample
+to sample. A controller sets GAINS (in the order its law takes them) and LAW
+(laws_spatial.quat_smc or rv_smc6).
+"""
+
+import operator
+
+from plant_fmu import ur5_model
+
+from . import laws, laws_spatial
+from .controller_base import ControllerSlave
+from .pose_references import SPATIAL_SIGNALS
+
+__all__ = ["SpatialControllerSlave", "N", "JOINTS", "spatial_variables"]
+
+N = 6
+JOINTS = tuple(range(1, N + 1))
+
+
+def spatial_variables():
+    """(INPUTS, TORQUES, NOMINAL) of a spatial controller, as controller_base.variables."""
+    inputs = (tuple(("theta%d" % i, "rad", "measured angle of joint %d" % i) for i in JOINTS)
+              + tuple(("omega%d" % i, "rad/s", "measured rate of joint %d" % i) for i in JOINTS)
+              + SPATIAL_SIGNALS)
+    torques = tuple(("tau%d" % i, "N.m", "torque command of joint %d, held over the step" % i) for i in JOINTS)
+    nominal = (("g", "m/s2", "gravitational acceleration in the controller's model, along -z", 9.81, None),
+               ("payload", "kg", "point mass at the tool point in the controller's model, >= 0", 0.0, 0.0))
+    return inputs, torques, nominal
+
+
+class SpatialControllerSlave(ControllerSlave):
+    """Base of the spatial controller FMUs (see the module docstring)."""
+
+    INPUTS, TORQUES, NOMINAL = spatial_variables()
+    DIAGNOSTICS = laws_spatial.DIAGNOSTICS
+    STATE = ControllerSlave.STATE + ("_s",)
+    GUARD_TEXT = {
+        laws.GUARD_JACOBIAN: "near-singular Jacobian (1/cond(J) < %g): damped least squares replaces "
+                             "J^-1" % laws.RHO_MIN,
+        laws.GUARD_REACH: "reference point farther from the shoulder than the nominal arm reaches",
+    }
+    POSE = tuple("theta%d" % i for i in JOINTS)
+    FORMULA = "the law's formula"
+    LAW = None                      # laws_spatial.quat_smc or rv_smc6 (a staticmethod)
+
+    _get_q = operator.attrgetter(*POSE)
+    _get_w = operator.attrgetter(*("omega%d" % i for i in JOINTS))
+    _get_ref = operator.attrgetter(*(name for name, _, _ in SPATIAL_SIGNALS))
+    _limit_names = tuple("tau_max%d" % i for i in JOINTS)
+    _get_limits = operator.attrgetter(*_limit_names)
+
+    def __init__(self, **kwargs):
+        self._s = None
+        self._get_gains = operator.attrgetter(*(g.name for g in self.GAINS))
+        super().__init__(**kwargs)
+        self._positive = ()         # payload >= 0 and g: checked by validate
+
+    def declare_limits(self):
+        for i, limit in zip(JOINTS, ur5_model.EFFORT_LIMITS):
+            self.declare("tau_max%d" % i, "parameter", float(limit), "N.m",
+                         "torque limit of joint %d, |tau%d| <= tau_max%d (0 = no limit; default the "
+                         "UR5's effort limit)" % (i, i, i), variability="tunable", minimum=0.0)
+
+    def nominal_model(self):
+        return ur5_model.UR5.replace(g=self.g, payload=self.payload)
+
+    def reset_states(self):
+        self._s = None              # the next evaluation sets s from sgn(eta)
+
+    def validate(self):
+        for name in ("g", "payload") + self._limit_names + tuple(gain.name for gain in self.GAINS):
+            value = getattr(self, name)
+            if value - value != 0.0:
+                return "%s = %r is not finite" % (name, value)
+        if self.payload < 0.0:
+            return "payload = %r kg must not be negative (0 = none)" % self.payload
+        for name in self._limit_names:
+            if getattr(self, name) < 0.0:
+                return "%s = %r must not be negative (0 = no limit)" % (name, getattr(self, name))
+        return self.validate_gains()
+
+    def evaluate(self):
+        tau, self._s, diag, flags = self.LAW(self.model, self._get_gains(self), self._get_q(self),
+                                             self._get_w(self), self._get_ref(self), self._s)
+        return tau, flags, diag
+
+    def _publish(self, t):
+        # ControllerSlave._publish with a limit per joint
+        tau, flags, diag = self.evaluate()
+        check = sum(tau) + sum(diag)   # NaN or inf if any is
+        if check - check != 0.0:
+            return self._non_finite(tau, diag)
+        limits = self._get_limits(self)
+        if any(m > 0.0 and (v > m or v < -m) for v, m in zip(tau, limits)):
+            tau = tuple(v if m <= 0.0 else (m if v > m else (-m if v < -m else v)) for v, m in zip(tau, limits))
+            if t is not None:
+                self.warn_once("tau_max", "%s: torque limited to tau_max1..6 = %s N.m at t = %.9g s "
+                               "(first time this episode)" % (self.instance_name,
+                                                              ", ".join("%g" % m for m in limits), t))
+        self._store_taus(self, tau)
+        self._store_diagnostics(self, diag)
+        self._flags = flags
+        self.singular = flags != 0
+        if flags and t is not None:
+            self._warn_guard(flags, t)
+        return True
+
+    def _warn_guard(self, flags, t):
+        when = "after initialization" if t is None else "at t = %.9g s" % t
+        pose = ", ".join("%s = %r rad" % (name, getattr(self, name)) for name in self.POSE)
+        for bit, text in self.GUARD_TEXT.items():
+            if flags & bit:
+                self.warn_once(("guard", bit),
+                               "%s: %s %s (%s, reference point (%r, %r, %r) m); singular is true while "
+                               "guarding (first time this episode)"
+                               % (self.instance_name, text, when, pose, self.x_ref, self.y_ref, self.z_ref))
