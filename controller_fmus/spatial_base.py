@@ -72,7 +72,7 @@ class SpatialControllerSlave(ControllerSlave):
                          "UR5's effort limit)" % (i, i, i), variability="tunable", minimum=0.0)
 
     def nominal_model(self):
-        return ur5_model.UR5.replace(g=self.g, payload=self.payload)
+        return ur5_model.ur5(g=self.g, payload=self.payload)
 
     def reset_states(self):
         self._s = None              # the next evaluation sets s from sgn(eta)
