@@ -68,6 +68,11 @@ _CONTROL = _ARM + ("controller_fmus/__init__.py", "controller_fmus/laws.py",
 # the 3-joint controllers: the chain laws and base on top of the 2-link controllers' modules they import
 _CONTROL3 = _CONTROL + ("plant_fmu/chain.py", "controller_fmus/laws_chain.py", "controller_fmus/chain_base.py")
 _DEVICES = _BASE + ("plant_fmu/devices.py",)                    # the encoder's and actuator's models
+# the spatial controllers: the UR5 model and the spatial laws on top of the 2-link controllers' modules
+_SPATIAL_CONTROL = _CONTROL + ("plant_fmu/quaternion.py", "plant_fmu/spatial.py", "plant_fmu/spatial_chain.py",
+                               "plant_fmu/spatial_dynamics.py", "plant_fmu/ur5_model.py",
+                               "controller_fmus/pose_references.py", "controller_fmus/laws_spatial.py",
+                               "controller_fmus/spatial_base.py")
 
 SPECS = [
     FmuSpec("Manipulator", "plant_fmu.manipulator", _ARM + ("plant_fmu/plant_base.py", "plant_fmu/manipulator.py")),
@@ -87,6 +92,8 @@ SPECS = [
     FmuSpec("Encoder3", "plant_fmu.encoder", _DEVICES + ("plant_fmu/encoder.py",)),
     FmuSpec("Actuator", "plant_fmu.actuator", _DEVICES + ("plant_fmu/actuator.py",)),
     FmuSpec("Actuator3", "plant_fmu.actuator", _DEVICES + ("plant_fmu/actuator.py",)),
+    FmuSpec("QuatSmc", "controller_fmus.quat_smc", _SPATIAL_CONTROL + ("controller_fmus/quat_smc.py",)),
+    FmuSpec("RvSmc6", "controller_fmus.rv_smc6", _SPATIAL_CONTROL + ("controller_fmus/rv_smc6.py",)),
 ]
 
 
