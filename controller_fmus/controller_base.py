@@ -103,6 +103,7 @@ class ControllerSlave(ArmSlave):
     """
 
     INPUTS = TORQUES = NOMINAL = ()
+    INPUT_STARTS = {}        # an input's start value where it is not 0.0
     GAINS = ()               # Gain(...): tunable Real parameters
     DIAGNOSTICS = ()         # (name, unit, description): Real outputs beside the torques
     SHARED_DIAGNOSTICS = ()  # the same, after DIAGNOSTICS: those of every controller of this joint count
@@ -116,7 +117,7 @@ class ControllerSlave(ArmSlave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         for name, unit, text in self.INPUTS:
-            self.declare(name, "input", 0.0, unit, text)
+            self.declare(name, "input", self.INPUT_STARTS.get(name, 0.0), unit, text)
         diagnostics = self.DIAGNOSTICS + self.SHARED_DIAGNOSTICS
         for name, unit, text in self.TORQUES + diagnostics:
             self.declare(name, "output", 0.0, unit, text)

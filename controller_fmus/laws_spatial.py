@@ -104,6 +104,9 @@ def hysteresis_sign(eta, v, s, delta):
 
 def orientation_error(q, q_d):
     """(eta, v): the error quaternion q q_d* (q_d normalised), v in the base frame."""
+    n = quat.norm(q_d[1:]) ** 2 + q_d[0] * q_d[0]
+    if not n > 0.0:
+        raise ValueError("the reference quaternion (qw_ref, qx_ref, qy_ref, qz_ref) = %r is not a rotation" % (q_d,))
     e = quat.mul(q, quat.conj(quat.normalize(q_d)))
     return e[0], (e[1], e[2], e[3])
 

@@ -42,6 +42,7 @@ class SpatialControllerSlave(ControllerSlave):
     """Base of the spatial controller FMUs (see the module docstring)."""
 
     INPUTS, TORQUES, NOMINAL = spatial_variables()
+    INPUT_STARTS = {"qw_ref": 1.0}  # the identity: a reference orientation before any is set
     DIAGNOSTICS = laws_spatial.DIAGNOSTICS
     STATE = ControllerSlave.STATE + ("_s",)
     GUARD_TEXT = {
