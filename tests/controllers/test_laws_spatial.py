@@ -255,4 +255,4 @@ def test_rv_smc6_with_the_exact_model_gives_sigma_rate_minus_k_sgn_sigma():
         sp, so = _sigma(UR5, q, w, ref, s, lam_p, lam_o)
         rate = [(a - b) / (2 * dt) for a, b in zip(sp1 + so1, sp0 + so0)]
         expected = [-k_p * laws.sgn(v, gains[4]) for v in sp] + [-k_o * laws.sgn(v, gains[5]) for v in so]
-        assert np.allclose(rate, expected, atol=2e-4)
+        assert np.allclose(rate, expected, atol=1e-6)       # central differences: ~4e-9

@@ -5,7 +5,8 @@ Sampled data as the FMUs: at t_k = k h the law takes the state and the reference
 torque (limited to the UR5's effort limits) is held over [t_k, t_k + h] while
 plant_fmu.spatial.integrate advances the plant (RK4, substeps of at most h).
 
-    PYTHONPATH=. python tests/support/spatial_loop.py      # the default gains' closed-loop figures
+    PYTHONPATH=. python tests/support/spatial_loop.py          # the default gains' closed-loop figures
+    PYTHONPATH=. python tests/support/spatial_loop.py 1e-3     # the same at a controller step h = 1e-3 s
 """
 
 import math
@@ -75,12 +76,17 @@ def figures(rows, after):
             math.degrees(rms([r[2] for r in tail])), tuple(max(abs(r[4][i]) for r in rows) for i in range(6)))
 
 
-def main(stop_regulation=1.5, stop_tracking=3.0, after=1.0):
+def main(h=H, stop_regulation=1.5, stop_tracking=3.0, after=1.0):
+    print("h = %g s" % h)
     for name, (law, gains) in LAWS.items():
         for case, reference, stop in (("regulation", regulation_target(), stop_regulation),
                                       ("tracking", tracking_reference(), stop_tracking)):
             start = time.perf_counter()
-            rows, _ = run(law, gains, reference, stop)
+            try:
+                rows, _ = run(law, gains, reference, stop, h=h)
+            except RuntimeError as exc:
+                print("%-8s %-10s %s" % (name, case, exc))
+                continue
             final_p, final_o, rms_p, rms_o, peak = figures(rows, after)
             print("%-8s %-10s final %.3g mm %.3g deg, RMS after %g s %.3g mm %.3g deg, peak |tau| %s N.m (%.0f s)"
                   % (name, case, 1e3 * final_p, final_o, after, 1e3 * rms_p, rms_o,
@@ -89,4 +95,4 @@ def main(stop_regulation=1.5, stop_tracking=3.0, after=1.0):
 
 
 if __name__ == "__main__":
-    main()
+    main(*(float(a) for a in sys.argv[1:2]))
