@@ -73,11 +73,15 @@ _SPATIAL_CONTROL = _CONTROL + ("plant_fmu/quaternion.py", "plant_fmu/spatial.py"
                                "plant_fmu/spatial_dynamics.py", "plant_fmu/ur5_model.py",
                                "controller_fmus/pose_references.py", "controller_fmus/laws_spatial.py",
                                "controller_fmus/spatial_base.py")
+# the spatial chain and the UR5's constants (physics for its substep count)
+_SPATIAL = _ARM + ("plant_fmu/quaternion.py", "plant_fmu/spatial_chain.py", "plant_fmu/spatial_dynamics.py",
+                   "plant_fmu/spatial.py", "plant_fmu/ur5_model.py")
 
 SPECS = [
     FmuSpec("Manipulator", "plant_fmu.manipulator", _ARM + ("plant_fmu/plant_base.py", "plant_fmu/manipulator.py")),
     FmuSpec("Manipulator3", "plant_fmu.manipulator3", _CHAIN + ("plant_fmu/plant_base.py",
                                                                  "plant_fmu/manipulator3.py")),
+    FmuSpec("Ur5", "plant_fmu.ur5", _SPATIAL + ("plant_fmu/plant_base.py", "plant_fmu/ur5.py")),
     FmuSpec("CvSmc", "controller_fmus.cv_smc", _CONTROL + ("controller_fmus/cv_smc.py",)),
     FmuSpec("RvSmc", "controller_fmus.rv_smc", _CONTROL + ("controller_fmus/rv_smc.py",)),
     FmuSpec("CvSmc3", "controller_fmus.cv_smc3", _CONTROL3 + ("controller_fmus/cv_smc3.py",)),
