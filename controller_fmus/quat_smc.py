@@ -17,17 +17,17 @@ class QuatSmc(SpatialControllerSlave):
                    "(nominal gravity torque of the UR5 model). " + SEMANTICS)
     GAINS = (
         # a time constant: a loop a times faster has lam / a
-        Gain("lam_p", "s", "position sliding-surface time constant (> 0)", 0.05, 0.0, time_exponent=-1),
+        Gain("lam_p", "s", "position sliding-surface time constant (> 0)", 0.03, 0.0, time_exponent=-1),
         # a force: accelerations, hence forces, scale with a^2
         Gain("k_p", "N", "position switching gain (>= 0): a force along -sigma_p", 400.0, 0.0, time_exponent=2),
-        Gain("lam_o", "s", "orientation sliding-surface time constant (> 0)", 0.05, 0.0, time_exponent=-1),
+        Gain("lam_o", "s", "orientation sliding-surface time constant (> 0)", 0.03, 0.0, time_exponent=-1),
         # a torque: scales with a^2
         Gain("k_o", "N.m", "orientation switching gain (>= 0): a torque about -sigma_o", 20.0, 0.0,
              time_exponent=2),
         # widths of sigma: no time in them
-        Gain("eps_p", "m", "position boundary layer: divide by max(|sigma_p|, eps_p) (0 = none)", 0.002, 0.0),
+        Gain("eps_p", "m", "position boundary layer: divide by max(|sigma_p|, eps_p) (0 = none)", 0.006, 0.0),
         Gain("eps_o", "rad", "orientation boundary layer: divide by max(|sigma_o|, eps_o) (0 = none)",
-             0.005, 0.0),
+             0.05, 0.0),
         Gain("delta", None, "hysteresis of the orientation sign s: s changes only when eta crosses "
                             "-delta or +delta, in [0, 1)", 0.1, 0.0),
     )

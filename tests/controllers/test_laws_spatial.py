@@ -20,7 +20,7 @@ from plant_fmu import quaternion as qt
 from plant_fmu import spatial, ur5_model
 
 UR5 = ur5_model.UR5
-QUAT_GAINS = (0.05, 400.0, 0.05, 20.0, 0.002, 0.005, 0.1)
+QUAT_GAINS = (0.03, 400.0, 0.03, 20.0, 0.006, 0.05, 0.1)
 RV_GAINS = (0.05, 0.5, 0.05, 0.5, 0.005, 0.005, 0.1)
 # away from the UR5's singularities: elbow bent, wrist 5 at -pi/2, wrist off joint 1's axis
 POSE = (0.3, -1.2, 1.4, -1.7, -1.5708, 0.4)

@@ -203,7 +203,7 @@ def test_a_start_350_degrees_from_the_target_turns_10_degrees():
     axis = (0.6, 0.0, 0.8)
     target = qt.mul(qt.from_axis_angle(axis, math.radians(350.0)), tool)
     assert target[0] * tool[0] + qt.dot(target[1:], tool[1:]) < 0.0     # the naive error is 350 degrees
-    rows, _ = sl.run(laws_spatial.quat_smc, sl.QUAT_GAINS, pose_references.hold(p, target), 0.4)
+    rows, _ = sl.run(laws_spatial.quat_smc, sl.QUAT_GAINS, pose_references.hold(p, target), 0.4, h=1e-3)
     turned = max(sl.angle_between(r[3], tool) for r in rows)
     assert math.degrees(turned) < 11.0
     assert math.degrees(rows[-1][2]) < 1.0 and all(r[5] == -1.0 for r in rows)
@@ -218,12 +218,13 @@ def test_the_unit_quaternions_stay_unit_over_a_run():
         assert abs(math.sqrt(eta * eta + qt.dot(v, v)) - 1.0) < 1e-12
 
 
-def test_regulation_and_tracking_targets():
+@pytest.mark.parametrize("h", (1e-3, 1e-4))     # the UR5 campaign's controller step, and the thesis's
+def test_regulation_and_tracking_targets(h):
     # docs/models.md, "The quaternion CV-SMC": regulation within 1 mm and 0.5 deg; tracking RMS < 2 mm, < 1 deg
-    rows, _ = sl.run(laws_spatial.quat_smc, sl.QUAT_GAINS, sl.regulation_target(), 0.6)
+    rows, _ = sl.run(laws_spatial.quat_smc, sl.QUAT_GAINS, sl.regulation_target(), 0.6, h=h)
     final_p, final_o, _, _, _ = sl.figures(rows, 0.5)
     assert final_p < 1e-3 and final_o < 0.5
-    rows, _ = sl.run(laws_spatial.quat_smc, sl.QUAT_GAINS, sl.tracking_reference(), 0.6)
+    rows, _ = sl.run(laws_spatial.quat_smc, sl.QUAT_GAINS, sl.tracking_reference(), 0.6, h=h)
     _, _, rms_p, rms_o, _ = sl.figures(rows, 0.3)
     assert rms_p < 2e-3 and rms_o < 1.0
     assert not any(r[6] for r in rows)

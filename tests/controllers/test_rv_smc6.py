@@ -9,6 +9,8 @@ docs/models.md hold.
 
 import math
 
+import pytest
+
 from controller_fmus import laws, laws_spatial, pose_references
 from plant_fmu import quaternion as qt
 from plant_fmu import spatial, ur5_model
@@ -51,18 +53,19 @@ def test_the_fmu_flags_the_singularity_once(fmu_dir):
 def test_a_start_350_degrees_from_the_target_turns_10_degrees():
     p, tool = spatial.tcp_pose(ur5_model.UR5, sl.POSE)
     target = qt.mul(qt.from_axis_angle((0.0, 0.6, 0.8), math.radians(-350.0)), tool)
-    rows, _ = sl.run(laws_spatial.rv_smc6, sl.RV_GAINS, pose_references.hold(p, target), 0.4)
+    rows, _ = sl.run(laws_spatial.rv_smc6, sl.RV_GAINS, pose_references.hold(p, target), 0.4, h=1e-3)
     turned = max(sl.angle_between(r[3], tool) for r in rows)
     assert math.degrees(turned) < 11.0
     assert math.degrees(rows[-1][2]) < 1.0
 
 
-def test_regulation_and_tracking_targets():
+@pytest.mark.parametrize("h", (1e-3, 1e-4))     # the UR5 campaign's controller step, and the thesis's
+def test_regulation_and_tracking_targets(h):
     # docs/models.md, "The 6-joint RV-SMC": regulation within 1 mm and 0.5 deg; tracking RMS < 2 mm, < 1 deg
-    rows, _ = sl.run(laws_spatial.rv_smc6, sl.RV_GAINS, sl.regulation_target(), 0.6)
+    rows, _ = sl.run(laws_spatial.rv_smc6, sl.RV_GAINS, sl.regulation_target(), 0.6, h=h)
     final_p, final_o, _, _, _ = sl.figures(rows, 0.5)
     assert final_p < 1e-3 and final_o < 0.5
-    rows, _ = sl.run(laws_spatial.rv_smc6, sl.RV_GAINS, sl.tracking_reference(), 0.6)
+    rows, _ = sl.run(laws_spatial.rv_smc6, sl.RV_GAINS, sl.tracking_reference(), 0.6, h=h)
     _, _, rms_p, rms_o, _ = sl.figures(rows, 0.3)
     assert rms_p < 2e-3 and rms_o < 1.0
     assert not any(r[6] for r in rows)

@@ -21,7 +21,7 @@ UR5 = ur5_model.UR5
 H = 1e-4
 # away from the UR5's singularities: elbow bent, wrist 2 at -pi/2, the wrist off joint 1's axis
 POSE = (0.3, -1.2, 1.4, -1.7, -1.5708, 0.4)
-QUAT_GAINS = (0.05, 400.0, 0.05, 20.0, 0.002, 0.005, 0.1)    # QuatSmc's defaults (GAIN_NAMES order)
+QUAT_GAINS = (0.03, 400.0, 0.03, 20.0, 0.006, 0.05, 0.1)    # QuatSmc's defaults (GAIN_NAMES order)
 RV_GAINS = (0.05, 0.5, 0.05, 0.5, 0.005, 0.005, 0.1)         # RvSmc6's defaults
 LAWS = {"QuatSmc": (laws_spatial.quat_smc, QUAT_GAINS), "RvSmc6": (laws_spatial.rv_smc6, RV_GAINS)}
 
