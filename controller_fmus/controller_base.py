@@ -234,10 +234,7 @@ class ControllerSlave(ArmSlave):
         check = sum(tau) + sum(diag)   # NaN or inf if any is (or, harmlessly, at ~1e308)
         if check - check != 0.0:
             return self._non_finite(tau, diag)
-        tmax = self.tau_max
-        if tmax > 0.0 and any(v > tmax or v < -tmax for v in tau):
-            tau = tuple(tmax if v > tmax else (-tmax if v < -tmax else v) for v in tau)
-            self._limited(t)
+        tau = self.limit(tau, t)
         self._store_taus(self, tau)
         self._store_diagnostics(self, diag)
         self._flags = flags
@@ -253,6 +250,14 @@ class ControllerSlave(ArmSlave):
                             ", ".join("%s = %r" % nv for nv in zip(self._diag_names, diag)),
                             self._inputs_text()))
 
+    def limit(self, tau, t):
+        """tau clipped to [-tau_max, tau_max] (tau_max = 0: unclipped), with a warning once."""
+        tmax = self.tau_max
+        if tmax > 0.0 and any(v > tmax or v < -tmax for v in tau):
+            tau = tuple(tmax if v > tmax else (-tmax if v < -tmax else v) for v in tau)
+            self._limited(t)
+        return tau
+
     def _limited(self, t):
         if t is not None:
             self.warn_once("tau_max", "%s: torque limited to tau_max = %g N.m at t = %.9g s "
@@ -264,9 +269,12 @@ class ControllerSlave(ArmSlave):
         for bit, text in self.GUARD_TEXT.items():
             if flags & bit:
                 self.warn_once(("guard", bit),
-                               "%s: %s %s (%s, x_ref = %r m, y_ref = %r m); "
-                               "singular is true while guarding (first time this episode)"
-                               % (self.instance_name, text, when, pose, self.x_ref, self.y_ref))
+                               "%s: %s %s (%s, %s); singular is true while guarding (first time this episode)"
+                               % (self.instance_name, text, when, pose, self.reference_text()))
+
+    def reference_text(self):
+        """The reference point, as a guard's warning quotes it."""
+        return "x_ref = %r m, y_ref = %r m" % (self.x_ref, self.y_ref)
 
     def _inputs_text(self):
         return ", ".join("%s = %r" % (name, getattr(self, name)) for name, _, _ in self.INPUTS)

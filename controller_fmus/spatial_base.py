@@ -95,12 +95,8 @@ class SpatialControllerSlave(ControllerSlave):
                                              self._get_w(self), self._get_ref(self), self._s)
         return tau, flags, diag
 
-    def _publish(self, t):
-        # ControllerSlave._publish with a limit per joint
-        tau, flags, diag = self.evaluate()
-        check = sum(tau) + sum(diag)   # NaN or inf if any is
-        if check - check != 0.0:
-            return self._non_finite(tau, diag)
+    def limit(self, tau, t):
+        """tau clipped per joint to [-tau_max_i, tau_max_i] (0: unclipped), with a warning once."""
         limits = self._get_limits(self)
         if any(m > 0.0 and (v > m or v < -m) for v, m in zip(tau, limits)):
             tau = tuple(v if m <= 0.0 else (m if v > m else (-m if v < -m else v)) for v, m in zip(tau, limits))
@@ -108,20 +104,7 @@ class SpatialControllerSlave(ControllerSlave):
                 self.warn_once("tau_max", "%s: torque limited to tau_max1..6 = %s N.m at t = %.9g s "
                                "(first time this episode)" % (self.instance_name,
                                                               ", ".join("%g" % m for m in limits), t))
-        self._store_taus(self, tau)
-        self._store_diagnostics(self, diag)
-        self._flags = flags
-        self.singular = flags != 0
-        if flags and t is not None:
-            self._warn_guard(flags, t)
-        return True
+        return tau
 
-    def _warn_guard(self, flags, t):
-        when = "after initialization" if t is None else "at t = %.9g s" % t
-        pose = ", ".join("%s = %r rad" % (name, getattr(self, name)) for name in self.POSE)
-        for bit, text in self.GUARD_TEXT.items():
-            if flags & bit:
-                self.warn_once(("guard", bit),
-                               "%s: %s %s (%s, reference point (%r, %r, %r) m); singular is true while "
-                               "guarding (first time this episode)"
-                               % (self.instance_name, text, when, pose, self.x_ref, self.y_ref, self.z_ref))
+    def reference_text(self):
+        return "reference point (%r, %r, %r) m" % (self.x_ref, self.y_ref, self.z_ref)

@@ -221,10 +221,7 @@ def test_the_unit_quaternions_stay_unit_over_a_run():
 @pytest.mark.parametrize("h", (1e-3, 1e-4))     # the UR5 campaign's controller step, and the thesis's
 def test_regulation_and_tracking_targets(h):
     # docs/models.md, "The quaternion CV-SMC": regulation within 1 mm and 0.5 deg; tracking RMS < 2 mm, < 1 deg
-    rows, _ = sl.run(laws_spatial.quat_smc, sl.QUAT_GAINS, sl.regulation_target(), 0.6, h=h)
-    final_p, final_o, _, _, _ = sl.figures(rows, 0.5)
+    final_p, final_o, rms_p, rms_o, guarded = sl.short_targets(laws_spatial.quat_smc, sl.QUAT_GAINS, h)
     assert final_p < 1e-3 and final_o < 0.5
-    rows, _ = sl.run(laws_spatial.quat_smc, sl.QUAT_GAINS, sl.tracking_reference(), 0.6, h=h)
-    _, _, rms_p, rms_o, _ = sl.figures(rows, 0.3)
     assert rms_p < 2e-3 and rms_o < 1.0
-    assert not any(r[6] for r in rows)
+    assert not guarded

@@ -62,13 +62,10 @@ def test_a_start_350_degrees_from_the_target_turns_10_degrees():
 @pytest.mark.parametrize("h", (1e-3, 1e-4))     # the UR5 campaign's controller step, and the thesis's
 def test_regulation_and_tracking_targets(h):
     # docs/models.md, "The 6-joint RV-SMC": regulation within 1 mm and 0.5 deg; tracking RMS < 2 mm, < 1 deg
-    rows, _ = sl.run(laws_spatial.rv_smc6, sl.RV_GAINS, sl.regulation_target(), 0.6, h=h)
-    final_p, final_o, _, _, _ = sl.figures(rows, 0.5)
+    final_p, final_o, rms_p, rms_o, guarded = sl.short_targets(laws_spatial.rv_smc6, sl.RV_GAINS, h)
     assert final_p < 1e-3 and final_o < 0.5
-    rows, _ = sl.run(laws_spatial.rv_smc6, sl.RV_GAINS, sl.tracking_reference(), 0.6, h=h)
-    _, _, rms_p, rms_o, _ = sl.figures(rows, 0.3)
     assert rms_p < 2e-3 and rms_o < 1.0
-    assert not any(r[6] for r in rows)
+    assert not guarded
 
 
 def test_the_reference_quaternions_sign_changes_nothing_in_the_loop():

@@ -56,6 +56,15 @@ def regulation_target(offset=(0.05, -0.05, 0.05), turn=(0.2, -0.15, 0.25)):
     return pose_references.hold(qt.add(p, offset), qt.mul(qt.exp(turn), tool))
 
 
+# a large move: 0.30 m and 90 degrees (the tool axis from down to along +x), from a start with the tool axis down
+LARGE_START = (0.0, -1.2, 1.5, -math.pi / 2 - 0.3, -math.pi / 2, 0.0)
+
+
+def large_target():
+    """The large move's set point (0.626, 0.309, 0.513) m, the base frame's orientation."""
+    return pose_references.hold((0.626, 0.309, 0.513), qt.IDENTITY)
+
+
 def tracking_reference(radius=0.1, period=4.0, amplitude=0.3):
     """A circle of the given radius [m] and period [s] in the y-z plane through the start pose's tool
     point, the tool turning by amplitude [rad] about a fixed base axis with the same period."""
@@ -76,14 +85,26 @@ def figures(rows, after):
             math.degrees(rms([r[2] for r in tail])), tuple(max(abs(r[4][i]) for r in rows) for i in range(6)))
 
 
+def short_targets(law, gains, h):
+    """The tests' short closed loops: (final position [m] and orientation [deg] errors of a 0.6 s
+    regulation to regulation_target(), RMS position [m] and orientation [deg] errors over
+    [0.3, 0.6] s of tracking_reference(), whether a guard acted in either)."""
+    rows, _ = run(law, gains, regulation_target(), 0.6, h=h)
+    final_p, final_o, _, _, _ = figures(rows, 0.5)
+    track, _ = run(law, gains, tracking_reference(), 0.6, h=h)
+    _, _, rms_p, rms_o, _ = figures(track, 0.3)
+    return final_p, final_o, rms_p, rms_o, any(r[6] for r in rows + track)
+
+
 def main(h=H, stop_regulation=1.5, stop_tracking=3.0, after=1.0):
     print("h = %g s" % h)
     for name, (law, gains) in LAWS.items():
-        for case, reference, stop in (("regulation", regulation_target(), stop_regulation),
-                                      ("tracking", tracking_reference(), stop_tracking)):
+        for case, reference, stop, q0 in (("regulation", regulation_target(), stop_regulation, POSE),
+                                          ("tracking", tracking_reference(), stop_tracking, POSE),
+                                          ("large", large_target(), 2.0, LARGE_START)):
             start = time.perf_counter()
             try:
-                rows, _ = run(law, gains, reference, stop, h=h)
+                rows, _ = run(law, gains, reference, stop, q0=q0, h=h)
             except RuntimeError as exc:
                 print("%-8s %-10s %s" % (name, case, exc))
                 continue
