@@ -32,8 +32,8 @@ DIAGNOSTICS = (
     ("sigma_o", "rad", "|sigma_o|, the norm of the orientation sliding surface"),
     ("e_p", "m", "|p - p_d|, the tool point's position error"),
     ("e_o", "rad", "rotation angle of the orientation error q q_d*, in [0, pi]"),
-    ("eta", None, "scalar part of the error quaternion q q_d*"),
-    ("s", None, "orientation sign s = sgn(eta) with hysteresis (+1 or -1): the way the tool turns"),
+    ("eta", "1", "scalar part of the error quaternion q q_d*"),
+    ("s", "1", "orientation sign s = sgn(eta) with hysteresis (+1 or -1): the way the tool turns"),
 )
 
 

@@ -28,7 +28,7 @@ class QuatSmc(SpatialControllerSlave):
         Gain("eps_p", "m", "position boundary layer: divide by max(|sigma_p|, eps_p) (0 = none)", 0.006, 0.0),
         Gain("eps_o", "rad", "orientation boundary layer: divide by max(|sigma_o|, eps_o) (0 = none)",
              0.05, 0.0),
-        Gain("delta", None, "hysteresis of the orientation sign s: s changes only when eta crosses "
+        Gain("delta", "1", "hysteresis of the orientation sign s: s changes only when eta crosses "
                             "-delta or +delta, in [0, 1)", 0.1, 0.0),
     )
     LAW = staticmethod(laws_spatial.quat_smc)

@@ -30,7 +30,7 @@ class RvSmc6(SpatialControllerSlave):
                            "(0 = the pure sign law)", 0.005, 0.0),
         Gain("eps_o", "rad", "orientation boundary layer: sign(sigma) becomes clip(sigma/eps_o, -1, 1) "
                              "(0 = the pure sign law)", 0.005, 0.0),
-        Gain("delta", None, "hysteresis of the orientation sign s: s changes only when eta crosses "
+        Gain("delta", "1", "hysteresis of the orientation sign s: s changes only when eta crosses "
                             "-delta or +delta, in [0, 1)", 0.1, 0.0),
     )
     LAW = staticmethod(laws_spatial.rv_smc6)

@@ -30,7 +30,7 @@ DIAG = tuple(name for name, _, _ in laws_spatial.DIAGNOSTICS)
 TAUS = tuple("tau%d" % i for i in range(1, 7))
 LIMITS = tuple("tau_max%d" % i for i in range(1, 7))
 DEFAULTS = {"QuatSmc": sl.QUAT_GAINS, "RvSmc6": sl.RV_GAINS}
-UNITS = {"QuatSmc": ("s", "N", "s", "N.m", "m", "rad", None), "RvSmc6": ("s", "m/s", "s", "rad/s", "m", "rad", None)}
+UNITS = {"QuatSmc": ("s", "N", "s", "N.m", "m", "rad", "1"), "RvSmc6": ("s", "m/s", "s", "rad/s", "m", "rad", "1")}
 EXPONENTS = {"QuatSmc": (-1, 2, -1, 2, None, None, None), "RvSmc6": (-1, 1, -1, 1, None, None, None)}
 LAW = {"QuatSmc": laws_spatial.quat_smc, "RvSmc6": laws_spatial.rv_smc6}
 

@@ -27,6 +27,9 @@ INPUTS2 = dict(theta1=0.4, theta2=1.1, omega1=0.3, omega2=-0.2, x_ref=0.12, y_re
                vx_ref=0.05, vy_ref=-0.02, ax_ref=0.1, ay_ref=0.0)
 INPUTS3 = dict(theta1=0.4, theta2=1.1, theta3=-0.7, omega1=0.3, omega2=-0.2, omega3=0.5,
                x_ref=0.12, y_ref=0.15, vx_ref=0.05, vy_ref=-0.02, ax_ref=0.1, ay_ref=0.0)
+INPUTS6 = dict(theta1=0.3, theta2=-1.2, theta3=1.4, theta4=-1.7, theta5=-1.5708, theta6=0.4, omega2=0.3,
+               omega5=-0.2, x_ref=0.55, y_ref=0.3, z_ref=0.35, vx_ref=0.05, qw_ref=0.7, qx_ref=0.1, qy_ref=0.7,
+               qz_ref=0.0, wz_ref=0.2)
 # strings, Float64 parameters and inputs, Int32 parameters
 INITIAL = {
     "Manipulator": ({}, dict(l1=0.3, l2=0.25, theta1_0=0.7, theta2_0=-0.4, omega1_0=1.5, omega2_0=-0.3), {}),
@@ -47,6 +50,8 @@ INITIAL = {
                  {"counts": 1000}),
     "Actuator": ({}, dict(tau_max=2.0, tau_a=5e-3, slew=100.0, tau_cmd1=3.0, tau_cmd2=-0.7), {"bits": 8}),
     "Actuator3": ({}, dict(tau_max=1.0, tau_cmd1=0.4, tau_cmd2=-2.0, tau_cmd3=0.1), {"delay": 2}),
+    "QuatSmc": ({}, dict(payload=0.5, k_o=15.0, **INPUTS6), {}),
+    "RvSmc6": ({}, dict(g=9.8, eps_o=0.01, **INPUTS6), {}),
 }
 
 

@@ -33,6 +33,7 @@ SI = {
     "rad.s": {"rad": 1, "s": 1}, "m.s": {"m": 1, "s": 1}, "m2": {"m": 2},
     "rad/(m.s2)": {"rad": 1, "m": -1, "s": -2}, "rad/(m.s3)": {"rad": 1, "m": -1, "s": -3},
     "Hz": {"s": -1}, "N.m/s": {"kg": 1, "m": 2, "s": -3}, "1": {},
+    "rad/s2": {"rad": 1, "s": -2},
 }
 POSITIVE = {"Manipulator": ("m1", "m2", "l1", "l2", "max_step"),
             "Manipulator3": ("m1", "m2", "m3", "l1", "l2", "l3", "max_step"),
