@@ -20,7 +20,7 @@ from pathlib import Path
 import pytest
 
 NAMES = ["Manipulator", "Manipulator3", "Ur5", "CvSmc", "RvSmc", "Sfc", "Pid", "CvSmc3", "RvSmc3", "Trajectory",
-         "SensorNoise", "Encoder", "Encoder3", "Actuator", "Actuator3"]
+         "SensorNoise", "Encoder", "Encoder3", "Actuator", "Actuator3", "QuatSmc", "RvSmc6"]
 SOAK = int(os.environ.get("ARMCOSIM_SOAK", "0") or 0)
 EXAMPLES, STEPS = 25 * max(SOAK, 1), 40
 TESTS = Path(__file__).resolve().parents[1]
