@@ -23,8 +23,8 @@ from plant_fmu import spatial
 
 from .laws import GUARD_JACOBIAN, GUARD_REACH, RHO_MIN, sgn
 
-__all__ = ["DIAGNOSTICS", "GAIN_NAMES", "gain_error", "reach", "reach_flag", "canonical_sign", "hysteresis_sign", "orientation_error",
-           "surfaces", "quat_smc_terms", "quat_smc", "rv_smc6_terms", "rv_smc6", "guarded_solve",
+__all__ = ["DIAGNOSTICS", "GAIN_NAMES", "gain_error", "reach", "reach_flag", "canonical_sign", "hysteresis_sign",
+           "orientation_error", "surfaces", "quat_smc_terms", "quat_smc", "rv_smc6_terms", "rv_smc6", "guarded_solve",
            "symmetric_eigenvalues"]
 
 DIAGNOSTICS = (

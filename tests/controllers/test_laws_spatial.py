@@ -78,6 +78,7 @@ def test_q_and_minus_q_give_the_same_torque_exactly():
                 for (tau, s_out, diag, _), (tau2, s_out2, diag2, _) in zip(base, _both_laws(t, q2, ref2, mirrored)):
                     assert tau == tau2
                     assert diag[:4] == diag2[:4]
+                    assert s_out2 == (s_out if (q2 == q) == (ref2 == ref) else -s_out)
 
 
 def test_the_hysteresis_keeps_s_from_chattering_in_noise_about_eta_0():
