@@ -197,8 +197,9 @@ def rv_smc6_terms(gains, p, q, jac, jdot_w, mass, bias, w, ref, s):
 def rv_smc6(chain, gains, q, w, ref, s):
     """The 6-joint RV-SMC of the nominal chain at joint angles q [rad], rates w [rad/s]."""
     p, tool = spatial.tcp_pose(chain, q)
+    mass, bias = spatial.model_terms(chain, q, w)
     tau, s, diag, flags = rv_smc6_terms(gains, p, tool, spatial.jacobian(chain, q), spatial.jdot_w(chain, q, w),
-                                        spatial.mass_matrix(chain, q), spatial.bias(chain, q, w), w, ref, s)
+                                        mass, bias, w, ref, s)
     return tau, s, diag, flags | reach_flag(chain, ref[0:3])
 
 
