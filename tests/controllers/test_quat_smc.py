@@ -225,3 +225,28 @@ def test_regulation_and_tracking_targets(h):
     assert final_p < 1e-3 and final_o < 0.5
     assert rms_p < 2e-3 and rms_o < 1.0
     assert not guarded
+
+
+@pytest.mark.parametrize("ident", IDENTS)
+def test_the_fmus_closed_loop_with_ur5_fmu_is_the_monolithic_loop_bit_for_bit(fmu_dir, ident):
+    # Gauss-Seidel at h = 1e-3 s: the controller takes the plant's outputs at t_k and steps, then the
+    # plant integrates over [t_k, t_k + h] with that torque (one RK4 substep: max_step = 2e-3 s)
+    h, steps = 1e-3, 100
+    reference = sl.regulation_target()
+    want, _ = sl.run(LAW[ident], DEFAULTS[ident], reference, steps * h, h=h)
+    plant = Slave(fmu_dir, "Ur5", None, {"theta%d_0" % (i + 1): q for i, q in enumerate(sl.POSE)})
+    ctrl = Slave(fmu_dir, ident, None, None, dict(zip(MEASURED + REF, tuple(plant.get(*MEASURED)) + reference(0.0))))
+    try:
+        got = []
+        for k in range(steps):
+            ctrl.set(**dict(zip(MEASURED + REF, tuple(plant.get(*MEASURED)) + reference(k * h))))
+            ctrl.step(k * h, h)
+            tau = ctrl.get(*TAUS)
+            got.append((tuple(tau), ctrl.get("s")[0]))
+            plant.set(**dict(zip(TAUS, tau)))
+            plant.step(k * h, h)
+        assert got == [(r[4], r[5]) for r in want]
+        assert ctrl.errors() == [] and plant.errors() == []
+    finally:
+        ctrl.close()
+        plant.close()
