@@ -3,7 +3,8 @@
 Both FMUs, FMI 2.0 and 3.0: they validate with FMPy; the interface (inputs, outputs,
 parameters, units, time exponents); bad parameters refused in one line naming them; the
 outputs equal laws_spatial's functions bit for bit, the orientation sign s carried; the FMU
-state keeps s; the limit per joint. QuatSmc on the UR5 model in a monolithic loop
+state keeps s; the limit per joint; each FMU with fmus/Ur5.fmu in a Gauss-Seidel loop is the
+monolithic loop bit for bit. QuatSmc on the UR5 model in a monolithic loop
 (tests/support/spatial_loop.py): a start 350 degrees from the target turns 10 degrees; the
 unit quaternions stay unit; the regulation and tracking targets of docs/models.md.
 """
