@@ -103,6 +103,7 @@ class ControllerSlave(ArmSlave):
     """
 
     INPUTS = TORQUES = NOMINAL = ()
+    INPUT_STARTS = {}        # an input's start value where it is not 0.0
     GAINS = ()               # Gain(...): tunable Real parameters
     DIAGNOSTICS = ()         # (name, unit, description): Real outputs beside the torques
     SHARED_DIAGNOSTICS = ()  # the same, after DIAGNOSTICS: those of every controller of this joint count
@@ -116,7 +117,7 @@ class ControllerSlave(ArmSlave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         for name, unit, text in self.INPUTS:
-            self.declare(name, "input", 0.0, unit, text)
+            self.declare(name, "input", self.INPUT_STARTS.get(name, 0.0), unit, text)
         diagnostics = self.DIAGNOSTICS + self.SHARED_DIAGNOSTICS
         for name, unit, text in self.TORQUES + diagnostics:
             self.declare(name, "output", 0.0, unit, text)
@@ -128,9 +129,7 @@ class ControllerSlave(ArmSlave):
         for gain in self.GAINS:
             self.declare(gain.name, "parameter", gain.start, gain.unit, gain.description, variability="tunable",
                          minimum=gain.minimum, time_exponent=gain.time_exponent)
-        self.declare("tau_max", "parameter", 0.0, "N.m",
-                     "torque limit per joint, |tau_i| <= tau_max (0 = no limit)",
-                     variability="tunable", minimum=0.0)
+        self.declare_limits()
         for name, start, choices, text in self.OPTIONS:
             self.declare(name, "parameter", start, None, text, choices=choices)
         for name, start, text, minimum in self.INTEGERS:
@@ -146,6 +145,12 @@ class ControllerSlave(ArmSlave):
         self.refresh()
 
     # --- hooks ----------------------------------------------------------------
+
+    def declare_limits(self):
+        """Declare the torque limit (between the gains and the options): one tau_max for all joints."""
+        self.declare("tau_max", "parameter", 0.0, "N.m",
+                     "torque limit per joint, |tau_i| <= tau_max (0 = no limit)",
+                     variability="tunable", minimum=0.0)
 
     def nominal_model(self):
         """The law's nominal model from the parameters (physics.ArmParams or ChainParams)."""
@@ -229,10 +234,7 @@ class ControllerSlave(ArmSlave):
         check = sum(tau) + sum(diag)   # NaN or inf if any is (or, harmlessly, at ~1e308)
         if check - check != 0.0:
             return self._non_finite(tau, diag)
-        tmax = self.tau_max
-        if tmax > 0.0 and any(v > tmax or v < -tmax for v in tau):
-            tau = tuple(tmax if v > tmax else (-tmax if v < -tmax else v) for v in tau)
-            self._limited(t)
+        tau = self.limit(tau, t)
         self._store_taus(self, tau)
         self._store_diagnostics(self, diag)
         self._flags = flags
@@ -248,6 +250,14 @@ class ControllerSlave(ArmSlave):
                             ", ".join("%s = %r" % nv for nv in zip(self._diag_names, diag)),
                             self._inputs_text()))
 
+    def limit(self, tau, t):
+        """tau clipped to [-tau_max, tau_max] (tau_max = 0: unclipped), with a warning once."""
+        tmax = self.tau_max
+        if tmax > 0.0 and any(v > tmax or v < -tmax for v in tau):
+            tau = tuple(tmax if v > tmax else (-tmax if v < -tmax else v) for v in tau)
+            self._limited(t)
+        return tau
+
     def _limited(self, t):
         if t is not None:
             self.warn_once("tau_max", "%s: torque limited to tau_max = %g N.m at t = %.9g s "
@@ -259,9 +269,12 @@ class ControllerSlave(ArmSlave):
         for bit, text in self.GUARD_TEXT.items():
             if flags & bit:
                 self.warn_once(("guard", bit),
-                               "%s: %s %s (%s, x_ref = %r m, y_ref = %r m); "
-                               "singular is true while guarding (first time this episode)"
-                               % (self.instance_name, text, when, pose, self.x_ref, self.y_ref))
+                               "%s: %s %s (%s, %s); singular is true while guarding (first time this episode)"
+                               % (self.instance_name, text, when, pose, self.reference_text()))
+
+    def reference_text(self):
+        """The reference point, as a guard's warning quotes it."""
+        return "x_ref = %r m, y_ref = %r m" % (self.x_ref, self.y_ref)
 
     def _inputs_text(self):
         return ", ".join("%s = %r" % (name, getattr(self, name)) for name, _, _ in self.INPUTS)
