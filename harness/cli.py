@@ -73,7 +73,11 @@ def _cmd_run(args):
         raise UsageError(exc) from None
     k = report["kpis"]
     name = report.get("name") or args.scenario
-    if report["status"] == "ok":
+    if report["status"] == "ok" and "int_avg_error" not in k:   # a UR5 run's KPIs
+        from .core import pose_kpis
+        print(f"{name}: ok, {report['steps']} steps in {report['wall_time_s']:.2f} s ({report['loop']} loop); "
+              f"{pose_kpis.line(k)} -> {args.out}")
+    elif report["status"] == "ok":
         print(f"{name}: ok, {report['steps']} steps in {report['wall_time_s']:.2f} s ({report['loop']} loop); int_avg_error "
               f"{k['int_avg_error']:.4g} m.s, max_uinf {k['max_uinf']:.4g} N.m, final_error "
               f"{k['final_error']:.3g} m -> {args.out}")

@@ -84,6 +84,9 @@ def diagram(prepared, sources="arrays"):
     if sources not in SOURCES:
         raise ValueError("sources %r is not one of %s" % (sources, ", ".join(SOURCES)))
     sc, links = prepared.scenario, prepared.links
+    if sources == "fmus" and getattr(prepared, "ur5", False):
+        raise LoopError("the UR5's loop cannot be expressed with FMUs: its tool pose reference has no "
+                        "trajectory FMU (%s draws planar paths)" % TRAJECTORY_FMU)
     sim = sc["simulation"]
     plant = Component("plant", prepared.plant_fmu, schema.fmu_parameters("plant", sc["plant"]))
     ctrl = Component("controller", prepared.ctrl_fmu, schema.fmu_parameters("controller", sc["controller"]),

@@ -25,10 +25,11 @@ TRANSIENT = {"regulation": 0.5, "tracking": 1.0}
 
 
 def problem_of(reference_type):
-    """The problem a [reference] type poses: a "point" is regulation, any other type tracking; None for None."""
+    """The problem a [reference] type poses: a "point" (the UR5's "pose") is regulation, any other type
+    tracking; None for None."""
     if reference_type is None:
         return None
-    return "regulation" if reference_type == "point" else "tracking"
+    return "regulation" if reference_type in ("point", "pose") else "tracking"
 
 
 def finite(v):

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import budget, closed_loop, gains, kpis, native, scenario as scn, schema, signals
+from . import budget, closed_loop, gains, kpis, native, pose_kpis, pose_signals, scenario as scn, schema, signals
 from .closed_loop import REFERENCE, measured, torques
 from .diagram import ConfigError
 from .master import Master
@@ -17,8 +17,23 @@ from .model_info import ModelInfo
 
 
 def base_columns(links=2):
-    """The first columns of timeseries.csv, in order (a controller's other outputs follow)."""
+    """The first columns of timeseries.csv, in order (a controller's other outputs follow).
+
+    links "ur5": the UR5's (ur5_columns)."""
+    if links == "ur5":
+        return ur5_columns()
     return ("time",) + measured(links) + ("x", "y", "x_ref", "y_ref") + torques(links)
+
+
+POSE = ("x", "y", "z", "qw", "qx", "qy", "qz")   # the UR5's tool pose outputs (the contract's)
+JOINT_ORIGINS = tuple("joint%d_%s" % (i, c) for i in range(1, 7) for c in "xyz")   # for drawing the arm
+
+
+def ur5_columns():
+    """The first columns of a UR5 run's timeseries.csv: time, joints, tool pose, its reference,
+    torques (the joint origins come after the controller's outputs and the disturbances)."""
+    joints = schema.UR5_JOINTS
+    return ("time",) + measured(joints) + POSE + tuple(c + "_ref" for c in POSE) + torques(joints)
 
 
 MEASURED = measured()  # the 2-link arm's
@@ -71,8 +86,9 @@ def resolve_scenario(raw, base_dir, unknown_parameters=True):
     fmus.update(device_fmus(sc, base_dir))
     infos = {section: ModelInfo.of(path) for section, path in fmus.items()}
     declared = {section: info.parameters for section, info in infos.items()}
+    given = '[plant] model = "ur5" (6 joints)' if scn.is_ur5(sc) else None
     problem = (schema.scenario_problem(sc, declared, unknown_parameters)
-               or schema.links_problem(sc["plant"]["links"], infos))
+               or schema.links_problem(scn.joints(sc), infos, given))
     if problem:
         raise RunError(problem)
     try:
@@ -108,10 +124,14 @@ class Prepared:
         sim = sc["simulation"]
         self.n = scn.n_steps(sim)
         self.t = sim["start"] + sim["step"] * np.arange(self.n + 1)
+        self.ur5 = scn.is_ur5(sc)
+        self.links = scn.joints(sc)
         try:
-            self.ref = signals.reference(sc["reference"], self.t, base_dir)
-            self.links = sc["plant"]["links"]
-            signals.check_reachable(self.ref, [sc["plant"]["l%d" % i] for i in range(1, self.links + 1)], self.t)
+            if self.ur5:
+                self.ref = pose_signals.reference(sc["reference"], self.t)
+            else:
+                self.ref = signals.reference(sc["reference"], self.t, base_dir)
+                signals.check_reachable(self.ref, [sc["plant"]["l%d" % i] for i in range(1, self.links + 1)], self.t)
             self.tau_d = signals.disturbance(sc["disturbance"], self.t, sc["noise"]["seed"], self.links)
             self.noise = signals.sensor_noise(sc["noise"], self.t, sc["noise"]["seed"])
         except signals.SignalError as exc:
@@ -144,20 +164,24 @@ def simulate(prepared, on_progress=None, decimation=None):
     rec = result.record
     rows = len(result.time)
     links = prepared.links
-    plant_side = measured(links) + ("x", "y")
+    ur5 = getattr(prepared, "ur5", False)
+    plant_side = measured(links) + (POSE + JOINT_ORIGINS if ur5 else ("x", "y"))
+    references = tuple(prepared.ref.columns()) if ur5 else REFERENCE
     table = {"time": result.time}
-    for name in base_columns(links)[1:]:  # the plant's outputs, then the reference and torque at the controller
+    for name in base_columns("ur5" if ur5 else links)[1:]:  # the plant's outputs, then the reference and torque at the controller
         source = "plant." if name in plant_side else "controller."
         table[name] = rec[:, cols[source + name]]
     for name, column in result.signals().items():  # the controller's other outputs
         comp, _, var = name.partition(".")
-        if comp == "controller" and var not in torques(links) and var not in REFERENCE and var not in plant_side:
+        if comp == "controller" and var not in torques(links) and var not in references and var not in plant_side:
             table[var] = column
     for j, name in enumerate(result.bool_columns):
         if name.partition(".")[0] not in schema.DEVICES:
             table[name.partition(".")[2]] = result.bool_record[:, j]
     for i in range(1, links + 1):
         table["tau_d%d" % i] = rec[:, cols["plant.tau_d%d" % i]]
+    if ur5:
+        table.update({name: rec[:, cols["plant." + name]] for name in JOINT_ORIGINS})
     if prepared.device_fmus:
         table.update(_device_table(result, prepared, cols))
     assert all(len(v) == rows for v in table.values())
@@ -203,6 +227,10 @@ def compute_kpis(table, reference_type=None):
     A "point" reference is regulation, any other tracking (kpis.problem_of); None leaves
     rms_error_after_transient None. The time saturated comes from a `saturated` column (an actuator's).
     """
+    if "z" in table and "qw_ref" in table:   # a UR5 run (harness.core.pose_kpis)
+        if len(table["time"]) < 2:
+            return {name: None for name in pose_kpis.NAMES}
+        return pose_kpis.compute(table, kpis.problem_of(reference_type))
     if len(table["time"]) < 2:
         return {name: None for name in kpis.NAMES}
     taus = [table[name] for name in torques(MAX_LINKS) if name in table]

@@ -25,7 +25,7 @@ import math
 import tomllib
 from pathlib import Path
 
-from . import build, diagram, schema, thesis
+from . import build, diagram, schema, spatial, thesis
 
 SECTIONS = ("simulation", "plant", "controller", "reference", "disturbance", "noise") + schema.DEVICES + ("hardware",)
 OPTIONAL = schema.DEVICES + ("hardware",)  # sections a resolved scenario has only where the scenario gives them
@@ -33,9 +33,11 @@ TOP_KEYS = ("name", "description")
 SIMULATION = {"start": 0.0, "stop": 1.0, "step": 1e-4, "ordering": "gauss-seidel", "decimation": 1,
               "on_singular": "fail", "loop": "auto", "fmi": 2}
 # The project's FMUs by number of links ([plant] links) and controller type.
-PLANT_FMUS = {2: "Manipulator.fmu", 3: "Manipulator3.fmu"}
+PLANT_FMUS = {2: "Manipulator.fmu", 3: "Manipulator3.fmu", "ur5": "Ur5.fmu"}
 CONTROLLER_FMUS = {2: {"cv_smc": "CvSmc.fmu", "rv_smc": "RvSmc.fmu", "sfc": "Sfc.fmu", "pid": "Pid.fmu"},
-                   3: {"cv_smc": "CvSmc3.fmu", "rv_smc": "RvSmc3.fmu"}}
+                   3: {"cv_smc": "CvSmc3.fmu", "rv_smc": "RvSmc3.fmu"},
+                   # the UR5's task-space laws under the planar ones' names, so the tables line up
+                   "ur5": {"cv_smc": "QuatSmc.fmu", "rv_smc": "RvSmc6.fmu"}}
 # The device FMUs by section and number of links.
 DEVICE_FMUS = {"sensor": {2: "Encoder.fmu", 3: "Encoder3.fmu"}, "actuator": {2: "Actuator.fmu", 3: "Actuator3.fmu"}}
 CONTROLLER_TYPES = tuple(CONTROLLER_FMUS[2])
@@ -43,40 +45,51 @@ CONTROLLER_TYPES = tuple(CONTROLLER_FMUS[2])
 NOT_BUILT = {"sfc": "it feedback-linearises the joint coordinates of a unique inverse kinematics, which a "
                     "redundant arm does not have",
              "pid": "it controls joint angles from a unique inverse kinematics, which a redundant arm does not have"}
+# Why a type has no FMU for the UR5 (docs/scenarios.md, "The UR5").
+NOT_BUILT_UR5 = {"sfc": "it feedback-linearises the joint coordinates of a unique inverse kinematics, and the "
+                        "6-joint arm's analytic one has up to eight branches; the UR5 study is of task-space laws",
+                 "pid": "it controls joint angles from a unique inverse kinematics, and the 6-joint arm's analytic "
+                        "one has up to eight branches; the UR5 study is of task-space laws"}
 
 
 class ScenarioError(ValueError):
     """The scenario is malformed; the message names the section and key."""
 
 
-def builtin_names():
-    return thesis.names()
+MATRICES = {"thesis": thesis, "spatial": spatial}   # built-in names <matrix>/<problem>/<variant>/<controller>
+
+
+def builtin_names(matrix="thesis"):
+    """The built-in scenarios of a matrix: "thesis" (the planar arm's) or "spatial" (the UR5's)."""
+    return MATRICES[matrix].names()
 
 
 def load(source):
-    """A scenario dict from a built-in name (thesis/...) or a TOML file path.
+    """A scenario dict from a built-in name (thesis/..., spatial/...) or a TOML file path.
 
     Returns (scenario, base_dir): relative paths inside resolve against base_dir.
     """
     text = str(source)
-    if text.startswith("thesis/") and not Path(text).exists():
+    matrix = MATRICES.get(text.split("/")[0])
+    if matrix is not None and not Path(text).exists():
+        kind = text.split("/")[0]
         parts = text.split("/")
         if len(parts) != 4:
-            raise ScenarioError("built-in scenarios are named thesis/<problem>/<variant>/<controller>, "
-                                "got %r" % text)
+            raise ScenarioError("built-in scenarios are named %s/<problem>/<variant>/<controller>, "
+                                "got %r" % (kind, text))
         try:
-            return thesis.scenario(*parts[1:]), Path.cwd()
+            return matrix.scenario(*parts[1:]), Path.cwd()
         except KeyError:
             raise ScenarioError(
                 "unknown built-in scenario %r: problem in {%s}, variant in {%s}, controller in {%s}"
-                % (text, ", ".join(thesis.PROBLEMS), ", ".join(thesis.VARIANTS),
-                   ", ".join(thesis.CONTROLLERS))) from None
+                % (text, ", ".join(matrix.PROBLEMS), ", ".join(matrix.VARIANTS),
+                   ", ".join(matrix.CONTROLLERS))) from None
     path = Path(text)
     try:
         data = path.read_bytes()
     except OSError as exc:
-        raise ScenarioError("cannot read scenario %s: %s (not a file, nor a built-in name "
-                            "thesis/<problem>/<variant>/<controller>)" % (path, exc.strerror or exc)) from None
+        raise ScenarioError("cannot read scenario %s: %s (not a file, nor a built-in name thesis/... or "
+                            "spatial/<problem>/<variant>/<controller>)" % (path, exc.strerror or exc)) from None
     try:
         scenario = tomllib.loads(data.decode("utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
@@ -177,12 +190,8 @@ def resolve(scenario, base_dir="."):
     if not math.isfinite(n) or abs(n - round(n)) > 1e-9 * max(1.0, n):  # inf: 1e308 - -1e308
         raise ScenarioError("[simulation] (stop - start) / step = %.12g is not a whole number of steps" % n)
 
-    plant = out["plant"]
-    plant.setdefault("links", schema.LINKS[0])
-    problem = schema.table_problem("plant", plant, schema.PLANT) or schema.joint_problem(out, plant["links"])
-    if problem:
-        raise ScenarioError(problem)
-    links = plant["links"]
+    links = _resolve_plant(out)
+    arm = "ur5" if is_ur5(out) else links
     ctrl = out["controller"]
     if "type" not in ctrl:
         raise ScenarioError("[controller] type is missing: it must be %s" % schema.alternatives(CONTROLLER_TYPES))
@@ -190,14 +199,19 @@ def resolve(scenario, base_dir="."):
     if problem:
         raise ScenarioError(problem)
     if "fmu" not in ctrl:
-        if ctrl["type"] not in CONTROLLER_FMUS[links]:
+        if ctrl["type"] not in CONTROLLER_FMUS[arm]:
+            if arm == "ur5":
+                raise ScenarioError("[controller] type = %s has no UR5 FMU: %s (UR5 controllers: %s)"
+                                    % (schema.as_toml(ctrl["type"]), NOT_BUILT_UR5[ctrl["type"]],
+                                       ", ".join(CONTROLLER_FMUS[arm])))
             raise ScenarioError("[controller] type = %s has no %d-link FMU: %s (%d-link controllers: %s)"
                                 % (schema.as_toml(ctrl["type"]), links, NOT_BUILT[ctrl["type"]], links,
                                    ", ".join(CONTROLLER_FMUS[links])))
-        ctrl["fmu"] = CONTROLLER_FMUS[links][ctrl["type"]]
-    # the structural keys first, in one order however the scenario was put together
-    out["plant"] = plant = dict({"fmu": plant.get("fmu", PLANT_FMUS[links]), "links": links},
-                                **{k: v for k, v in plant.items() if k not in ("fmu", "links")})
+        ctrl["fmu"] = CONTROLLER_FMUS[arm][ctrl["type"]]
+    devices = [d for d in schema.DEVICES if d in out]
+    if arm == "ur5" and devices:
+        raise ScenarioError("[%s]: the UR5 has no encoder or actuator FMU; leave [sensor] and [actuator] out"
+                            % devices[0])
     _resolve_devices(out, links)
     for section in ("plant", "controller") + tuple(d for d in schema.DEVICES if d in out):
         problem = schema.key_problem(section, "fmu", out[section]["fmu"], schema.PATH)
@@ -211,6 +225,46 @@ def resolve(scenario, base_dir="."):
         if section in out:
             factor(out, section)
     return out
+
+
+def is_ur5(scenario):
+    """Whether a scenario's [plant] is the UR5 (model = "ur5"), not a planar arm."""
+    return (scenario.get("plant") or {}).get("model") == "ur5"
+
+
+def joints(scenario):
+    """The number of joints of a resolved scenario's arm: the planar arm's links, the UR5's 6."""
+    return schema.UR5_JOINTS if is_ur5(scenario) else scenario["plant"]["links"]
+
+
+def _resolve_plant(out):
+    """Check [plant]'s structural keys and put them first (`fmu`, then `links` or `model`, one order
+    however the scenario was put together); returns the number of joints."""
+    plant = out["plant"]
+    problem = schema.table_problem("plant", plant, schema.PLANT)
+    if problem:
+        raise ScenarioError(problem)
+    if plant.get("model") == "ur5":
+        if "links" in plant:
+            raise ScenarioError("[plant] links = %s: `links` is the planar arm's; the UR5 (model = \"ur5\") "
+                                "has 6 joints" % schema.as_toml(plant["links"]))
+        problem = schema.ur5_problem(out)
+        if problem:
+            raise ScenarioError(problem)
+        out["plant"] = dict({"fmu": plant.get("fmu", PLANT_FMUS["ur5"]), "model": "ur5"},
+                            **{k: v for k, v in plant.items() if k not in ("fmu", "model")})
+        return schema.UR5_JOINTS
+    plant.setdefault("links", schema.LINKS[0])
+    problem = schema.joint_problem(out, plant["links"])
+    if problem:
+        raise ScenarioError(problem)
+    links = plant["links"]
+    # a planar scenario's resolved table is what it was before the UR5: `model` only where it is given
+    head = {"fmu": plant.get("fmu", PLANT_FMUS[links]), "links": links}
+    if "model" in plant:
+        head["model"] = plant["model"]
+    out["plant"] = dict(head, **{k: v for k, v in plant.items() if k not in ("fmu", "links", "model")})
+    return links
 
 
 def expand_hardware(scenario):

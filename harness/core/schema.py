@@ -108,7 +108,7 @@ class Key:
 # The keys of [plant] and [controller] that are not FMU parameters: which FMU and how many
 # links, which controller, the time scaling of its gains (harness.core.gains) and its own
 # communication step (docs/models.md, "Multi-rate co-simulation").
-STRUCTURAL = {"plant": ("fmu", "links"), "controller": ("fmu", "type", "time_scale", "base_gains", "step"),
+STRUCTURAL = {"plant": ("fmu", "links", "model"), "controller": ("fmu", "type", "time_scale", "base_gains", "step"),
               "sensor": ("fmu", "step"), "actuator": ("fmu", "step")}
 # The optional device sections: the encoder between plant and controller, the actuator between
 # controller and plant (docs/scenarios.md, "[sensor]" and "[actuator]").
@@ -118,7 +118,12 @@ DEVICES = ("sensor", "actuator")
 RATED = ("controller",) + DEVICES
 LINKS = (2, 3)  # the planar arms the project builds (plant_fmu.manipulator, plant_fmu.manipulator3)
 MAX_JOINTS = max(LINKS)
-PLANT = {"links": Kind("2 or 3 (the number of links of the planar arm)", lambda v: is_integer(v) and v in LINKS)}
+# [plant] model: the planar arms (of `links` links) or the spatial UR5 (docs/scenarios.md, "The UR5")
+MODELS = ("planar", "ur5")
+UR5_JOINTS = 6
+SIGNAL_JOINTS = UR5_JOINTS   # the most joints a disturbance or noise table can name
+PLANT = {"links": Kind("2 or 3 (the number of links of the planar arm)", lambda v: is_integer(v) and v in LINKS),
+         "model": Choice(MODELS)}
 CONTROLLER = {"time_scale": POSITIVE, "step": POSITIVE}
 DEVICE = {"step": POSITIVE}
 
@@ -143,7 +148,7 @@ def fmu_parameters(section, table):
 
 
 # [reference] and [disturbance]: type -> {key: Key}; the first type is the default.
-_TORQUES = {"tau%d" % i: Key(NUMBER) for i in range(1, MAX_JOINTS + 1)}  # a disturbance per joint [N.m]
+_TORQUES = {"tau%d" % i: Key(NUMBER) for i in range(1, SIGNAL_JOINTS + 1)}  # a disturbance per joint [N.m]
 SIGNALS = {
     "reference": {
         "point": {"x": Key(NUMBER, True), "y": Key(NUMBER, True)},
@@ -152,19 +157,28 @@ SIGNALS = {
         "circle": {"center_x": Key(NUMBER, True), "center_y": Key(NUMBER, True),
                    "radius": Key(NON_NEGATIVE, True), "period": Key(POSITIVE, True), "phase": Key(NUMBER)},
         "csv": {"path": Key(PATH, True)},
+        # the UR5's tool poses (harness.core.pose_signals): a set point, a circle in a tool plane
+        "pose": dict({k: Key(NUMBER, True) for k in ("x", "y", "z", "qw", "qx", "qy", "qz")}),
+        "pose_circle": dict({k: Key(NUMBER, True) for k in ("center_x", "center_y", "center_z",
+                                                            "qw", "qx", "qy", "qz")},
+                            radius=Key(NON_NEGATIVE, True), period=Key(POSITIVE, True),
+                            ramp=Key(NON_NEGATIVE), phase=Key(NUMBER)),
     },
     "disturbance": {
         "none": {},
         "constant": dict(_TORQUES),
         "step": dict(_TORQUES, time=Key(NUMBER, True)),
         "sine": dict(_TORQUES, frequency=Key(NUMBER, True), phase=Key(NUMBER)),
-        "white": dict({"std%d" % i: Key(STD) for i in range(1, MAX_JOINTS + 1)}, seed=Key(SEED)),
+        "white": dict({"std%d" % i: Key(STD) for i in range(1, SIGNAL_JOINTS + 1)}, seed=Key(SEED)),
     },
 }
 # [noise]: a std per measured channel, in SI units or (`<channel>_deg`) in degrees. Joint 3's
-# channels come last: each channel's random stream is seeded by its place here.
-NOISE_CHANNELS = {"theta1": "rad", "theta2": "rad", "omega1": "rad/s", "omega2": "rad/s",
-                  "theta3": "rad", "omega3": "rad/s"}
+# channels come after joints 1 and 2's, the UR5's joints 4 to 6 last: each channel's random
+# stream is seeded by its place here.
+NOISE_CHANNELS = dict({"theta1": "rad", "theta2": "rad", "omega1": "rad/s", "omega2": "rad/s",
+                       "theta3": "rad", "omega3": "rad/s"},
+                      **{"%s%d" % (c, i): u for i in range(4, UR5_JOINTS + 1) for c, u in (("theta", "rad"),
+                                                                                           ("omega", "rad/s"))})
 NOISE = dict({"seed": Key(SEED)},
              **{name: Key(STD) for c in NOISE_CHANNELS for name in (c, c + "_deg")})
 
@@ -309,11 +323,30 @@ def joint_problem(scenario, links):
     return None
 
 
-def links_problem(links, fmus):
+_PLANAR_ONLY = re.compile(r"^(?:m|l|I)[0-9]+$")  # the planar arms' masses, lengths and inertias
+
+
+def ur5_problem(scenario):
+    """A key of a UR5 scenario (model = "ur5") naming a joint it does not have, or a planar arm's
+    mass, length or inertia (the UR5's are its URDF's), as one line; or None."""
+    for section in ("plant", "controller", "disturbance", "noise"):
+        for key in scenario.get(section) or {}:
+            match = _JOINT_KEY.match(key)
+            if match and not 1 <= int(match.group(1)) <= UR5_JOINTS:
+                return ("[%s] %s: the UR5 has no joint %s (joints: 1 to %d)"
+                        % (section, key, match.group(1), UR5_JOINTS))
+            if section == "plant" and _PLANAR_ONLY.match(key):
+                return ("[plant] %s: a planar arm's parameter; the UR5's masses, lengths and inertias are "
+                        "its URDF's (plant_fmu/ur5_model.py), the payload it carries is [plant] payload [kg]" % key)
+    return None
+
+
+def links_problem(links, fmus, given=None):
     """The plant, controller or device FMU that does not have `links` joints, as one line; or None.
 
     fmus: {"plant": ModelInfo, "controller": ModelInfo} (harness.core.model_info), and those of
-    "sensor" and "actuator" where the scenario has them.
+    "sensor" and "actuator" where the scenario has them; given: what set the number of joints
+    (default `[plant] links = N`).
     """
     for section, causality, what in (("plant", "input", "a %d-link plant (inputs %s)"),
                                      ("controller", "output", "a controller of %d joints (outputs %s)"),
@@ -323,8 +356,9 @@ def links_problem(links, fmus):
             continue
         names = _joint_names(fmus[section], section, causality)
         if len(names) != links:
-            return ("[plant] links = %d, but [%s] fmu = %s is %s" % (links, section, fmus[section].path.name,
-                                                                    what % (len(names), ", ".join(names) or "none")))
+            return ("%s, but [%s] fmu = %s is %s" % (given or "[plant] links = %d" % links, section,
+                                                      fmus[section].path.name,
+                                                      what % (len(names), ", ".join(names) or "none")))
     return None
 
 
@@ -347,7 +381,10 @@ def scenario_problem(scenario, declared, unknown=True):
     for section in ("reference", "disturbance", "noise"):
         problem = problem or signal_problem(section, scenario[section])
     problem = problem or table_problem("plant", scenario["plant"], PLANT)
-    problem = problem or joint_problem(scenario, scenario["plant"].get("links", LINKS[0]))
+    if scenario["plant"].get("model") == "ur5":
+        problem = problem or ur5_problem(scenario)
+    else:
+        problem = problem or joint_problem(scenario, scenario["plant"].get("links", LINKS[0]))
     for section in ("plant", "controller"):
         problem = problem or parameters_problem(section, scenario[section], declared[section], unknown)
     problem = problem or table_problem("controller", scenario["controller"], CONTROLLER)

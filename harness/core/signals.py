@@ -136,6 +136,9 @@ def reference(spec, t, base_dir="."):
         return point(t, _num(spec, "x"), _num(spec, "y"))
     if kind == "thesis_tracking":
         return thesis_tracking(t)
+    if kind in ("pose", "pose_circle"):
+        raise SignalError("[reference] type = \"%s\" is a tool pose, the UR5's ([plant] model = \"ur5\"); "
+                          "a planar arm follows point, thesis_tracking, circle or csv" % kind)
     if kind == "circle":
         return circle(t, _num(spec, "center_x"), _num(spec, "center_y"), _num(spec, "radius"),
                       _num(spec, "period"), _num(spec, "phase", 0.0))

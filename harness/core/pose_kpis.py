@@ -1,0 +1,95 @@
+"""Key performance indicators of a UR5 run: the tool pose's error and the torques' effort.
+
+e_p = p - p_d the tool point's position error [m], its norm |e_p|; the orientation error the
+angle of q_d* q, 2 acos(|eta|) [deg] (harness.core.pose_signals.orientation_error). The effort
+KPIs are the planar runs' (harness.core.kpis), over six torques. Every KPI, its formula and unit:
+docs/scenarios.md, "KPIs of the UR5".
+"""
+
+import numpy as np
+
+from . import kpis, pose_signals
+
+POSITION_BAND = 2e-3   # m: |e_p| within it is settled
+ANGLE_BAND = 1.0       # deg: the orientation error within it is settled
+NAMES = ("settling_time", "settling_time_position", "settling_time_orientation",
+         "final_error", "max_error", "int_error", "rms_error_after_transient",
+         "final_angle", "max_angle", "int_angle", "rms_angle_after_transient",
+         "max_uinf", "int_uinf", "chattering", "chattering_inf", "chattering_inf_after_transient",
+         "hf_share")
+POSE = ("x", "y", "z", "qw", "qx", "qy", "qz")
+
+
+def settled_from(t, error, band):
+    """Time [s] from the start after which error stays within band for good; None if it is
+    outside at the last sample, 0 if it never leaves."""
+    outside = error > band
+    if outside[-1]:
+        return None
+    if not outside.any():
+        return 0.0
+    last = len(outside) - 1 - int(np.argmax(outside[::-1]))
+    return float(t[last + 1] - t[0])
+
+
+def _rms(t, e, t_from):
+    if t_from is None:
+        return None
+    after = (t - t[0]) >= t_from - 1e-12
+    return float(np.sqrt(np.mean(e[after] ** 2))) if after.any() else None
+
+
+def errors(table):
+    """(|e_p| [m], orientation error [deg]) per sample of a UR5 run's table."""
+    p = np.column_stack([table[c] for c in "xyz"])
+    p_ref = np.column_stack([table[c + "_ref"] for c in "xyz"])
+    q = np.column_stack([table["q" + c] for c in "wxyz"])
+    q_ref = np.column_stack([table["q%s_ref" % c] for c in "wxyz"])
+    return (np.linalg.norm(p - p_ref, axis=1),
+            np.degrees(pose_signals.orientation_error(q, q_ref)))
+
+
+def compute(table, problem=None):
+    """Every KPI of a UR5 run's full-rate table, keyed by NAMES; problem ("regulation" or
+    "tracking") sets where the transient ends (kpis.TRANSIENT), None gives no RMS after it."""
+    columns = [table[c] for c in ("time",) + POSE + tuple(c + "_ref" for c in POSE)]
+    taus = [table["tau%d" % i] for i in range(1, 7)]
+    cut = kpis.finite_prefix(*columns, *taus)
+    if not len(cut[0]):
+        return {name: None for name in NAMES}
+    names = ("time",) + POSE + tuple(c + "_ref" for c in POSE)
+    finite = dict(zip(names, cut[:len(names)]))
+    taus = cut[len(names):]
+    t = finite["time"]
+    ep, eo = errors(finite)
+    t_from = kpis.TRANSIENT.get(problem)
+    ts_p, ts_o = settled_from(t, ep, POSITION_BAND), settled_from(t, eo, ANGLE_BAND)
+    with np.errstate(over="ignore", invalid="ignore"):
+        out = {
+            "settling_time": None if ts_p is None or ts_o is None else max(ts_p, ts_o),
+            "settling_time_position": ts_p, "settling_time_orientation": ts_o,
+            "final_error": float(ep[-1]), "max_error": float(ep.max()),
+            "int_error": kpis._trapz(ep, t), "rms_error_after_transient": _rms(t, ep, t_from),
+            "final_angle": float(eo[-1]), "max_angle": float(eo.max()),
+            "int_angle": kpis._trapz(eo, t), "rms_angle_after_transient": _rms(t, eo, t_from),
+            "max_uinf": kpis.max_uinf(*taus), "int_uinf": kpis.int_uinf(t, *taus),
+            "chattering": kpis.chattering(t, *taus), "chattering_inf": kpis.chattering_inf(t, *taus),
+            "chattering_inf_after_transient": kpis.chattering_inf(t, *taus, t_from=t_from),
+            "hf_share": kpis.hf_share(t, *taus),
+        }
+    return {k: kpis.finite(v) for k, v in out.items()}
+
+
+def line(k):
+    """The `run` summary's KPIs of a UR5 run: RMS position and orientation error after the transient
+    (else the final ones), and the peak torque."""
+    def fmt(v, unit):
+        return "none" if v is None else "%.3g %s" % (v, unit)
+    if k.get("rms_error_after_transient") is not None:
+        return "rms_error_after_transient %s, rms_angle_after_transient %s, max_uinf %s" % (
+            fmt(k["rms_error_after_transient"], "m"), fmt(k.get("rms_angle_after_transient"), "deg"),
+            fmt(k.get("max_uinf"), "N.m"))
+    return "final_error %s, final_angle %s, max_uinf %s" % (
+        fmt(k.get("final_error"), "m"), fmt(k.get("final_angle"), "deg"), fmt(k.get("max_uinf"), "N.m"))
+
+
