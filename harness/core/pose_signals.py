@@ -7,8 +7,9 @@ its angular velocity and angular acceleration in the base frame [rad/s, rad/s2].
 (docs/scenarios.md, "The UR5"):
 
 * `pose`: a set point, p_d and q_d constant, every rate zero (regulation);
-* `pose_circle`: a circle of `radius` about a centre in the x-y plane of a constant tool
-  orientation q_c, so the tool axis (its z) stays normal to the circle's plane. The phase
+* `pose_circle`: a circle of `radius` about a centre in the y-z plane of a constant tool
+  orientation q_c, so the tool axis (the tool frame's x, the UR5's flange normal) stays normal
+  to the circle's plane. The phase
   speed ramps in from 0 to 2 pi / period over `ramp` seconds with the quintic smoothstep
   b(s) = 10 s^3 - 15 s^4 + 6 s^5, so the phase's first and second derivatives, and with them
   the velocity and the acceleration of the tool point, are continuous.
@@ -77,13 +78,13 @@ def ramp_phase(t, period, ramp, phase=0.0):
 
 
 def pose_circle(t, center, radius, quaternion, period, ramp, phase=0.0):
-    """The circle of radius [m] about center (3,) in the x-y plane of the constant tool
-    orientation quaternion, phase 0 along the tool's x axis, counter-clockwise about its z."""
+    """The circle of radius [m] about center (3,) in the y-z plane of the constant tool
+    orientation quaternion, phase 0 along the tool's y axis, counter-clockwise about its x."""
     R = Rotation.from_quat(quaternion, scalar_first=True).as_matrix()
-    ex, ey = R[:, 0], R[:, 1]
+    ey, ez = R[:, 1], R[:, 2]
     phi, dphi, ddphi = ramp_phase(t, period, ramp, phase)
     c, s = np.cos(phi)[:, None], np.sin(phi)[:, None]
-    radial, tangent = c * ex + s * ey, -s * ex + c * ey
+    radial, tangent = c * ey + s * ez, -s * ey + c * ez
     p = np.asarray(center, float) + radius * radial
     v = radius * dphi[:, None] * tangent
     a = radius * (ddphi[:, None] * tangent - (dphi ** 2)[:, None] * radial)

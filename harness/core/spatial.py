@@ -5,7 +5,7 @@ dimensions"; every value and why: docs/scenarios.md, "The UR5"). Names:
 spatial/<problem>/<variant>/<controller>, controller cv_smc (QuatSmc.fmu) or rv_smc (RvSmc6.fmu).
 
 * regulation: a set point 0.3 m from the start with the tool turned by 90 degrees, from a start
-  away from every singularity (the elbow bent by 1.5 rad, wrist 2 at -90 degrees, the tool
+  away from every singularity (the elbow bent by 1.5 rad, wrist 2 at -90 degrees, the tool axis
   pointing down);
 * tracking: a circle of 0.1 m radius in a tilted plane, the tool axis normal to it, its phase
   speed ramped in over 1 s (harness.core.pose_signals.ramp_phase), one turn per PERIOD; on it
@@ -22,18 +22,20 @@ VARIANTS = thesis.VARIANTS
 CONTROLLERS = ("cv_smc", "rv_smc")
 LABELS = {"cv_smc": "quaternion CV-SMC", "rv_smc": "RV-SMC (6)"}
 
-# Joint starts [rad]: theta2 + theta3 + theta4 = -pi/2 points the tool straight down.
+# Joint starts [rad]. The tool axis is the tool frame's x (ee_link's, plant_fmu/ur5_model.py):
+# theta2 + theta3 + theta4 = -pi/2 with theta5 = -pi/2 points it straight down.
 START = {"regulation": (0.0, -1.2, 1.5, -math.pi / 2 - 0.3, -math.pi / 2, 0.0),
-         "tracking": (0.0, -2.2, 2.6, -1.5, -0.15, 1.0)}
+         "tracking": (0.0, -2.2, 2.6, -1.5, -0.15, 4.0)}
+# 0.29 m and 110 degrees from the set point; 47 mm and 19 degrees from the circle's first pose
 OTHER_START = {"regulation": (0.3, -1.0, 1.3, -1.6, -1.3, 0.4),
-               "tracking": (0.3, -2.0, 2.4, -1.3, -0.3, 0.8)}
-# The set point: 0.3 m from the start's tool point (0.6257, 0.1092, 0.2899) m, the tool axis
-# turned from -z to +x (base frame): R = [[0, 0, 1], [-1, 0, 0], [0, -1, 0]].
-TARGET = {"x": 0.626, "y": 0.309, "z": 0.513, "qw": 0.5, "qx": -0.5, "qy": 0.5, "qz": -0.5}
-# The circle: the tool pose of START["tracking"] is its first point (phase 0 along the tool's x).
+               "tracking": (0.2, -2.0, 2.4, -1.3, -0.3, 3.8)}
+# The set point: 0.30 m from the start's tool point (0.6234, 0.1092, 0.2871) m, the tool axis
+# turned by 90 degrees about the base y axis, from -z to +x: the base frame's own orientation.
+TARGET = {"x": 0.626, "y": 0.309, "z": 0.513, "qw": 1.0, "qx": 0.0, "qy": 0.0, "qz": 0.0}
+# The circle: the tool pose of START["tracking"] (to 0.1 mm and 0.01 degrees) is its first point.
 RADIUS, PERIOD, RAMP = 0.1, 2.0, 1.0   # m, s per turn, s
-CIRCLE = {"center_x": 0.2892, "center_y": 0.1986, "center_z": 0.2356,
-          "qw": 0.0089, "qx": -0.0616, "qy": 0.7502, "qz": 0.6583,
+CIRCLE = {"center_x": 0.2867, "center_y": 0.2003, "center_z": 0.2494,
+          "qw": 0.6704, "qx": -0.1289, "qy": -0.041, "qz": 0.7295,
           "radius": RADIUS, "period": PERIOD, "ramp": RAMP}
 TRACKING_MIN_SIN5 = 0.133   # along the circle (tests/core/test_spatial.py, a numeric IK)
 DURATION = {"regulation": 2.0, "tracking": 5.0}

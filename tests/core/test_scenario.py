@@ -131,3 +131,42 @@ def test_a_bad_hardware_table_is_refused_in_one_line(fmu_dir, sets, message):
     with pytest.raises(scn.ScenarioError) as exc:
         scn.resolve(scn.apply_sets(thesis.scenario("regulation", "ideal", "pid"), sets))
     assert str(exc.value) == message
+
+
+# --- the UR5 ([plant] model = "ur5") ---------------------------------------------------------------
+
+def _ur5(*sets, controller="cv_smc"):
+    from harness.core import spatial
+    return scn.apply_sets(spatial.scenario("regulation", "ideal", controller), list(sets))
+
+
+@pytest.mark.parametrize("sets, controller, message", [
+    (["plant.links=3"], "cv_smc", r"^\[plant\] links = 3: `links` is the planar arm's; the UR5 .* has 6 joints$"),
+    (["plant.theta7_0=0.1"], "cv_smc", r"^\[plant\] theta7_0: the UR5 has no joint 7 \(joints: 1 to 6\)$"),
+    (["disturbance.type=constant", "disturbance.tau7=1.0"], "rv_smc", r"^\[disturbance\] tau7: the UR5 has no joint 7"),
+    (["plant.m1=2.0"], "cv_smc", r"^\[plant\] m1: a planar arm's parameter; the UR5's masses"),
+    (["plant.l2=0.3"], "cv_smc", r"^\[plant\] l2: a planar arm's parameter"),
+    (["plant.model=spatial"], "cv_smc", r'^\[plant\] model = "spatial" is not planar or ur5$'),
+    ([], "sfc", r"^\[controller\] type = \"sfc\" has no UR5 FMU: it feedback-linearises .* up to eight branches.*"
+                r"\(UR5 controllers: cv_smc, rv_smc\)$"),
+    ([], "pid", r"^\[controller\] type = \"pid\" has no UR5 FMU: it controls joint angles .* eight branches"),
+    (["sensor.counts=4096"], "cv_smc", r"^\[sensor\]: the UR5 has no encoder or actuator FMU"),
+])
+def test_a_ur5_scenario_is_refused_in_one_line_naming_the_key(sets, controller, message):
+    from harness.core import spatial
+    sc = scn.apply_sets(spatial.scenario("regulation", "ideal", "cv_smc"), sets)
+    sc["controller"]["type"] = controller
+    with pytest.raises(scn.ScenarioError, match=message) as info:
+        scn.resolve(sc)
+    assert "\n" not in str(info.value)
+
+
+def test_a_ur5_scenario_resolves_to_its_fmus_and_a_planar_one_as_before(fmu_dir):
+    for controller, fmu in (("cv_smc", "QuatSmc.fmu"), ("rv_smc", "RvSmc6.fmu")):
+        resolved = scn.resolve(_ur5(controller=controller))
+        assert list(resolved["plant"])[:2] == ["fmu", "model"] and resolved["plant"]["fmu"] == "Ur5.fmu"
+        assert resolved["controller"]["fmu"] == fmu and scn.joints(resolved) == 6
+    planar = scn.resolve(thesis.scenario("regulation", "ideal", "cv_smc"))
+    assert list(planar["plant"])[:2] == ["fmu", "links"] and "model" not in planar["plant"]
+    explicit = scn.resolve(scn.apply_sets(thesis.scenario("regulation", "ideal", "cv_smc"), ["plant.model=planar"]))
+    assert explicit["plant"]["model"] == "planar" and scn.joints(explicit) == 2
