@@ -23,8 +23,8 @@ import numpy as np
 
 from ..core import kpis as kpi_mod
 from ..core import scenario as scn
-from ..core import model_info, thesis
-from .campaign_file import CampaignError, check_sets, gains_path, normalize, read_definition
+from ..core import model_info
+from .campaign_file import CampaignError, check_sets, gains_path, matrix_of, normalize, read_definition
 
 FORMAT = 1
 
@@ -255,7 +255,7 @@ class Campaign:
         if spec["base"] is None:
             plain = (variant["from"] == variant["name"] and ctrl["from"] == ctrl["name"]
                      and not variant["set"] and not ctrl["set"] and not spec["sweeps"] and not spec["monte_carlo"])
-            return thesis.scenario(problem, variant["from"], ctrl["from"]), Path.cwd(), plain
+            return matrix_of(spec).scenario(problem, variant["from"], ctrl["from"]), Path.cwd(), plain
         return copy.deepcopy(spec["base"]["scenario"]), Path(spec["base"]["dir"]), False
 
     def _draw_sets(self, raw, fmus, variates, sample, defaults_cache, axes, where):

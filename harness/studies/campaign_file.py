@@ -12,13 +12,21 @@ import tomllib
 from pathlib import Path
 
 from ..core import scenario as scn
-from ..core import thesis
+from ..core import spatial, thesis
 
 BUILTIN_DIR = Path(__file__).resolve().parents[1] / "campaigns"
 GAINS_DIR = BUILTIN_DIR / "gains"
 _NAME = re.compile(r"^[A-Za-z0-9_.+-]+$")
 TOP_KEYS = {"name", "description", "base", "problem", "problems", "variants", "variant", "gains",
-            "controllers", "controller", "set", "store_decimation", "sweep", "monte_carlo"}
+            "controllers", "controller", "set", "store_decimation", "sweep", "monte_carlo", "matrix"}
+# The built-in matrices a campaign without a file base expands (`matrix`, default "thesis"):
+# the planar arm's and the UR5's (docs/campaigns.md, "The keys of a campaign file").
+MATRICES = {"thesis": thesis, "spatial": spatial}
+
+
+def matrix_of(spec):
+    """The module of a spec's built-in matrix (harness.core.thesis or harness.core.spatial)."""
+    return MATRICES[spec.get("matrix", "thesis")]
 
 
 class CampaignError(ValueError):
@@ -109,7 +117,15 @@ def normalize(raw, base_dir, default_name="campaign"):
     spec = {"name": _name(raw.get("name", default_name), "name"),
             "description": str(raw.get("description", "")),
             "dir": str(Path(base_dir).resolve())}  # the campaign file's folder: its relative paths
-    spec["base"], spec["problems"] = _base_and_problems(raw, base_dir)
+    matrix = raw.get("matrix", "thesis")
+    if matrix not in MATRICES:
+        raise CampaignError("matrix = %r is not one of %s" % (matrix, ", ".join(MATRICES)))
+    if matrix != "thesis":   # a thesis campaign's spec (and fingerprint) stays what it was
+        if "base" in raw:
+            raise CampaignError("matrix = %r names a built-in matrix; a file base has none" % matrix)
+        spec["matrix"] = matrix
+    m = MATRICES[matrix]
+    spec["base"], spec["problems"] = _base_and_problems(raw, base_dir, m)
     thesis_base = spec["base"] is None
     custom_v = raw.get("variant", {})
     custom_c = raw.get("controller", {})
@@ -117,10 +133,10 @@ def normalize(raw, base_dir, default_name="campaign"):
         if not isinstance(table, dict) or not all(isinstance(v, dict) for v in table.values()):
             raise CampaignError("[%s.NAME] tables define custom %ss" % (what, what))
     spec["variants"] = _axis_entries("variant", raw.get("variants"), custom_v, thesis_base,
-                                     thesis.VARIANTS, "ideal", ["base"])
+                                     m.VARIANTS, "ideal", ["base"])
     base_type = None if thesis_base else (spec["base"]["scenario"].get("controller") or {}).get("type", "controller")
     spec["controllers"] = _axis_entries("controller", raw.get("controllers"), custom_c, thesis_base,
-                                        thesis.CONTROLLERS, None, [str(base_type)])
+                                        m.CONTROLLERS, None, [str(base_type)])
     spec["set"] = check_sets(raw.get("set", []), "set")
     dec = raw.get("store_decimation", 1)
     if isinstance(dec, bool) or not isinstance(dec, int) or dec < 1:
@@ -140,18 +156,18 @@ def normalize(raw, base_dir, default_name="campaign"):
     return spec
 
 
-def _base_and_problems(raw, base_dir):
-    """(spec's base, problems): None and the thesis problems, or the scenario file and its label."""
+def _base_and_problems(raw, base_dir, matrix=thesis):
+    """(spec's base, problems): None and the matrix's problems, or the scenario file and its label."""
     base = raw.get("base")
     if base is None:
         if "problem" in raw:
             raise CampaignError("'problem' labels a file base; for the thesis matrix use problems = [...]")
-        problems = raw.get("problems", list(thesis.PROBLEMS))
+        problems = raw.get("problems", list(matrix.PROBLEMS))
         if not isinstance(problems, list) or not problems:
             raise CampaignError("problems must be a non-empty list")
         for p in problems:
-            if p not in thesis.PROBLEMS:
-                raise CampaignError("problem %r is not one of %s" % (p, ", ".join(thesis.PROBLEMS)))
+            if p not in matrix.PROBLEMS:
+                raise CampaignError("problem %r is not one of %s" % (p, ", ".join(matrix.PROBLEMS)))
         return None, list(problems)
     if not isinstance(base, str):
         raise CampaignError("base must be a scenario file name")

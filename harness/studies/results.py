@@ -105,8 +105,18 @@ def load_runs(out_dir, meta=None):
     return runs
 
 
+def kpi_names(runs):
+    """The KPI columns of a campaign's summary: the planar runs' (kpis.NAMES), then those of the UR5's
+    runs (harness.core.pose_kpis.NAMES) that are not among them, where a run has them."""
+    from ..core import pose_kpis
+
+    extra = tuple(k for k in pose_kpis.NAMES if k not in kpi_mod.NAMES and any(k in r.kpis for r in runs))
+    return kpi_mod.NAMES + extra
+
+
 def summary_rows(runs, axes):
     rows = []
+    names = kpi_names(runs)
     for r in runs:
         row = {"run": r.id}
         for a in axes:
@@ -116,7 +126,7 @@ def summary_rows(runs, axes):
         row["failed_at"] = r.report.get("failed_at")
         row["steps"] = r.report.get("steps")
         row["singular_fraction"] = r.report.get("singular_fraction")
-        for k in kpi_mod.NAMES:
+        for k in names:
             row[k] = r.kpis.get(k)
         rows.append(row)
     return rows
@@ -138,7 +148,7 @@ def group_not_ok(rows):
     return groups
 
 
-def mc_stats(rows, axes):
+def mc_stats(rows, axes, names=kpi_mod.NAMES):
     """Per group of every axis but the sample ones: n, mean, std (ddof 1), p5, p50, p95 of each KPI.
 
     Statistics are over the runs that are ok and have the KPI (a settling
@@ -153,7 +163,7 @@ def mc_stats(rows, axes):
     out = []
     for key, members in groups.items():
         ok = [m for m in members if m["status"] == "ok"]
-        for k in kpi_mod.NAMES:
+        for k in names:
             vals = np.array([m[k] for m in ok if m[k] is not None], dtype=float)
             entry = dict(zip(group_axes, key))
             entry.update(kpi=k, runs=len(members), failed=len(members) - len(ok),
@@ -175,13 +185,14 @@ def write_summary(out_dir):
     runs = load_runs(out, meta)
     axes = meta["axes"]
     rows = summary_rows(runs, axes)
+    names = kpi_names(runs)
     counts = count_statuses(rows)
-    stats = mc_stats(rows, axes)
+    stats = mc_stats(rows, axes, names)
     summary = {"campaign": meta["name"], "fingerprint": meta.get("fingerprint"), "axes": axes,
-               "kpis": list(kpi_mod.NAMES), "counts": counts, "runs": rows}
+               "kpis": list(names), "counts": counts, "runs": rows}
     if stats:
         summary["monte_carlo"] = stats
-    columns = ["run"] + axes + ["status", "reason", "failed_at", "steps", "singular_fraction"] + list(kpi_mod.NAMES)
+    columns = ["run"] + axes + ["status", "reason", "failed_at", "steps", "singular_fraction"] + list(names)
     _write_text(out / "summary.csv", series.rows_csv(columns, rows))
     _write_json(out / "summary.json", summary)
     if stats:
