@@ -9,6 +9,7 @@ from scipy.spatial.transform import Rotation
 
 from harness.core import pose_signals, scenario as scn, spatial
 from plant_fmu import spatial as chain
+from controller_fmus.laws import RHO_MIN
 from plant_fmu.ur5_model import ur5
 
 ARM = ur5()
@@ -71,11 +72,14 @@ def test_the_circle_starts_at_the_start_pose_and_passes_near_the_wrist_singulari
     rot = Rotation.from_quat(ref.q[0], scalar_first=True)
     p0, r0 = _pose(spatial.START["tracking"])
     assert np.linalg.norm(ref.p[0] - p0) < 1e-4 and math.degrees((rot * r0.inv()).magnitude()) < 0.01
-    q, sin5 = spatial.START["tracking"], []
+    q, sin5, rho = spatial.START["tracking"], [], []
     for p in ref.p:
         q = _ik(p, rot, q)
         assert q is not None
         sin5.append(math.sin(q[4]))
+        s = np.linalg.svd(np.array(chain.jacobian(ARM, tuple(q))), compute_uv=False)
+        rho.append(s[-1] / s[0])
     sin5 = np.array(sin5)
     assert (sin5 < 0).all()                                  # theta5 keeps its sign: no crossing
     assert np.abs(sin5).min() == pytest.approx(spatial.TRACKING_MIN_SIN5, abs=2e-3)
+    assert RHO_MIN < min(rho) < 1.5 * RHO_MIN                # near the controllers' guard, not past it
