@@ -39,11 +39,14 @@ from pathlib import Path
 
 from ..core import kpis as kpi_mod
 from ..core import scenario as scn
-from ..core import thesis
+from ..core import spatial, thesis
 from .campaign import Campaign
 from .campaign_file import CampaignError, normalize, read_definition
 
 TARGETS = {"regulation": 0.3, "tracking": 0.25}   # s, the thesis's (chapter 5)
+# s, the UR5's (a campaign of matrix = "spatial"): the tool pose settled, position AND orientation
+# (harness.core.pose_kpis' bands); docs/study.md, "In three dimensions"
+SPATIAL_TARGETS = spatial.TARGETS
 STARTS = ("ideal", "initial")                     # the two starts of each problem
 TOLERANCE = 0.02                                  # relative, on the settling time
 GRID = tuple(2.0 ** (k / 2.0) for k in range(-4, 5))   # 0.25 ... 4, steps of sqrt(2)
@@ -160,6 +163,11 @@ class Search:
         return min(usable, key=lambda p: (abs(p[1].worst[0] - self.target), p[0]))[1]
 
 
+def targets_of(study):
+    """The settling time targets [s] by problem of a study: the thesis's, or the UR5's."""
+    return SPATIAL_TARGETS if study is not None and study.get("matrix") == "spatial" else TARGETS
+
+
 def _check(problems, controllers, target, study=None):
     known = thesis.CONTROLLERS if study is None else tuple(c["name"] for c in study["controllers"])
     for p in problems:
@@ -192,6 +200,8 @@ def _campaign(search, points, sets, study=None):
            "sweep": [{"key": "controller.time_scale", "values": [float(a) for a in points],
                       "name": "time_scale"}]}
     base_dir = Path.cwd()
+    if study is not None and "matrix" in study:
+        raw["matrix"] = study["matrix"]
     if study is not None:
         base_dir = Path(study["dir"])
         raw["set"] = list(study["set"])
@@ -258,7 +268,8 @@ def tune(problems, out_dir, target=None, controllers=None, jobs=None, scheduler=
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    searches = [Search(p, c, TARGETS[p] if target is None else float(target)) for p in problems for c in controllers]
+    targets = targets_of(study)
+    searches = [Search(p, c, targets[p] if target is None else float(target)) for p in problems for c in controllers]
     backend = backends.make(jobs=jobs, scheduler=scheduler)
     todo = {id(s): list(GRID) for s in searches}
     rounds = runs = 0
@@ -291,7 +302,7 @@ def tune(problems, out_dir, target=None, controllers=None, jobs=None, scheduler=
             "%s/%s %s" % (s.problem, s.controller, "done" if s.done else "%d points" % len(todo[id(s)]))
             for s in searches)))
     entries = {(s.problem, s.controller): entry(s) for s in searches}
-    write_outputs(out, searches, entries)
+    write_outputs(out, searches, entries, csv_columns(study))
     wall = time.perf_counter() - t0
     entries[None] = {"wall_s": wall, "runs": runs, "rounds": rounds, "backend": backend.describe(),
                      "searches": searches}
@@ -336,7 +347,15 @@ def _tunable(controller):
     return [name for name, p in model_info.parameters(path).items() if p.variability == "tunable"]
 
 
-def write_outputs(out, searches, entries):
+def csv_columns(study=None):
+    """tune.csv's columns: CSV_COLUMNS, with a UR5 study's pose KPIs (harness.core.pose_kpis)."""
+    if study is None or study.get("matrix") != "spatial":
+        return CSV_COLUMNS
+    from ..core import pose_kpis
+    return CSV_COLUMNS[:7] + tuple(k for k in pose_kpis.NAMES if k != "settling_time")
+
+
+def write_outputs(out, searches, entries, columns=CSV_COLUMNS):
     """DIR/tuned.toml and DIR/tune.csv (the figures: harness.report.figures.fig_tune)."""
     import tomli_w
 
@@ -349,7 +368,7 @@ def write_outputs(out, searches, entries):
     (out / "tuned.toml").write_text(header + tomli_w.dumps(doc))
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(CSV_COLUMNS)
+    w.writerow(columns)
     for s in searches:
         for a in sorted(s.evaluations):
             for start in STARTS:
@@ -357,6 +376,6 @@ def write_outputs(out, searches, entries):
                 if run is None:
                     continue
                 row = [s.problem, s.controller, start, repr(a), run["status"], run["reason"] or ""]
-                row += ["" if run["kpis"].get(k) is None else repr(run["kpis"][k]) for k in CSV_COLUMNS[6:]]
+                row += ["" if run["kpis"].get(k) is None else repr(run["kpis"][k]) for k in columns[6:]]
                 w.writerow(row)
     (out / "tune.csv").write_text(buf.getvalue())
