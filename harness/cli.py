@@ -130,6 +130,9 @@ def _cmd_bench(args):
     if args.links:
         bench.bench_links(rounds=args.rounds)
         return 0
+    if args.ur5:
+        bench.bench_ur5(rounds=args.rounds)
+        return 0
     if args.fmi:
         bench.bench_fmi(rounds=args.rounds)
         return 0
@@ -191,6 +194,8 @@ def make_parser():
                         "each FMU's doStep alone), which the default output also ends with")
     p.add_argument("--fmi", action="store_true",
                    help="only the FMI 3.0 FMUs' loop against the FMI 2.0 ones', which the default output also has")
+    p.add_argument("--ur5", action="store_true",
+                   help="only the UR5's closed loop (QuatSmc and RvSmc6, FMI 2.0 and 3.0): steps per second")
     p.add_argument("--engines", action="store_true",
                    help="instead: harness (Jacobi) vs libcosim vs Ecos on the same exported loop, pinned "
                         "to one CPU and not, each run in its own process")

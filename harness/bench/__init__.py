@@ -29,6 +29,10 @@ Four figures, printed from one invocation:
   CvSmc vs CvSmc3, RvSmc vs RvSmc3, blocks alternating), and the loop's
   extra time per step split into plant, controller and the rest.
 
+* ur5 (ur5.py, alone with `--ur5`): the master's loop on the UR5 (spatial/tracking/ideal/cv_smc
+  and rv_smc, 0.5 ms steps), FMI 2.0 and 3.0: µs per step, steps per second, simulated seconds
+  per wall second.
+
 Harness and floor blocks alternate in one process, so machine noise hits
 both alike. `bench_fmi` (fmi_versions.py, `--fmi`) times the loop on the
 FMI 3.0 FMUs against the FMI 2.0 ones. `bench_engines` (engines.py,
@@ -46,7 +50,7 @@ import importlib
 # figure needs, so `--campaign`'s memory figures are of the campaign, not of the other benches.
 _HOMES = {"bench_campaign": "campaign", "format_campaign_bench": "campaign", "bench_engines": "engines",
           "bench_fmi": "fmi_versions", "bench_links": "links", "thread_state_probe": "probe",
-          "bench_steps": "steps"}
+          "bench_steps": "steps", "bench_ur5": "ur5"}
 
 
 def __getattr__(name):
