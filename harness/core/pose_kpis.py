@@ -10,8 +10,10 @@ import numpy as np
 
 from . import kpis, pose_signals
 
-POSITION_BAND = 2e-3   # m: |e_p| within it is settled
-ANGLE_BAND = 1.0       # deg: the orientation error within it is settled
+# The settling bands: 2 % of the regulation problem's move (0.30 m, 90 degrees), as the planar
+# settling band is 2 % of |z_d| (docs/scenarios.md, "KPIs of the UR5")
+POSITION_BAND = 6e-3   # m
+ANGLE_BAND = 1.8       # deg
 NAMES = ("settling_time", "settling_time_position", "settling_time_orientation",
          "final_error", "max_error", "int_error", "rms_error_after_transient",
          "final_angle", "max_angle", "int_angle", "rms_angle_after_transient",

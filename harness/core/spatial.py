@@ -52,7 +52,7 @@ DECIMATION = {"regulation": 2, "tracking": 2}   # timeseries.csv every 1 ms; KPI
 DISTURBANCE = {"tau1": 15.0, "tau2": -15.0, "tau3": 15.0, "tau4": 2.8, "tau5": -2.8, "tau6": 2.8}
 PAYLOAD = 2.0               # kg
 NOISE_DEG = 0.0286
-# The tuner's targets [s]: the tool pose settled (|e_p| <= 2 mm and 1 degree, harness.core.pose_kpis)
+# The tuner's targets [s]: the tool pose settled (|e_p| <= 6 mm and 1.8 degrees, harness.core.pose_kpis)
 # from the worse of the two starts, as the thesis tunes to 0.3 s and 0.25 s on the planar arm
 TARGETS = {"regulation": 0.6, "tracking": 0.4}
 # Gains: the defaults of the FMUs (controller_fmus); a tuned campaign sets its own.

@@ -44,7 +44,7 @@ from .campaign import Campaign
 from .campaign_file import CampaignError, normalize, read_definition
 
 TARGETS = {"regulation": 0.3, "tracking": 0.25}   # s, the thesis's (chapter 5)
-# s, the UR5's (a campaign of matrix = "spatial"): the tool pose settled, position AND orientation
+# s, the UR5's (a campaign of matrix = "spatial"): the tool pose settled, position and orientation
 # (harness.core.pose_kpis' bands); docs/study.md, "In three dimensions"
 SPATIAL_TARGETS = spatial.TARGETS
 STARTS = ("ideal", "initial")                     # the two starts of each problem

@@ -78,7 +78,7 @@ def test_the_pose_kpis_follow_from_the_time_series(regulation):
     assert k["max_angle"] == pytest.approx(angle.max(), rel=1e-9)
     after = t >= 0.5 - 1e-12
     assert k["rms_angle_after_transient"] == pytest.approx(np.sqrt(np.mean(angle[after] ** 2)), rel=1e-9)
-    settled = np.flatnonzero((ep > 2e-3) | (angle > 1.0))
+    settled = np.flatnonzero((ep > 6e-3) | (angle > 1.8))   # 2 % of the move, 0.30 m and 90 degrees
     assert k["settling_time"] == pytest.approx(t[settled[-1] + 1], abs=1e-12)
     assert k["max_uinf"] == pytest.approx(max(np.abs(table["tau%d" % i]).max() for i in range(1, 7)))
 
