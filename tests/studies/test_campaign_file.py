@@ -42,3 +42,28 @@ def test_a_built_in_gains_file_by_name(tmp_path, fmu_dir):
     assert [t["scenario"]["controller"] for t in by_name.tasks] == [t["scenario"]["controller"] for t in tuned.tasks]
     # a file of that name in the current folder is the file, not the built-in one
     assert campaign_file.gains_path(tmp_path / "thesis-tuned-gains") == str(tmp_path / "thesis-tuned-gains")
+
+
+# --- matrix = "spatial": the UR5's built-in matrix -----------------------------------------------
+
+def test_the_spatial_matrix_expands_the_ur5_cells_and_a_thesis_spec_stays_as_it_was(fmu_dir):
+    from harness.core import spatial
+
+    spec = campaign_file.normalize({"matrix": "spatial"}, ".")
+    assert spec["matrix"] == "spatial" and spec["problems"] == list(spatial.PROBLEMS)
+    assert [c["name"] for c in spec["controllers"]] == ["cv_smc", "rv_smc"]
+    assert "matrix" not in campaign_file.normalize({}, ".")
+    c = campaign.load("spatial")
+    assert len(c.tasks) == 20
+    task = next(t for t in c.tasks if t["id"] == "tracking/uncertainty/rv_smc")
+    assert task["scenario"]["plant"]["payload"] == 2.0 and task["scenario"]["controller"]["fmu"] == "RvSmc6.fmu"
+
+
+@pytest.mark.parametrize("raw, message", [
+    ({"matrix": "ur5"}, "matrix = 'ur5' is not one of thesis, spatial"),
+    ({"matrix": "spatial", "controllers": ["pid"]}, "controller 'pid' is not a thesis controller \\(cv_smc, rv_smc\\)"),
+    ({"matrix": "spatial", "base": "x.toml"}, "names a built-in matrix; a file base has none"),
+])
+def test_a_bad_matrix_is_refused_in_one_line(raw, message):
+    with pytest.raises(campaign_file.CampaignError, match=message):
+        campaign_file.normalize(raw, ".")

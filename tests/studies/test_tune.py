@@ -197,3 +197,18 @@ def test_a_dip_between_two_slow_points_is_found():
     assert curve(0.5) > 0.25 and curve(0.7071) > 0.25 and curve(0.6) < 0.25
     s = _search(curve, target=0.25)
     assert s.hit(s.best()) and 0.5 < s.best().time_scale < 0.62
+
+
+def test_a_spatial_campaign_is_tuned_to_the_ur5s_targets_with_its_matrix_and_pose_kpis(fmu_dir):
+    from harness.core import pose_kpis, spatial
+
+    study = tune.study_of("spatial")
+    assert tune.targets_of(study) == spatial.TARGETS and tune.targets_of(None) == tune.TARGETS
+    camp = tune._campaign(tune.Search("regulation", "rv_smc", 0.6), [1.0, 2.0], (), study)
+    assert {t["id"] for t in camp.tasks} == {"regulation/%s/rv_smc/time_scale=%s" % (v, a)
+                                             for v in ("ideal", "initial") for a in ("1.0", "2.0")}
+    assert all(t["scenario"]["plant"]["model"] == "ur5" for t in camp.tasks)
+    columns = tune.csv_columns(study)
+    assert columns[:7] == tune.CSV_COLUMNS[:7] and "rms_angle_after_transient" in columns
+    assert set(columns[7:]) == set(pose_kpis.NAMES) - {"settling_time"}
+    assert tune.csv_columns(None) == tune.CSV_COLUMNS
