@@ -83,7 +83,12 @@ def settling_time(t, x, y, x_ref, y_ref):
     """
     r = np.hypot(x, y)
     rd = np.hypot(x_ref, y_ref)
-    outside = np.abs(r - rd) > BAND * rd
+    return settled_from(t, np.abs(r - rd) > BAND * rd)
+
+
+def settled_from(t, outside):
+    """Time [s] from the start after which `outside` (per sample: out of a band) stays false for good;
+    None if it is true at the last sample, 0 if it never is."""
     if outside[-1]:
         return None
     if not outside.any():

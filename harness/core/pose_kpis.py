@@ -22,25 +22,6 @@ NAMES = ("settling_time", "settling_time_position", "settling_time_orientation",
 POSE = ("x", "y", "z", "qw", "qx", "qy", "qz")
 
 
-def settled_from(t, error, band):
-    """Time [s] from the start after which error stays within band for good; None if it is
-    outside at the last sample, 0 if it never leaves."""
-    outside = error > band
-    if outside[-1]:
-        return None
-    if not outside.any():
-        return 0.0
-    last = len(outside) - 1 - int(np.argmax(outside[::-1]))
-    return float(t[last + 1] - t[0])
-
-
-def _rms(t, e, t_from):
-    if t_from is None:
-        return None
-    after = (t - t[0]) >= t_from - 1e-12
-    return float(np.sqrt(np.mean(e[after] ** 2))) if after.any() else None
-
-
 def errors(table):
     """(|e_p| [m], orientation error [deg]) per sample of a UR5 run's table."""
     p = np.column_stack([table[c] for c in "xyz"])
@@ -65,15 +46,15 @@ def compute(table, problem=None):
     t = finite["time"]
     ep, eo = errors(finite)
     t_from = kpis.TRANSIENT.get(problem)
-    ts_p, ts_o = settled_from(t, ep, POSITION_BAND), settled_from(t, eo, ANGLE_BAND)
+    ts_p, ts_o = kpis.settled_from(t, ep > POSITION_BAND), kpis.settled_from(t, eo > ANGLE_BAND)
     with np.errstate(over="ignore", invalid="ignore"):
         out = {
             "settling_time": None if ts_p is None or ts_o is None else max(ts_p, ts_o),
             "settling_time_position": ts_p, "settling_time_orientation": ts_o,
             "final_error": float(ep[-1]), "max_error": float(ep.max()),
-            "int_error": kpis._trapz(ep, t), "rms_error_after_transient": _rms(t, ep, t_from),
+            "int_error": kpis._trapz(ep, t), "rms_error_after_transient": kpis.rms_error(t, ep, 0.0 * ep, t_from),
             "final_angle": float(eo[-1]), "max_angle": float(eo.max()),
-            "int_angle": kpis._trapz(eo, t), "rms_angle_after_transient": _rms(t, eo, t_from),
+            "int_angle": kpis._trapz(eo, t), "rms_angle_after_transient": kpis.rms_error(t, eo, 0.0 * eo, t_from),
             "max_uinf": kpis.max_uinf(*taus), "int_uinf": kpis.int_uinf(t, *taus),
             "chattering": kpis.chattering(t, *taus), "chattering_inf": kpis.chattering_inf(t, *taus),
             "chattering_inf_after_transient": kpis.chattering_inf(t, *taus, t_from=t_from),
