@@ -27,8 +27,9 @@ def test_a_malformed_definition_is_refused(tmp_path, text, message):
 
 def test_the_built_in_campaigns_and_gains_files_are_apart():
     campaigns, gains = campaign_file.builtin_names(), campaign_file.builtin_gains()
-    assert set(campaigns) >= {"thesis", "thesis-tuned", "fronts", "robustness", "smoke", "redundant"}
-    assert gains == ["redundant-gains", "thesis-tuned-gains"]
+    assert set(campaigns) >= {"thesis", "thesis-tuned", "fronts", "robustness", "smoke", "redundant", "spatial",
+                              "spatial-tuned"}
+    assert gains == ["redundant-gains", "spatial-tuned-gains", "thesis-tuned-gains"]
     assert not set(campaigns) & set(gains)
     with pytest.raises(campaign_file.CampaignError, match="nor a built-in campaign"):
         campaign_file.read_definition("thesis-tuned-gains")   # a gains file is not a campaign
