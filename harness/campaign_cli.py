@@ -49,7 +49,7 @@ def add_parsers(sub, usage_error):
                    help="each claim's verdict beside the one of the campaign in DIR2, and what changed")
     p.set_defaults(func=lambda args: _cmd_report(args, usage_error))
 
-    from .studies.tune import TARGETS
+    from .studies.tune import SPATIAL_TARGETS, TARGETS
     from .core.thesis import CONTROLLERS
     p = sub.add_parser(
         "tune", help="tune every controller to one settling time from its worst start (the thesis's method)",
@@ -57,7 +57,9 @@ def add_parsers(sub, usage_error):
                     "time exponent) at which the settling time of |z| from the worse of the problem's two "
                     "starts (ideal, initial) is the target within 2 %%: a log-grid sweep, then bisection. "
                     "Writes DIR/tuned.toml, DIR/tune.csv, DIR/tune-<problem>.png and the runs under DIR/runs/. "
-                    "Targets: %s." % ", ".join("%s %g s" % kv for kv in TARGETS.items()))
+                    "Targets: %s; a campaign of the UR5 (--campaign spatial): %s, the tool pose settled."
+                    % (", ".join("%s %g s" % kv for kv in TARGETS.items()),
+                       ", ".join("%s %g s" % kv for kv in SPATIAL_TARGETS.items())))
     p.add_argument("problems", nargs="+", metavar="PROBLEM", help="regulation and/or tracking")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.add_argument("--target", type=float, metavar="S", help="settling time to reach [s] (default: the thesis's)")
@@ -66,7 +68,7 @@ def add_parsers(sub, usage_error):
     p.add_argument("--campaign", metavar="NAME",
                    help="tune the controllers of this campaign (built-in name or file) as it runs them: "
                         "its set, its controllers' and its ideal and initial variants' (e.g. redundant, "
-                        "the 3-link arm)")
+                        "the 3-link arm; spatial, the UR5)")
     p.add_argument("--jobs", type=int, metavar="N", help="local worker processes (default: one per CPU)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask scheduler instead")
     p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
