@@ -127,11 +127,17 @@ def _cmd_bench(args):
             raise UsageError(exc) from None
         print(bench.format_campaign_bench(result))
         return 0
+    if args.ur5 or args.ur5_steps:
+        if args.ur5:
+            bench.bench_ur5(rounds=args.rounds)
+        if args.ur5_steps:
+            bench.step_accuracy()
+        return 0
     if args.links:
         bench.bench_links(rounds=args.rounds)
         return 0
-    if args.ur5:
-        bench.bench_ur5(rounds=args.rounds)
+    if args.ur5_loop:
+        bench.bench_ur5_loop(rounds=args.rounds)
         return 0
     if args.fmi:
         bench.bench_fmi(rounds=args.rounds)
@@ -194,12 +200,18 @@ def make_parser():
                         "each FMU's doStep alone), which the default output also ends with")
     p.add_argument("--fmi", action="store_true",
                    help="only the FMI 3.0 FMUs' loop against the FMI 2.0 ones', which the default output also has")
-    p.add_argument("--ur5", action="store_true",
+    p.add_argument("--ur5-loop", action="store_true",
                    help="only the UR5's closed loop (QuatSmc and RvSmc6, FMI 2.0 and 3.0): steps per second")
     p.add_argument("--engines", action="store_true",
                    help="instead: harness (Jacobi) vs libcosim vs Ecos on the same exported loop, pinned "
                         "to one CPU and not, each run in its own process")
     p.add_argument("--repeats", type=int, default=3, help="with --engines: runs per engine and pinning")
+    p.add_argument("--ur5", action="store_true",
+                   help="only the UR5 plant: its doStep alone at max_step = 1e-4 s and its physics calls "
+                        "(mass matrix, bias, forward dynamics)")
+    p.add_argument("--ur5-steps", action="store_true",
+                   help="only the UR5 plant's accuracy against its max_step (1e-4 to 2e-3 s, against 1e-5 s) "
+                        "on a free swing and a PD motion of 1 s")
     p.set_defaults(func=_cmd_bench)
 
     p = sub.add_parser("export-ssp", help="write a scenario as an SSP 1.0 archive (FMUs, .ssd, .ssv)",

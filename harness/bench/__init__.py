@@ -29,7 +29,7 @@ Four figures, printed from one invocation:
   CvSmc vs CvSmc3, RvSmc vs RvSmc3, blocks alternating), and the loop's
   extra time per step split into plant, controller and the rest.
 
-* ur5 (ur5.py, alone with `--ur5`): the master's loop on the UR5 (spatial/tracking/ideal/cv_smc
+* ur5_loop (ur5_loop.py, alone with `--ur5-loop`): the master's loop on the UR5 (spatial/tracking/ideal/cv_smc
   and rv_smc, 0.5 ms steps), FMI 2.0 and 3.0: µs per step, steps per second, simulated seconds
   per wall second.
 
@@ -41,7 +41,9 @@ libcosim and Ecos, pinned to one CPU and not, then the thread-state probe
 (probe.py). `bench_campaign` (campaign.py) times a whole campaign
 (`--campaign thesis`): wall time of the runs and of the report, peak memory
 of the process tree, the speed-up over one worker (`--speedup`) and of the
-native loop over the Python one (`--loops`).
+native loop over the Python one (`--loops`). `bench_ur5` (ur5_plant.py, `--ur5`) times the UR5
+plant's doStep alone and its physics calls; `step_accuracy` (`--ur5-steps`) measures its
+accuracy against max_step, for the plant's default.
 """
 
 import importlib
@@ -50,7 +52,8 @@ import importlib
 # figure needs, so `--campaign`'s memory figures are of the campaign, not of the other benches.
 _HOMES = {"bench_campaign": "campaign", "format_campaign_bench": "campaign", "bench_engines": "engines",
           "bench_fmi": "fmi_versions", "bench_links": "links", "thread_state_probe": "probe",
-          "bench_steps": "steps", "bench_ur5": "ur5"}
+          "bench_steps": "steps", "bench_ur5": "ur5_plant", "step_accuracy": "ur5_plant",
+          "bench_ur5_loop": "ur5_loop"}
 
 
 def __getattr__(name):

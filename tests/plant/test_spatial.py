@@ -180,6 +180,25 @@ def test_planar_two_link_arm_as_a_spatial_chain_equals_physics():
         np.testing.assert_allclose(spatial.tcp_pose(chain, q)[0], (x, 0.0, y), rtol=0, atol=1e-15)
 
 
+def test_rk4_converges_to_scipys_solution_at_fourth_order():
+    solve_ivp = pytest.importorskip("scipy.integrate").solve_ivp
+    chain = ur5_model.ur5(friction=(0.5, 0.5, 0.5, 0.1, 0.1, 0.1))
+    start = (0.0, -math.pi / 4, math.pi / 3, -math.pi / 2, -math.pi / 2, 0.0, 0.5, -0.3, 0.8, 1.0, -1.2, 0.7)
+    tau = (5.0, -20.0, 8.0, 1.0, -0.5, 0.2)
+
+    def rhs(t, y):
+        return np.concatenate([y[6:], spatial.forward_dynamics(chain, y[:6], y[6:], tau)])
+
+    exact = solve_ivp(rhs, (0.0, 0.2), start, method="DOP853", rtol=1e-12, atol=1e-12).y[:, -1]
+    errors = {}
+    for max_step in (1e-3, 2e-3):
+        state, failure = spatial.integrate(chain, start, tau, None, 0.2, max_step)
+        assert failure is None
+        errors[max_step] = np.abs(np.subtract(state, exact)).max()
+    assert errors[1e-3] < 1e-8, errors
+    assert 10.0 < errors[2e-3] / errors[1e-3] < 22.0, errors    # 2^4 = 16
+
+
 def test_integrate_reports_a_non_finite_state_and_holds_the_last_finite_one():
     chain = ur5_model.UR5
     state = (0.1,) * 6 + (0.0,) * 6
@@ -206,3 +225,58 @@ def test_bad_chain_descriptions_are_refused():
         spatial.SpatialChain((j, j), (link,), (0, 0, 0), (0, 0, 0))
     with pytest.raises(ValueError, match="inertia"):
         spatial.Link(1.0, (0, 0, 0), (1, 0, 0))
+
+
+def test_replace_changes_only_what_it_is_given():
+    heavier = ur5_model.UR5.replace(payload=1.0, g=1.62)
+    assert (heavier.payload, heavier.g, heavier.joints) == (1.0, 1.62, ur5_model.UR5.joints)
+    assert heavier.body_mass[-1] == ur5_model.UR5.body_mass[-1] + 1.0
+    assert heavier.body_mass[:-1] == ur5_model.UR5.body_mass[:-1]
+
+
+def test_a_general_chain_against_pinocchio(tmp_path):
+    """The UR5's URDF made general: every joint origin turned by a random rpy, random unit axes,
+    every inertial origin with a random rpy and the inertias with products, read back here
+    independently of ur5_model (support.ur5_reference.chain_from_urdf) and by Pinocchio."""
+    import xml.etree.ElementTree as ET
+
+    from support.ur5_reference import chain_from_urdf, urdf_path
+
+    pin = pytest.importorskip("pinocchio")
+    rng = np.random.default_rng(25)
+    tree = ET.parse(urdf_path())
+    for joint in tree.getroot().findall("joint"):
+        if joint.get("type") == "revolute":
+            joint.find("origin").set("rpy", " ".join(repr(float(v)) for v in rng.uniform(-math.pi, math.pi, 3)))
+            joint.find("axis").set("xyz", " ".join(repr(float(v)) for v in rng.normal(size=3)))
+    for link in tree.getroot().findall("link"):
+        inertial = link.find("inertial")
+        if inertial is None or float(inertial.find("mass").get("value")) == 0.0:
+            continue
+        inertial.find("origin").set("rpy", " ".join(repr(float(v)) for v in rng.uniform(-math.pi, math.pi, 3)))
+        inertial.find("origin").set("xyz", " ".join(repr(float(v)) for v in rng.uniform(-0.1, 0.1, 3)))
+        a = rng.normal(size=(3, 3))
+        i = a @ a.T * 0.01 + 0.01 * np.eye(3)   # symmetric positive definite
+        for key, value in zip(("ixx", "ixy", "ixz", "iyy", "iyz", "izz"),
+                              (i[0, 0], i[0, 1], i[0, 2], i[1, 1], i[1, 2], i[2, 2])):
+            inertial.find("inertia").set(key, repr(float(value)))
+    path = tmp_path / "general.urdf"
+    tree.write(path)
+    model = pin.buildModelFromUrdf(str(path))
+    data, fid = model.createData(), model.getFrameId("ee_link")
+    chain = chain_from_urdf(tree.getroot())
+    # Pinocchio normalizes a URDF axis as we do
+    for _ in range(100):
+        q, w = random_state(rng)
+        tau = rng.uniform(-50.0, 50.0, 6)
+        m_ref = pin.crba(model, data, q)
+        m_ref = np.triu(m_ref) + np.triu(m_ref, 1).T
+        assert rel(spatial.mass_matrix(chain, q), m_ref) < 1e-10
+        assert rel(spatial.bias(chain, q, w), pin.rnea(model, data, q, w, np.zeros(6))) < 1e-10
+        assert rel(spatial.forward_dynamics(chain, q, w, tau), pin.aba(model, data, q, w, tau)) < 1e-10
+        pin.framesForwardKinematics(model, data, q)
+        p, quat = spatial.tcp_pose(chain, q)
+        assert rel(p, data.oMf[fid].translation) < 1e-10
+        assert rel(qt.to_matrix(quat), data.oMf[fid].rotation) < 1e-10
+        jac = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)
+        assert rel(spatial.jacobian(chain, q), jac) < 1e-10

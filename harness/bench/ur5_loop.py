@@ -1,4 +1,4 @@
-"""The UR5's closed loop (`python -m harness bench --ur5`): the master's loop on spatial/tracking/ideal/
+"""The UR5's closed loop (`python -m harness bench --ur5-loop`): the master's loop on spatial/tracking/ideal/
 <controller> with QuatSmc (cv_smc) and RvSmc6 (rv_smc), per block of BLOCK steps, both FMI versions."""
 
 import statistics
@@ -16,7 +16,7 @@ def _scenario(controller):
 CASES = tuple((c, fmi) for c in spatial.CONTROLLERS for fmi in (2, 3))
 
 
-def bench_ur5(rounds=3, steps=UR5_STEPS, out=print, cases=CASES):
+def bench_ur5_loop(rounds=3, steps=UR5_STEPS, out=print, cases=CASES):
     """µs per closed-loop UR5 step and steps per second, per controller and FMI version (cases); prints and
     returns {(controller, fmi): {"us": median µs/step, "steps_per_s": ..., "realtime": simulated s per wall
     s}}. Runs of `steps` steps, the cases alternating round by round (every other round reversed)."""
@@ -37,4 +37,4 @@ def bench_ur5(rounds=3, steps=UR5_STEPS, out=print, cases=CASES):
     return res
 
 
-__all__ = ["bench_ur5"]
+__all__ = ["bench_ur5_loop"]
