@@ -23,8 +23,8 @@ from plant_fmu import spatial
 
 from .laws import GUARD_JACOBIAN, GUARD_REACH, RHO_MIN, sgn
 
-__all__ = ["DIAGNOSTICS", "GAIN_NAMES", "gain_error", "reach", "reach_flag", "canonical_sign", "hysteresis_sign", "orientation_error",
-           "surfaces", "quat_smc_terms", "quat_smc", "rv_smc6_terms", "rv_smc6", "guarded_solve",
+__all__ = ["DIAGNOSTICS", "GAIN_NAMES", "gain_error", "reach", "reach_flag", "canonical_sign", "hysteresis_sign",
+           "orientation_error", "surfaces", "quat_smc_terms", "quat_smc", "rv_smc6_terms", "rv_smc6", "guarded_solve",
            "symmetric_eigenvalues"]
 
 DIAGNOSTICS = (
@@ -32,8 +32,8 @@ DIAGNOSTICS = (
     ("sigma_o", "rad", "|sigma_o|, the norm of the orientation sliding surface"),
     ("e_p", "m", "|p - p_d|, the tool point's position error"),
     ("e_o", "rad", "rotation angle of the orientation error q q_d*, in [0, pi]"),
-    ("eta", None, "scalar part of the error quaternion q q_d*"),
-    ("s", None, "orientation sign s = sgn(eta) with hysteresis (+1 or -1): the way the tool turns"),
+    ("eta", "1", "scalar part of the error quaternion q q_d*"),
+    ("s", "1", "orientation sign s = sgn(eta) with hysteresis (+1 or -1): the way the tool turns"),
 )
 
 
@@ -197,8 +197,9 @@ def rv_smc6_terms(gains, p, q, jac, jdot_w, mass, bias, w, ref, s):
 def rv_smc6(chain, gains, q, w, ref, s):
     """The 6-joint RV-SMC of the nominal chain at joint angles q [rad], rates w [rad/s]."""
     p, tool = spatial.tcp_pose(chain, q)
+    mass, bias = spatial.model_terms(chain, q, w)
     tau, s, diag, flags = rv_smc6_terms(gains, p, tool, spatial.jacobian(chain, q), spatial.jdot_w(chain, q, w),
-                                        spatial.mass_matrix(chain, q), spatial.bias(chain, q, w), w, ref, s)
+                                        mass, bias, w, ref, s)
     return tau, s, diag, flags | reach_flag(chain, ref[0:3])
 
 

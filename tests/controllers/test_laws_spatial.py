@@ -20,7 +20,7 @@ from plant_fmu import quaternion as qt
 from plant_fmu import spatial, ur5_model
 
 UR5 = ur5_model.UR5
-QUAT_GAINS = (0.05, 400.0, 0.05, 20.0, 0.002, 0.005, 0.1)
+QUAT_GAINS = (0.03, 400.0, 0.03, 20.0, 0.006, 0.05, 0.1)
 RV_GAINS = (0.05, 0.5, 0.05, 0.5, 0.005, 0.005, 0.1)
 # away from the UR5's singularities: elbow bent, wrist 5 at -pi/2, wrist off joint 1's axis
 POSE = (0.3, -1.2, 1.4, -1.7, -1.5708, 0.4)
@@ -78,6 +78,7 @@ def test_q_and_minus_q_give_the_same_torque_exactly():
                 for (tau, s_out, diag, _), (tau2, s_out2, diag2, _) in zip(base, _both_laws(t, q2, ref2, mirrored)):
                     assert tau == tau2
                     assert diag[:4] == diag2[:4]
+                    assert s_out2 == (s_out if (q2 == q) == (ref2 == ref) else -s_out)
 
 
 def test_the_hysteresis_keeps_s_from_chattering_in_noise_about_eta_0():
@@ -255,4 +256,4 @@ def test_rv_smc6_with_the_exact_model_gives_sigma_rate_minus_k_sgn_sigma():
         sp, so = _sigma(UR5, q, w, ref, s, lam_p, lam_o)
         rate = [(a - b) / (2 * dt) for a, b in zip(sp1 + so1, sp0 + so0)]
         expected = [-k_p * laws.sgn(v, gains[4]) for v in sp] + [-k_o * laws.sgn(v, gains[5]) for v in so]
-        assert np.allclose(rate, expected, atol=2e-4)
+        assert np.allclose(rate, expected, atol=1e-6)       # central differences: ~4e-9

@@ -3,7 +3,8 @@
 Both FMUs, FMI 2.0 and 3.0: they validate with FMPy; the interface (inputs, outputs,
 parameters, units, time exponents); bad parameters refused in one line naming them; the
 outputs equal laws_spatial's functions bit for bit, the orientation sign s carried; the FMU
-state keeps s; the limit per joint. QuatSmc on the UR5 model in a monolithic loop
+state keeps s; the limit per joint; each FMU with fmus/Ur5.fmu in a Gauss-Seidel loop is the
+monolithic loop bit for bit. QuatSmc on the UR5 model in a monolithic loop
 (tests/support/spatial_loop.py): a start 350 degrees from the target turns 10 degrees; the
 unit quaternions stay unit; the regulation and tracking targets of docs/models.md.
 """
@@ -30,7 +31,7 @@ DIAG = tuple(name for name, _, _ in laws_spatial.DIAGNOSTICS)
 TAUS = tuple("tau%d" % i for i in range(1, 7))
 LIMITS = tuple("tau_max%d" % i for i in range(1, 7))
 DEFAULTS = {"QuatSmc": sl.QUAT_GAINS, "RvSmc6": sl.RV_GAINS}
-UNITS = {"QuatSmc": ("s", "N", "s", "N.m", "m", "rad", None), "RvSmc6": ("s", "m/s", "s", "rad/s", "m", "rad", None)}
+UNITS = {"QuatSmc": ("s", "N", "s", "N.m", "m", "rad", "1"), "RvSmc6": ("s", "m/s", "s", "rad/s", "m", "rad", "1")}
 EXPONENTS = {"QuatSmc": (-1, 2, -1, 2, None, None, None), "RvSmc6": (-1, 1, -1, 1, None, None, None)}
 LAW = {"QuatSmc": laws_spatial.quat_smc, "RvSmc6": laws_spatial.rv_smc6}
 
@@ -203,7 +204,7 @@ def test_a_start_350_degrees_from_the_target_turns_10_degrees():
     axis = (0.6, 0.0, 0.8)
     target = qt.mul(qt.from_axis_angle(axis, math.radians(350.0)), tool)
     assert target[0] * tool[0] + qt.dot(target[1:], tool[1:]) < 0.0     # the naive error is 350 degrees
-    rows, _ = sl.run(laws_spatial.quat_smc, sl.QUAT_GAINS, pose_references.hold(p, target), 0.4)
+    rows, _ = sl.run(laws_spatial.quat_smc, sl.QUAT_GAINS, pose_references.hold(p, target), 0.4, h=1e-3)
     turned = max(sl.angle_between(r[3], tool) for r in rows)
     assert math.degrees(turned) < 11.0
     assert math.degrees(rows[-1][2]) < 1.0 and all(r[5] == -1.0 for r in rows)
@@ -218,12 +219,35 @@ def test_the_unit_quaternions_stay_unit_over_a_run():
         assert abs(math.sqrt(eta * eta + qt.dot(v, v)) - 1.0) < 1e-12
 
 
-def test_regulation_and_tracking_targets():
+@pytest.mark.parametrize("h", (1e-3, 1e-4))     # the UR5 campaign's controller step, and the thesis's
+def test_regulation_and_tracking_targets(h):
     # docs/models.md, "The quaternion CV-SMC": regulation within 1 mm and 0.5 deg; tracking RMS < 2 mm, < 1 deg
-    rows, _ = sl.run(laws_spatial.quat_smc, sl.QUAT_GAINS, sl.regulation_target(), 0.6)
-    final_p, final_o, _, _, _ = sl.figures(rows, 0.5)
+    final_p, final_o, rms_p, rms_o, guarded = sl.short_targets(laws_spatial.quat_smc, sl.QUAT_GAINS, h)
     assert final_p < 1e-3 and final_o < 0.5
-    rows, _ = sl.run(laws_spatial.quat_smc, sl.QUAT_GAINS, sl.tracking_reference(), 0.6)
-    _, _, rms_p, rms_o, _ = sl.figures(rows, 0.3)
     assert rms_p < 2e-3 and rms_o < 1.0
-    assert not any(r[6] for r in rows)
+    assert not guarded
+
+
+@pytest.mark.parametrize("ident", IDENTS)
+def test_the_fmus_closed_loop_with_ur5_fmu_is_the_monolithic_loop_bit_for_bit(fmu_dir, ident):
+    # Gauss-Seidel at h = 1e-3 s: the controller takes the plant's outputs at t_k and steps, then the
+    # plant integrates over [t_k, t_k + h] with that torque (one RK4 substep: max_step = 2e-3 s)
+    h, steps = 1e-3, 100
+    reference = sl.regulation_target()
+    want, _ = sl.run(LAW[ident], DEFAULTS[ident], reference, steps * h, h=h)
+    plant = Slave(fmu_dir, "Ur5", None, {"theta%d_0" % (i + 1): q for i, q in enumerate(sl.POSE)})
+    ctrl = Slave(fmu_dir, ident, None, None, dict(zip(MEASURED + REF, tuple(plant.get(*MEASURED)) + reference(0.0))))
+    try:
+        got = []
+        for k in range(steps):
+            ctrl.set(**dict(zip(MEASURED + REF, tuple(plant.get(*MEASURED)) + reference(k * h))))
+            ctrl.step(k * h, h)
+            tau = ctrl.get(*TAUS)
+            got.append((tuple(tau), ctrl.get("s")[0]))
+            plant.set(**dict(zip(TAUS, tau)))
+            plant.step(k * h, h)
+        assert got == [(r[4], r[5]) for r in want]
+        assert ctrl.errors() == [] and plant.errors() == []
+    finally:
+        ctrl.close()
+        plant.close()

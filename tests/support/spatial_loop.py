@@ -5,7 +5,8 @@ Sampled data as the FMUs: at t_k = k h the law takes the state and the reference
 torque (limited to the UR5's effort limits) is held over [t_k, t_k + h] while
 plant_fmu.spatial.integrate advances the plant (RK4, substeps of at most h).
 
-    PYTHONPATH=. python tests/support/spatial_loop.py      # the default gains' closed-loop figures
+    PYTHONPATH=. python tests/support/spatial_loop.py          # the default gains' closed-loop figures
+    PYTHONPATH=. python tests/support/spatial_loop.py 1e-3     # the same at a controller step h = 1e-3 s
 """
 
 import math
@@ -20,7 +21,7 @@ UR5 = ur5_model.UR5
 H = 1e-4
 # away from the UR5's singularities: elbow bent, wrist 2 at -pi/2, the wrist off joint 1's axis
 POSE = (0.3, -1.2, 1.4, -1.7, -1.5708, 0.4)
-QUAT_GAINS = (0.05, 400.0, 0.05, 20.0, 0.002, 0.005, 0.1)    # QuatSmc's defaults (GAIN_NAMES order)
+QUAT_GAINS = (0.03, 400.0, 0.03, 20.0, 0.006, 0.05, 0.1)    # QuatSmc's defaults (GAIN_NAMES order)
 RV_GAINS = (0.05, 0.5, 0.05, 0.5, 0.005, 0.005, 0.1)         # RvSmc6's defaults
 LAWS = {"QuatSmc": (laws_spatial.quat_smc, QUAT_GAINS), "RvSmc6": (laws_spatial.rv_smc6, RV_GAINS)}
 
@@ -55,6 +56,15 @@ def regulation_target(offset=(0.05, -0.05, 0.05), turn=(0.2, -0.15, 0.25)):
     return pose_references.hold(qt.add(p, offset), qt.mul(qt.exp(turn), tool))
 
 
+# a large move: 0.30 m and 90 degrees (the tool axis from down to along +x), from a start with the tool axis down
+LARGE_START = (0.0, -1.2, 1.5, -math.pi / 2 - 0.3, -math.pi / 2, 0.0)
+
+
+def large_target():
+    """The large move's set point (0.626, 0.309, 0.513) m, the base frame's orientation."""
+    return pose_references.hold((0.626, 0.309, 0.513), qt.IDENTITY)
+
+
 def tracking_reference(radius=0.1, period=4.0, amplitude=0.3):
     """A circle of the given radius [m] and period [s] in the y-z plane through the start pose's tool
     point, the tool turning by amplitude [rad] about a fixed base axis with the same period."""
@@ -75,12 +85,29 @@ def figures(rows, after):
             math.degrees(rms([r[2] for r in tail])), tuple(max(abs(r[4][i]) for r in rows) for i in range(6)))
 
 
-def main(stop_regulation=1.5, stop_tracking=3.0, after=1.0):
+def short_targets(law, gains, h):
+    """The tests' short closed loops: (final position [m] and orientation [deg] errors of a 0.6 s
+    regulation to regulation_target(), RMS position [m] and orientation [deg] errors over
+    [0.3, 0.6] s of tracking_reference(), whether a guard acted in either)."""
+    rows, _ = run(law, gains, regulation_target(), 0.6, h=h)
+    final_p, final_o, _, _, _ = figures(rows, 0.5)
+    track, _ = run(law, gains, tracking_reference(), 0.6, h=h)
+    _, _, rms_p, rms_o, _ = figures(track, 0.3)
+    return final_p, final_o, rms_p, rms_o, any(r[6] for r in rows + track)
+
+
+def main(h=H, stop_regulation=1.5, stop_tracking=3.0, after=1.0):
+    print("h = %g s" % h)
     for name, (law, gains) in LAWS.items():
-        for case, reference, stop in (("regulation", regulation_target(), stop_regulation),
-                                      ("tracking", tracking_reference(), stop_tracking)):
+        for case, reference, stop, q0 in (("regulation", regulation_target(), stop_regulation, POSE),
+                                          ("tracking", tracking_reference(), stop_tracking, POSE),
+                                          ("large", large_target(), 2.0, LARGE_START)):
             start = time.perf_counter()
-            rows, _ = run(law, gains, reference, stop)
+            try:
+                rows, _ = run(law, gains, reference, stop, q0=q0, h=h)
+            except RuntimeError as exc:
+                print("%-8s %-10s %s" % (name, case, exc))
+                continue
             final_p, final_o, rms_p, rms_o, peak = figures(rows, after)
             print("%-8s %-10s final %.3g mm %.3g deg, RMS after %g s %.3g mm %.3g deg, peak |tau| %s N.m (%.0f s)"
                   % (name, case, 1e3 * final_p, final_o, after, 1e3 * rms_p, rms_o,
@@ -89,4 +116,4 @@ def main(stop_regulation=1.5, stop_tracking=3.0, after=1.0):
 
 
 if __name__ == "__main__":
-    main()
+    main(*(float(a) for a in sys.argv[1:2]))
