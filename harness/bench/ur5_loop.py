@@ -6,7 +6,7 @@ import statistics
 from ..core import spatial
 from .timing import BLOCK, harness_blocks
 
-UR5_STEPS = 4000   # per run: 2 s at the study's 0.5 ms step
+UR5_STEPS = 4000   # per run: 4 s at the study's 1 ms step
 
 
 def _scenario(controller):

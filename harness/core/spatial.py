@@ -44,8 +44,8 @@ TRACKING_MIN_SIN5 = 0.220
 DURATION = {"regulation": 2.0, "tracking": 5.0}
 # s: the communication (and controller) step, and the plant's RK4 substep, one per step
 # (docs/study.md, "In three dimensions": measured against 1e-4 s)
-STEP = 5e-4
-DECIMATION = {"regulation": 2, "tracking": 2}   # timeseries.csv every 1 ms; KPIs from every step
+STEP = 1e-3
+DECIMATION = {"regulation": 1, "tracking": 1}
 # Variants: 10 % of each joint's effort limit (EFFORT_LIMITS 150, 150, 150, 28, 28, 28 N.m),
 # signs alternating; a payload at the tool point the controllers do not know; the planar
 # noise variant's 0.0286 deg on every angle.
