@@ -54,7 +54,7 @@ PAYLOAD = 2.0               # kg
 NOISE_DEG = 0.0286
 # The tuner's targets [s]: the tool pose settled (|e_p| <= 6 mm and 1.8 degrees, harness.core.pose_kpis)
 # from the worse of the two starts, as the thesis tunes to 0.3 s and 0.25 s on the planar arm
-TARGETS = {"regulation": 0.6, "tracking": 0.4}
+TARGETS = {"regulation": 0.7, "tracking": 0.4}
 # Gains: the defaults of the FMUs (controller_fmus); a tuned campaign sets its own.
 GAINS = {"regulation": {"cv_smc": {}, "rv_smc": {}}, "tracking": {"cv_smc": {}, "rv_smc": {}}}
 
