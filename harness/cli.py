@@ -73,7 +73,11 @@ def _cmd_run(args):
         raise UsageError(exc) from None
     k = report["kpis"]
     name = report.get("name") or args.scenario
-    if report["status"] == "ok":
+    if report["status"] == "ok" and "int_avg_error" not in k:   # a UR5 run's KPIs
+        from .core import pose_kpis
+        print(f"{name}: ok, {report['steps']} steps in {report['wall_time_s']:.2f} s ({report['loop']} loop); "
+              f"{pose_kpis.line(k)} -> {args.out}")
+    elif report["status"] == "ok":
         print(f"{name}: ok, {report['steps']} steps in {report['wall_time_s']:.2f} s ({report['loop']} loop); int_avg_error "
               f"{k['int_avg_error']:.4g} m.s, max_uinf {k['max_uinf']:.4g} N.m, final_error "
               f"{k['final_error']:.3g} m -> {args.out}")
@@ -131,6 +135,9 @@ def _cmd_bench(args):
         return 0
     if args.links:
         bench.bench_links(rounds=args.rounds)
+        return 0
+    if args.ur5_loop:
+        bench.bench_ur5_loop(rounds=args.rounds)
         return 0
     if args.fmi:
         bench.bench_fmi(rounds=args.rounds)
@@ -193,6 +200,8 @@ def make_parser():
                         "each FMU's doStep alone), which the default output also ends with")
     p.add_argument("--fmi", action="store_true",
                    help="only the FMI 3.0 FMUs' loop against the FMI 2.0 ones', which the default output also has")
+    p.add_argument("--ur5-loop", action="store_true",
+                   help="only the UR5's closed loop (QuatSmc and RvSmc6, FMI 2.0 and 3.0): steps per second")
     p.add_argument("--engines", action="store_true",
                    help="instead: harness (Jacobi) vs libcosim vs Ecos on the same exported loop, pinned "
                         "to one CPU and not, each run in its own process")

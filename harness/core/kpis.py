@@ -25,10 +25,11 @@ TRANSIENT = {"regulation": 0.5, "tracking": 1.0}
 
 
 def problem_of(reference_type):
-    """The problem a [reference] type poses: a "point" is regulation, any other type tracking; None for None."""
+    """The problem a [reference] type poses: a "point" (the UR5's "pose") is regulation, any other type
+    tracking; None for None."""
     if reference_type is None:
         return None
-    return "regulation" if reference_type == "point" else "tracking"
+    return "regulation" if reference_type in ("point", "pose") else "tracking"
 
 
 def finite(v):
@@ -82,7 +83,12 @@ def settling_time(t, x, y, x_ref, y_ref):
     """
     r = np.hypot(x, y)
     rd = np.hypot(x_ref, y_ref)
-    outside = np.abs(r - rd) > BAND * rd
+    return settled_from(t, np.abs(r - rd) > BAND * rd)
+
+
+def settled_from(t, outside):
+    """Time [s] from the start after which `outside` (per sample: out of a band) stays false for good;
+    None if it is true at the last sample, 0 if it never is."""
     if outside[-1]:
         return None
     if not outside.any():
