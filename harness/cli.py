@@ -42,14 +42,18 @@ def _animation_path(given):
 
 
 def _write_animation(path, table, prepared, name):
-    """Write the arm's GIF of the run's full-rate table (link lengths from the scenario's [plant]); print the path."""
-    from .report import arm
+    """Write the arm's GIF of the run's full-rate table (a planar arm's link lengths from the scenario's
+    [plant]; the spatial arm in 3-D from its joint origins); print the path."""
+    from .report import arm, arm3d
 
     plant = prepared.scenario["plant"]
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        frames = arm.animate(path, table, arm.plant_lengths(plant),
-                             title=f"{name}, {plant['links']} links")
+        if arm3d.is_spatial(table):
+            frames = arm3d.animate(path, table, title=f"{name}, {str(plant.get('model', 'spatial')).upper()}")
+        else:
+            frames = arm.animate(path, table, arm.plant_lengths(plant),
+                                 title=f"{name}, {plant['links']} links")
     except (OSError, ValueError) as exc:
         raise UsageError(f"--animate {path}: {exc}") from None
     print(f"animation: {frames} frames -> {path}")

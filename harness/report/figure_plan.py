@@ -5,14 +5,16 @@ Per group (harness.report.grouping): the TCP response, the torques, both SMCs' s
 group with a sliding-mode run) and the thesis's KPI curves (harness.report.time_figures); per problem of
 a campaign without splitting axes, the arm at a few instants (harness.report.arm) and, without Monte
 Carlo samples, the KPI bars (harness.report.figures); per group of a Monte Carlo campaign, its box plots.
+A group of spatial (UR5) runs (harness.report.spatial) has its tool pose and six torques instead
+(harness.report.pose_figures), and its problem the arm in 3-D per run (harness.report.arm3d).
 """
 
 import os
 from dataclasses import dataclass, field
 
-from . import arm, figures, time_figures
+from . import arm, arm3d, figures, pose_figures, spatial, time_figures
 from .grouping import slug
-from .plotting import ordered
+from .plotting import label, ordered
 
 
 GROUP_FIGURES = (  # kind, caption, the data it needs (said when no run of a group has it)
@@ -27,6 +29,15 @@ GROUP_FIGURES = (  # kind, caption, the data it needs (said when no run of a gro
 )
 
 
+SPATIAL_GROUP_FIGURES = (  # a group of spatial (UR5) runs: harness.report.pose_figures
+    ("pose", "tool point x(t), y(t), z(t) against the reference; the position error |p - p_d| and the "
+             "orientation error 2 acos|<q, q_d>| (log); ||u||_inf from every sample", "a stored time series of "
+                                                                                       "the tool pose"),
+    ("torques", "the six joint torques: window mean in its min-max band, every sample",
+     "six-torque window statistics (envelope.csv)"),
+)
+
+
 def _wants_surfaces(members):
     """Whether a group has a sliding-mode run (or one whose envelope has sliding surfaces)."""
     return any(r.axes["controller"] in ("cv_smc", "rv_smc") or
@@ -38,13 +49,15 @@ class Plan:
     """The figure jobs (dicts a worker draws from) and where each PNG goes on the page.
 
     group_figs: group key -> [(kind, path, caption, the data it needs)]; overview: problem -> path of
-    its KPI bars; snapshots: problem -> (path, caption) of the arm; boxes: group key -> path.
+    its KPI bars; snapshots: problem -> (path, caption) of the arm; arms3d: problem -> [(path, caption)]
+    of the spatial arm, one per run; boxes: group key -> path.
     """
 
     jobs: list
     group_figs: dict
     overview: dict = field(default_factory=dict)
     snapshots: dict = field(default_factory=dict)
+    arms3d: dict = field(default_factory=dict)
     boxes: dict = field(default_factory=dict)
 
 
@@ -56,6 +69,8 @@ def plan(meta, rows, grouping, problems, controllers, fig_dir):
         more, out.overview = _plan_overviews(rows, problems, controllers, fig_dir)
         out.jobs += more
     more, out.snapshots = _plan_snapshots(grouping, fig_dir)
+    out.jobs += more
+    more, out.arms3d = _plan_arms3d(grouping, fig_dir)
     out.jobs += more
     if "sample" in meta["axes"]:
         more, out.boxes = _plan_boxes(rows, grouping, controllers, fig_dir)
@@ -71,7 +86,7 @@ def _plan_groups(grouping, fig_dir):
         # runs without a folder (an error before it was made, or not run) have nothing to draw
         job_runs = [(r.id, r.axes, str(r.path)) for r in members if r.path is not None]
         figs = []
-        for kind, caption, needs in GROUP_FIGURES:
+        for kind, caption, needs in SPATIAL_GROUP_FIGURES if spatial.is_spatial_group(members) else GROUP_FIGURES:
             if kind == "surfaces" and not _wants_surfaces(members):
                 continue
             path = fig_dir / ("%s-%s.png" % (slug(key), kind))
@@ -87,7 +102,7 @@ def _plan_snapshots(grouping, fig_dir):
     first variant (ideal in the thesis's order) at a few instants; problem -> (path, caption)."""
     jobs_list, snapshots = [], {}
     for key, members in grouping.groups.items():
-        if grouping.axes or key[0] in snapshots:
+        if grouping.axes or key[0] in snapshots or spatial.is_spatial_group(members):
             continue
         job_runs = [(r.id, r.axes, str(r.path)) for r in ordered(members) if r.path is not None]
         if not job_runs:
@@ -98,6 +113,27 @@ def _plan_snapshots(grouping, fig_dir):
         snapshots[key[0]] = (path, "%s: the arm at five instants over the reference (thin grey) and the TCP "
                                    "path, one panel per controller; darker = later." % title)
     return jobs_list, snapshots
+
+
+def _plan_arms3d(grouping, fig_dir):
+    """3-D arm jobs (harness.report.arm3d) of a campaign's spatial runs: per problem, one figure per
+    controller's run of its first variant; problem -> [(path, caption)]."""
+    jobs_list, arms = [], {}
+    for key, members in grouping.groups.items():
+        if grouping.axes or key[0] in arms or not spatial.is_spatial_group(members):
+            continue
+        arms[key[0]] = []
+        for r in ordered(members):
+            if r.path is None:
+                continue
+            path = fig_dir / ("%s-%s-arm3d.png" % (slug(key), slug((r.axes["controller"],))))
+            title = "%s, %s" % (grouping.title(key), label(r.axes["controller"]))
+            jobs_list.append({"kind": "snapshots3d", "runs": [(r.id, r.axes, str(r.path))], "title": title,
+                              "path": str(path)})
+            arms[key[0]].append((path, "%s: the arm at five instants over the reference (thin grey) and the tool "
+                                       "path, with the tool frame's axes (x red, y green, z blue); darker = later."
+                                 % title))
+    return jobs_list, arms
 
 
 def _plan_overviews(rows, problems, controllers, fig_dir):
@@ -128,6 +164,10 @@ def render(job):
     kind = job["kind"]
     if kind == "snapshots":
         return arm.fig_run_snapshots(job)
+    if kind == "snapshots3d":
+        return arm3d.fig_run_snapshots(job)
+    if kind in pose_figures.FIGURES:
+        return pose_figures.FIGURES[kind](time_figures.load(job["runs"]), job["title"], job["path"])
     if kind in time_figures.FIGURES:
         return time_figures.FIGURES[kind](time_figures.load(job["runs"]), job["title"], job["path"])
     if kind == "overview":

@@ -5,7 +5,8 @@ redraws it without simulating. Contents:
 
 * the claims table of the thesis (harness.report.claims: evidence computed from the runs, verdicts),
   with --compare DIR2 beside the other campaign's verdicts and what changed (harness.report.findings);
-  for a 3-link campaign, what the redundant arm shows (harness.report.redundancy);
+  for a 3-link campaign, what the redundant arm shows (harness.report.redundancy); for a campaign of the
+  UR5, its KPI tables and claim (e) on it (harness.report.spatial), beside a planar --compare campaign;
 * error-effort fronts (harness.report.fronts) for a campaign that sweeps controller.time_scale;
 * on realistic hardware (harness.report.hardware): KPIs against the controller's step for a campaign
   that sweeps controller.step, a KPI table per preset for one that sweeps hardware.preset;
@@ -29,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from . import claims as claims_mod
-from . import figure_plan, findings, fronts, hardware, redundancy, sections
+from . import figure_plan, findings, fronts, hardware, redundancy, sections, spatial
 from ..studies import results
 from .document import Doc
 from .grouping import Grouping
@@ -62,8 +63,12 @@ def build(out_dir, jobs=None, compare=None):
     statements = redundancy.evaluate(runs)
     if statements:
         findings.redundant_arm(doc, statements, all(redundancy.is_redundant(r) for r in runs))
-    if not statements or not all(redundancy.is_redundant(r) for r in runs):
+    only_spatial = all(spatial.is_spatial(r) for r in runs)
+    if (not statements or not all(redundancy.is_redundant(r) for r in runs)) and not only_spatial:
         findings.thesis_claims(doc, claims, meta, other)
+    if any(spatial.is_spatial(r) for r in runs):
+        claim = spatial.section(doc, runs, _planar(other))
+        _write(out / "spatial.json", json.dumps(claim, indent=2, default=_json_default) + "\n")
     (out / "claims.json").write_text(json.dumps(claims, indent=2, default=_json_default) + "\n")
     if statements:
         _write(out / "redundancy.json", json.dumps(statements, indent=2, default=_json_default) + "\n")
@@ -82,6 +87,15 @@ def build(out_dir, jobs=None, compare=None):
     _write(md, doc.markdown(out))
     _write(page, doc.html("Campaign %s" % meta["name"]))
     return {"md": md, "html": page, "figures": sorted(fig_dir.glob("*.png")), "claims": claims}
+
+
+def _planar(other):
+    """(name, runs, claims) of a planar campaign given with --compare, for the spatial tables; else None."""
+    if other is None:
+        return None
+    meta, folder, theirs = other
+    planar_runs = [r for r in results.load_runs(folder, meta) if not spatial.is_spatial(r)]
+    return (meta["name"], planar_runs, theirs) if planar_runs else None
 
 
 def _json_default(o):

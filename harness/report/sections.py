@@ -242,6 +242,9 @@ def figures_by_problem(doc, meta, problems, grouping, plan, drawn):
                       "its log scales.")
         if p in snapshots and str(snapshots[p][0]) in drawn:
             doc.fig(*snapshots[p])
+        for path, caption in plan.arms3d.get(p, ()):
+            if str(path) in drawn:
+                doc.fig(path, caption)
         for key, figs in plan.group_figs.items():
             if key[0] != p:
                 continue

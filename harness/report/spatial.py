@@ -1,0 +1,193 @@
+"""The spatial arm (the UR5, `[plant] model = "ur5"`) in the report: which runs are spatial, the KPI
+tables per problem and variant, and the thesis's claim (e) judged on the spatial runs.
+
+The tables read each run's own KPIs (kpis.json): the position error |p - p_d| and the orientation
+error 2 acos|eta| (docs/scenarios.md, "KPIs"), the effort and the torques' total variation. With
+--compare DIR2 of a planar campaign (the thesis-tuned one, say), each spatial table has the planar
+campaign's table of the same problem and variant beside it, in the same columns (a planar run has no
+orientation). A run that is not ok shows its status in its cells and its reason under the table.
+
+Claim (e), "in tracking the CV-SMC has the lowest error once converged and needs far less control
+effort than the RV-SMC", on the spatial runs (tracking, ideal): the quaternion CV-SMC against the
+six-joint RV-SMC, four sub-conditions: a lower RMS position error and a lower RMS orientation error
+after the transient, and an integral and a peak of ||u||_inf each at most claims.FAR_LESS of the RV-SMC's.
+"""
+
+from ..core.kpis import finite
+from . import claims
+from .plotting import label
+
+CV, RV = "quat_smc", "rv_smc6"   # the spatial controllers, as the campaign names them
+SCOPE = ("tracking", "ideal")
+NO_VALUE = "\u2014"
+# (KPI, column header, scale to the unit shown, the planar campaign's KPI of the same meaning or None)
+TABLE_KPIS = (
+    ("rms_position_error_after_transient", "RMS |p - p_d| after the transient [mm]", 1e3,
+     "rms_error_after_transient"),
+    ("final_position_error", "final |p - p_d| [mm]", 1e3, "final_error"),
+    ("rms_orientation_error_after_transient", "RMS orientation error after the transient [deg]", 1.0, None),
+    ("final_orientation_error", "final orientation error [deg]", 1.0, None),
+    ("int_uinf", "integral of ||u||_inf [N.m.s]", 1.0, "int_uinf"),
+    ("max_uinf", "peak ||u||_inf [N.m]", 1.0, "max_uinf"),
+    ("chattering_inf", "TV of u per second, largest joint [N.m/s]", 1.0, "chattering_inf"),
+)
+POSITION, ORIENTATION = TABLE_KPIS[0][0], TABLE_KPIS[2][0]
+
+
+def is_spatial(run):
+    """Whether a run is of the spatial arm: its scenario's [plant] model is "ur5"."""
+    return ((run.scenario or {}).get("plant") or {}).get("model") == "ur5"
+
+
+def is_spatial_group(members):
+    """Whether a group of runs has a spatial one (then it is drawn as the spatial arm)."""
+    return any(is_spatial(r) for r in members if r.path is not None or r.__dict__.get("scenario"))
+
+
+def _ordered(runs, key):
+    return list(dict.fromkeys(r.axes.get(key) for r in runs))
+
+
+def _fmt(v, scale):
+    v = finite(v)
+    return NO_VALUE if v is None else "%.4g" % (v * scale)
+
+
+def kpi_table(runs, problem, variant, planar=False):
+    """(header, rows, classes) of one problem and variant: a row per controller, a column per KPI of
+    TABLE_KPIS (planar: the planar counterpart, NO_VALUE where there is none); a run that is not ok
+    shows its status with its value where it has one."""
+    group = [r for r in runs if (r.axes.get("problem"), r.axes.get("variant")) == (problem, variant)]
+    rows, classes = [], []
+    for c in _ordered(group, "controller"):
+        r = next(r for r in group if r.axes.get("controller") == c)
+        cells, cls = [label(c)], [""]
+        for kpi, _, scale, counterpart in TABLE_KPIS:
+            name = counterpart if planar else kpi
+            text = NO_VALUE if name is None else _fmt(r.kpis.get(name), scale)
+            cells.append(text if r.ok else "%s (%s)" % (text, r.status) if text != NO_VALUE else r.status)
+            cls.append("num" if r.ok else "failed")
+        rows.append(cells)
+        classes.append(cls)
+    return ["controller"] + [h for _, h, _, _ in TABLE_KPIS], rows, classes
+
+
+def not_ok(runs):
+    """[run, status, reason] of each run that is not ok (never dropped: a diverged run is a result)."""
+    return [[r.id, r.status, r.reason or "no reason given"] for r in runs if not r.ok]
+
+
+def _cell(runs, controller):
+    for r in runs:
+        if (r.axes.get("problem"), r.axes.get("variant"), r.axes.get("controller")) == SCOPE + (controller,):
+            return r
+    return None
+
+
+def _evidence(numbers):
+    def mm(v):
+        return claims.NO_DATA if v is None else "%.3g mm" % (1e3 * v)
+
+    def deg(v):
+        return claims.NO_DATA if v is None else "%.3g deg" % v
+
+    def ratio(v):
+        return claims.NO_DATA if v is None else "%.3g" % v
+
+    n, cv, rv = numbers, label(CV), label(RV)
+    return ("RMS |p - p_d| after the transient: %s %s, %s %s; RMS orientation error: %s %s, %s %s; %s / %s: "
+            "integral of ||u||_inf %s, peak %s" % (
+                cv, mm(n["position"][CV]), rv, mm(n["position"][RV]), cv, deg(n["orientation"][CV]), rv,
+                deg(n["orientation"][RV]), cv, rv, ratio(n["ratio_int_uinf"]), ratio(n["ratio_max_uinf"])))
+
+
+def _sentence(numbers, verdict):
+    """The claim's one sentence, worded from the numbers."""
+    n = numbers
+    lower = [what for what, key in (("position", "position"), ("orientation", "orientation"))
+             if n[key][CV] is not None and n[key][RV] is not None and n[key][CV] < n[key][RV]]
+    err = ("a lower %s error than the %s" % (" and ".join(lower), label(RV)) if lower
+           else "no lower error than the %s" % label(RV))
+    r_int, r_max = n["ratio_int_uinf"], n["ratio_max_uinf"]
+    effort = ("%.2g of its effort (integral of ||u||_inf) and %.2g of its peak" % (r_int, r_max)
+              if r_int is not None and r_max is not None else "an effort that cannot be compared (no data)")
+    return "On the UR5, tracking (ideal), the %s has %s once converged and needs %s: claim (e) %s." % (
+        label(CV), err, effort, {"partly": "holds partly"}.get(verdict, verdict))
+
+
+def claim_e(runs):
+    """Claim (e) on the spatial runs: {id, claim, scope, rule, evidence, numbers, flags, verdict, sentence}.
+
+    Not evaluated when either controller's tracking/ideal run is absent, not run or an error; a failed
+    run is a false sub-condition (a diverged controller does not track).
+    """
+    out = {"id": "e", "claim": dict((c[0], c[1]) for c in claims.CLAIMS)["e"], "scope": "%s, %s (UR5)" % SCOPE,
+           "rule": "%s's RMS |p - p_d| and RMS orientation error after the transient each lower than the %s's; "
+                   "its integral and its peak of ||u||_inf each at most %.2g of the %s's"
+                   % (label(CV), label(RV), claims.FAR_LESS, label(RV))}
+    cells = {c: _cell(runs, c) for c in (CV, RV)}
+    absent = ["%s/%s/%s (%s)" % (SCOPE + (c,) + ("not in the campaign" if r is None else r.status,))
+              for c, r in cells.items() if r is None or r.status not in ("ok", "failed")]
+    if absent:
+        return dict(out, evidence="needs run " + ", ".join(absent), numbers={}, flags=[],
+                    verdict="not evaluated", sentence="Claim (e) is not evaluated on the UR5: it needs run %s."
+                                                      % ", ".join(absent))
+
+    def kpi(c, name, scale=1.0):
+        v = claims._kpi(cells[c], name)
+        return None if v is None else v * scale
+
+    numbers = {"position": {c: kpi(c, POSITION) for c in cells},
+               "orientation": {c: kpi(c, ORIENTATION) for c in cells},
+               "int_uinf": {c: kpi(c, "int_uinf") for c in cells}, "max_uinf": {c: kpi(c, "max_uinf") for c in cells}}
+    numbers["ratio_int_uinf"] = claims._ratio(numbers["int_uinf"][CV], numbers["int_uinf"][RV])
+    numbers["ratio_max_uinf"] = claims._ratio(numbers["max_uinf"][CV], numbers["max_uinf"][RV])
+    flags = [numbers[k][CV] is not None and numbers[k][RV] is not None and numbers[k][CV] < numbers[k][RV]
+             for k in ("position", "orientation")]
+    flags += [numbers[k] is not None and numbers[k] <= claims.FAR_LESS for k in ("ratio_int_uinf", "ratio_max_uinf")]
+    verdict = claims.verdict(flags)
+    return dict(out, evidence=_evidence(numbers), numbers=numbers, flags=flags, verdict=verdict,
+                sentence=_sentence(numbers, verdict))
+
+
+def section(doc, runs, planar=None):
+    """The spatial section of a report: claim (e) on the UR5 runs and its sentence, a KPI table per problem
+    and variant (planar: (name, runs, claims) of a planar campaign given with --compare, whose table of the
+    same problem and variant stands beside each), and the runs that are not ok with their reasons."""
+    from .findings import VERDICT_CLASS
+
+    runs = [r for r in runs if is_spatial(r)]
+    doc.h(2, "The spatial arm (UR5)", "spatial")
+    doc.p("The six-joint UR5 ([plant] model = \"ur5\") tracking a tool pose: position error |p - p_d| and "
+          "orientation error 2 acos|eta| (the angle of the rotation between the tool frame and the reference "
+          "frame), KPIs from every sample (kpis.json); effort: ||u||_inf = max_i |tau_i|; TV: the torques' total "
+          "variation per second of the largest joint. A run that is not ok shows its status in its cells and its "
+          "reason under the tables." + (" Beside each table: the same problem and variant of the planar campaign "
+                                        "%s, in the same columns (the planar arm has no orientation)." % planar[0]
+                                        if planar else ""))
+    claim = claim_e(runs)
+    header = ["", "claim", "scope", "evidence (measured)", "rule", "verdict, UR5"]
+    row = ["(e)", claim["claim"], claim["scope"], claim["evidence"], claim["rule"], claim["verdict"]]
+    cls = [""] * 5 + [VERDICT_CLASS.get(claim["verdict"], "na")]
+    if planar:
+        theirs = next((c for c in planar[2] if c["id"] == "e"), {"verdict": "not evaluated"})
+        header.append("verdict, planar (%s)" % planar[0])
+        row.append(theirs["verdict"])
+        cls.append(VERDICT_CLASS.get(theirs["verdict"], "na"))
+    doc.table(header, [row], [cls])
+    doc.p(claim["sentence"])
+    for problem in _ordered(runs, "problem"):
+        doc.h(3, "UR5, problem: %s" % problem)
+        items = []
+        for variant in _ordered([r for r in runs if r.axes.get("problem") == problem], "variant"):
+            items.append(("%s, %s: UR5" % (problem, variant),) + kpi_table(runs, problem, variant))
+            theirs = [r for r in (planar[1] if planar else ()) if
+                      (r.axes.get("problem"), r.axes.get("variant")) == (problem, variant)]
+            if theirs:
+                items.append(("%s, %s: planar (%s)" % (problem, variant, planar[0]),) +
+                             kpi_table(theirs, problem, variant, planar=True))
+        doc.grid(items)
+    bad = not_ok(runs)
+    if bad:
+        doc.table(["run", "status", "reason"], bad)
+    return claim
