@@ -33,8 +33,8 @@ SPATIAL_GROUP_FIGURES = (  # a group of spatial (UR5) runs: harness.report.pose_
     ("pose", "tool point x(t), y(t), z(t) against the reference; the position error |p - p_d| and the "
              "orientation error 2 acos|<q, q_d>| (log); ||u||_inf from every sample", "a stored time series of "
                                                                                        "the tool pose"),
-    ("torques", "the six joint torques: window mean in its min-max band, every sample",
-     "six-torque window statistics (envelope.csv)"),
+    ("torques", "the six joint torques: window mean in its min-max band, every sample (or the stored samples "
+                "of a run without window statistics)", "a stored torque"),
 )
 
 

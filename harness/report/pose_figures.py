@@ -10,7 +10,7 @@ import numpy as np
 
 from .plotting import (failed_note, finite_range, label, log_y, ordered, pyplot, save, status_note,
                        style, usable)
-from .time_figures import REF_STYLE, _band, _enveloped, _symlog, _thin
+from .time_figures import REF_STYLE, _band, _env, _enveloped, _symlog, _thin
 
 POSE_COLUMNS = ("x", "y", "z", "x_ref", "y_ref", "z_ref", "qw", "qx", "qy", "qz", "qw_ref", "qx_ref", "qy_ref",
                 "qz_ref")
@@ -98,22 +98,38 @@ def _effort(ax, runs):
     ax.set_ylabel("||u||_inf [N.m], log")
 
 
-TORQUE_COLUMNS = tuple("tau%d_%s" % (j, s) for j in range(1, JOINTS + 1) for s in ("min", "max", "mean"))
+def _torque_source(run, j):
+    """(time, (min, max, mean) or None, stored samples or None) of joint j's torque: the envelope's window
+    statistics of every sample where it has them, else the stored (decimated) time series; None without."""
+    env = _env(run, *("tau%d_%s" % (j, s) for s in ("min", "max", "mean")))
+    if env is not None:
+        return env["time"], tuple(env["tau%d_%s" % (j, s)] for s in ("min", "max", "mean")), None
+    if usable(run.timeseries, ("tau%d" % j,)):
+        ts = _thin(run.timeseries)
+        return ts["time"], None, ts["tau%d" % j]
+    return None
 
 
 def fig_torques(runs, title, path):
-    """The six joint torques from the envelope: window mean (line) in the window's min-max band, symlog;
-    None if no run has an envelope of six torques."""
+    """The six joint torques, symlog: the envelope's window mean in its min-max band (every sample), or
+    the stored samples of a run without one; None if no run has a torque."""
     runs = ordered(runs)
-    drawn = list(_enveloped(runs, *TORQUE_COLUMNS))
-    if not drawn:
+    sources = [[_torque_source(r, j) for j in range(1, JOINTS + 1)] for r in runs]
+    if not any(s is not None for per_run in sources for s in per_run):
         return None
     plt = pyplot()
     fig, axes = plt.subplots(2, 3, figsize=(14.5, 7.4), sharex=True, gridspec_kw=dict(
         left=0.06, right=0.99, bottom=0.07, top=0.88, wspace=0.25, hspace=0.25))
-    for r, env, st, lab, t in drawn:
-        for j, ax in enumerate(axes.flat, 1):
-            _band(ax, t, env["tau%d_min" % j], env["tau%d_max" % j], env["tau%d_mean" % j], st, lab)
+    for i, (r, per_run) in enumerate(zip(runs, sources)):
+        st, lab = style(r.axes["controller"], i), label(r.axes["controller"]) + status_note(r)
+        for ax, source in zip(axes.flat, per_run):
+            if source is None:
+                continue
+            t, band, samples = source
+            if band is not None:
+                _band(ax, t, *band, st, lab)
+            else:
+                ax.plot(t, samples, label=lab + " (stored samples)", **st)
     for j, ax in enumerate(axes.flat, 1):
         _symlog(ax, 1.0)
         ax.set_title("joint %d torque tau%d" % (j, j))

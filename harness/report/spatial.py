@@ -41,7 +41,7 @@ def is_spatial(run):
 
 def is_spatial_group(members):
     """Whether a group of runs has a spatial one (then it is drawn as the spatial arm)."""
-    return any(is_spatial(r) for r in members if r.path is not None or r.__dict__.get("scenario"))
+    return any(is_spatial(r) for r in members)
 
 
 def _ordered(runs, key):

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from harness.report import arm, figures, plotting, time_figures
+from harness.report import arm, arm3d, figures, plotting, pose_figures, time_figures
 
 
 @pytest.fixture
@@ -17,7 +17,7 @@ def drawn(monkeypatch):
                       "yscales": [ax.get_yscale() for ax in fig.axes]})
         real(fig, path)
 
-    for module in (plotting, figures, time_figures, arm):  # each module's own name for save
+    for module in (plotting, figures, time_figures, arm, arm3d, pose_figures):  # each module's own name for save
         monkeypatch.setattr(module, "save", spy)
     return saved
 

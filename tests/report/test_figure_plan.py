@@ -100,3 +100,41 @@ def test_render_from_run_folders(case, tmp_path, drawn):
                "title": "t", "path": path}
         assert figure_plan.render(job) == (path if has_data else None)
     assert len(drawn) == (3 if has_data else 0)
+
+
+def test_a_spatial_campaign_gets_its_pose_torques_and_one_3d_arm_per_run(tmp_path):
+    runs = [_run(tmp_path, p, v, c) for p in ("regulation", "tracking") for v in ("ideal", "noise")
+            for c in ("quat_smc", "rv_smc6")]
+    for r in runs:
+        r.__dict__["scenario"] = {"plant": {"model": "ur5"}}
+    plan = _plan(tmp_path, runs)
+    assert {key: [kind for kind, _, _, _ in figs] for key, figs in plan.group_figs.items()} == {
+        key: ["pose", "torques"] for key in plan.group_figs}
+    assert plan.snapshots == {}   # no planar stick figures of a spatial arm
+    assert {p: [path.name for path, _ in arms] for p, arms in plan.arms3d.items()} == {
+        p: ["%s-ideal-%s-arm3d.png" % (p, c) for c in ("quat_smc", "rv_smc6")] for p in ("regulation", "tracking")}
+    jobs = [j for j in plan.jobs if j["kind"] == "snapshots3d"]
+    assert [len(j["runs"]) for j in jobs] == [1] * 4   # one figure per run
+    assert sorted({j["kind"] for j in plan.jobs}) == ["overview", "pose", "snapshots3d", "torques"]
+
+
+def test_3d_and_pose_jobs_draw_from_a_saved_spatial_run(tmp_path, drawn):
+    import numpy as np
+
+    from support import ur5_table
+
+    table = ur5_table.table(stop=0.4)
+    d = _folder(tmp_path, "run")
+    cols = list(table)
+    rows = np.column_stack([table[c] for c in cols])
+    (d / "timeseries.csv").write_text(",".join(cols) + "\n" + "\n".join(",".join(repr(float(v)) for v in r)
+                                                                        for r in rows) + "\n")
+    axes = {"problem": "tracking", "variant": "ideal", "controller": "quat_smc"}
+    for kind in ("snapshots3d", "pose", "torques"):
+        path = str(tmp_path / ("%s.png" % kind))
+        assert figure_plan.render({"kind": kind, "runs": [("tracking/ideal/quat_smc", axes, str(d))],
+                                   "title": "t", "path": path}) == path
+    assert len(drawn) == 3
+    planar = _folder(tmp_path, "planar", HEADER + "0,0.1,0.2,0.1,0.25,1,2\n0.1,0.1,0.21,0.1,0.25,1,2\n")
+    assert figure_plan.render({"kind": "snapshots3d", "runs": [("r", axes, str(planar))], "title": "t",
+                               "path": str(tmp_path / "none.png")}) is None

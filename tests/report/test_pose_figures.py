@@ -1,0 +1,86 @@
+"""The spatial runs' time-series figures (harness.report.pose_figures): the errors against the known
+distance and angle of a synthetic reference, the pose figure's log axes, the six torques."""
+
+import math
+
+import numpy as np
+import pytest
+
+from harness.core.series import RunData
+from harness.report import pose_figures
+from support import ur5_table
+
+
+@pytest.fixture(scope="module")
+def table():
+    return ur5_table.table(stop=2.0)
+
+
+def _run(controller, table, status="ok", envelope=None):
+    return RunData("tracking/ideal/" + controller, {"problem": "tracking", "variant": "ideal",
+                                                    "controller": controller},
+                   {"status": status, "reason": "" if status == "ok" else "diverged", "kpis": {}},
+                   timeseries=table, envelope=envelope, scenario={"plant": {"model": "ur5"}})
+
+
+def _envelope(table):
+    """Window statistics of a table's six torques and of ||u||_inf, windows of 10 rows."""
+    idx = np.arange(0, len(table["time"]), 10)
+    env = {"time": table["time"][idx]}
+    uinf = np.max([np.abs(table["tau%d" % j]) for j in range(1, 7)], axis=0)
+    for name, a in [("tau%d" % j, table["tau%d" % j]) for j in range(1, 7)] + [("uinf", uinf)]:
+        env[name + "_min"] = np.minimum.reduceat(a, idx)
+        env[name + "_max"] = np.maximum.reduceat(a, idx)
+        env[name + "_mean"] = np.add.reduceat(a, idx) / np.diff(np.append(idx, len(a)))
+    return env
+
+
+def test_the_errors_are_the_references_distance_and_angle(table):
+    t = table["time"]
+    np.testing.assert_allclose(pose_figures.position_error(table), 0.02 * np.exp(-2 * t) + 1e-4, rtol=1e-9)
+    np.testing.assert_allclose(pose_figures.orientation_error(table), np.radians(5 * np.exp(-2 * t) + 0.01),
+                               rtol=1e-6)
+    flipped = dict(table, **{c: -table[c] for c in ("qw", "qx", "qy", "qz")})   # the same rotation
+    np.testing.assert_allclose(pose_figures.orientation_error(flipped), pose_figures.orientation_error(table),
+                               atol=1e-12)
+    same = dict(table, **{c + "_ref": table[c] for c in ("qw", "qx", "qy", "qz")})
+    assert np.all(pose_figures.orientation_error(same) < 1e-7)   # acos near 1 is not NaN
+
+
+def test_the_pose_figure_has_log_error_axes(tmp_path, table, drawn, png_ok):
+    failed = {k: v.copy() for k, v in table.items()}
+    failed["x"][300:] = np.nan
+    runs = [_run("quat_smc", table, envelope=_envelope(table)), _run("rv_smc6", failed, "failed")]
+    out = pose_figures.fig_pose(runs, "tracking, ideal", tmp_path / "pose.png")
+    png_ok(out)
+    (fig,) = drawn
+    assert fig["yscales"] == ["linear"] * 3 + ["log"] * 3   # x, y, z; position, orientation error, effort
+    assert any("FAILED" in t for t in fig["texts"])   # the failed run is drawn and named
+    no_pose = {k: v for k, v in table.items() if not k.startswith("q")}
+    assert pose_figures.fig_pose([_run("quat_smc", no_pose)], "t", tmp_path / "none.png") is None
+    assert not (tmp_path / "none.png").exists()
+
+
+def test_the_torques_from_the_envelope_or_the_stored_samples(tmp_path, table, drawn, png_ok):
+    runs = [_run("quat_smc", table, envelope=_envelope(table)), _run("rv_smc6", table)]   # the second: samples
+    png_ok(pose_figures.fig_torques(runs, "tracking, ideal", tmp_path / "tau.png"))
+    assert drawn[0]["yscales"] == ["symlog"] * 6
+    no_tau = {k: v for k, v in table.items() if not k.startswith("tau")}
+    assert pose_figures.fig_torques([_run("quat_smc", no_tau)], "t", tmp_path / "none.png") is None
+
+
+def test_degrees_and_millimetres_on_the_axes(tmp_path, table, monkeypatch):
+    seen = {}
+    real = pose_figures.save
+
+    def spy(fig, path):
+        ax_p, ax_o = fig.axes[3], fig.axes[4]
+        seen["position"] = np.nanmax(ax_p.lines[0].get_ydata())
+        seen["orientation"] = np.nanmax(ax_o.lines[0].get_ydata())
+        real(fig, path)
+
+    monkeypatch.setattr(pose_figures, "save", spy)
+    pose_figures.fig_pose([_run("quat_smc", table)], "t", tmp_path / "p.png")
+    assert seen["position"] == pytest.approx(20.1, rel=1e-9)        # 20 mm + 0.1 mm at t = 0
+    assert seen["orientation"] == pytest.approx(5.01, rel=1e-6)     # 5 deg + 0.01 deg
+    assert math.isfinite(seen["position"])

@@ -1,0 +1,111 @@
+"""The spatial section (harness.report.spatial): its tables show the KPIs given, claim (e) on the UR5
+follows the numbers when they turn around, and runs that are not ok keep their reasons."""
+
+import pytest
+
+from harness.core.series import RunData
+from harness.report import spatial
+from harness.report.document import Doc
+
+CV, RV = spatial.CV, spatial.RV
+GOOD = {"rms_position_error_after_transient": 0.4e-3, "final_position_error": 0.2e-3,
+        "rms_orientation_error_after_transient": 0.05, "final_orientation_error": 0.02,
+        "int_uinf": 40.0, "max_uinf": 30.0, "chattering_inf": 120.0}
+BAD = {"rms_position_error_after_transient": 2.5e-3, "final_position_error": 1.5e-3,
+       "rms_orientation_error_after_transient": 0.7, "final_orientation_error": 0.3,
+       "int_uinf": 400.0, "max_uinf": 140.0, "chattering_inf": 9000.0}
+
+
+def _run(problem, variant, controller, kpis, status="ok", reason="", model="ur5"):
+    return RunData("%s/%s/%s" % (problem, variant, controller),
+                   {"problem": problem, "variant": variant, "controller": controller},
+                   {"status": status, "reason": reason, "kpis": kpis}, scenario={"plant": {"model": model}})
+
+
+def campaign(cv=GOOD, rv=BAD, cv_status="ok"):
+    runs = []
+    for p in ("regulation", "tracking"):
+        for v in ("ideal", "disturbance"):
+            runs.append(_run(p, v, CV, cv, cv_status, "" if cv_status == "ok" else "the guard: singular Jacobian"))
+            runs.append(_run(p, v, RV, rv))
+    return runs
+
+
+def _cells(doc, kind="grid"):
+    return [b for b in doc.blocks if b[0] == kind]
+
+
+def test_the_tables_show_the_kpis_given():
+    runs = campaign()
+    header, rows, classes = spatial.kpi_table(runs, "tracking", "ideal")
+    assert header == ["controller"] + [h for _, h, _, _ in spatial.TABLE_KPIS]
+    assert [r[0] for r in rows] == [CV, RV]
+    assert rows[0][1:] == ["0.4", "0.2", "0.05", "0.02", "40", "30", "120"]   # mm, mm, deg, deg, N.m.s, N.m, N.m/s
+    assert rows[1][1:] == ["2.5", "1.5", "0.7", "0.3", "400", "140", "9000"]
+    assert classes[0] == [""] + ["num"] * 7
+    missing = _run("tracking", "ideal", CV, {"int_uinf": float("nan")})
+    assert spatial.kpi_table([missing], "tracking", "ideal")[1][0][1:] == [spatial.NO_VALUE] * 7
+
+
+def test_the_claim_holds_flips_and_is_partly_with_the_numbers():
+    holds = spatial.claim_e(campaign(GOOD, BAD))
+    assert holds["verdict"] == "holds" and holds["flags"] == [True] * 4
+    assert holds["numbers"]["ratio_int_uinf"] == pytest.approx(0.1)
+    assert holds["numbers"]["ratio_max_uinf"] == pytest.approx(30 / 140)
+    assert "0.4 mm" in holds["evidence"] and "2.5 mm" in holds["evidence"] and "0.7 deg" in holds["evidence"]
+    assert holds["sentence"].endswith("claim (e) holds.") and "lower position and orientation error" in \
+        holds["sentence"]
+    flipped = spatial.claim_e(campaign(BAD, GOOD))
+    assert flipped["verdict"] == "does not hold" and flipped["flags"] == [False] * 4
+    assert "no lower error" in flipped["sentence"] and flipped["sentence"].endswith("does not hold.")
+    mixed = dict(BAD, rms_position_error_after_transient=0.1e-3)   # tracks better, at a higher effort
+    partly = spatial.claim_e(campaign(mixed, GOOD))
+    assert partly["verdict"] == "partly" and partly["flags"] == [True, False, False, False]
+    assert "holds partly" in partly["sentence"]
+
+
+def test_a_failed_run_is_a_false_flag_and_a_missing_one_no_verdict():
+    failed = spatial.claim_e(campaign(cv_status="failed"))
+    assert failed["verdict"] == "does not hold" and failed["numbers"]["position"][CV] is None
+    short = [r for r in campaign() if r.axes["controller"] != RV or r.axes["problem"] != "tracking"]
+    missing = spatial.claim_e(short)
+    assert missing["verdict"] == "not evaluated" and "tracking/ideal/%s (not in the campaign)" % RV in \
+        missing["evidence"]
+    errored = campaign()
+    errored[-3] = _run("tracking", "ideal", RV, {}, "error", "worker lost")
+    assert "(error)" in spatial.claim_e(errored)["evidence"]
+
+
+def test_the_section_keeps_runs_that_are_not_ok_with_their_reason():
+    doc = Doc()
+    runs = campaign(cv_status="failed") + [_run("tracking", "ideal", "pid", GOOD, model=None)]   # a planar run
+    claim = spatial.section(doc, runs)
+    assert claim["verdict"] == "does not hold"
+    grids = _cells(doc)
+    assert [[title for title, *_ in g[1]] for g in grids] == [
+        ["regulation, ideal: UR5", "regulation, disturbance: UR5"], ["tracking, ideal: UR5", "tracking, disturbance: UR5"]]
+    cv_row = grids[1][1][0][2][0]
+    assert cv_row[0] == CV and cv_row[1] == "0.4 (failed)"   # up to the failure, with its status
+    assert spatial.kpi_table([_run("tracking", "ideal", CV, {}, "failed")], "tracking", "ideal")[1][0][1:] == \
+        ["failed"] * 7
+    reasons = _cells(doc, "table")[-1]
+    assert reasons[1] == ["run", "status", "reason"]
+    assert ["tracking/ideal/%s" % CV, "failed", "the guard: singular Jacobian"] in reasons[2]
+    assert len(reasons[2]) == 4 and all("pid" not in r[0] for r in reasons[2])   # only the spatial runs
+    assert claim["sentence"] in [b[1] for b in doc.blocks if b[0] == "p"]
+
+
+def test_a_planar_campaign_stands_beside_with_its_verdict():
+    planar_runs = [_run("tracking", "ideal", c, {"rms_error_after_transient": 0.3e-3, "final_error": 0.1e-3,
+                                                 "int_uinf": 50.0, "max_uinf": 60.0, "chattering_inf": 10.0},
+                        model=None) for c in ("cv_smc", "rv_smc")]
+    doc = Doc()
+    spatial.section(doc, campaign(), ("thesis-tuned", planar_runs, [{"id": "e", "verdict": "partly"}]))
+    claim_table = _cells(doc, "table")[0]
+    assert claim_table[1][-1] == "verdict, planar (thesis-tuned)" and claim_table[2][0][-1] == "partly"
+    tracking = _cells(doc)[1][1]
+    assert [t for t, *_ in tracking] == ["tracking, ideal: UR5", "tracking, ideal: planar (thesis-tuned)",
+                                         "tracking, disturbance: UR5"]
+    planar_table = tracking[1]
+    assert planar_table[1] == tracking[0][1]   # the same columns
+    assert planar_table[2][0][1:] == ["0.3", "0.1", spatial.NO_VALUE, spatial.NO_VALUE, "50", "60", "10"]
