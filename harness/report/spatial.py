@@ -2,14 +2,14 @@
 tables per problem and variant, and the thesis's claim (e) judged on the spatial runs.
 
 The tables read each run's own KPIs (kpis.json): the position error |p - p_d| and the orientation
-error 2 acos|eta| (docs/scenarios.md, "KPIs"), the effort and the torques' total variation. With
+error 2 acos|eta| (harness.core.pose_kpis; docs/scenarios.md, "KPIs of the UR5"), the effort and the torques' total variation. With
 --compare DIR2 of a planar campaign (the thesis-tuned one, say), each spatial table has the planar
 campaign's table of the same problem and variant beside it, in the same columns (a planar run has no
 orientation). A run that is not ok shows its status in its cells and its reason under the table.
 
 Claim (e), "in tracking the CV-SMC has the lowest error once converged and needs far less control
-effort than the RV-SMC", on the spatial runs (tracking, ideal): the quaternion CV-SMC against the
-six-joint RV-SMC, four sub-conditions: a lower RMS position error and a lower RMS orientation error
+effort than the RV-SMC", on the spatial runs (tracking, ideal): the quaternion CV-SMC (cv_smc on the
+UR5) against the six-joint RV-SMC (rv_smc), four sub-conditions: a lower RMS position error and a lower RMS orientation error
 after the transient, and an integral and a peak of ||u||_inf each at most claims.FAR_LESS of the RV-SMC's.
 """
 
@@ -17,16 +17,15 @@ from ..core.kpis import finite
 from . import claims
 from .plotting import label
 
-CV, RV = "quat_smc", "rv_smc6"   # the spatial controllers, as the campaign names them
+CV, RV = "cv_smc", "rv_smc"   # on the UR5: the quaternion CV-SMC (QuatSmc) and the 6-joint RV-SMC (RvSmc6)
 SCOPE = ("tracking", "ideal")
 NO_VALUE = "\u2014"
-# (KPI, column header, scale to the unit shown, the planar campaign's KPI of the same meaning or None)
+# (KPI of harness.core.pose_kpis, column header, scale to the unit shown, the planar KPI of the same meaning)
 TABLE_KPIS = (
-    ("rms_position_error_after_transient", "RMS |p - p_d| after the transient [mm]", 1e3,
-     "rms_error_after_transient"),
-    ("final_position_error", "final |p - p_d| [mm]", 1e3, "final_error"),
-    ("rms_orientation_error_after_transient", "RMS orientation error after the transient [deg]", 1.0, None),
-    ("final_orientation_error", "final orientation error [deg]", 1.0, None),
+    ("rms_error_after_transient", "RMS |p - p_d| after the transient [mm]", 1e3, "rms_error_after_transient"),
+    ("final_error", "final |p - p_d| [mm]", 1e3, "final_error"),
+    ("rms_angle_after_transient", "RMS orientation error after the transient [deg]", 1.0, None),
+    ("final_angle", "final orientation error [deg]", 1.0, None),
     ("int_uinf", "integral of ||u||_inf [N.m.s]", 1.0, "int_uinf"),
     ("max_uinf", "peak ||u||_inf [N.m]", 1.0, "max_uinf"),
     ("chattering_inf", "TV of u per second, largest joint [N.m/s]", 1.0, "chattering_inf"),

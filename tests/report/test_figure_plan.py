@@ -104,7 +104,7 @@ def test_render_from_run_folders(case, tmp_path, drawn):
 
 def test_a_spatial_campaign_gets_its_pose_torques_and_one_3d_arm_per_run(tmp_path):
     runs = [_run(tmp_path, p, v, c) for p in ("regulation", "tracking") for v in ("ideal", "noise")
-            for c in ("quat_smc", "rv_smc6")]
+            for c in ("cv_smc", "rv_smc")]
     for r in runs:
         r.__dict__["scenario"] = {"plant": {"model": "ur5"}}
     plan = _plan(tmp_path, runs)
@@ -112,7 +112,7 @@ def test_a_spatial_campaign_gets_its_pose_torques_and_one_3d_arm_per_run(tmp_pat
         key: ["pose", "torques"] for key in plan.group_figs}
     assert plan.snapshots == {}   # no planar stick figures of a spatial arm
     assert {p: [path.name for path, _ in arms] for p, arms in plan.arms3d.items()} == {
-        p: ["%s-ideal-%s-arm3d.png" % (p, c) for c in ("quat_smc", "rv_smc6")] for p in ("regulation", "tracking")}
+        p: ["%s-ideal-%s-arm3d.png" % (p, c) for c in ("cv_smc", "rv_smc")] for p in ("regulation", "tracking")}
     jobs = [j for j in plan.jobs if j["kind"] == "snapshots3d"]
     assert [len(j["runs"]) for j in jobs] == [1] * 4   # one figure per run
     assert sorted({j["kind"] for j in plan.jobs}) == ["overview", "pose", "snapshots3d", "torques"]
@@ -129,10 +129,10 @@ def test_3d_and_pose_jobs_draw_from_a_saved_spatial_run(tmp_path, drawn):
     rows = np.column_stack([table[c] for c in cols])
     (d / "timeseries.csv").write_text(",".join(cols) + "\n" + "\n".join(",".join(repr(float(v)) for v in r)
                                                                         for r in rows) + "\n")
-    axes = {"problem": "tracking", "variant": "ideal", "controller": "quat_smc"}
+    axes = {"problem": "tracking", "variant": "ideal", "controller": "cv_smc"}
     for kind in ("snapshots3d", "pose", "torques"):
         path = str(tmp_path / ("%s.png" % kind))
-        assert figure_plan.render({"kind": kind, "runs": [("tracking/ideal/quat_smc", axes, str(d))],
+        assert figure_plan.render({"kind": kind, "runs": [("tracking/ideal/cv_smc", axes, str(d))],
                                    "title": "t", "path": path}) == path
     assert len(drawn) == 3
     planar = _folder(tmp_path, "planar", HEADER + "0,0.1,0.2,0.1,0.25,1,2\n0.1,0.1,0.21,0.1,0.25,1,2\n")

@@ -50,23 +50,23 @@ def test_the_errors_are_the_references_distance_and_angle(table):
 def test_the_pose_figure_has_log_error_axes(tmp_path, table, drawn, png_ok):
     failed = {k: v.copy() for k, v in table.items()}
     failed["x"][300:] = np.nan
-    runs = [_run("quat_smc", table, envelope=_envelope(table)), _run("rv_smc6", failed, "failed")]
+    runs = [_run("cv_smc", table, envelope=_envelope(table)), _run("rv_smc", failed, "failed")]
     out = pose_figures.fig_pose(runs, "tracking, ideal", tmp_path / "pose.png")
     png_ok(out)
     (fig,) = drawn
     assert fig["yscales"] == ["linear"] * 3 + ["log"] * 3   # x, y, z; position, orientation error, effort
     assert any("FAILED" in t for t in fig["texts"])   # the failed run is drawn and named
     no_pose = {k: v for k, v in table.items() if not k.startswith("q")}
-    assert pose_figures.fig_pose([_run("quat_smc", no_pose)], "t", tmp_path / "none.png") is None
+    assert pose_figures.fig_pose([_run("cv_smc", no_pose)], "t", tmp_path / "none.png") is None
     assert not (tmp_path / "none.png").exists()
 
 
 def test_the_torques_from_the_envelope_or_the_stored_samples(tmp_path, table, drawn, png_ok):
-    runs = [_run("quat_smc", table, envelope=_envelope(table)), _run("rv_smc6", table)]   # the second: samples
+    runs = [_run("cv_smc", table, envelope=_envelope(table)), _run("rv_smc", table)]   # the second: samples
     png_ok(pose_figures.fig_torques(runs, "tracking, ideal", tmp_path / "tau.png"))
     assert drawn[0]["yscales"] == ["symlog"] * 6
     no_tau = {k: v for k, v in table.items() if not k.startswith("tau")}
-    assert pose_figures.fig_torques([_run("quat_smc", no_tau)], "t", tmp_path / "none.png") is None
+    assert pose_figures.fig_torques([_run("cv_smc", no_tau)], "t", tmp_path / "none.png") is None
 
 
 def test_degrees_and_millimetres_on_the_axes(tmp_path, table, monkeypatch):
@@ -80,7 +80,7 @@ def test_degrees_and_millimetres_on_the_axes(tmp_path, table, monkeypatch):
         real(fig, path)
 
     monkeypatch.setattr(pose_figures, "save", spy)
-    pose_figures.fig_pose([_run("quat_smc", table)], "t", tmp_path / "p.png")
+    pose_figures.fig_pose([_run("cv_smc", table)], "t", tmp_path / "p.png")
     assert seen["position"] == pytest.approx(20.1, rel=1e-9)        # 20 mm + 0.1 mm at t = 0
     assert seen["orientation"] == pytest.approx(5.01, rel=1e-6)     # 5 deg + 0.01 deg
     assert math.isfinite(seen["position"])

@@ -8,11 +8,11 @@ from harness.report import spatial
 from harness.report.document import Doc
 
 CV, RV = spatial.CV, spatial.RV
-GOOD = {"rms_position_error_after_transient": 0.4e-3, "final_position_error": 0.2e-3,
-        "rms_orientation_error_after_transient": 0.05, "final_orientation_error": 0.02,
+GOOD = {"rms_error_after_transient": 0.4e-3, "final_error": 0.2e-3, "rms_angle_after_transient": 0.05,
+        "final_angle": 0.02,
         "int_uinf": 40.0, "max_uinf": 30.0, "chattering_inf": 120.0}
-BAD = {"rms_position_error_after_transient": 2.5e-3, "final_position_error": 1.5e-3,
-       "rms_orientation_error_after_transient": 0.7, "final_orientation_error": 0.3,
+BAD = {"rms_error_after_transient": 2.5e-3, "final_error": 1.5e-3, "rms_angle_after_transient": 0.7,
+       "final_angle": 0.3,
        "int_uinf": 400.0, "max_uinf": 140.0, "chattering_inf": 9000.0}
 
 
@@ -39,7 +39,7 @@ def test_the_tables_show_the_kpis_given():
     runs = campaign()
     header, rows, classes = spatial.kpi_table(runs, "tracking", "ideal")
     assert header == ["controller"] + [h for _, h, _, _ in spatial.TABLE_KPIS]
-    assert [r[0] for r in rows] == [CV, RV]
+    assert [r[0] for r in rows] == ["CV-SMC", "RV-SMC"]
     assert rows[0][1:] == ["0.4", "0.2", "0.05", "0.02", "40", "30", "120"]   # mm, mm, deg, deg, N.m.s, N.m, N.m/s
     assert rows[1][1:] == ["2.5", "1.5", "0.7", "0.3", "400", "140", "9000"]
     assert classes[0] == [""] + ["num"] * 7
@@ -58,7 +58,7 @@ def test_the_claim_holds_flips_and_is_partly_with_the_numbers():
     flipped = spatial.claim_e(campaign(BAD, GOOD))
     assert flipped["verdict"] == "does not hold" and flipped["flags"] == [False] * 4
     assert "no lower error" in flipped["sentence"] and flipped["sentence"].endswith("does not hold.")
-    mixed = dict(BAD, rms_position_error_after_transient=0.1e-3)   # tracks better, at a higher effort
+    mixed = dict(BAD, rms_error_after_transient=0.1e-3)   # tracks better, at a higher effort
     partly = spatial.claim_e(campaign(mixed, GOOD))
     assert partly["verdict"] == "partly" and partly["flags"] == [True, False, False, False]
     assert "holds partly" in partly["sentence"]
@@ -85,7 +85,7 @@ def test_the_section_keeps_runs_that_are_not_ok_with_their_reason():
     assert [[title for title, *_ in g[1]] for g in grids] == [
         ["regulation, ideal: UR5", "regulation, disturbance: UR5"], ["tracking, ideal: UR5", "tracking, disturbance: UR5"]]
     cv_row = grids[1][1][0][2][0]
-    assert cv_row[0] == CV and cv_row[1] == "0.4 (failed)"   # up to the failure, with its status
+    assert cv_row[0] == "CV-SMC" and cv_row[1] == "0.4 (failed)"   # up to the failure, with its status
     assert spatial.kpi_table([_run("tracking", "ideal", CV, {}, "failed")], "tracking", "ideal")[1][0][1:] == \
         ["failed"] * 7
     reasons = _cells(doc, "table")[-1]
