@@ -12,7 +12,8 @@ origins to the tool point.
 import numpy as np
 
 from . import arm
-from .plotting import label, pyplot, save, style
+from .plotting import pyplot, save, style
+from .spatial import label
 
 VIEW = (24.0, -58.0)   # elevation, azimuth [deg]: the arm from the front-left, a little from above
 AXIS_COLORS = ("#D62728", "#2CA02C", "#1F77B4")   # the tool frame's x, y, z: red, green, blue

@@ -65,7 +65,8 @@ def plan(meta, rows, grouping, problems, controllers, fig_dir):
     """The Plan of a campaign (meta: campaign.json, rows: its summary rows), PNGs in fig_dir."""
     jobs_list, group_figs = _plan_groups(grouping, fig_dir)
     out = Plan(jobs_list, group_figs)
-    if not grouping.axes and "sample" not in meta["axes"]:
+    only_spatial = bool(grouping.groups) and all(spatial.is_spatial_group(m) for m in grouping.groups.values())
+    if not grouping.axes and "sample" not in meta["axes"] and not only_spatial:   # bars of the planar KPIs
         more, out.overview = _plan_overviews(rows, problems, controllers, fig_dir)
         out.jobs += more
     more, out.snapshots = _plan_snapshots(grouping, fig_dir)

@@ -78,7 +78,8 @@ def build(out_dir, jobs=None, compare=None):
         _write(out / "fronts.csv", fronts.csv_text(front))
         sections.error_effort(doc, fig_dir, front)
     hardware.sections(doc, fig_dir, meta, rows)
-    sections.kpi_tables(doc, rows, problems, controllers, grouping)
+    if not only_spatial:   # a UR5 campaign's KPIs are the spatial section's tables
+        sections.kpi_tables(doc, rows, problems, controllers, grouping)
     if "sample" in meta["axes"]:
         sections.monte_carlo(doc, meta, rows, grouping, plan.boxes, drawn)
     sections.figures_by_problem(doc, meta, problems, grouping, plan, drawn)

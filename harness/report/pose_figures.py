@@ -8,9 +8,10 @@ The errors are those of the spatial KPIs, from the table's columns only: the pos
 
 import numpy as np
 
-from .plotting import (failed_note, finite_range, label, log_y, ordered, pyplot, save, status_note,
+from .plotting import (failed_note, finite_range, log_y, ordered, pyplot, save, status_note,
                        style, usable)
-from .time_figures import REF_STYLE, _band, _env, _enveloped, _symlog, _thin
+from .spatial import label
+from .time_figures import REF_STYLE, _band, _env, _symlog, _thin
 
 POSE_COLUMNS = ("x", "y", "z", "x_ref", "y_ref", "z_ref", "qw", "qx", "qy", "qz", "qw_ref", "qx_ref", "qy_ref",
                 "qz_ref")
@@ -86,12 +87,25 @@ def _log_errors(ax, arrays):
 
 
 def _effort(ax, runs):
-    """||u||_inf: window mean (line) up to window max (shaded) of every sample, log; "no data" without."""
+    """||u||_inf, log: the envelope's window mean (line) up to its max (shaded) over every sample where
+    the envelope covers all six torques, else max_i |tau_i| of the stored samples; "no data" without."""
     logged = []
-    for r, env, st, lab, t in _enveloped(runs, "uinf_mean", "uinf_max"):
-        ax.fill_between(t, np.maximum(env["uinf_mean"], 1e-6), np.maximum(env["uinf_max"], 1e-6),
-                        color=st["color"], alpha=0.18, lw=0)
-        logged.append(np.maximum(env["uinf_mean"], 1e-6))
+    for i, r in enumerate(runs):
+        st, lab = style(r.axes["controller"], i), label(r.axes["controller"]) + status_note(r)
+        env = _env(r, "uinf_mean", "uinf_max", "tau%d_max" % JOINTS)
+        taus = ["tau%d" % j for j in range(1, JOINTS + 1)]
+        if env is not None:
+            t = env["time"]
+            ax.fill_between(t, np.maximum(env["uinf_mean"], 1e-6), np.maximum(env["uinf_max"], 1e-6),
+                            color=st["color"], alpha=0.18, lw=0)
+            logged.append(np.maximum(env["uinf_mean"], 1e-6))
+        elif usable(r.timeseries, taus):
+            ts = _thin(r.timeseries)
+            t = ts["time"]
+            logged.append(np.maximum(np.max(np.abs([ts[c] for c in taus]), axis=0), 1e-6))
+            lab += " (stored samples)"
+        else:
+            continue
         ax.plot(t, logged[-1], label=lab, **st)
     log_y(ax, logged)
     ax.set_title("||u||_inf = max_i |tau_i|: window mean, up to max")

@@ -13,9 +13,9 @@ UR5) against the six-joint RV-SMC (rv_smc), four sub-conditions: a lower RMS pos
 after the transient, and an integral and a peak of ||u||_inf each at most claims.FAR_LESS of the RV-SMC's.
 """
 
+from ..core import spatial as ur5_study
 from ..core.kpis import finite
-from . import claims
-from .plotting import label
+from . import claims, plotting
 
 CV, RV = "cv_smc", "rv_smc"   # on the UR5: the quaternion CV-SMC (QuatSmc) and the 6-joint RV-SMC (RvSmc6)
 SCOPE = ("tracking", "ideal")
@@ -31,6 +31,11 @@ TABLE_KPIS = (
     ("chattering_inf", "TV of u per second, largest joint [N.m/s]", 1.0, "chattering_inf"),
 )
 POSITION, ORIENTATION = TABLE_KPIS[0][0], TABLE_KPIS[2][0]
+
+
+def label(controller):
+    """A controller's name on the UR5 (quaternion CV-SMC, ...); another name as the planar report has it."""
+    return ur5_study.LABELS.get(controller, plotting.label(controller))
 
 
 def is_spatial(run):

@@ -115,7 +115,7 @@ def test_a_spatial_campaign_gets_its_pose_torques_and_one_3d_arm_per_run(tmp_pat
         p: ["%s-ideal-%s-arm3d.png" % (p, c) for c in ("cv_smc", "rv_smc")] for p in ("regulation", "tracking")}
     jobs = [j for j in plan.jobs if j["kind"] == "snapshots3d"]
     assert [len(j["runs"]) for j in jobs] == [1] * 4   # one figure per run
-    assert sorted({j["kind"] for j in plan.jobs}) == ["overview", "pose", "snapshots3d", "torques"]
+    assert sorted({j["kind"] for j in plan.jobs}) == ["pose", "snapshots3d", "torques"]   # no planar KPI bars
 
 
 def test_3d_and_pose_jobs_draw_from_a_saved_spatial_run(tmp_path, drawn):

@@ -84,3 +84,25 @@ def test_degrees_and_millimetres_on_the_axes(tmp_path, table, monkeypatch):
     assert seen["position"] == pytest.approx(20.1, rel=1e-9)        # 20 mm + 0.1 mm at t = 0
     assert seen["orientation"] == pytest.approx(5.01, rel=1e-6)     # 5 deg + 0.01 deg
     assert math.isfinite(seen["position"])
+
+
+def test_the_effort_covers_all_six_joints(tmp_path, table, monkeypatch):
+    """||u||_inf from the envelope where it has the six torques, else from the stored samples of all six
+    (an envelope of the first three joints would miss the wrists)."""
+    peaks = []
+    real = pose_figures.save
+
+    def spy(fig, path):
+        peaks.append(np.nanmax(fig.axes[5].lines[0].get_ydata()))
+        real(fig, path)
+
+    monkeypatch.setattr(pose_figures, "save", spy)
+    full = _envelope(table)
+    three = {k: v for k, v in full.items() if not k.startswith(("tau4", "tau5", "tau6", "uinf"))}
+    uinf3 = np.max([np.abs(table["tau%d" % j]) for j in (1, 2, 3)], axis=0)
+    three.update(uinf_mean=uinf3[::10], uinf_max=uinf3[::10])
+    for env in (full, three):
+        pose_figures.fig_pose([_run("cv_smc", table, envelope=env)], "t", tmp_path / "p.png")
+    peak6 = np.max(np.abs([table["tau%d" % j] for j in range(1, 7)]))
+    assert peaks[0] == pytest.approx(np.max(full["uinf_mean"])) and peaks[1] == pytest.approx(peak6)
+    assert peak6 > 1.5 * np.max(uinf3)   # the wrist torques matter here

@@ -39,7 +39,7 @@ def test_the_tables_show_the_kpis_given():
     runs = campaign()
     header, rows, classes = spatial.kpi_table(runs, "tracking", "ideal")
     assert header == ["controller"] + [h for _, h, _, _ in spatial.TABLE_KPIS]
-    assert [r[0] for r in rows] == ["CV-SMC", "RV-SMC"]
+    assert [r[0] for r in rows] == ["quaternion CV-SMC", "RV-SMC (6)"]
     assert rows[0][1:] == ["0.4", "0.2", "0.05", "0.02", "40", "30", "120"]   # mm, mm, deg, deg, N.m.s, N.m, N.m/s
     assert rows[1][1:] == ["2.5", "1.5", "0.7", "0.3", "400", "140", "9000"]
     assert classes[0] == [""] + ["num"] * 7
@@ -85,7 +85,7 @@ def test_the_section_keeps_runs_that_are_not_ok_with_their_reason():
     assert [[title for title, *_ in g[1]] for g in grids] == [
         ["regulation, ideal: UR5", "regulation, disturbance: UR5"], ["tracking, ideal: UR5", "tracking, disturbance: UR5"]]
     cv_row = grids[1][1][0][2][0]
-    assert cv_row[0] == "CV-SMC" and cv_row[1] == "0.4 (failed)"   # up to the failure, with its status
+    assert cv_row[0] == "quaternion CV-SMC" and cv_row[1] == "0.4 (failed)"   # up to the failure, with its status
     assert spatial.kpi_table([_run("tracking", "ideal", CV, {}, "failed")], "tracking", "ideal")[1][0][1:] == \
         ["failed"] * 7
     reasons = _cells(doc, "table")[-1]
