@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 from . import arm, arm3d, figures, pose_figures, spatial, time_figures
 from .grouping import slug
-from .plotting import label, ordered
+from .plotting import ordered
 
 
 GROUP_FIGURES = (  # kind, caption, the data it needs (said when no run of a group has it)
@@ -31,8 +31,8 @@ GROUP_FIGURES = (  # kind, caption, the data it needs (said when no run of a gro
 
 SPATIAL_GROUP_FIGURES = (  # a group of spatial (UR5) runs: harness.report.pose_figures
     ("pose", "tool point x(t), y(t), z(t) against the reference; the position error |p - p_d| and the "
-             "orientation error 2 acos|<q, q_d>| (log); ||u||_inf from every sample", "a stored time series of "
-                                                                                       "the tool pose"),
+             "orientation error 2 acos|<q, q_d>| (log); ||u||_inf (window mean and max of every sample where the "
+             "envelope has the six torques, else the stored samples)", "a stored time series of the tool pose"),
     ("torques", "the six joint torques: window mean in its min-max band, every sample (or the stored samples "
                 "of a run without window statistics)", "a stored torque"),
 )
@@ -128,7 +128,7 @@ def _plan_arms3d(grouping, fig_dir):
             if r.path is None:
                 continue
             path = fig_dir / ("%s-%s-arm3d.png" % (slug(key), slug((r.axes["controller"],))))
-            title = "%s, %s" % (grouping.title(key), label(r.axes["controller"]))
+            title = "%s, %s" % (grouping.title(key), spatial.label(r.axes["controller"]))
             jobs_list.append({"kind": "snapshots3d", "runs": [(r.id, r.axes, str(r.path))], "title": title,
                               "path": str(path)})
             arms[key[0]].append((path, "%s: the arm at five instants over the reference (thin grey) and the tool "

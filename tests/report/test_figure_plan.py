@@ -119,16 +119,9 @@ def test_a_spatial_campaign_gets_its_pose_torques_and_one_3d_arm_per_run(tmp_pat
 
 
 def test_3d_and_pose_jobs_draw_from_a_saved_spatial_run(tmp_path, drawn):
-    import numpy as np
-
     from support import ur5_table
 
-    table = ur5_table.table(stop=0.4)
-    d = _folder(tmp_path, "run")
-    cols = list(table)
-    rows = np.column_stack([table[c] for c in cols])
-    (d / "timeseries.csv").write_text(",".join(cols) + "\n" + "\n".join(",".join(repr(float(v)) for v in r)
-                                                                        for r in rows) + "\n")
+    d = ur5_table.save_run(tmp_path / "run", ur5_table.table(stop=0.4))
     axes = {"problem": "tracking", "variant": "ideal", "controller": "cv_smc"}
     for kind in ("snapshots3d", "pose", "torques"):
         path = str(tmp_path / ("%s.png" % kind))

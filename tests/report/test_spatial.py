@@ -109,3 +109,29 @@ def test_a_planar_campaign_stands_beside_with_its_verdict():
     planar_table = tracking[1]
     assert planar_table[1] == tracking[0][1]   # the same columns
     assert planar_table[2][0][1:] == ["0.3", "0.1", spatial.NO_VALUE, spatial.NO_VALUE, "50", "60", "10"]
+
+
+def test_a_report_of_ur5_runs_has_the_section_the_3d_arms_and_the_failed_run(tmp_path):
+    """page.build on a folder of saved UR5 runs: the section and spatial.json, a 3-D arm per run of the
+    first variant, the pose and torques per group, no planar claims; the failed run keeps its reason."""
+    import json
+
+    from harness.report import page
+    from support import ur5_table
+
+    table = ur5_table.table(stop=1.6, step=8e-3)
+    cut = {k: v[:120] for k, v in table.items()}
+    for v, c, status, kpis, ts in (("ideal", CV, "ok", GOOD, table), ("ideal", RV, "ok", BAD, table),
+                                   ("noise", CV, "ok", GOOD, table), ("noise", RV, "failed", {}, cut)):
+        ur5_table.save_run(tmp_path / "runs" / "tracking" / v / c, ts, status,
+                           "" if status == "ok" else "the guard: singular Jacobian at t = 0.95 s", kpis)
+    out = page.build(tmp_path, jobs=1)
+    md = out["md"].read_text()
+    assert "The spatial arm (UR5)" in md and "Claims of the thesis" not in md and "KPI tables" not in md
+    assert "| tracking/noise/rv_smc | failed | the guard: singular Jacobian at t = 0.95 s |" in md
+    assert "| quaternion CV-SMC | 0.4 | 0.2 | 0.05 | 0.02 | 40 | 30 | 120 |" in md
+    assert json.loads((tmp_path / "spatial.json").read_text())["verdict"] == "holds"
+    names = sorted(p.name for p in out["figures"])
+    assert names == sorted(["tracking-ideal-cv_smc-arm3d.png", "tracking-ideal-rv_smc-arm3d.png"] +
+                           ["tracking-%s-%s.png" % (v, k) for v in ("ideal", "noise") for k in ("pose", "torques")])
+    assert all("figures/%s" % n in md for n in names)

@@ -61,3 +61,18 @@ def table(stop=2.0, step=4e-3, distance=None, angle=None):
         out["omega%d" % (i + 1)] = np.gradient(q[:, i], t)
         out["tau%d" % (i + 1)] = (i + 1) * np.cos(t) + 0.1 * np.sign(np.sin(200 * t))
     return out
+
+
+def save_run(folder, table, status="ok", reason="", kpis=None):
+    """A run folder as a campaign writes it (kpis.json, scenario.toml of the UR5, timeseries.csv)."""
+    import json
+
+    folder.mkdir(parents=True)
+    (folder / "kpis.json").write_text(json.dumps({"status": status, "reason": reason, "kpis": kpis or {},
+                                                  "steps": len(table["time"]) - 1}))
+    (folder / "scenario.toml").write_text('[plant]\nmodel = "ur5"\n')
+    columns = list(table)
+    rows = np.column_stack([table[c] for c in columns])
+    (folder / "timeseries.csv").write_text(",".join(columns) + "\n" + "\n".join(
+        ",".join(repr(float(v)) for v in row) for row in rows) + "\n")
+    return folder
