@@ -31,7 +31,7 @@ GROUP_FIGURES = (  # kind, caption, the data it needs (said when no run of a gro
 
 SPATIAL_GROUP_FIGURES = (  # a group of spatial (UR5) runs: harness.report.pose_figures
     ("pose", "tool point x(t), y(t), z(t) against the reference; the position error |p - p_d| and the "
-             "orientation error 2 acos|<q, q_d>| (log); ||u||_inf (window mean and max of every sample where the "
+             "orientation error 2 acos|eta| (log); ||u||_inf (window mean and max of every sample where the "
              "envelope has the six torques, else the stored samples)", "a stored time series of the tool pose"),
     ("torques", "the six joint torques: window mean in its min-max band, every sample (or the stored samples "
                 "of a run without window statistics)", "a stored torque"),

@@ -1,13 +1,15 @@
 """The time-series figures of a group of spatial (UR5) runs, all controllers on shared axes: the tool
 point against the reference, the position and orientation errors, the effort; and the six torques.
 
-The errors are those of the spatial KPIs, from the table's columns only: the position error
-|p - p_d| [m] and the orientation error, the angle of the rotation q_d* q, 2 acos|<q, q_d>| [rad]
-(the sign of a quaternion is no rotation: |.|). Each figure returns its PNG's path, or None with no data.
+The errors are the spatial KPIs' own (harness.core.pose_kpis.errors), from the table's columns: the
+position error |p - p_d| [m] and the orientation error, the angle of the rotation q_d* q,
+2 acos|eta| [deg] (the sign of a quaternion is no rotation). Each figure returns its PNG's path, or
+None with no data.
 """
 
 import numpy as np
 
+from ..core import pose_kpis
 from .plotting import (failed_note, finite_range, log_y, ordered, pyplot, save, status_note,
                        style, usable)
 from .spatial import label
@@ -17,21 +19,6 @@ POSE_COLUMNS = ("x", "y", "z", "x_ref", "y_ref", "z_ref", "qw", "qx", "qy", "qz"
                 "qz_ref")
 ERROR_FLOOR = 1e-9   # a zero error on a log axis: drawn at this floor (mm or deg), a NaN stays a gap
 JOINTS = 6
-
-
-def position_error(table):
-    """|p - p_d| [m] per row."""
-    return np.sqrt(sum((np.asarray(table[c], float) - np.asarray(table[c + "_ref"], float)) ** 2
-                       for c in ("x", "y", "z")))
-
-
-def orientation_error(table):
-    """The angle [rad] of the rotation from the reference orientation to the tool's, 2 acos|<q, q_d>|,
-    both quaternions normalised first."""
-    q = np.stack([np.asarray(table[c], float) for c in ("qw", "qx", "qy", "qz")])
-    qd = np.stack([np.asarray(table[c + "_ref"], float) for c in ("qw", "qx", "qy", "qz")])
-    dot = np.abs(np.sum(q * qd, axis=0)) / (np.linalg.norm(q, axis=0) * np.linalg.norm(qd, axis=0))
-    return 2 * np.arccos(np.minimum(dot, 1.0))
 
 
 def _pose_runs(runs):
@@ -58,14 +45,14 @@ def fig_pose(runs, title, path):
             if k == 0:
                 ax.plot(t, ts[c + "_ref"], **REF_STYLE, label="reference")
             ax.plot(t, ts[c], label=lab, **st)
-        for j, (e, scale) in enumerate(((position_error(ts), 1e3), (orientation_error(ts), 180 / np.pi))):
+        for j, (e, scale) in enumerate(zip(pose_kpis.errors(ts), (1e3, 1.0))):   # [m] -> mm, [deg]
             errors[j].append(np.maximum(e * scale, ERROR_FLOOR))   # NaN stays NaN: a gap
             axes[1, j].plot(t, errors[j][-1], label=lab, **st)
     for ax, c in zip(axes[0], ("x", "y", "z")):
         ax.set_title("tool point %s(t)" % c)
         ax.set_ylabel("%s [m]" % c)
     for j, (name, unit) in enumerate((("position error |p - p_d|", "mm"),
-                                      ("orientation error 2 acos|<q, q_d>|", "deg"))):
+                                      ("orientation error 2 acos|eta|", "deg"))):
         _log_errors(axes[1, j], errors[j])
         axes[1, j].set_title("%s, log scale" % name)
         axes[1, j].set_ylabel("%s [%s]" % (name.split(" ")[0], unit))

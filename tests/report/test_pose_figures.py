@@ -1,8 +1,6 @@
 """The spatial runs' time-series figures (harness.report.pose_figures): the errors against the known
 distance and angle of a synthetic reference, the pose figure's log axes, the six torques."""
 
-import math
-
 import numpy as np
 import pytest
 
@@ -35,16 +33,23 @@ def _envelope(table):
     return env
 
 
-def test_the_errors_are_the_references_distance_and_angle(table):
+def test_the_errors_drawn_are_the_references_distance_and_angle(tmp_path, table, monkeypatch):
+    """The error panels show |p - p_d| [mm] and the angle [deg] the synthetic reference was built with."""
+    drawn_errors = []
+    real = pose_figures.save
+
+    def spy(fig, path):
+        drawn_errors.append([fig.axes[k].lines[0].get_ydata() for k in (3, 4)])
+        real(fig, path)
+
+    monkeypatch.setattr(pose_figures, "save", spy)
+    flipped = dict(table, **{c: -table[c] for c in ("qw", "qx", "qy", "qz")})   # the same rotations
+    for ts in (table, flipped):
+        pose_figures.fig_pose([_run("cv_smc", ts)], "t", tmp_path / "p.png")
     t = table["time"]
-    np.testing.assert_allclose(pose_figures.position_error(table), 0.02 * np.exp(-2 * t) + 1e-4, rtol=1e-9)
-    np.testing.assert_allclose(pose_figures.orientation_error(table), np.radians(5 * np.exp(-2 * t) + 0.01),
-                               rtol=1e-6)
-    flipped = dict(table, **{c: -table[c] for c in ("qw", "qx", "qy", "qz")})   # the same rotation
-    np.testing.assert_allclose(pose_figures.orientation_error(flipped), pose_figures.orientation_error(table),
-                               atol=1e-12)
-    same = dict(table, **{c + "_ref": table[c] for c in ("qw", "qx", "qy", "qz")})
-    assert np.all(pose_figures.orientation_error(same) < 1e-7)   # acos near 1 is not NaN
+    for position, angle in drawn_errors:
+        np.testing.assert_allclose(position, 1e3 * (0.02 * np.exp(-2 * t) + 1e-4), rtol=1e-9)
+        np.testing.assert_allclose(angle, 5 * np.exp(-2 * t) + 0.01, rtol=1e-9)
 
 
 def test_the_pose_figure_has_log_error_axes(tmp_path, table, drawn, png_ok):
@@ -67,23 +72,6 @@ def test_the_torques_from_the_envelope_or_the_stored_samples(tmp_path, table, dr
     assert drawn[0]["yscales"] == ["symlog"] * 6
     no_tau = {k: v for k, v in table.items() if not k.startswith("tau")}
     assert pose_figures.fig_torques([_run("cv_smc", no_tau)], "t", tmp_path / "none.png") is None
-
-
-def test_degrees_and_millimetres_on_the_axes(tmp_path, table, monkeypatch):
-    seen = {}
-    real = pose_figures.save
-
-    def spy(fig, path):
-        ax_p, ax_o = fig.axes[3], fig.axes[4]
-        seen["position"] = np.nanmax(ax_p.lines[0].get_ydata())
-        seen["orientation"] = np.nanmax(ax_o.lines[0].get_ydata())
-        real(fig, path)
-
-    monkeypatch.setattr(pose_figures, "save", spy)
-    pose_figures.fig_pose([_run("cv_smc", table)], "t", tmp_path / "p.png")
-    assert seen["position"] == pytest.approx(20.1, rel=1e-9)        # 20 mm + 0.1 mm at t = 0
-    assert seen["orientation"] == pytest.approx(5.01, rel=1e-6)     # 5 deg + 0.01 deg
-    assert math.isfinite(seen["position"])
 
 
 def test_the_effort_covers_all_six_joints(tmp_path, table, monkeypatch):
