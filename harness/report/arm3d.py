@@ -102,23 +102,22 @@ def _paths(ax, table, color):
 
 
 def _panel(ax, name, table, color, instants):
-    """One run's panel: paths, the arm at the instants (fading), the tool axes at each; the points drawn."""
+    """One run's panel (a table with a finite row): the paths, the arm at the instants (fading), the
+    tool axes at each."""
     ok, t, pts = polyline(table)
-    shown = [_paths(ax, table, color)]
-    rows = arm._rows_at(t, instants) if t.size else []
-    rot = rotation(*(_col(table, c)[ok] for c in ("qw", "qx", "qy", "qz"))) if t.size else None
-    shown += [pts[row] for row in rows]
-    side = _box(ax, np.vstack(shown))
+    rows = arm._rows_at(t, instants)
+    rot = rotation(*(_col(table, c)[ok] for c in ("qw", "qx", "qy", "qz")))
+    side = _box(ax, np.vstack([_paths(ax, table, color)] + [pts[row] for row in rows]))
     for k, row in enumerate(rows):
         share = arm.FADE_FROM + (1 - arm.FADE_FROM) * (k / max(len(rows) - 1, 1))
         line, = ax.plot(*pts[row].T, "-o", color=arm._fade(color, share), lw=2.4, ms=3.5,
                         label="arm (darker = later)" if k == len(rows) - 1 else None)
         line.set_gid(SNAPSHOT_GID)
-        if np.isfinite(rot[row]).all():
+        if np.isfinite(rot[row]).all():   # a NaN orientation (a run that overflowed) has no axes to draw
             _tool_axes(ax, pts[row, -1], rot[row], AXIS_SHARE * side, alpha=0.35 + 0.65 * share)
         ax.text(*pts[row, -1], f" {t[row]:.3g} s", fontsize=7, color="0.25")
     ax.plot([0], [0], [0], marker="s", ms=6, color="k", ls="none", label="base")
-    ax.set_title(f"{label(name)}, {pts.shape[1] - 2} joints" if pts.size else label(name), fontsize=10)
+    ax.set_title(f"{label(name)}, {pts.shape[1] - 2} joints", fontsize=10)
     ax.legend(loc="upper left", fontsize=7, framealpha=0.85)
 
 
