@@ -12,13 +12,14 @@ origins to the tool point.
 import numpy as np
 
 from . import arm
-from .plotting import pyplot, save, style
+from .plotting import pyplot, save, status_note, style
 from .spatial import label
 
 VIEW = (24.0, -58.0)   # elevation, azimuth [deg]: the arm from the front-left, a little from above
 AXIS_COLORS = ("#D62728", "#2CA02C", "#1F77B4")   # the tool frame's x, y, z: red, green, blue
 AXIS_SHARE = 0.12      # a tool axis arrow's length as a share of the drawn box's side
-SNAPSHOT_GID = "arm-snapshot"   # the gid of each snapshot's polyline (the tests count them)
+# the gids of a snapshot's polyline, a tool axis arrow and a reference axis arrow (the tests count them)
+SNAPSHOT_GID, TOOL_AXIS_GID, REFERENCE_AXIS_GID = "arm-snapshot", "tool-axis", "reference-axis"
 
 
 def joint_count(table):
@@ -85,10 +86,11 @@ def _box(ax, points):
     return 2 * half
 
 
-def _tool_axes(ax, origin, rot, length, alpha=1.0, colors=AXIS_COLORS, lw=1.4):
-    """The tool frame's three axes as short arrows from origin [m] (rot: 3 x 3, columns the axes)."""
+def _tool_axes(ax, origin, rot, length, alpha=1.0, lw=1.4, ls="-", gid=TOOL_AXIS_GID):
+    """A frame's three axes as short arrows from origin [m] (rot: 3 x 3, columns the axes)."""
     for k in range(3):
-        ax.quiver(*origin, *(rot[:, k] * length), color=colors[k], lw=lw, alpha=alpha, arrow_length_ratio=0.25)
+        ax.quiver(*origin, *(rot[:, k] * length), color=AXIS_COLORS[k], lw=lw, alpha=alpha, ls=ls,
+                  arrow_length_ratio=0.25).set_gid(gid)
 
 
 def _paths(ax, table, color):
@@ -101,13 +103,26 @@ def _paths(ax, table, color):
     return np.vstack([ref, tool])
 
 
-def _panel(ax, name, table, color, instants):
+def _reference_frame(ax, table, row, length):
+    """The reference pose at a row: a cross at p_d and its frame's axes, thin and dashed, in the axes'
+    colours (where the table has the reference orientation)."""
+    p = [_col(table, c)[row] for c in ("x_ref", "y_ref", "z_ref")]
+    if not np.isfinite(p).all():
+        return
+    ax.plot(*([v] for v in p), "+", color="k", ms=9, mew=1.5, ls="none", label="reference pose")
+    q = [_col(table, c + "_ref")[row:row + 1] for c in ("qw", "qx", "qy", "qz")]
+    if np.isfinite(q).all() and np.any(q):
+        _tool_axes(ax, p, rotation(*q)[0], length, alpha=0.6, lw=0.9, ls="--", gid=REFERENCE_AXIS_GID)
+
+
+def _panel(ax, name, table, color, instants, title=True):
     """One run's panel (a table with a finite row): the paths, the arm at the instants (fading), the
-    tool axes at each."""
+    tool axes at each, the reference pose at the last."""
     ok, t, pts = polyline(table)
     rows = arm._rows_at(t, instants)
     rot = rotation(*(_col(table, c)[ok] for c in ("qw", "qx", "qy", "qz")))
     side = _box(ax, np.vstack([_paths(ax, table, color)] + [pts[row] for row in rows]))
+    _reference_frame(ax, table, np.flatnonzero(ok)[rows[-1]], AXIS_SHARE * side)
     for k, row in enumerate(rows):
         share = arm.FADE_FROM + (1 - arm.FADE_FROM) * (k / max(len(rows) - 1, 1))
         line, = ax.plot(*pts[row].T, "-o", color=arm._fade(color, share), lw=2.4, ms=3.5,
@@ -117,7 +132,8 @@ def _panel(ax, name, table, color, instants):
             _tool_axes(ax, pts[row, -1], rot[row], AXIS_SHARE * side, alpha=0.35 + 0.65 * share)
         ax.text(*pts[row, -1], f" {t[row]:.3g} s", fontsize=7, color="0.25")
     ax.plot([0], [0], [0], marker="s", ms=6, color="k", ls="none", label="base")
-    ax.set_title(f"{label(name)}, {pts.shape[1] - 2} joints", fontsize=10)
+    if title:
+        ax.set_title(f"{label(name)}, {pts.shape[1] - 2} joints", fontsize=10)
     ax.legend(loc="upper left", fontsize=7, framealpha=0.85)
 
 
@@ -126,7 +142,9 @@ def fig_snapshots(path, runs, instants=arm.SNAPSHOTS, title=None):
     tool frame's axes (x red, y green, z blue) at each snapshot; later snapshots darker.
 
     runs: (label, table) pairs (a controller name picks its report colour); instants: a count of evenly
-    spaced instants or times [s]. Returns path; ValueError if a table has no spatial arm or no finite row.
+    spaced instants or times [s]; the reference pose at the last instant: a cross and its axes, dashed.
+    Returns path; ValueError if a table has no spatial arm or no finite row. One run: its panel has no
+    title of its own (title says it).
     """
     for name, table in runs:
         if not polyline(table)[1].size:
@@ -135,7 +153,7 @@ def fig_snapshots(path, runs, instants=arm.SNAPSHOTS, title=None):
     fig = plt.figure(figsize=(5.6 * len(runs), 5.4))
     for i, (name, table) in enumerate(runs):
         ax = fig.add_subplot(1, len(runs), i + 1, projection="3d")
-        _panel(ax, name, table, style(name, i)["color"], instants)
+        _panel(ax, name, table, style(name, i)["color"], instants, title=len(runs) > 1 or not title)
     if title:
         fig.suptitle(title, fontsize=12)
     fig.subplots_adjust(left=0.02, right=0.96, bottom=0.04, top=0.88 if title else 0.93, wspace=0.1)
@@ -212,9 +230,12 @@ def fig_run_snapshots(job):
     saved runs that have a spatial arm in their time series; returns the path, or None if none has."""
     from ..core import series
 
-    drawable = []
+    drawable, notes = [], ""
     for rid, axes, folder in job["runs"]:
-        ts = series.load_run(folder, rid, axes).timeseries
+        run = series.load_run(folder, rid, axes)
+        ts = run.timeseries
         if ts is not None and len(ts.get("time", ())) >= 2 and is_spatial(ts) and polyline(ts)[1].size:
             drawable.append((axes["controller"], ts))
-    return fig_snapshots(job["path"], drawable, title=job["title"]) if drawable else None
+            notes += status_note(run)
+    title = job["title"] + (notes if len(drawable) == 1 else "")   # one run: its status in the title
+    return fig_snapshots(job["path"], drawable, title=title) if drawable else None

@@ -1,16 +1,18 @@
 """The spatial arm (the UR5, `[plant] model = "ur5"`) in the report: which runs are spatial, the KPI
 tables per problem and variant, and the thesis's claim (e) judged on the spatial runs.
 
-The tables read each run's own KPIs (kpis.json): the position error |p - p_d| and the orientation
-error 2 acos|eta| (harness.core.pose_kpis; docs/scenarios.md, "KPIs of the UR5"), the effort and the torques' total variation. With
---compare DIR2 of a planar campaign (the thesis-tuned one, say), each spatial table has the planar
-campaign's table of the same problem and variant beside it, in the same columns (a planar run has no
-orientation). A run that is not ok shows its status in its cells and its reason under the table.
+The tables read each run's own KPIs (kpis.json, harness.core.pose_kpis; docs/scenarios.md, "KPIs
+of the UR5"): the position error |p - p_d| and the orientation error 2 acos|eta|, the effort and the
+torques' total variation. With --compare DIR2 of a planar campaign (the thesis-tuned one, say), each
+spatial table has the planar campaign's table of the same problem and variant beside it, in the same
+columns (a planar run has no orientation). A run that is not ok shows its status in its cells and
+its reason under the table.
 
 Claim (e), "in tracking the CV-SMC has the lowest error once converged and needs far less control
 effort than the RV-SMC", on the spatial runs (tracking, ideal): the quaternion CV-SMC (cv_smc on the
-UR5) against the six-joint RV-SMC (rv_smc), four sub-conditions: a lower RMS position error and a lower RMS orientation error
-after the transient, and an integral and a peak of ||u||_inf each at most claims.FAR_LESS of the RV-SMC's.
+UR5) against the six-joint RV-SMC (rv_smc), four sub-conditions: a lower RMS position error and a
+lower RMS orientation error after the transient, and an integral and a peak of ||u||_inf each at
+most claims.FAR_LESS of the RV-SMC's.
 """
 
 from ..core import spatial as ur5_study
@@ -88,47 +90,68 @@ def _cell(runs, controller):
     return None
 
 
-def _evidence(numbers):
-    def mm(v):
-        return claims.NO_DATA if v is None else "%.3g mm" % (1e3 * v)
-
-    def deg(v):
-        return claims.NO_DATA if v is None else "%.3g deg" % v
-
-    def ratio(v):
-        return claims.NO_DATA if v is None else "%.3g" % v
-
-    n, cv, rv = numbers, label(CV), label(RV)
-    return ("RMS |p - p_d| after the transient: %s %s, %s %s; RMS orientation error: %s %s, %s %s; %s / %s: "
-            "integral of ||u||_inf %s, peak %s" % (
-                cv, mm(n["position"][CV]), rv, mm(n["position"][RV]), cv, deg(n["orientation"][CV]), rv,
-                deg(n["orientation"][RV]), cv, rv, ratio(n["ratio_int_uinf"]), ratio(n["ratio_max_uinf"])))
+def _shown(run, value, unit, scale=1.0):
+    """A KPI in the evidence: the value of an ok run, "failed at t = ..." for one that is not."""
+    if not run.ok:
+        at = finite(run.report.get("failed_at"))
+        return run.status + ("" if at is None else " at t = %.3g s" % at)
+    return claims.NO_DATA if value is None else "%.3g %s" % (value * scale, unit)
 
 
-def _sentence(numbers, verdict):
-    """The claim's one sentence, worded from the numbers."""
-    n = numbers
-    lower = [what for what, key in (("position", "position"), ("orientation", "orientation"))
-             if n[key][CV] is not None and n[key][RV] is not None and n[key][CV] < n[key][RV]]
-    err = ("a lower %s error than the %s" % (" and ".join(lower), label(RV)) if lower
-           else "no lower error than the %s" % label(RV))
+def _evidence(cells, n):
+    cv, rv = label(CV), label(RV)
+
+    def pair(key, unit, scale):
+        return "%s %s, %s %s" % (cv, _shown(cells[CV], n[key][CV], unit, scale), rv,
+                                 _shown(cells[RV], n[key][RV], unit, scale))
+
+    return ("RMS |p - p_d| after the transient: %s; RMS orientation error: %s; %s / %s: integral of ||u||_inf "
+            "%s, peak %s" % (pair("position", "mm", 1e3), pair("orientation", "deg", 1.0), cv, rv,
+                             claims._num(n["ratio_int_uinf"]), claims._num(n["ratio_max_uinf"])))
+
+
+def _lower(cells, n, key):
+    """The CV-SMC's error is the lower: both ok and it is below the RV-SMC's, or only the RV-SMC failed
+    (as in the planar claim (e): a failed run does not compete)."""
+    if n[key][CV] is None:
+        return False
+    return not cells[RV].ok or (n[key][RV] is not None and n[key][CV] < n[key][RV])
+
+
+def _sentence(cells, n, flags, verdict):
+    """The claim's one sentence, worded from the numbers and the runs' statuses."""
+    cv, rv = label(CV), label(RV)
+    failed = ["the %s %s (its reason is under the tables)" % (label(c), _shown(r, None, ""))
+              for c, r in cells.items() if not r.ok]
+    lower = [what for what, flag in zip(("position", "orientation"), flags) if flag]
+    if not cells[CV].ok:
+        err = "the %s does not track to the end" % cv
+    elif not cells[RV].ok:
+        err = "the %s tracks to the end with %s and %s RMS error after the transient" % (
+            cv, _shown(cells[CV], n["position"][CV], "mm", 1e3), _shown(cells[CV], n["orientation"][CV], "deg"))
+    else:
+        err = "the %s has %s once converged" % (cv, "a lower %s error than the %s" % (" and ".join(lower), rv)
+                                                  if lower else "no lower error than the %s" % rv)
     r_int, r_max = n["ratio_int_uinf"], n["ratio_max_uinf"]
-    effort = ("%.2g of its effort (integral of ||u||_inf) and %.2g of its peak" % (r_int, r_max)
-              if r_int is not None and r_max is not None else "an effort that cannot be compared (no data)")
-    return "On the UR5, tracking (ideal), the %s has %s once converged and needs %s: claim (e) %s." % (
-        label(CV), err, effort, {"partly": "holds partly"}.get(verdict, verdict))
+    effort = ("needs %.2g of its effort (integral of ||u||_inf) and %.2g of its peak" % (r_int, r_max)
+              if r_int is not None and r_max is not None else
+              "the effort is not compared (a failed run's stops at its failure)" if failed else
+              "the effort cannot be compared (no data)")
+    return "On the UR5, tracking (ideal), %s%s; %s: claim (e) %s." % (
+        "; ".join(failed) + "; " if failed else "", err, effort, {"partly": "holds partly"}.get(verdict, verdict))
 
 
 def claim_e(runs):
     """Claim (e) on the spatial runs: {id, claim, scope, rule, evidence, numbers, flags, verdict, sentence}.
 
-    Not evaluated when either controller's tracking/ideal run is absent, not run or an error; a failed
-    run is a false sub-condition (a diverged controller does not track).
+    Not evaluated when either controller's tracking/ideal run is absent, not run or an error. As in the
+    planar claim (e), a failed run does not compete: a failed CV-SMC's flags are false, a failed RV-SMC
+    leaves the CV-SMC's errors the lower, and the effort of a failed run is not compared.
     """
     out = {"id": "e", "claim": dict((c[0], c[1]) for c in claims.CLAIMS)["e"], "scope": "%s, %s (UR5)" % SCOPE,
-           "rule": "%s's RMS |p - p_d| and RMS orientation error after the transient each lower than the %s's; "
-                   "its integral and its peak of ||u||_inf each at most %.2g of the %s's"
-                   % (label(CV), label(RV), claims.FAR_LESS, label(RV))}
+           "rule": "%s's RMS |p - p_d| and RMS orientation error after the transient each lower than the %s's "
+                   "(or the %s failed); its integral and its peak of ||u||_inf each at most %.2g of the %s's"
+                   % (label(CV), label(RV), label(RV), claims.FAR_LESS, label(RV))}
     cells = {c: _cell(runs, c) for c in (CV, RV)}
     absent = ["%s/%s/%s (%s)" % (SCOPE + (c,) + ("not in the campaign" if r is None else r.status,))
               for c, r in cells.items() if r is None or r.status not in ("ok", "failed")]
@@ -136,22 +159,15 @@ def claim_e(runs):
         return dict(out, evidence="needs run " + ", ".join(absent), numbers={}, flags=[],
                     verdict="not evaluated", sentence="Claim (e) is not evaluated on the UR5: it needs run %s."
                                                       % ", ".join(absent))
-
-    def kpi(c, name, scale=1.0):
-        v = claims._kpi(cells[c], name)
-        return None if v is None else v * scale
-
-    numbers = {"position": {c: kpi(c, POSITION) for c in cells},
-               "orientation": {c: kpi(c, ORIENTATION) for c in cells},
-               "int_uinf": {c: kpi(c, "int_uinf") for c in cells}, "max_uinf": {c: kpi(c, "max_uinf") for c in cells}}
-    numbers["ratio_int_uinf"] = claims._ratio(numbers["int_uinf"][CV], numbers["int_uinf"][RV])
-    numbers["ratio_max_uinf"] = claims._ratio(numbers["max_uinf"][CV], numbers["max_uinf"][RV])
-    flags = [numbers[k][CV] is not None and numbers[k][RV] is not None and numbers[k][CV] < numbers[k][RV]
-             for k in ("position", "orientation")]
-    flags += [numbers[k] is not None and numbers[k] <= claims.FAR_LESS for k in ("ratio_int_uinf", "ratio_max_uinf")]
+    n = {key: {c: claims._kpi(cells[c], name) for c in cells} for key, name in (
+        ("position", POSITION), ("orientation", ORIENTATION), ("int_uinf", "int_uinf"), ("max_uinf", "max_uinf"))}
+    n["ratio_int_uinf"] = claims._ratio(n["int_uinf"][CV], n["int_uinf"][RV])
+    n["ratio_max_uinf"] = claims._ratio(n["max_uinf"][CV], n["max_uinf"][RV])
+    flags = [_lower(cells, n, "position"), _lower(cells, n, "orientation")]
+    flags += [n[k] is not None and n[k] <= claims.FAR_LESS for k in ("ratio_int_uinf", "ratio_max_uinf")]
     verdict = claims.verdict(flags)
-    return dict(out, evidence=_evidence(numbers), numbers=numbers, flags=flags, verdict=verdict,
-                sentence=_sentence(numbers, verdict))
+    return dict(out, evidence=_evidence(cells, n), numbers=n, flags=flags, verdict=verdict,
+                sentence=_sentence(cells, n, flags, verdict))
 
 
 def section(doc, runs, planar=None):

@@ -28,7 +28,7 @@ def figures(monkeypatch):
 
     def spy(fig, path):
         saved.append([{"snapshots": [ln for ln in ax.lines if ln.get_gid() == arm3d.SNAPSHOT_GID],
-                       "arrows": len(ax.collections), "texts": [t.get_text() for t in ax.texts],
+                       "arrows": [c.get_gid() for c in ax.collections], "texts": [t.get_text() for t in ax.texts],
                        "box": (ax.get_xlim(), ax.get_ylim(), ax.get_zlim())} for ax in fig.axes])
         real(fig, path)
 
@@ -72,7 +72,8 @@ def test_snapshots_draw_five_arms_with_their_tool_frames(tmp_path, table, figure
     assert len(panels) == 2
     for p in panels:
         assert len(p["snapshots"]) == arm.SNAPSHOTS
-        assert p["arrows"] == 3 * arm.SNAPSHOTS   # three tool axes per snapshot
+        assert p["arrows"].count(arm3d.TOOL_AXIS_GID) == 3 * arm.SNAPSHOTS   # three tool axes per snapshot
+        assert p["arrows"].count(arm3d.REFERENCE_AXIS_GID) == 3   # and the reference frame at the last
         assert [s for s in p["texts"]] == [" %.3g s" % v for v in np.linspace(0, 2, arm.SNAPSHOTS)]
         spans = [hi - lo for lo, hi in p["box"]]
         assert max(spans) - min(spans) < 1e-12   # equal scaling

@@ -19,15 +19,16 @@ BAD = {"rms_error_after_transient": 2.5e-3, "final_error": 1.5e-3, "rms_angle_af
 def _run(problem, variant, controller, kpis, status="ok", reason="", model="ur5"):
     return RunData("%s/%s/%s" % (problem, variant, controller),
                    {"problem": problem, "variant": variant, "controller": controller},
-                   {"status": status, "reason": reason, "kpis": kpis}, scenario={"plant": {"model": model}})
+                   {"status": status, "reason": reason, "kpis": kpis, "failed_at": None if status == "ok" else 0.95},
+                   scenario={"plant": {"model": model}})
 
 
-def campaign(cv=GOOD, rv=BAD, cv_status="ok"):
+def campaign(cv=GOOD, rv=BAD, cv_status="ok", rv_status="ok"):
     runs = []
     for p in ("regulation", "tracking"):
         for v in ("ideal", "disturbance"):
-            runs.append(_run(p, v, CV, cv, cv_status, "" if cv_status == "ok" else "the guard: singular Jacobian"))
-            runs.append(_run(p, v, RV, rv))
+            for c, kpis, status in ((CV, cv, cv_status), (RV, rv, rv_status)):
+                runs.append(_run(p, v, c, kpis, status, "" if status == "ok" else "the guard: singular Jacobian"))
     return runs
 
 
@@ -67,6 +68,15 @@ def test_the_claim_holds_flips_and_is_partly_with_the_numbers():
 def test_a_failed_run_is_a_false_flag_and_a_missing_one_no_verdict():
     failed = spatial.claim_e(campaign(cv_status="failed"))
     assert failed["verdict"] == "does not hold" and failed["numbers"]["position"][CV] is None
+    assert "quaternion CV-SMC failed at t = 0.95 s" in failed["evidence"]
+    assert "the quaternion CV-SMC does not track to the end" in failed["sentence"]
+    # a failed RV-SMC does not compete (as in the planar claim): the errors go to the CV-SMC, no effort ratio
+    rv_failed = spatial.claim_e(campaign(GOOD, GOOD, rv_status="failed"))
+    assert rv_failed["flags"] == [True, True, False, False] and rv_failed["verdict"] == "partly"
+    assert rv_failed["sentence"] == (
+        "On the UR5, tracking (ideal), the RV-SMC (6) failed at t = 0.95 s (its reason is under the tables); the "
+        "quaternion CV-SMC tracks to the end with 0.4 mm and 0.05 deg RMS error after the transient; the effort is "
+        "not compared (a failed run's stops at its failure): claim (e) holds partly.")
     short = [r for r in campaign() if r.axes["controller"] != RV or r.axes["problem"] != "tracking"]
     missing = spatial.claim_e(short)
     assert missing["verdict"] == "not evaluated" and "tracking/ideal/%s (not in the campaign)" % RV in \
@@ -83,7 +93,8 @@ def test_the_section_keeps_runs_that_are_not_ok_with_their_reason():
     assert claim["verdict"] == "does not hold"
     grids = _cells(doc)
     assert [[title for title, *_ in g[1]] for g in grids] == [
-        ["regulation, ideal: UR5", "regulation, disturbance: UR5"], ["tracking, ideal: UR5", "tracking, disturbance: UR5"]]
+        ["regulation, ideal: UR5", "regulation, disturbance: UR5"],
+        ["tracking, ideal: UR5", "tracking, disturbance: UR5"]]
     cv_row = grids[1][1][0][2][0]
     assert cv_row[0] == "quaternion CV-SMC" and cv_row[1] == "0.4 (failed)"   # up to the failure, with its status
     assert spatial.kpi_table([_run("tracking", "ideal", CV, {}, "failed")], "tracking", "ideal")[1][0][1:] == \
