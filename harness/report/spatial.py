@@ -67,7 +67,7 @@ def kpi_table(runs, problem, variant, planar=False):
     rows, classes = [], []
     for c in _ordered(group, "controller"):
         r = next(r for r in group if r.axes.get("controller") == c)
-        cells, cls = [label(c)], [""]
+        cells, cls = [plotting.label(c) if planar else label(c)], [""]
         for kpi, _, scale, counterpart in TABLE_KPIS:
             name = counterpart if planar else kpi
             text = NO_VALUE if name is None else _fmt(r.kpis.get(name), scale)

@@ -119,7 +119,7 @@ def test_a_planar_campaign_stands_beside_with_its_verdict():
                                          "tracking, disturbance: UR5"]
     planar_table = tracking[1]
     assert planar_table[1] == tracking[0][1]   # the same columns
-    assert planar_table[2][0][1:] == ["0.3", "0.1", spatial.NO_VALUE, spatial.NO_VALUE, "50", "60", "10"]
+    assert planar_table[2][0] == ["CV-SMC", "0.3", "0.1", spatial.NO_VALUE, spatial.NO_VALUE, "50", "60", "10"]
 
 
 def test_a_report_of_ur5_runs_has_the_section_the_3d_arms_and_the_failed_run(tmp_path):
