@@ -68,11 +68,12 @@ def envelope(table, window=None):
     for name, a in taus:
         out[name + "_min"], out[name + "_max"], out[name + "_mean"] = mn(a), mx(a), mean(a)
     uinf = kpis.uinf(*(a for _, a in taus))
-    ex = np.asarray(table["x"], float) - np.asarray(table["x_ref"], float)
-    ey = np.asarray(table["y"], float) - np.asarray(table["y_ref"], float)
-    eavg = 0.5 * (np.abs(ex) + np.abs(ey))
-    einf = np.maximum(np.abs(ex), np.abs(ey))
-    e2 = ex * ex + ey * ey
+    # the TCP's error per axis: x, y (planar arms), and z for the spatial arm
+    errs = [np.abs(np.asarray(table[c], float) - np.asarray(table[c + "_ref"], float))
+            for c in ("x", "y", "z") if c in table and c + "_ref" in table]
+    eavg = sum(errs) / len(errs)
+    einf = functools.reduce(np.maximum, errs)
+    e2 = sum(e * e for e in errs)
     out["uinf_max"], out["uinf_mean"] = mx(uinf), mean(uinf)
     out["eavg_max"], out["eavg_mean"] = mx(eavg), mean(eavg)
     out["e2_mean"] = mean(e2)
@@ -132,8 +133,8 @@ def read_csv_columns(path):
 
 
 # The columns series.envelope reads.
-TORQUES = ("tau1", "tau2", "tau3")   # those a run has (2-link: tau1, tau2)
-ENVELOPE_INPUTS = ("time", "x", "y", "x_ref", "y_ref", "tau1", "tau2")  # and tau3 if the arm has it
+TORQUES = tuple("tau%d" % i for i in range(1, 7))   # those a run has (2-link: tau1, tau2; UR5: six)
+ENVELOPE_INPUTS = ("time", "x", "y", "x_ref", "y_ref", "tau1", "tau2")  # and tau3.. and z if the arm has them
 
 
 class RunData:

@@ -41,3 +41,17 @@ def test_a_3_link_run_read_back_without_an_envelope_gets_one_from_its_time_serie
     table = _table(3, n=11)
     run = series.RunData("r", {}, {"status": "ok"}, timeseries=table)
     assert run.envelope["tau3_max"].tolist() == table["tau3"].tolist()  # window 1: every row
+
+
+def test_a_ur5_run_s_envelope_has_all_six_torques_and_the_error_along_z():
+    table = _table(6)
+    n = len(table["time"])
+    table["z"], table["z_ref"] = np.full(n, 0.3 + 4e-3), np.full(n, 0.3)   # 4 mm off along z only
+    env = series.envelope(table, window=100)
+    taus = np.abs([table["tau%d" % i] for i in range(1, 7)])
+    assert all("tau%d_max" % i in env for i in range(1, 7))
+    assert env["uinf_max"].max() == taus.max()            # the wrists' torques count in ||u||_inf
+    ex, ey = np.abs(table["x"] - 0.1), np.abs(table["y"] - 0.2)
+    e2 = ex * ex + ey * ey + (4e-3) ** 2
+    assert env["e2_mean"][0] == pytest.approx(e2[:100].mean(), rel=1e-12)
+    assert env["eavg_max"][0] == pytest.approx(((ex + ey + 4e-3) / 3)[:100].max(), rel=1e-12)
