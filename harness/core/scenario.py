@@ -25,7 +25,7 @@ import math
 import tomllib
 from pathlib import Path
 
-from . import build, diagram, schema, spatial, thesis
+from . import build, diagram, schema, thesis, ur5_study
 
 SECTIONS = ("simulation", "plant", "controller", "reference", "disturbance", "noise") + schema.DEVICES + ("hardware",)
 OPTIONAL = schema.DEVICES + ("hardware",)  # sections a resolved scenario has only where the scenario gives them
@@ -56,7 +56,7 @@ class ScenarioError(ValueError):
     """The scenario is malformed; the message names the section and key."""
 
 
-MATRICES = {"thesis": thesis, "spatial": spatial}   # built-in names <matrix>/<problem>/<variant>/<controller>
+MATRICES = {"thesis": thesis, "spatial": ur5_study}   # built-in names <matrix>/<problem>/<variant>/<controller>
 
 
 def builtin_names(matrix="thesis"):

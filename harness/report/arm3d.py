@@ -13,7 +13,7 @@ import numpy as np
 
 from . import arm
 from .plotting import pyplot, save, status_note, style
-from .spatial import label
+from .ur5_section import label
 
 VIEW = (24.0, -58.0)   # elevation, azimuth [deg]: the arm from the front-left, a little from above
 AXIS_COLORS = ("#D62728", "#2CA02C", "#1F77B4")   # the tool frame's x, y, z: red, green, blue

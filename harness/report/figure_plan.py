@@ -5,14 +5,14 @@ Per group (harness.report.grouping): the TCP response, the torques, both SMCs' s
 group with a sliding-mode run) and the thesis's KPI curves (harness.report.time_figures); per problem of
 a campaign without splitting axes, the arm at a few instants (harness.report.arm) and, without Monte
 Carlo samples, the KPI bars (harness.report.figures); per group of a Monte Carlo campaign, its box plots.
-A group of spatial (UR5) runs (harness.report.spatial) has its tool pose and six torques instead
+A group of spatial (UR5) runs (harness.report.ur5_section) has its tool pose and six torques instead
 (harness.report.pose_figures), and its problem the arm in 3-D per run (harness.report.arm3d).
 """
 
 import os
 from dataclasses import dataclass, field
 
-from . import arm, arm3d, figures, pose_figures, spatial, time_figures
+from . import arm, arm3d, figures, pose_figures, time_figures, ur5_section
 from .grouping import slug
 from .plotting import ordered
 
@@ -65,7 +65,7 @@ def plan(meta, rows, grouping, problems, controllers, fig_dir):
     """The Plan of a campaign (meta: campaign.json, rows: its summary rows), PNGs in fig_dir."""
     jobs_list, group_figs = _plan_groups(grouping, fig_dir)
     out = Plan(jobs_list, group_figs)
-    only_spatial = bool(grouping.groups) and all(spatial.is_spatial_group(m) for m in grouping.groups.values())
+    only_spatial = bool(grouping.groups) and all(ur5_section.is_spatial_group(m) for m in grouping.groups.values())
     if not grouping.axes and "sample" not in meta["axes"] and not only_spatial:   # bars of the planar KPIs
         more, out.overview = _plan_overviews(rows, problems, controllers, fig_dir)
         out.jobs += more
@@ -87,7 +87,7 @@ def _plan_groups(grouping, fig_dir):
         # runs without a folder (an error before it was made, or not run) have nothing to draw
         job_runs = [(r.id, r.axes, str(r.path)) for r in members if r.path is not None]
         figs = []
-        for kind, caption, needs in SPATIAL_GROUP_FIGURES if spatial.is_spatial_group(members) else GROUP_FIGURES:
+        for kind, caption, needs in SPATIAL_GROUP_FIGURES if ur5_section.is_spatial_group(members) else GROUP_FIGURES:
             if kind == "surfaces" and not _wants_surfaces(members):
                 continue
             path = fig_dir / ("%s-%s.png" % (slug(key), kind))
@@ -103,7 +103,7 @@ def _plan_snapshots(grouping, fig_dir):
     first variant (ideal in the thesis's order) at a few instants; problem -> (path, caption)."""
     jobs_list, snapshots = [], {}
     for key, members in grouping.groups.items():
-        if grouping.axes or key[0] in snapshots or spatial.is_spatial_group(members):
+        if grouping.axes or key[0] in snapshots or ur5_section.is_spatial_group(members):
             continue
         job_runs = [(r.id, r.axes, str(r.path)) for r in ordered(members) if r.path is not None]
         if not job_runs:
@@ -121,14 +121,14 @@ def _plan_arms3d(grouping, fig_dir):
     controller's run of its first variant; problem -> [(path, caption)]."""
     jobs_list, arms = [], {}
     for key, members in grouping.groups.items():
-        if grouping.axes or key[0] in arms or not spatial.is_spatial_group(members):
+        if grouping.axes or key[0] in arms or not ur5_section.is_spatial_group(members):
             continue
         arms[key[0]] = []
         for r in ordered(members):
             if r.path is None:
                 continue
             path = fig_dir / ("%s-%s-arm3d.png" % (slug(key), slug((r.axes["controller"],))))
-            title = "%s, %s" % (grouping.title(key), spatial.label(r.axes["controller"]))
+            title = "%s, %s" % (grouping.title(key), ur5_section.label(r.axes["controller"]))
             jobs_list.append({"kind": "snapshots3d", "runs": [(r.id, r.axes, str(r.path))], "title": title,
                               "path": str(path)})
             arms[key[0]].append((path, "%s: the arm at five instants over the reference (thin grey) and the tool "

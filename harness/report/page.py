@@ -6,7 +6,7 @@ redraws it without simulating. Contents:
 * the claims table of the thesis (harness.report.claims: evidence computed from the runs, verdicts),
   with --compare DIR2 beside the other campaign's verdicts and what changed (harness.report.findings);
   for a 3-link campaign, what the redundant arm shows (harness.report.redundancy); for a campaign of the
-  UR5, its KPI tables and claim (e) on it (harness.report.spatial), beside a planar --compare campaign;
+  UR5, its KPI tables and claim (e) on it (harness.report.ur5_section), beside a planar --compare campaign;
 * error-effort fronts (harness.report.fronts) for a campaign that sweeps controller.time_scale;
 * on realistic hardware (harness.report.hardware): KPIs against the controller's step for a campaign
   that sweeps controller.step, a KPI table per preset for one that sweeps hardware.preset, and the
@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from . import claims as claims_mod
-from . import figure_plan, findings, fronts, hardware, redundancy, sections, spatial
+from . import figure_plan, findings, fronts, hardware, redundancy, sections, ur5_section
 from ..studies import results
 from .document import Doc
 from .grouping import Grouping
@@ -64,11 +64,11 @@ def build(out_dir, jobs=None, compare=None):
     statements = redundancy.evaluate(runs)
     if statements:
         findings.redundant_arm(doc, statements, all(redundancy.is_redundant(r) for r in runs))
-    only_spatial = all(spatial.is_spatial(r) for r in runs)
+    only_spatial = all(ur5_section.is_spatial(r) for r in runs)
     if (not statements or not all(redundancy.is_redundant(r) for r in runs)) and not only_spatial:
         findings.thesis_claims(doc, claims, meta, other)
-    if any(spatial.is_spatial(r) for r in runs):
-        claim = spatial.section(doc, runs, _planar(other))
+    if any(ur5_section.is_spatial(r) for r in runs):
+        claim = ur5_section.section(doc, runs, _planar(other))
         _write(out / "spatial.json", json.dumps(claim, indent=2, default=_json_default) + "\n")
     (out / "claims.json").write_text(json.dumps(claims, indent=2, default=_json_default) + "\n")
     if statements:
@@ -98,7 +98,7 @@ def _planar(other):
     if other is None:
         return None
     meta, folder, theirs = other
-    planar_runs = [r for r in results.load_runs(folder, meta) if not spatial.is_spatial(r)]
+    planar_runs = [r for r in results.load_runs(folder, meta) if not ur5_section.is_spatial(r)]
     return (meta["name"], planar_runs, theirs) if planar_runs else None
 
 

@@ -12,7 +12,7 @@ import numpy as np
 from ..core import pose_kpis
 from .plotting import (failed_note, finite_range, log_y, ordered, pyplot, save, status_note,
                        style, usable)
-from .spatial import label
+from .ur5_section import label
 from .time_figures import REF_STYLE, _band, _env, _symlog, _thin
 
 POSE_COLUMNS = ("x", "y", "z", "x_ref", "y_ref", "z_ref", "qw", "qx", "qy", "qz", "qw_ref", "qx_ref", "qy_ref",

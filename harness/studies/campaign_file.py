@@ -12,7 +12,7 @@ import tomllib
 from pathlib import Path
 
 from ..core import scenario as scn
-from ..core import spatial, thesis
+from ..core import thesis, ur5_study
 
 BUILTIN_DIR = Path(__file__).resolve().parents[1] / "campaigns"
 GAINS_DIR = BUILTIN_DIR / "gains"
@@ -21,11 +21,11 @@ TOP_KEYS = {"name", "description", "base", "problem", "problems", "variants", "v
             "controllers", "controller", "set", "store_decimation", "sweep", "monte_carlo", "matrix"}
 # The built-in matrices a campaign without a file base expands (`matrix`, default "thesis"):
 # the planar arm's and the UR5's (docs/campaigns.md, "The keys of a campaign file").
-MATRICES = {"thesis": thesis, "spatial": spatial}
+MATRICES = {"thesis": thesis, "spatial": ur5_study}
 
 
 def matrix_of(spec):
-    """The module of a spec's built-in matrix (harness.core.thesis or harness.core.spatial)."""
+    """The module of a spec's built-in matrix (harness.core.thesis or harness.core.ur5_study)."""
     return MATRICES[spec.get("matrix", "thesis")]
 
 

@@ -39,14 +39,14 @@ from pathlib import Path
 
 from ..core import kpis as kpi_mod
 from ..core import scenario as scn
-from ..core import spatial, thesis
+from ..core import thesis, ur5_study
 from .campaign import Campaign
 from .campaign_file import CampaignError, normalize, read_definition
 
 TARGETS = {"regulation": 0.3, "tracking": 0.25}   # s, the thesis's (chapter 5)
 # s, the UR5's (a campaign of matrix = "spatial"): the tool pose settled, position and orientation
 # (harness.core.pose_kpis' bands); docs/study.md, "In three dimensions"
-SPATIAL_TARGETS = spatial.TARGETS
+SPATIAL_TARGETS = ur5_study.TARGETS
 STARTS = ("ideal", "initial")                     # the two starts of each problem
 TOLERANCE = 0.02                                  # relative, on the settling time
 GRID = tuple(2.0 ** (k / 2.0) for k in range(-4, 5))   # 0.25 ... 4, steps of sqrt(2)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from harness.core import pose_signals, spatial
+from harness.core import pose_signals, ur5_study
 from harness.core.signals import SignalError
 
 H = 1e-4
@@ -24,7 +24,7 @@ def _central(y, h=H):
 
 def test_circle_velocity_and_acceleration_are_the_derivatives_of_its_position():
     t = _grid()
-    ref = pose_signals.reference(spatial.reference("tracking"), t)
+    ref = pose_signals.reference(ur5_study.reference("tracking"), t)
     np.testing.assert_allclose(_central(ref.p), ref.v[1:-1], atol=2e-6)
     np.testing.assert_allclose(_central(ref.v), ref.a[1:-1], atol=2e-5)
     assert np.abs(ref.v).max() > 0.2 and np.abs(ref.a).max() > 0.5   # the derivatives are not trivially zero
@@ -32,13 +32,13 @@ def test_circle_velocity_and_acceleration_are_the_derivatives_of_its_position():
 
 def test_circle_stays_on_its_circle_in_the_tool_plane_and_the_orientation_is_unit_and_still():
     t = _grid()
-    spec = spatial.reference("tracking")
+    spec = ur5_study.reference("tracking")
     ref = pose_signals.reference(spec, t)
     center = np.array([spec["center_x"], spec["center_y"], spec["center_z"]])
     q = np.array([spec[k] for k in ("qw", "qx", "qy", "qz")])
     axis = Rotation.from_quat(q / np.linalg.norm(q), scalar_first=True).as_matrix()[:, 0]
     r = ref.p - center
-    np.testing.assert_allclose(np.linalg.norm(r, axis=1), spatial.RADIUS, rtol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(r, axis=1), ur5_study.RADIUS, rtol=1e-12)
     np.testing.assert_allclose(r @ axis, 0.0, atol=1e-15)       # the tool axis is normal to the circle's plane
     np.testing.assert_allclose(np.linalg.norm(ref.q, axis=1), 1.0, rtol=1e-14)
     np.testing.assert_allclose(_central(ref.q), 0.0, atol=1e-12)
@@ -63,11 +63,11 @@ def test_the_phase_speed_ramps_in_with_continuous_velocity_and_acceleration():
 
 def test_a_set_point_is_constant_with_zero_rates():
     t = _grid(0.01)
-    ref = pose_signals.reference(spatial.reference("regulation"), t)
+    ref = pose_signals.reference(ur5_study.reference("regulation"), t)
     cols = ref.columns()
     assert [c for c in cols] == [name for name, _, _ in __import__(
         "controller_fmus.pose_references", fromlist=["SPATIAL_SIGNALS"]).SPATIAL_SIGNALS]
-    assert (cols["x_ref"] == spatial.TARGET["x"]).all() and (cols["qw_ref"] == 1.0).all()
+    assert (cols["x_ref"] == ur5_study.TARGET["x"]).all() and (cols["qw_ref"] == 1.0).all()
     for name in ("vx_ref", "az_ref", "wy_ref", "awz_ref"):
         assert not cols[name].any()
 
@@ -86,7 +86,7 @@ def test_orientation_error_is_the_rotation_angle_and_blind_to_the_quaternion_sig
 def test_refusals_name_the_problem():
     t = _grid(0.01)
     with pytest.raises(SignalError, match="norm 0"):
-        pose_signals.reference(dict(spatial.reference("regulation"), qw=0.0), t)
+        pose_signals.reference(dict(ur5_study.reference("regulation"), qw=0.0), t)
     with pytest.raises(SignalError, match="planar reference"):
         pose_signals.reference({"type": "point", "x": 0.1, "y": 0.2}, t)
     with pytest.raises(SignalError, match="missing: z"):

@@ -144,8 +144,8 @@ def test_a_bad_hardware_table_is_refused_in_one_line(fmu_dir, sets, message):
 # --- the UR5 ([plant] model = "ur5") ---------------------------------------------------------------
 
 def _ur5(*sets, controller="cv_smc"):
-    from harness.core import spatial
-    return scn.apply_sets(spatial.scenario("regulation", "ideal", controller), list(sets))
+    from harness.core import ur5_study
+    return scn.apply_sets(ur5_study.scenario("regulation", "ideal", controller), list(sets))
 
 
 @pytest.mark.parametrize("sets, controller, message", [
@@ -161,8 +161,8 @@ def _ur5(*sets, controller="cv_smc"):
     (["sensor.counts=4096"], "cv_smc", r"^\[sensor\]: the UR5 has no encoder or actuator FMU"),
 ])
 def test_a_ur5_scenario_is_refused_in_one_line_naming_the_key(sets, controller, message):
-    from harness.core import spatial
-    sc = scn.apply_sets(spatial.scenario("regulation", "ideal", "cv_smc"), sets)
+    from harness.core import ur5_study
+    sc = scn.apply_sets(ur5_study.scenario("regulation", "ideal", "cv_smc"), sets)
     sc["controller"]["type"] = controller
     with pytest.raises(scn.ScenarioError, match=message) as info:
         scn.resolve(sc)

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from harness.core import closed_loop, run, spatial
+from harness.core import closed_loop, run, ur5_study
 from plant_fmu import spatial as chain
 from plant_fmu.ur5_model import ur5
 
-CONTROLLERS = spatial.CONTROLLERS
+CONTROLLERS = ur5_study.CONTROLLERS
 
 
 @pytest.fixture(scope="module", autouse=True)

@@ -49,10 +49,10 @@ def test_a_built_in_gains_file_by_name(tmp_path, fmu_dir):
 # --- matrix = "spatial": the UR5's built-in matrix -----------------------------------------------
 
 def test_the_spatial_matrix_expands_the_ur5_cells_and_a_thesis_spec_stays_as_it_was(fmu_dir):
-    from harness.core import spatial
+    from harness.core import ur5_study
 
     spec = campaign_file.normalize({"matrix": "spatial"}, ".")
-    assert spec["matrix"] == "spatial" and spec["problems"] == list(spatial.PROBLEMS)
+    assert spec["matrix"] == "spatial" and spec["problems"] == list(ur5_study.PROBLEMS)
     assert [c["name"] for c in spec["controllers"]] == ["cv_smc", "rv_smc"]
     assert "matrix" not in campaign_file.normalize({}, ".")
     c = campaign.load("spatial")

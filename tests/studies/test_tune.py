@@ -200,10 +200,10 @@ def test_a_dip_between_two_slow_points_is_found():
 
 
 def test_a_spatial_campaign_is_tuned_to_the_ur5s_targets_with_its_matrix_and_pose_kpis(fmu_dir):
-    from harness.core import pose_kpis, spatial
+    from harness.core import pose_kpis, ur5_study
 
     study = tune.study_of("spatial")
-    assert tune.targets_of(study) == spatial.TARGETS and tune.targets_of(None) == tune.TARGETS
+    assert tune.targets_of(study) == ur5_study.TARGETS and tune.targets_of(None) == tune.TARGETS
     camp = tune._campaign(tune.Search("regulation", "rv_smc", 0.6), [1.0, 2.0], (), study)
     assert {t["id"] for t in camp.tasks} == {"regulation/%s/rv_smc/time_scale=%s" % (v, a)
                                              for v in ("ideal", "initial") for a in ("1.0", "2.0")}

@@ -38,7 +38,7 @@ RADIUS, PERIOD, RAMP = 0.1, 2.0, 1.0   # m, s per turn, s
 CIRCLE = {"center_x": 0.2825, "center_y": 0.2051, "center_z": 0.2411,
           "qw": 0.6473, "qx": -0.1577, "qy": -0.0114, "qz": 0.7456,
           "radius": RADIUS, "period": PERIOD, "ramp": RAMP}
-# Along the circle (tests/core/test_spatial.py, a numeric IK): the smallest |sin theta5|, and the
+# Along the circle (tests/core/test_ur5_study.py, a numeric IK): the smallest |sin theta5|, and the
 # Jacobian's 1/cond there, 0.0137, above the controllers' guard (controller_fmus.laws.RHO_MIN, 0.01)
 TRACKING_MIN_SIN5 = 0.220
 DURATION = {"regulation": 2.0, "tracking": 5.0}

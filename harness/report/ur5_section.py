@@ -15,7 +15,7 @@ lower RMS orientation error after the transient, and an integral and a peak of |
 most claims.FAR_LESS of the RV-SMC's.
 """
 
-from ..core import spatial as ur5_study
+from ..core import ur5_study
 from ..core.kpis import finite
 from . import claims, plotting
 
