@@ -11,7 +11,7 @@ import math
 
 from plant_fmu import quaternion
 
-__all__ = ["SPATIAL_SIGNALS", "hold", "circle_and_turn"]
+__all__ = ["SPATIAL_SIGNALS", "hold", "circle_and_turn", "pose", "pose_circle", "ramp_phase"]
 
 # The pose reference signals: the spatial controllers' inputs, in this order.
 SPATIAL_SIGNALS = (
@@ -63,4 +63,46 @@ def circle_and_turn(center, radius, period, q0, axis, amplitude, phase=0.0):
         theta, rate, accel = amplitude * st, amplitude * w * ct, -amplitude * w * w * st
         q = quaternion.mul(quaternion.exp(quaternion.scale(theta, ax)), q0)
         return p + v + a + q + quaternion.scale(rate, ax) + quaternion.scale(accel, ax)
+    return shape
+
+
+def pose(position, q):
+    """docs/scenarios.md, "The UR5": the `pose` shape, a set point at rest: position [m] and the
+    unit quaternion q (w, x, y, z) constant, every rate zero (the 19 values)."""
+    return hold(position, q)
+
+
+def ramp_phase(t, period, ramp, phase=0.0):
+    """(phi, dphi, ddphi) of the circle's phase at t [s] (rad, rad/s, rad/s2): speed 2 pi / period
+    reached at t = ramp [s] through the quintic smoothstep b(s) = 10 s^3 - 15 s^4 + 6 s^5,
+    phi = phase + w int_0^t b(u / ramp) du (ramp <= 0: no ramp)."""
+    w = 2.0 * math.pi / period
+    if ramp <= 0.0:
+        return phase + w * t, w, 0.0
+    s = min(max(t / ramp, 0.0), 1.0)
+    b = s ** 3 * (10.0 - 15.0 * s + 6.0 * s * s)
+    db = 30.0 * s * s * (1.0 - s) ** 2 / ramp
+    # int_0^s b = s^4 (2.5 - 3 s + s^2); beyond the ramp the speed is w
+    integral = ramp * s ** 4 * (2.5 - 3.0 * s + s * s) + max(t - ramp, 0.0)
+    return phase + w * integral, w * b, w * db
+
+
+def pose_circle(center, radius, q, period, ramp, phase=0.0):
+    """docs/scenarios.md, "The UR5": the `pose_circle` shape. The tool point on the circle of
+    `radius` [m] about `center` [m] in the y-z plane of the constant unit quaternion q, phase 0
+    along the tool's y axis, counter-clockwise about its x; the phase ramps in (ramp_phase:
+    period [s], ramp [s], phase [rad]); the orientation is q, at rest."""
+    r = quaternion.to_matrix(q)
+    ey, ez = (r[0][1], r[1][1], r[2][1]), (r[0][2], r[1][2], r[2][2])
+    rest = tuple(q) + (0.0,) * 6
+
+    def shape(t):
+        phi, dphi, ddphi = ramp_phase(t, period, ramp, phase)
+        c, s = math.cos(phi), math.sin(phi)
+        radial = tuple(c * ey[i] + s * ez[i] for i in range(3))
+        tangent = tuple(-s * ey[i] + c * ez[i] for i in range(3))
+        p = tuple(center[i] + radius * radial[i] for i in range(3))
+        v = tuple(radius * dphi * tangent[i] for i in range(3))
+        a = tuple(radius * (ddphi * tangent[i] - dphi * dphi * radial[i]) for i in range(3))
+        return p + v + a + rest
     return shape

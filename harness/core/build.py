@@ -97,6 +97,9 @@ SPECS = [
     FmuSpec("Actuator3", "plant_fmu.actuator", _DEVICES + ("plant_fmu/actuator.py",)),
     FmuSpec("QuatSmc", "controller_fmus.quat_smc", _SPATIAL_CONTROL + ("controller_fmus/quat_smc.py",)),
     FmuSpec("RvSmc6", "controller_fmus.rv_smc6", _SPATIAL_CONTROL + ("controller_fmus/rv_smc6.py",)),
+    FmuSpec("PoseTrajectory", "controller_fmus.pose_trajectory",
+            _BASE + ("plant_fmu/quaternion.py", "controller_fmus/__init__.py", "controller_fmus/pose_references.py",
+                     "controller_fmus/pose_trajectory.py")),
 ]
 
 

@@ -12,7 +12,7 @@ and the signals around it come in one of two forms:
   columns and the disturbance torques are external signals computed by
   harness.core.signals, the sensor noise rides on the wires;
 * as FMUs (`sources="fmus"`, what a tool without our harness can run):
-  `Trajectory.fmu` feeds the reference, `SensorNoise.fmu` sits between plant
+  `Trajectory.fmu` feeds the reference (the UR5's tool pose: `PoseTrajectory.fmu`), `SensorNoise.fmu` sits between plant
   and controller (2-link arm only), and a constant disturbance becomes the
   start values of the plant's tau_d inputs; other disturbances have no FMU
   and are refused. The noise FMU draws from Python's own generator (Mersenne
@@ -41,6 +41,7 @@ from .diagram import Component, Connection, Diagram
 from .model_info import ModelInfo
 
 TRAJECTORY_FMU = "Trajectory.fmu"
+POSE_TRAJECTORY_FMU = "PoseTrajectory.fmu"   # the UR5's: SPATIAL_SIGNALS, tool poses
 NOISE_FMU = "SensorNoise.fmu"
 REFERENCE = ("x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref")
 SOURCES = ("arrays", "fmus")
@@ -84,9 +85,6 @@ def diagram(prepared, sources="arrays"):
     if sources not in SOURCES:
         raise ValueError("sources %r is not one of %s" % (sources, ", ".join(SOURCES)))
     sc, links = prepared.scenario, prepared.links
-    if sources == "fmus" and getattr(prepared, "ur5", False):
-        raise LoopError("the UR5's loop cannot be expressed with FMUs: its tool pose reference has no "
-                        "trajectory FMU (%s draws planar paths)" % TRAJECTORY_FMU)
     sim = sc["simulation"]
     plant = Component("plant", prepared.plant_fmu, schema.fmu_parameters("plant", sc["plant"]))
     ctrl = Component("controller", prepared.ctrl_fmu, schema.fmu_parameters("controller", sc["controller"]),
@@ -155,8 +153,12 @@ def _with_signal_fmus(prepared, ctrl, plant, feedback, name, devices):
     checked = {k: Component(c.name, check_fmu(c.path), c.parameters, factor=c.factor) for k, c in devices.items()}
     components = _in_order(Component("controller", check_fmu(ctrl.path), ctrl.parameters, factor=ctrl.factor),
                            Component("plant", check_fmu(plant.path), plant.parameters), checked)
-    components.append(Component("trajectory", project_fmu(TRAJECTORY_FMU, sim["fmi"]), _trajectory_parameters(ref)))
-    connections = [Connection("trajectory.%s" % r, "controller.%s" % r) for r in REFERENCE]
+    if getattr(prepared, "ur5", False):
+        source, parameters, wires = POSE_TRAJECTORY_FMU, _pose_trajectory_parameters(ref), prepared.ref.columns()
+    else:
+        source, parameters, wires = TRAJECTORY_FMU, _trajectory_parameters(ref), REFERENCE
+    components.append(Component("trajectory", project_fmu(source, sim["fmi"]), parameters))
+    connections = [Connection("trajectory.%s" % r, "controller.%s" % r) for r in wires]
     connections += _sensed(links, devices)
     sensed = "sensor" if "sensor" in devices else "controller"
     noise = _noise_parameters(sc["noise"])
@@ -190,6 +192,18 @@ def _trajectory_parameters(ref):
     raise LoopError("reference.type = %r has no Trajectory FMU shape" % kind)
 
 
+def _pose_trajectory_parameters(ref):
+    """PoseTrajectory start values of a UR5 [reference] (docs/scenarios.md, "The UR5"): its keys are
+    the FMU's parameters."""
+    keys = {"pose": ("x", "y", "z"),
+            "pose_circle": ("center_x", "center_y", "center_z", "radius", "period", "ramp", "phase")}
+    if ref["type"] not in keys:
+        raise LoopError("reference.type = %r has no PoseTrajectory FMU shape" % ref["type"])
+    # ramp and phase are optional, 0 by default (harness.core.pose_signals.reference)
+    values = {k: float(ref.get(k, 0.0)) for k in keys[ref["type"]] + ("qw", "qx", "qy", "qz")}
+    return dict({"shape": ref["type"]}, **values)
+
+
 def _noise_parameters(noise):
     """SensorNoise start values from a scenario's [noise], or None without noise."""
     stds = signals.noise_std(noise)
@@ -211,5 +225,5 @@ def _check_start_values(component):
             raise LoopError(problem)
 
 
-__all__ = ["LoopError", "NOISE_FMU", "REFERENCE", "SOURCES", "TRAJECTORY_FMU", "check_fmu", "diagram",
+__all__ = ["LoopError", "NOISE_FMU", "POSE_TRAJECTORY_FMU", "REFERENCE", "SOURCES", "TRAJECTORY_FMU", "check_fmu", "diagram",
            "measured", "project_fmu", "torques"]

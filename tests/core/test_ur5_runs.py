@@ -101,7 +101,14 @@ def test_a_run_writes_kpis_json_with_the_pose_kpis(regulation):
     json.dumps(report["kpis"], allow_nan=False)
 
 
-def test_the_loop_with_signal_fmus_is_refused_in_one_line():
+def test_the_loop_with_signal_fmus_takes_the_pose_trajectory_fmu():
     prepared = run.Prepared("spatial/regulation/ideal/cv_smc", ["simulation.stop=0.01"])
-    with pytest.raises(closed_loop.LoopError, match="^the UR5's loop cannot be expressed with FMUs"):
+    trajectory = prepared.diagram("fmus").components[-1]
+    assert trajectory.path.name == closed_loop.POSE_TRAJECTORY_FMU
+    assert trajectory.parameters == dict(shape="pose", x=0.626, y=0.309, z=0.513, qw=1.0, qx=0.0, qy=0.0, qz=0.0)
+
+
+def test_the_loop_with_signal_fmus_refuses_noise_in_one_line():
+    prepared = run.Prepared("spatial/regulation/noise/cv_smc", ["simulation.stop=0.01"])
+    with pytest.raises(closed_loop.LoopError, match="^\\[noise\\] cannot be expressed with FMUs for a 6-link arm"):
         prepared.diagram("fmus")

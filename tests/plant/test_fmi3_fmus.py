@@ -52,6 +52,7 @@ INITIAL = {
     "Actuator3": ({}, dict(tau_max=1.0, tau_cmd1=0.4, tau_cmd2=-2.0, tau_cmd3=0.1), {"delay": 2}),
     "QuatSmc": ({}, dict(payload=0.5, k_o=15.0, **INPUTS6), {}),
     "RvSmc6": ({}, dict(g=9.8, eps_o=0.01, **INPUTS6), {}),
+    "PoseTrajectory": ({"shape": "pose_circle"}, dict(radius=0.07, ramp=0.5, phase=0.3, qw=0.7, qy=0.7), {}),
 }
 
 

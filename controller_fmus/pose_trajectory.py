@@ -1,0 +1,108 @@
+"""The PoseTrajectory FMU: a tool pose reference source for the UR5's loop in tools without our harness."""
+
+import math
+
+from plant_fmu.fmi_states import INSTANTIATED
+from plant_fmu.fmu_base import ArmSlave, DefaultExperiment
+
+from . import pose_references
+
+SHAPES = ("pose", "pose_circle")
+QUATERNION = ("qw", "qx", "qy", "qz")
+# name, unit, description, start, minimum; the defaults are the UR5 study's poses (docs/scenarios.md, "The UR5")
+PARAMETERS = (
+    ("x", "m", "set point x, base frame (shape = pose)", 0.626, None),
+    ("y", "m", "set point y, base frame (shape = pose)", 0.309, None),
+    ("z", "m", "set point z, base frame (shape = pose)", 0.513, None),
+    ("center_x", "m", "circle centre x, base frame (shape = pose_circle)", 0.2825, None),
+    ("center_y", "m", "circle centre y, base frame (shape = pose_circle)", 0.2051, None),
+    ("center_z", "m", "circle centre z, base frame (shape = pose_circle)", 0.2411, None),
+    ("radius", "m", "circle radius, >= 0 (shape = pose_circle)", 0.1, 0.0),
+    ("period", "s", "circle period, > 0 (shape = pose_circle)", 2.0, 0.0),
+    ("ramp", "s", "time over which the phase speed ramps in from 0 to 2 pi / period, >= 0; 0: no ramp "
+     "(shape = pose_circle)", 1.0, 0.0),
+    ("phase", "rad", "circle angle at t = 0, from the tool's y axis about its x (shape = pose_circle)", 0.0, None),
+    ("qw", "1", "tool orientation quaternion, scalar part (normalized; both shapes)", 1.0, None),
+    ("qx", "1", "tool orientation quaternion, x part (normalized; both shapes)", 0.0, None),
+    ("qy", "1", "tool orientation quaternion, y part (normalized; both shapes)", 0.0, None),
+    ("qz", "1", "tool orientation quaternion, z part (normalized; both shapes)", 0.0, None),
+)
+MIN_NORM = 1e-9   # a quaternion this short is no rotation (harness.core.pose_signals refuses it alike)
+
+
+class PoseTrajectory(ArmSlave):
+    """Tool pose reference p_d(t), q_d(t) and their rates (SPATIAL_SIGNALS), FMI co-simulation."""
+
+    description = ("Tool pose reference source for the spatial controllers (QuatSmc, RvSmc6): outputs "
+                   "the tool point's position, velocity, acceleration and the tool orientation, angular "
+                   "velocity and acceleration, base frame, at the FMU's current time (after doStep(t, h): "
+                   "at t + h; after initialization: at the start time). shape = pose (x, y, z, "
+                   "qw..qz: a set point at rest) | pose_circle (a circle of radius about center_x..z in "
+                   "the y-z plane of the constant orientation qw..qz, period, phase, its phase speed "
+                   "ramped in over ramp seconds by a quintic smoothstep).")
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=5.0, step_size=1e-3)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.declare("shape", "parameter", "pose_circle", None,
+                     "reference shape: " + " | ".join(SHAPES), choices=SHAPES)
+        for name, unit, text, start, minimum in PARAMETERS:
+            self.declare(name, "parameter", start, unit, text, minimum=minimum)
+        for name, unit, text in pose_references.SPATIAL_SIGNALS:
+            self.declare(name, "output", 0.0, unit, text)
+        self.time = 0.0
+        self.shape_fn = None
+        self.refresh()
+
+    STATE = ("time",)
+
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        super().setup_experiment(start_time, stop_time, tolerance)
+        if self._state == INSTANTIATED:   # else refused by the base
+            self.time = start_time
+            self.refresh()
+
+    def _quaternion(self):
+        return tuple(getattr(self, k) for k in QUATERNION)
+
+    def validate(self):
+        q = self._quaternion()
+        if not math.sqrt(sum(c * c for c in q)) >= MIN_NORM:
+            return ("qw, qx, qy, qz = %r, %r, %r, %r is no rotation: a quaternion of norm 0 (or not finite)"
+                    % q)
+        if self.shape == "pose_circle":
+            if not self.period > 0.0:
+                return "period = %r s must be positive" % self.period
+            if not self.radius >= 0.0:
+                return "radius = %r m must not be negative" % self.radius
+            if not self.ramp >= 0.0:
+                return "ramp = %r s must not be negative" % self.ramp
+        return None
+
+    def rebuild(self):
+        """The shape function of the parameters (they are valid)."""
+        n = math.sqrt(sum(c * c for c in self._quaternion()))
+        q = tuple(c / n for c in self._quaternion())
+        if self.shape == "pose":
+            return pose_references.pose((self.x, self.y, self.z), q)
+        return pose_references.pose_circle((self.center_x, self.center_y, self.center_z), self.radius, q,
+                                           self.period, self.ramp, self.phase)
+
+    def refresh(self):
+        if not self._stepping:
+            # during initialization an invalid value may still be corrected: no outputs until it is
+            self.shape_fn = self.rebuild() if self.validate() is None else None
+        return self._publish(self.time)
+
+    def _publish(self, t):
+        if self.shape_fn is None:
+            return False
+        for (name, _, _), value in zip(pose_references.SPATIAL_SIGNALS, self.shape_fn(t)):
+            setattr(self, name, value)
+        return True
+
+    def step(self, t, h):
+        if not self._publish(t + h):
+            return False
+        self.time = t + h
+        return True
