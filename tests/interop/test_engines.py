@@ -185,3 +185,37 @@ def test_the_other_engines_do_not_load_fmi3(engine, cases3):
         pytest.skip(why)
     with pytest.raises(engines.EngineError):
         engines.run(engine, cases3["pid"].ssp)
+
+
+# --- the UR5 (PoseTrajectory.fmu as the reference source) ---------------------------------------------
+
+UR5 = "spatial/tracking/ideal/cv_smc"
+UR5_OBSERVED = ("plant.x", "plant.y", "plant.z", "plant.qw", "plant.qx", "plant.qy", "plant.qz")
+# fmpy.ssp starts every connection at 0: the controller's first q_ref is the zero quaternion, which it refuses
+UR5_ENGINES = ("libcosim", "ecos")
+
+
+@pytest.fixture(scope="module")
+def ur5_case(fmu_dir, tmp_path_factory):
+    c = Case.__new__(Case)
+    c.system = hs.from_scenario(UR5, ["simulation.stop=0.3"])
+    c.ssp = ssp.export(c.system, tmp_path_factory.mktemp("ssp_ur5") / "ur5_tracking.ssp")
+    c.jacobi = hs.run(c.system, "jacobi")
+    return c
+
+
+@pytest.mark.parametrize("engine", UR5_ENGINES)
+def test_engine_runs_the_ur5_archive_as_the_harness(engine, ur5_case):
+    why = engines.missing(engine)
+    if why:
+        pytest.skip(why)
+    c = ur5_case
+    out = engines.run(engine, c.ssp, outputs=UR5_OBSERVED)
+    steps = out["step"]
+    assert (steps == np.arange(c.system.n_steps + 1)).all()
+    error = max(float(np.max(np.abs(out[v] - c.jacobi[v][steps]))) for v in UR5_OBSERVED)
+    assert error <= TOL, "%s on the UR5: %.3g from the harness" % (engine, error)
+    # the comparison can tell: the tool moves, and the other scheme is far away
+    gs = hs.run(c.system, "gauss-seidel")
+    assert np.ptp(c.jacobi["plant.z"]) > 1e-3
+    assert max(float(np.max(np.abs(gs[v] - out[v]))) for v in UR5_OBSERVED) > 1e-6

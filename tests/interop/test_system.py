@@ -138,3 +138,18 @@ def test_an_fmi3_system_that_does_not_start_at_0_is_refused(fmu_dir, fmu3_dir):
         system.from_scenario("thesis/tracking/ideal/pid", ["simulation.fmi=3", "simulation.start=0.5",
                                                            "simulation.stop=0.6"])
     system.from_scenario("thesis/tracking/ideal/pid", ["simulation.start=0.5", "simulation.stop=0.6"])  # 2.0: fine
+
+
+def test_the_ur5_system_equals_the_harness_run(fmu_dir):
+    # The UR5's loop with PoseTrajectory.fmu for the numpy pose reference: round-off of math vs
+    # numpy (1e-16 m) in the pose, times the controller's gains in the torque (a few 1e-12 N.m).
+    name = "spatial/tracking/ideal/cv_smc"
+    s = system.from_scenario(name, SHORT)
+    assert s.components[-1].path.name == "PoseTrajectory.fmu"
+    out = system.run(s, "gauss-seidel")
+    _, table = run.simulate(run.Prepared(name, SHORT))
+    for var in ("x", "y", "z", "qw", "qx", "qy", "qz", "theta1", "omega5"):
+        assert np.max(np.abs(out["plant." + var] - table[var])) <= 1e-12, var
+    for var in ("tau1", "tau6"):
+        assert np.max(np.abs(out["controller." + var] - table[var])) <= 1e-10, var
+    assert np.ptp(table["z"]) > 5e-4  # the tool moved (0.95 mm in 0.2 s, the ramp just begun)
