@@ -219,3 +219,26 @@ def test_engine_runs_the_ur5_archive_as_the_harness(engine, ur5_case):
     gs = hs.run(c.system, "gauss-seidel")
     assert np.ptp(c.jacobi["plant.z"]) > 1e-3
     assert max(float(np.max(np.abs(gs[v] - out[v]))) for v in UR5_OBSERVED) > 1e-6
+
+
+def test_ecos_runs_the_fmi3_ur5_archive_as_the_harness(ur5_case, fmu3_dir, tmp_path):
+    why = engines.missing("ecos")
+    if why:
+        pytest.skip(why)
+    s3 = hs.from_scenario(UR5, ["simulation.stop=0.3", "simulation.fmi=3"])
+    jacobi = hs.run(s3, "jacobi")
+    for v in UR5_OBSERVED:   # the FMI 3.0 loop in the harness is the FMI 2.0 one, bit for bit
+        assert jacobi[v].tobytes() == ur5_case.jacobi[v].tobytes(), v
+    out = engines.run("ecos", ssp.export(s3, tmp_path / "ur5-fmi3.ssp"), outputs=UR5_OBSERVED)
+    assert (out["step"] == np.arange(s3.n_steps + 1)).all()
+    assert max(float(np.max(np.abs(out[v] - jacobi[v]))) for v in UR5_OBSERVED) <= TOL
+
+
+def test_fmpy_ssp_cannot_start_the_ur5_loop(ur5_case):
+    """fmpy.ssp starts every connection at 0: the controller's first reference quaternion is 0, no
+    rotation, and the controller refuses it (docs/interop.md, "The UR5")."""
+    why = engines.missing("fmpy.ssp")
+    if why:
+        pytest.skip(why)
+    with pytest.raises(engines.EngineError, match="discard"):
+        engines.run("fmpy.ssp", ur5_case.ssp, outputs=UR5_OBSERVED)
