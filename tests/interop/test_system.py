@@ -140,10 +140,11 @@ def test_an_fmi3_system_that_does_not_start_at_0_is_refused(fmu_dir, fmu3_dir):
     system.from_scenario("thesis/tracking/ideal/pid", ["simulation.start=0.5", "simulation.stop=0.6"])  # 2.0: fine
 
 
-def test_the_ur5_system_equals_the_harness_run(fmu_dir):
-    # The UR5's loop with PoseTrajectory.fmu for the numpy pose reference: round-off of math vs
-    # numpy (1e-16 m) in the pose, times the controller's gains in the torque (a few 1e-12 N.m).
-    name = "spatial/tracking/ideal/cv_smc"
+@pytest.mark.parametrize("name", ["spatial/tracking/ideal/cv_smc", "spatial/regulation/disturbance/rv_smc"])
+def test_the_ur5_system_equals_the_harness_run(fmu_dir, name):
+    # The UR5's loop with PoseTrajectory.fmu for the numpy pose reference (and a constant
+    # disturbance as the start values of tau_d1..tau_d6): round-off of math vs numpy (1e-16 m)
+    # in the pose, times the controller's gains in the torque (a few 1e-12 N.m).
     s = system.from_scenario(name, SHORT)
     assert s.components[-1].path.name == "PoseTrajectory.fmu"
     out = system.run(s, "gauss-seidel")
