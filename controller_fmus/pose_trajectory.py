@@ -2,10 +2,10 @@
 
 import math
 
-from plant_fmu.fmi_states import INSTANTIATED
-from plant_fmu.fmu_base import ArmSlave, DefaultExperiment
+from plant_fmu.fmu_base import DefaultExperiment
 
 from . import pose_references
+from .reference_source import ReferenceSource
 
 SHAPES = ("pose", "pose_circle")
 QUATERNION = ("qw", "qx", "qy", "qz")
@@ -30,7 +30,7 @@ PARAMETERS = (
 MIN_NORM = 1e-9   # a quaternion this short is no rotation (harness.core.pose_signals refuses it alike)
 
 
-class PoseTrajectory(ArmSlave):
+class PoseTrajectory(ReferenceSource):
     """Tool pose reference p_d(t), q_d(t) and their rates (SPATIAL_SIGNALS), FMI co-simulation."""
 
     description = ("Tool pose reference source for the spatial controllers (QuatSmc, RvSmc6): outputs "
@@ -41,6 +41,7 @@ class PoseTrajectory(ArmSlave):
                    "the y-z plane of the constant orientation qw..qz, period, phase, its phase speed "
                    "ramped in over ramp seconds by a quintic smoothstep).")
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=5.0, step_size=1e-3)
+    SIGNALS = pose_references.SPATIAL_SIGNALS
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -48,19 +49,8 @@ class PoseTrajectory(ArmSlave):
                      "reference shape: " + " | ".join(SHAPES), choices=SHAPES)
         for name, unit, text, start, minimum in PARAMETERS:
             self.declare(name, "parameter", start, unit, text, minimum=minimum)
-        for name, unit, text in pose_references.SPATIAL_SIGNALS:
-            self.declare(name, "output", 0.0, unit, text)
-        self.time = 0.0
-        self.shape_fn = None
+        self.declare_outputs()
         self.refresh()
-
-    STATE = ("time",)
-
-    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
-        super().setup_experiment(start_time, stop_time, tolerance)
-        if self._state == INSTANTIATED:   # else refused by the base
-            self.time = start_time
-            self.refresh()
 
     def _quaternion(self):
         return tuple(getattr(self, k) for k in QUATERNION)
@@ -94,15 +84,3 @@ class PoseTrajectory(ArmSlave):
             self.shape_fn = self.rebuild() if self.validate() is None else None
         return self._publish(self.time)
 
-    def _publish(self, t):
-        if self.shape_fn is None:
-            return False
-        for (name, _, _), value in zip(pose_references.SPATIAL_SIGNALS, self.shape_fn(t)):
-            setattr(self, name, value)
-        return True
-
-    def step(self, t, h):
-        if not self._publish(t + h):
-            return False
-        self.time = t + h
-        return True

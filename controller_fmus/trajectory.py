@@ -2,10 +2,10 @@
 
 import os
 
-from plant_fmu.fmi_states import INSTANTIATED
-from plant_fmu.fmu_base import ArmSlave, DefaultExperiment
+from plant_fmu.fmu_base import DefaultExperiment
 
 from . import references
+from .reference_source import ReferenceSource
 
 SHAPES = ("point", "thesis_tracking", "circle", "table")
 SHIPPED_TABLE = "reference_table.csv"   # shipped beside this module: the thesis stand-in, every 0.1 s
@@ -21,7 +21,7 @@ PARAMETERS = (
 )
 
 
-class Trajectory(ArmSlave):
+class Trajectory(ReferenceSource):
     """TCP reference p_d(t), velocity and acceleration, FMI 2.0 co-simulation."""
 
     description = ("TCP reference source: outputs p_d(t), its velocity and acceleration at the FMU's "
@@ -32,6 +32,7 @@ class Trajectory(ArmSlave):
                    "shipped thesis_tracking samples every 0.1 s over [0, 7.5] s when empty; a time "
                    "outside the table is an error).")
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=7.5, step_size=1e-4)
+    SIGNALS = references.SIGNALS
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -42,19 +43,8 @@ class Trajectory(ArmSlave):
         self.declare("table_file", "parameter", "", None,
                      "t,x,y CSV (s, m, m; header row) for shape = table: an absolute path, or relative "
                      "to the importer's working directory; empty = the table shipped in the FMU")
-        for name, unit, text in references.SIGNALS:
-            self.declare(name, "output", 0.0, unit, text)
-        self.time = 0.0
-        self.shape_fn = None
+        self.declare_outputs()
         self.refresh()
-
-    STATE = ("time",)
-
-    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
-        super().setup_experiment(start_time, stop_time, tolerance)
-        if self._state == INSTANTIATED:   # else refused by the base
-            self.time = start_time
-            self.refresh()
 
     def table_path(self):
         if self.table_file:
@@ -94,18 +84,9 @@ class Trajectory(ArmSlave):
             return False
         return self._publish(self.time)
 
-    def _publish(self, t):
+    def outside(self, t):
         fn = self.shape_fn
-        if fn is None:
-            return False
         if isinstance(fn, references.Table) and not fn.covers(t):
-            return self.fail("%s: t = %.9g s is outside the reference table %s, which covers [%g, %g] s"
-                             % (self.instance_name, t, self.table_path(), fn.span[0], fn.span[1]))
-        self.x_ref, self.y_ref, self.vx_ref, self.vy_ref, self.ax_ref, self.ay_ref = fn(t)
-        return True
-
-    def step(self, t, h):
-        if not self._publish(t + h):
-            return False
-        self.time = t + h
-        return True
+            return ("%s: t = %.9g s is outside the reference table %s, which covers [%g, %g] s"
+                    % (self.instance_name, t, self.table_path(), fn.span[0], fn.span[1]))
+        return None

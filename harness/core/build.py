@@ -89,7 +89,8 @@ SPECS = [
     FmuSpec("Pid", "controller_fmus.pid", _CONTROL + ("controller_fmus/pid.py",)),
     FmuSpec("Trajectory", "controller_fmus.trajectory",
             _BASE + ("controller_fmus/__init__.py", "controller_fmus/references.py",
-                     "controller_fmus/trajectory.py", "controller_fmus/reference_table.csv")),
+                     "controller_fmus/reference_source.py", "controller_fmus/trajectory.py",
+                     "controller_fmus/reference_table.csv")),
     FmuSpec("SensorNoise", "plant_fmu.sensor_noise", _BASE + ("plant_fmu/sensor_noise.py",)),
     FmuSpec("Encoder", "plant_fmu.encoder", _DEVICES + ("plant_fmu/encoder.py",)),
     FmuSpec("Encoder3", "plant_fmu.encoder", _DEVICES + ("plant_fmu/encoder.py",)),
@@ -99,7 +100,7 @@ SPECS = [
     FmuSpec("RvSmc6", "controller_fmus.rv_smc6", _SPATIAL_CONTROL + ("controller_fmus/rv_smc6.py",)),
     FmuSpec("PoseTrajectory", "controller_fmus.pose_trajectory",
             _BASE + ("plant_fmu/quaternion.py", "controller_fmus/__init__.py", "controller_fmus/pose_references.py",
-                     "controller_fmus/pose_trajectory.py")),
+                     "controller_fmus/reference_source.py", "controller_fmus/pose_trajectory.py")),
 ]
 
 

@@ -1,0 +1,48 @@
+"""The base of the reference source FMUs (Trajectory, PoseTrajectory): a shape sampled at the FMU's time."""
+
+from plant_fmu.fmi_states import INSTANTIATED
+from plant_fmu.fmu_base import ArmSlave
+
+
+class ReferenceSource(ArmSlave):
+    """Outputs SIGNALS = shape_fn(t) at the FMU's current time: after doStep(t, h) at t + h, after
+    initialization at the start time. Subclasses declare their parameters, then declare_outputs(),
+    and set shape_fn in refresh (None while the parameters are invalid)."""
+
+    SIGNALS = ()      # (name, unit, description) of the outputs, in shape_fn's order
+    STATE = ("time",)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.time = 0.0
+        self.shape_fn = None
+
+    def declare_outputs(self):
+        for name, unit, text in self.SIGNALS:
+            self.declare(name, "output", 0.0, unit, text)
+
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        super().setup_experiment(start_time, stop_time, tolerance)
+        if self._state == INSTANTIATED:   # else refused by the base
+            self.time = start_time
+            self.refresh()
+
+    def outside(self, t):
+        """An error message if the shape is not defined at t [s], else None."""
+        return None
+
+    def _publish(self, t):
+        if self.shape_fn is None:
+            return False
+        problem = self.outside(t)
+        if problem is not None:
+            return self.fail(problem)
+        for (name, _, _), value in zip(self.SIGNALS, self.shape_fn(t)):
+            setattr(self, name, value)
+        return True
+
+    def step(self, t, h):
+        if not self._publish(t + h):
+            return False
+        self.time = t + h
+        return True
