@@ -108,7 +108,7 @@ def _devices(prepared):
     sc = prepared.scenario
     return {section: Component(section, path, schema.fmu_parameters(section, sc[section]),
                                factor=scn.factor(sc, section))
-            for section, path in getattr(prepared, "device_fmus", {}).items()}
+            for section, path in prepared.device_fmus.items()}
 
 
 def _in_order(ctrl, plant, devices):
@@ -153,7 +153,7 @@ def _with_signal_fmus(prepared, ctrl, plant, feedback, name, devices):
     checked = {k: Component(c.name, check_fmu(c.path), c.parameters, factor=c.factor) for k, c in devices.items()}
     components = _in_order(Component("controller", check_fmu(ctrl.path), ctrl.parameters, factor=ctrl.factor),
                            Component("plant", check_fmu(plant.path), plant.parameters), checked)
-    if getattr(prepared, "ur5", False):
+    if prepared.ur5:
         source, parameters, wires = POSE_TRAJECTORY_FMU, _pose_trajectory_parameters(ref), prepared.ref.columns()
     else:
         source, parameters, wires = TRAJECTORY_FMU, _trajectory_parameters(ref), REFERENCE

@@ -164,7 +164,7 @@ def simulate(prepared, on_progress=None, decimation=None):
     rec = result.record
     rows = len(result.time)
     links = prepared.links
-    ur5 = getattr(prepared, "ur5", False)
+    ur5 = prepared.ur5
     plant_side = measured(links) + (POSE + JOINT_ORIGINS if ur5 else ("x", "y"))
     references = tuple(prepared.ref.columns()) if ur5 else REFERENCE
     table = {"time": result.time}
