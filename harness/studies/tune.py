@@ -163,9 +163,14 @@ class Search:
         return min(usable, key=lambda p: (abs(p[1].worst[0] - self.target), p[0]))[1]
 
 
+def _spatial(study):
+    """Whether a study (a normalized campaign, or None for the thesis's) is of the UR5's matrix."""
+    return study is not None and study.get("matrix") == "spatial"
+
+
 def targets_of(study):
     """The settling time targets [s] by problem of a study: the thesis's, or the UR5's."""
-    return SPATIAL_TARGETS if study is not None and study.get("matrix") == "spatial" else TARGETS
+    return SPATIAL_TARGETS if _spatial(study) else TARGETS
 
 
 def _check(problems, controllers, target, study=None):
@@ -349,7 +354,7 @@ def _tunable(controller):
 
 def csv_columns(study=None):
     """tune.csv's columns: CSV_COLUMNS, with a UR5 study's pose KPIs (harness.core.pose_kpis)."""
-    if study is None or study.get("matrix") != "spatial":
+    if not _spatial(study):
         return CSV_COLUMNS
     from ..core import pose_kpis
     return CSV_COLUMNS[:7] + tuple(k for k in pose_kpis.NAMES if k != "settling_time")
