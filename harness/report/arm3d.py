@@ -60,14 +60,15 @@ def polyline(table):
 
 def rotation(qw, qx, qy, qz):
     """Rotation matrices (rows, 3, 3) of quaternions (w, x, y, z), normalised first; column k is the
-    tool frame's k-th axis in the base frame."""
+    tool frame's k-th axis in the base frame. A non-finite or zero quaternion gives NaN."""
+    from scipy.spatial.transform import Rotation
+
     q = np.stack([np.asarray(a, dtype=float) for a in (qw, qx, qy, qz)], axis=-1)
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    w, x, y, z = np.moveaxis(q, -1, 0)
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], axis=-1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], axis=-1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=-1)], axis=-2)
+    good = np.isfinite(q).all(axis=-1) & (np.abs(q).sum(axis=-1) > 0.0)
+    out = np.full(q.shape[:-1] + (3, 3), np.nan)
+    if good.any():
+        out[good] = Rotation.from_quat(q[good], scalar_first=True).as_matrix()
+    return out
 
 
 def _box(ax, points):
