@@ -19,7 +19,7 @@ NAMES = ("settling_time", "settling_time_position", "settling_time_orientation",
          "final_angle", "max_angle", "int_angle", "rms_angle_after_transient",
          "max_uinf", "int_uinf", "chattering", "chattering_inf", "chattering_inf_after_transient",
          "hf_share")
-POSE = ("x", "y", "z", "qw", "qx", "qy", "qz")
+POSE = ("x", "y", "z", "qw", "qx", "qy", "qz")   # the UR5 plant's tool pose outputs [m, 1]
 
 
 def errors(table):

@@ -25,7 +25,7 @@ def base_columns(links=2):
     return ("time",) + measured(links) + ("x", "y", "x_ref", "y_ref") + torques(links)
 
 
-POSE = ("x", "y", "z", "qw", "qx", "qy", "qz")   # the UR5's tool pose outputs (the contract's)
+POSE = pose_kpis.POSE   # the UR5's tool pose outputs: x, y, z, qw..qz
 JOINT_ORIGINS = tuple("joint%d_%s" % (i, c) for i in range(1, 7) for c in "xyz")   # for drawing the arm
 
 
