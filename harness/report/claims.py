@@ -64,6 +64,11 @@ def verdict(flags):
     return "does not hold"
 
 
+def as_verb(verdict):
+    """A verdict as a verb phrase for a sentence: "holds", "holds partly", "does not hold"."""
+    return {"holds": "holds", "partly": "holds partly", "does not hold": "does not hold"}.get(verdict, verdict)
+
+
 NO_DATA = "no data"
 
 

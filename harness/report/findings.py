@@ -6,6 +6,7 @@ each a table of a harness.report.document.Doc.
 from pathlib import Path
 
 from . import claims as claims_mod
+from .claims import as_verb
 from ..studies import results
 
 VERDICT_CLASS = {"holds": "holds", "partly": "partly", "does not hold": "nothold", "not evaluated": "na"}
@@ -33,13 +34,8 @@ def change_sentence(mine, theirs, here, there):
     if a == b:
         flips = sum(x != y for x, y in zip(theirs.get("flags", []), mine.get("flags", [])))
         more = ", though %d of its sub-conditions changed" % flips if flips else ""
-        return "Unchanged: it %s with %s as with %s%s." % (_verb(b), here, there, more)
-    return "It %s with %s (%s) but %s with %s." % (_verb(a), there, theirs["evidence"], _verb(b), here)
-
-
-def _verb(verdict):
-    """A verdict as a verb phrase: "holds partly", ..."""
-    return {"holds": "holds", "partly": "holds partly", "does not hold": "does not hold"}.get(verdict, verdict)
+        return "Unchanged: it %s with %s as with %s%s." % (as_verb(b), here, there, more)
+    return "It %s with %s (%s) but %s with %s." % (as_verb(a), there, theirs["evidence"], as_verb(b), here)
 
 
 def thesis_claims(doc, claims, meta=None, other=None):

@@ -12,6 +12,7 @@ import copy
 
 from ..core.kpis import finite
 from . import claims as claims_mod
+from .claims import as_verb
 
 REFERENCE = "exact"   # the preset of the ideal study
 
@@ -104,20 +105,16 @@ def change_sentence(mine, ideal):
     head = HEADLINES[mine["id"]](mine["numbers"])
     if ideal is None:
         return "It %s (%s); no exact-hardware runs in this campaign to compare with: %s." % (
-            _verb(v), _held(mine), head)
+            as_verb(v), _held(mine), head)
     if ideal["verdict"] == "not evaluated":
-        return "It %s (%s), and is not evaluated on exact hardware: %s." % (_verb(v), _held(mine), head)
+        return "It %s (%s), and is not evaluated on exact hardware: %s." % (as_verb(v), _held(mine), head)
     before = HEADLINES[ideal["id"]](ideal["numbers"])
     if v == ideal["verdict"]:
-        opening = "It %s as on exact hardware (%s, there %s)" % (_verb(v), _held(mine), _held(ideal, True))
+        opening = "It %s as on exact hardware (%s, there %s)" % (as_verb(v), _held(mine), _held(ideal, True))
     else:
-        opening = "It %s (%s) where it %s on exact hardware (%s)" % (_verb(v), _held(mine), _verb(ideal["verdict"]),
+        opening = "It %s (%s) where it %s on exact hardware (%s)" % (as_verb(v), _held(mine), as_verb(ideal["verdict"]),
                                                                     _held(ideal, True))
     return "%s: %s, against %s there." % (opening, head, before)
-
-
-def _verb(verdict):
-    return {"holds": "holds", "partly": "holds partly", "does not hold": "does not hold"}.get(verdict, verdict)
 
 
 def rows(per_preset):
