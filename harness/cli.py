@@ -4,7 +4,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .core import build
+from .core import build, locations
 
 
 class UsageError(Exception):
@@ -14,17 +14,30 @@ class UsageError(Exception):
 def _cmd_build(args):
     from .core import native
 
-    build.build_all(force=args.force, versions=build.FMI_VERSIONS)   # fmus/ (FMI 2.0) and fmus/fmi3/
-    if args.force:
-        native.library_path().unlink(missing_ok=True)
-    native.build()   # the native stepping loop, if a C compiler is there; never required
+    if args.out is not None:
+        locations.use_output(args.out)
+    try:
+        locations.writable()   # before any work: one line naming the folder
+    except locations.LocationError as exc:
+        raise UsageError(exc) from None
+    try:
+        build.build_all(force=args.force, versions=build.FMI_VERSIONS)   # fmus/ (FMI 2.0) and fmus/fmi3/
+        if args.force:
+            native.library_path().unlink(missing_ok=True)
+        native.build()   # the native stepping loop, if a C compiler is there; never required
+    except OSError as exc:  # e.g. a folder inside the FMU folder that cannot be written
+        raise UsageError("the build failed: %s" % exc) from None
     return 0
 
 
 def _cmd_validate(args):
     from .core.validate import validate_all
 
-    problems = validate_all(args.dir)
+    folder = Path(args.dir) if args.dir else locations.output_root()
+    if not any(folder.glob("*.fmu")) and not any(folder.glob(build.FMI3_SUBDIR + "/*.fmu")):
+        raise UsageError(locations.missing("no FMUs in %s" % folder) if not args.dir else
+                         "no FMUs in %s: build them there with `python -m harness build --out %s`" % (folder, folder))
+    problems = validate_all(folder)
     if problems:
         print(f"{problems} problem(s)", file=sys.stderr)
         return 1
@@ -167,11 +180,14 @@ def make_parser():
     p = sub.add_parser("build", help="build every FMU into fmus/ (FMI 2.0) and fmus/fmi3/ (FMI 3.0); "
                                      "rebuilds what changed")
     p.add_argument("--force", action="store_true", help="rebuild even if up to date")
+    p.add_argument("--out", metavar="DIR",
+                   help="the FMU folder (default: $%s, else a checkout's fmus/, else fmus/ here); the other "
+                        "commands find it through $%s" % (locations.ENV, locations.ENV))
     p.set_defaults(func=_cmd_build)
 
     p = sub.add_parser("validate", help="run FMPy's validation on every FMU in fmus/ and fmus/fmi3/")
-    p.add_argument("--dir", default=str(build.FMU_DIR),
-                   help="folder of .fmu files, and of FMI 3.0 ones in its fmi3/ (default: fmus/)")
+    p.add_argument("--dir", help="folder of .fmu files, and of FMI 3.0 ones in its fmi3/ (default: the FMU "
+                                 "folder the build writes, fmus/)")
     p.set_defaults(func=_cmd_validate)
 
     p = sub.add_parser("run", help="run one scenario (a TOML file or a built-in name)",

@@ -9,7 +9,7 @@ from harness.core import build
 def fmu_dir():
     """fmus/ with every FMU of the project built and current."""
     build.build_all(out=lambda *_: None)
-    return build.FMU_DIR
+    return build.fmu_dir()
 
 
 @pytest.fixture(scope="session")

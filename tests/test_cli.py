@@ -219,4 +219,4 @@ def test_console_script_is_the_same_cli():
     b = subprocess.run([sys.executable, "-m", "harness", "--help"], capture_output=True, text=True, timeout=60)
     assert a.returncode == b.returncode == 0
     assert a.stdout.replace("arm-cosim", "python -m harness") == b.stdout
-    assert build.FMU_DIR.is_dir()
+    assert build.fmu_dir().is_dir()

@@ -10,7 +10,7 @@ import tempfile
 from pathlib import Path
 
 from ..core import native
-from ..core.build import ROOT
+from ..core.locations import ROOT, child_env
 from ..interop import engines as interop_engines, ssp, system
 from .probe import thread_state_probe
 from .timing import SCENARIO, sets_for
@@ -23,7 +23,8 @@ def _time_engine(engine, ssp_path, steps, pin):
     cmd = [sys.executable, "-m", "harness.interop.engine_cli", "time", engine, str(ssp_path), "--steps", str(steps)]
     if pin:
         cmd.append("--pin")
-    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=str(ROOT))  # where `harness` imports from
+    # cwd: where `harness` imports from (a checkout); the environment names this process's FMU folder
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=str(ROOT), env=child_env())
     if proc.returncode != 0:
         raise RuntimeError("%s: %s" % (" ".join(cmd[2:]), (proc.stderr.strip().splitlines() or ["failed"])[-1]))
     return json.loads(proc.stdout.strip().splitlines()[-1])["us_per_step"]

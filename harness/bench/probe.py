@@ -24,7 +24,7 @@ def thread_state_probe(n=20000, repeats=3, out=print):
     (compiles a 20-line C helper); returns {"with": us, "without": us} or None.
     """
     gcc = shutil.which("gcc")
-    plant = build.FMU_DIR / "Manipulator.fmu"
+    plant = build.fmu_dir() / "Manipulator.fmu"
     if gcc is None or not plant.is_file():
         out("thread-state probe skipped: %s" % ("no gcc" if gcc is None else "%s not built" % plant))
         return None

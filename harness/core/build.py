@@ -30,9 +30,9 @@ from pathlib import Path
 
 from . import choices
 from .choices import fmi_label
+from .locations import output_root, shown
 
-ROOT = Path(__file__).resolve().parents[2]  # harness/core/build.py -> the repository
-FMU_DIR = ROOT / "fmus"
+ROOT = Path(__file__).resolve().parents[2]  # harness/core/build.py -> the sources: a checkout, or site-packages
 FMI_VERSIONS = tuple(fmi_label(v) for v in choices.FMI_VERSIONS)  # every FMU is built for both: "2.0", "3.0"
 FMI3_SUBDIR = "fmi3"           # FMI 3.0 FMUs: fmus/fmi3/<Name>.fmu
 VERSION_MODULE = "plant_fmu/fmi_version.py"   # shipped in every FMU; says which version it is
@@ -52,7 +52,7 @@ class FmuSpec:
     @property
     def path(self):
         """The FMI 2.0 FMU."""
-        return FMU_DIR / (self.identifier + ".fmu")
+        return output_root() / (self.identifier + ".fmu")
 
     def path_for(self, fmi="2.0"):
         """The FMU of FMI version `fmi` ("2.0": fmus/<Name>.fmu, "3.0": fmus/fmi3/<Name>.fmu)."""
@@ -129,8 +129,8 @@ class {cls}(Fmi3Slave):
 
 
 def fmu_dir(fmi="2.0"):
-    """Where the FMUs of FMI version `fmi` are built: fmus/, fmus/fmi3/."""
-    return FMU_DIR if fmi == "2.0" else FMU_DIR / FMI3_SUBDIR
+    """Where the FMUs of FMI version `fmi` are built and found: the FMU folder (fmus/), its fmi3/."""
+    return output_root() if fmi == "2.0" else output_root() / FMI3_SUBDIR
 
 
 def _check_version(fmi):
@@ -259,12 +259,12 @@ def build_all(force=False, out=print, versions=("2.0",)):
         for spec in available_specs():
             path = spec.path_for(fmi)
             if not force and is_current(spec, fmi):
-                out("up to date  %s" % path.relative_to(ROOT))
+                out("up to date  %s" % shown(path, ROOT))
             else:
                 if fmi == "2.0":
                     build_one(spec)
                 else:
                     build_one(spec, fmi=fmi)
-                out("built       %s  (build %s)" % (path.relative_to(ROOT), digest(spec, fmi)))
+                out("built       %s  (build %s)" % (shown(path, ROOT), digest(spec, fmi)))
             paths.append(path)
     return paths

@@ -36,7 +36,7 @@ arrays form the harness noise rides on the plant -> sensor wires.
 
 from pathlib import Path
 
-from . import build, scenario as scn, schema, signals
+from . import build, locations, scenario as scn, schema, signals
 from .diagram import Component, Connection, Diagram
 from .model_info import ModelInfo
 
@@ -65,7 +65,7 @@ def check_fmu(path):
     """An FMU file, checked: it exists and, if it is one of fmus/, it is built from the current sources."""
     path = Path(path)
     if not path.is_file():
-        raise LoopError("%s is missing: run `python -m harness build`" % path)
+        raise LoopError(locations.missing("%s is missing" % path))
     for fmi in build.FMI_VERSIONS:
         if path.resolve().parent == build.fmu_dir(fmi).resolve():
             spec = next((s for s in build.SPECS if s.identifier + ".fmu" == path.name), None)

@@ -2,8 +2,9 @@
 
 `python -m harness build` compiles native_loop.c with the system's C compiler
 (`$CC`, else Python's own, else `cc`, `gcc`, `clang`) into
-build/native/armloop-<hash of the source>.so: a changed source is a library
-that is not there yet, never a stale one. Without a compiler, or if the
+build/native/armloop-<hash of the source>.so (an install's: native/ in its FMU
+folder, harness.core.locations): a changed source is a library that is not
+there yet, never a stale one. Without a compiler, or if the
 compile fails, the build says so in one line and the Python loop runs.
 
 Which loop runs: `[simulation] loop` = "auto" (default: native if built),
@@ -28,11 +29,10 @@ from ctypes import Structure, c_double, c_int64, c_uint, c_void_p
 from pathlib import Path
 
 from . import choices
-from .build import ROOT
 from .fmi import HOT
+from .locations import native_dir, shown
 
 SOURCE = Path(__file__).with_name("native_loop.c")
-LIB_DIR = ROOT / "build" / "native"
 ENV = "ARMCOSIM_LOOP"
 DONE, FAILED, END = 0, 1, 2
 CFLAGS = ("-O2", "-shared", "-fPIC", "-std=c99", "-Wall", "-Werror")
@@ -45,7 +45,7 @@ class NativeError(ValueError):
 def library_path():
     """Where the library of the current source is (or would be) built."""
     digest = hashlib.sha256(SOURCE.read_bytes()).hexdigest()[:12]
-    return LIB_DIR / ("armloop-%s%s" % (digest, ".dylib" if sys.platform == "darwin" else ".so"))
+    return native_dir() / ("armloop-%s%s" % (digest, ".dylib" if sys.platform == "darwin" else ".so"))
 
 
 def compiler():
@@ -62,7 +62,7 @@ def build(out=print):
     """Compile the library if it is not built yet; returns its path, or None (the Python loop runs)."""
     path = library_path()
     if path.is_file():
-        out("up to date  %s" % path.relative_to(ROOT))
+        out("up to date  %s" % shown(path))
         return path
     cc = compiler()
     if cc is None:
@@ -80,7 +80,7 @@ def build(out=print):
     for old in path.parent.glob("armloop-*"):   # libraries of earlier sources
         if old != path:
             old.unlink(missing_ok=True)
-    out("built       %s" % path.relative_to(ROOT))
+    out("built       %s" % shown(path))
     return path
 
 

@@ -25,7 +25,7 @@ import math
 import tomllib
 from pathlib import Path
 
-from . import build, diagram, schema, thesis, ur5_study
+from . import build, diagram, locations, schema, thesis, ur5_study
 
 SECTIONS = ("simulation", "plant", "controller", "reference", "disturbance", "noise") + schema.DEVICES + ("hardware",)
 OPTIONAL = schema.DEVICES + ("hardware",)  # sections a resolved scenario has only where the scenario gives them
@@ -146,8 +146,7 @@ def find_fmu(name, base_dir, fmi=2):
     for candidate in ([p] if p.is_absolute() else [Path(base_dir) / p, folder / p]):
         if candidate.is_file():
             return candidate.resolve()
-    raise ScenarioError("FMU file %r not found (looked in %s and %s; run `python -m harness build`?)"
-                        % (name, base_dir, folder))
+    raise ScenarioError(locations.missing("FMU file %r not found (looked in %s and %s)" % (name, base_dir, folder)))
 
 
 def resolve(scenario, base_dir="."):

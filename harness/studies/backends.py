@@ -63,11 +63,14 @@ def _leave_worker():
     os._exit(0)
 
 
-def _init_worker(work_dir=None):
+def _init_worker(work_dir=None, fmus=None):
     import atexit
 
     atexit.register(_leave_worker)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the client decides what an interrupt stops
+    if fmus is not None:  # the client's FMU folder (its native loop), whatever this process would resolve
+        from ..core import locations
+        locations.use_output(fmus)
     if work_dir is not None:
         from .worker import use_work_dir
         use_work_dir(work_dir)
@@ -116,7 +119,10 @@ class LocalBackend:
             return t["id"], (t, {sha: payloads[sha] for sha in set(t["files"].values())}), limits.get(t["id"])
 
         queue = [job(t) for t in tasks]
-        pool = Pool(min(self.jobs, len(tasks)) or 1, run_task, initializer=_init_worker, initargs=(work,))
+        from ..core.locations import output_root
+
+        pool = Pool(min(self.jobs, len(tasks)) or 1, run_task, initializer=_init_worker,
+                    initargs=(work, str(output_root())))
         for run_id, kind, value in pool.run(queue):
             if kind == "done":
                 yield run_id, value, None

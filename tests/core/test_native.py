@@ -175,7 +175,6 @@ def test_the_environment_variable_sets_the_loop_for_the_whole_process(fmu_dir, t
 
 
 def test_without_a_compiler_or_with_a_failing_one_the_build_says_so(monkeypatch, tmp_path):
-    monkeypatch.setattr(native, "LIB_DIR", tmp_path)
     monkeypatch.setattr(native, "library_path", lambda: tmp_path / "armloop-x.so")
     lines = []
     monkeypatch.setattr(native, "compiler", lambda: None)
@@ -189,5 +188,5 @@ def test_without_a_compiler_or_with_a_failing_one_the_build_says_so(monkeypatch,
 
 def test_the_library_is_named_after_its_source():
     path = native.library_path()
-    assert path.parent == native.LIB_DIR and path.name.startswith("armloop-")
+    assert path.parent == build.ROOT / "build" / "native" and path.name.startswith("armloop-")   # a checkout's
     assert native.library() is not None and math.isfinite(path.stat().st_size)

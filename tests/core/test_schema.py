@@ -136,7 +136,7 @@ def _fmu_kinds(fmu):
     cls = getattr(importlib.import_module(spec.module), spec.identifier)
     options = {name: tuple(choices) for name, _, choices, _ in getattr(cls, "OPTIONS", ())}
     out = {}
-    for v in read_model_description(str(build.FMU_DIR / fmu)).modelVariables:
+    for v in read_model_description(str(build.fmu_dir() / fmu)).modelVariables:
         if v.causality != "parameter":
             continue
         bounds = [None if b is None else float(b) for b in (v.min, v.max)]

@@ -145,8 +145,8 @@ def test_validate_finds_schema_errors(disturbance_system, tmp_path):
 
 
 def test_what_an_ssp_cannot_carry_is_refused(fmu_dir, tmp_path):
-    plant = build.FMU_DIR / "Manipulator.fmu"
-    ctrl = build.FMU_DIR / "Pid.fmu"
+    plant = build.fmu_dir() / "Manipulator.fmu"
+    ctrl = build.fmu_dir() / "Pid.fmu"
 
     def system(components, connections=()):
         return Diagram("t", components, list(connections), 0.0, 0.1, 1e-3)
@@ -171,7 +171,7 @@ def test_what_an_ssp_cannot_carry_is_refused(fmu_dir, tmp_path):
 
 
 def test_stale_fmu_is_refused(fmu_dir, tmp_path, monkeypatch, capsys):
-    system = Diagram("t", [Component("plant", build.FMU_DIR / "Manipulator.fmu")], [], 0.0, 0.1, 1e-3)
+    system = Diagram("t", [Component("plant", build.fmu_dir() / "Manipulator.fmu")], [], 0.0, 0.1, 1e-3)
     monkeypatch.setattr(build, "is_current", lambda spec, fmi="2.0": False)
     with pytest.raises(ssp.SspError, match="stale"):
         ssp.export(system, tmp_path / "x.ssp")

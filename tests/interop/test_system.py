@@ -93,14 +93,14 @@ def test_a_non_constant_disturbance_is_refused(fmu_dir):
 
 
 def test_a_missing_or_stale_fmu_is_refused(fmu_dir, tmp_path):
-    target = build.FMU_DIR / closed_loop.TRAJECTORY_FMU
+    target = build.fmu_dir() / closed_loop.TRAJECTORY_FMU
     spare = tmp_path / "spare.fmu"
     shutil.copyfile(target, spare)
     try:
         target.unlink()
         with pytest.raises(system.SystemError, match="Trajectory.fmu is missing: run `python -m harness build`"):
             system.from_scenario("thesis/regulation/ideal/pid", SHORT)
-        shutil.copyfile(build.FMU_DIR / "Pid.fmu", target)  # some other build under that name
+        shutil.copyfile(build.fmu_dir() / "Pid.fmu", target)  # some other build under that name
         with pytest.raises(system.SystemError, match="Trajectory.fmu is stale"):
             system.from_scenario("thesis/regulation/ideal/pid", SHORT)
     finally:

@@ -9,7 +9,7 @@ import textwrap
 import zipfile
 from pathlib import Path
 
-from harness.core import build
+from harness.core import build, locations
 
 ROOT = Path(build.__file__).resolve().parents[2]
 PLANT = next(s for s in build.SPECS if s.identifier == "Manipulator")
@@ -29,12 +29,7 @@ def plant_source_copy(tmp_path, monkeypatch):
         dest.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(ROOT / rel, dest)
     monkeypatch.setattr(build, "ROOT", root)
-    monkeypatch.setattr(build, "FMU_DIR", root / "fmus")
-    # build_one's default dest_dir was bound to the real fmus/ at import time: never
-    # let a build of the copy land there.
-    real_build_one = build.build_one
-    monkeypatch.setattr(build, "build_one",
-                        lambda spec, dest_dir=None: real_build_one(spec, dest_dir or build.FMU_DIR))
+    monkeypatch.setattr(locations, "_output", root / "fmus")   # the FMU folder of this process, for the test
     return root
 
 
