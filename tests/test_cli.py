@@ -220,3 +220,23 @@ def test_console_script_is_the_same_cli():
     assert a.returncode == b.returncode == 0
     assert a.stdout.replace("arm-cosim", "python -m harness") == b.stdout
     assert build.fmu_dir().is_dir()
+
+
+def test_an_fmu_folder_that_cannot_be_written_or_holds_no_fmus_is_one_line(tmp_path, monkeypatch, capsys):
+    from harness import cli as harness_cli
+    from harness.core import locations
+
+    monkeypatch.setattr(locations, "_output", locations.output_root())   # build --out sets it for the process
+    (tmp_path / "a file").write_text("")
+    assert harness_cli.main(["build", "--out", str(tmp_path / "a file" / "fmus")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: cannot write the FMUs to %s (Not a directory): " % (tmp_path / "a file" / "fmus"))
+    assert err.count("\n") == 1 and "python -m harness build --out DIR" in err
+    assert harness_cli.main(["validate", "--dir", str(tmp_path)]) == 2
+    assert capsys.readouterr().err == ("error: no FMUs in %s: build them there with `python -m harness build --out "
+                                       "%s`\n" % (tmp_path, tmp_path))
+    res = cli(tmp_path, "run", "thesis/regulation/ideal/pid", "--out", "o", env={locations.ENV: "none"})
+    no_traceback(res)
+    assert res.returncode == 2 and res.stderr.count("\n") == 1, res.stderr
+    assert ("not found (looked in %s and %s): run `python -m harness build --out %s`, or set ARMCOSIM_FMUS"
+            % (tmp_path, tmp_path / "none", tmp_path / "none")) in res.stderr
