@@ -3,6 +3,7 @@ downloaded) builds the FMUs and the native loop where the user chose, reads the 
 installed package, writes nothing into site-packages, and runs the README's first run from an empty
 folder; the other commands and the API find the FMUs there, and a missing or unwritable folder is one line."""
 
+import importlib.metadata
 import os
 import re
 import shutil
@@ -32,14 +33,27 @@ def _sources(dest):
     physics.write_text(physics.read_text() + "\n" + MARK)
 
 
+def _offline():
+    """pip's options to build the wheel with this venv's setuptools (the test extra), not one it downloads.
+
+    setuptools builds wheels by itself from 70.1; an older one (a venv set up before the extra) leaves
+    pip's isolated build, which fetches its build backend.
+    """
+    try:
+        major, minor = (int(x) for x in importlib.metadata.version("setuptools").split(".")[:2])
+    except (importlib.metadata.PackageNotFoundError, ValueError):
+        return []
+    return ["--no-build-isolation", "--no-index"] if (major, minor) >= (70, 1) else []
+
+
 @pytest.fixture(scope="module")
 def venv(tmp_path_factory):
     """A venv holding the project's wheel: {"python", "site", "env"} (env: its python first on PATH)."""
     tmp = tmp_path_factory.mktemp("install")
     (tmp / "src").mkdir()
     _sources(tmp / "src")
-    wheel = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp / "dist"),
-                            str(tmp / "src")], capture_output=True, text=True, timeout=300)
+    wheel = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", *_offline(), "-q", "-w",
+                            str(tmp / "dist"), str(tmp / "src")], capture_output=True, text=True, timeout=300)
     assert wheel.returncode == 0, wheel.stderr
     subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", "--without-pip", str(tmp / "venv")],
                    check=True, timeout=120)
