@@ -28,7 +28,7 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-from . import choices
+from . import choices, fmu_binary
 from .choices import fmi_label
 
 ROOT = Path(__file__).resolve().parents[2]  # harness/core/build.py -> the repository
@@ -193,9 +193,12 @@ def built_module(path):
         return None
 
 
-def is_current(spec, fmi="2.0"):
+def is_current(spec, fmi="2.0", binaries=None):
+    """Whether the FMU is built from today's sources, with today's loader and wrapper (when they build)."""
     path = spec.path_for(fmi)
-    return path.is_file() and built_module(path) == slave_module(spec, fmi)
+    if not (path.is_file() and built_module(path) == slave_module(spec, fmi)):
+        return False
+    return binaries is None or fmu_binary.installed(path, spec.identifier, binaries)
 
 
 def _stage(spec, stage, fmi="2.0"):
@@ -221,9 +224,13 @@ def _stage(spec, stage, fmi="2.0"):
     return stub, stage / pkg
 
 
-def build_one(spec, dest_dir=None, fmi="2.0"):
-    """Build one FMU of FMI version `fmi` into dest_dir (default fmus/, fmus/fmi3/); returns its path."""
+def build_one(spec, dest_dir=None, fmi="2.0", binaries=None):
+    """Build one FMU of FMI version `fmi` into dest_dir (default fmus/, fmus/fmi3/); returns its path.
+
+    binaries: the loader and wrapper to install (fmu_binary.prepare(fmi), the default).
+    """
     _check_version(fmi)
+    binaries = fmu_binary.prepare(fmi) if binaries is None else binaries
     if fmi == "2.0":
         from pythonfmu.builder import FmuBuilder
     else:
@@ -236,6 +243,7 @@ def build_one(spec, dest_dir=None, fmi="2.0"):
         saved_path = list(sys.path)
         try:
             out = FmuBuilder.build_FMU(stub, dest=Path(tmp) / "out", project_files=[pkg_dir])
+            fmu_binary.install(out, spec.identifier, binaries)
         finally:
             sys.path[:] = saved_path
             for name in [m for m in sys.modules if m == stub.stem or m.startswith(pkg_dir.name)]:
@@ -256,15 +264,18 @@ def build_all(force=False, out=print, versions=("2.0",)):
     paths = []
     for fmi in versions:
         _check_version(fmi)
+        binaries = fmu_binary.prepare(fmi)
+        if binaries.problem:
+            out("FMI %s binaries: %s" % (fmi, binaries.problem))
         for spec in available_specs():
             path = spec.path_for(fmi)
-            if not force and is_current(spec, fmi):
+            if not force and is_current(spec, fmi, binaries):
                 out("up to date  %s" % path.relative_to(ROOT))
             else:
                 if fmi == "2.0":
-                    build_one(spec)
+                    build_one(spec, binaries=binaries)
                 else:
-                    build_one(spec, fmi=fmi)
+                    build_one(spec, fmi=fmi, binaries=binaries)
                 out("built       %s  (build %s)" % (path.relative_to(ROOT), digest(spec, fmi)))
             paths.append(path)
     return paths
