@@ -1,6 +1,6 @@
 /*
- * fmi_host: a plain FMI 2.0 / 3.0 co-simulation host in C, for tests/interop/test_c_host.py
- * and `python -m harness validate`.
+ * fmi_host: a plain FMI 2.0 / 3.0 co-simulation host in C, for `python -m harness validate`
+ * (harness/core/fmu_binary/c_host.py) and tests/interop/test_c_host.py.
  *
  * It loads one or more FMU binaries (each FMI 2.0 or 3.0, told by the symbols it exports),
  * nothing else: no libpython, no PYTHONHOME. It instantiates each, sets parameters in
