@@ -169,7 +169,8 @@ def make_parser():
     p.add_argument("--force", action="store_true", help="rebuild even if up to date")
     p.set_defaults(func=_cmd_build)
 
-    p = sub.add_parser("validate", help="run FMPy's validation on every FMU in fmus/ and fmus/fmi3/")
+    p = sub.add_parser("validate", help="run FMPy's validation on every FMU in fmus/ and fmus/fmi3/, and step "
+                                        "them in a plain C host with nothing of Python")
     p.add_argument("--dir", default=str(build.FMU_DIR),
                    help="folder of .fmu files, and of FMI 3.0 ones in its fmi3/ (default: fmus/)")
     p.set_defaults(func=_cmd_validate)
@@ -249,8 +250,8 @@ def main(argv=None):
 
 
 def console(argv=None):
-    """The `arm-cosim` console script and `python -m harness`: main, then leave the process
-    past pythonfmu's exit-time double free (see harness.core.fmi.exit_process)."""
+    """The `arm-cosim` console script and `python -m harness`: main, then end the process
+    (harness.core.fmi.exit_process: as any program, unless pythonfmu's own FMU libraries are loaded)."""
     from .core.fmi import exit_process
 
     try:

@@ -28,10 +28,10 @@ def pytest_sessionfinish(session, exitstatus):
 
 @pytest.hookimpl(trylast=True)
 def pytest_unconfigure(config):
-    # This process loaded pythonfmu FMUs (and the C++ engines' copies of them): leave past
-    # pythonfmu 0.7.0's exit-time double free, which can abort a finished session with
-    # exit code 134 (harness.core.fmi.exit_process says why).
-    if "status" in _EXIT:
-        from harness.core.fmi import exit_process
+    # Where the FMUs keep pythonfmu's own libraries (a build without a C compiler), leave past
+    # their exit-time double free, which can abort a finished session with exit code 134
+    # (harness.core.fmi.pythonfmu_binaries_loaded says why); otherwise end as any session.
+    from harness.core.fmi import exit_process, pythonfmu_binaries_loaded
 
+    if "status" in _EXIT and pythonfmu_binaries_loaded():
         exit_process(_EXIT["status"])

@@ -61,7 +61,7 @@ def test_python_api_example_runs_as_written(tmp_path, fmu_dir):
     assert prep.returncode in (0, 1), prep.stderr  # smoke holds a run that fails by design
     assert (tmp_path / "out" / "smoke" / "summary.json").is_file()
     script = tmp_path / "example.py"
-    script.write_text(code[0] + "\nimport harness.core.fmi\nharness.core.fmi.exit_process(0)\n")
+    script.write_text(code[0])  # as written: it ends as any script
     res = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True, text=True,
                          timeout=300, env=env)
     assert res.returncode == 0, res.stderr

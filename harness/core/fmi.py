@@ -51,26 +51,48 @@ class FmuError(Exception):
                                                       else status, at, detail))
 
 
-def exit_process(code=0):
-    """End a process that loaded pythonfmu FMUs: Python's atexit cleanup, then os._exit(code).
+def pythonfmu_binaries_loaded():
+    """Whether this process may hold FMU libraries that are pythonfmu's own, without the project's loader.
 
-    pythonfmu 0.7.0's FMU libraries (Linux) keep the embedded interpreter's
-    state in a static std::shared_ptr. At process exit the C++ static
-    destructor releases it, and then the library's destructor function
-    (`finalizePythonInterpreter`) assigns to the destroyed pointer: a second
-    release of freed memory (valgrind: "Invalid read ... inside a block of
-    size 128 free'd"). Whether that corrupts the heap depends on its layout:
-    seen here in 12 of 12 runs of a script that ran libcosim, 5 of 12 with
-    fmpy.ssp, none with the harness; the process then aborts after its work
-    is done ("corrupted double-linked list", exit code 134). Leaving by
-    os._exit after Python's own atexit handlers skips only those C-level
-    exit handlers. code: an int, None (0) or a message (printed, 1).
+    Those are a build's without a C compiler (docs/fmus.md, "Runtime
+    requirements"): pythonfmu 0.7.0's and pythonfmu3's libraries keep the
+    embedded interpreter's state in a static std::shared_ptr whose static
+    destructor frees it at exit before the library's destructor function
+    (`finalizePythonInterpreter`) frees it again, which can abort a finished
+    process ("corrupted double-linked list", exit code 134). The project's
+    FMUs carry `binaries/<platform>/<identifier>_pythonfmu.so` beside the
+    loader; the extracted FMUs of this process are checked, and where it
+    extracted none (another engine loaded them), the built plant FMU.
+    """
+    from .fmu_binary import WRAPPER_SUFFIX
+
+    folders = list(_EXTRACTED.values())
+    if folders:
+        return any(not any(Path(f).glob("binaries/*/*" + WRAPPER_SUFFIX)) for f in folders)
+    from .build import FMU_DIR
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(FMU_DIR / "Manipulator.fmu") as z:
+            return not any(n.endswith(WRAPPER_SUFFIX) for n in z.namelist())
+    except (OSError, zipfile.BadZipFile):
+        return False
+
+
+def exit_process(code=0):
+    """End the process with exit code `code` (an int, None for 0, or a message: printed, 1).
+
+    Normally, as any program; only where pythonfmu's own FMU libraries may be
+    loaded (`pythonfmu_binaries_loaded`), by os._exit after Python's atexit
+    handlers, past their exit-time double free.
     """
     if code is None:
         code = 0
     elif not isinstance(code, int):
         print(code, file=sys.stderr)
         code = 1
+    if not pythonfmu_binaries_loaded():
+        sys.exit(code)
     try:
         atexit._run_exitfuncs()
     finally:

@@ -1,7 +1,8 @@
-"""FMPy's validation of every built FMU, FMI 2.0 and 3.0."""
+"""FMPy's validation of every built FMU, FMI 2.0 and 3.0, and the FMUs stepped by a plain C host."""
 
 from pathlib import Path
 
+from . import build
 from .build import FMI3_SUBDIR  # where harness.core.build writes the FMI 3.0 FMUs
 
 
@@ -34,4 +35,10 @@ def validate_all(fmu_dir, out=print):
                 out("      - %s" % problem)
         else:
             out("ok    %s" % name)
+    if fmu_dir.resolve() == build.FMU_DIR.resolve():
+        from .fmu_binary import c_host
+
+        total += c_host.check_all(out)
+    else:
+        out("skipped     C host check: it steps the FMUs the scenarios use, in %s" % build.FMU_DIR)
     return total

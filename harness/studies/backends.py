@@ -50,11 +50,16 @@ def make(jobs=None, scheduler=None):
 
 
 def _leave_worker():
-    """A pool worker's last exit handler: flush, then os._exit, past pythonfmu 0.7.0's exit-time
-    double free (harness.core.fmi.exit_process), which can abort a worker as its pool shuts down
-    ("corrupted double-linked list"). atexit runs handlers last in,
-    first out: those registered after this one (the FMU folder's removal) have run; before it is only
-    multiprocessing's own exit function, which the process has already run when it returned."""
+    """A pool worker's last exit handler where pythonfmu's own FMU libraries may be loaded
+    (harness.core.fmi.pythonfmu_binaries_loaded: a build without a C compiler): flush, then os._exit,
+    past their exit-time double free, which can abort a worker as its pool shuts down. atexit runs
+    handlers last in, first out: those registered after this one (the FMU folder's removal) have run;
+    before it is only multiprocessing's own exit function, which the process has already run when it
+    returned. With the project's loader, the worker ends as any process."""
+    from ..core.fmi import pythonfmu_binaries_loaded
+
+    if not pythonfmu_binaries_loaded():
+        return
     for stream in (sys.stdout, sys.stderr):
         try:
             stream.flush()

@@ -1,165 +1,192 @@
-"""The plant FMU in a non-Python host: a minimal C program, compiled here with gcc.
+"""The FMUs in a plain C host (harness/core/fmu_binary/fmi_host.c): nothing preloaded, no PYTHONHOME, no
+python3 on PATH, nothing in the environment at all.
 
-tests/c_host/fmi2_host.c dlopens the FMU's binaries/linux64 library, instantiates
-it, sets parameters by value reference, holds constant torques and makes 1000
-fmi2DoStep calls of 1 ms, printing the outputs after each. Every step must match
-an independent integration by plant_fmu.physics in this process.
-
-A pythonfmu binary embeds CPython but has no DT_NEEDED entry for libpython (its
-Py* symbols are undefined), and CPython's extension modules (math, ...) expect the
-interpreter's symbols in the global scope: a non-Python host must load libpython
-RTLD_GLOBAL first. The host does that itself (-l); LD_PRELOAD is the alternative.
-The libpython is the running interpreter's (sysconfig), and PYTHONHOME is set to
-its prefix: an embedded CPython otherwise finds its stdlib from the first
-`python3` on PATH, which need not be the interpreter the library belongs to.
+Every FMU of both versions steps in a closed loop equal to the harness's Gauss-Seidel run bit for bit; the
+plant equals the physics module; rerun, dlclose and dlopen, two copies from two extractions and both FMI
+versions side by side give the same results; a model that cannot be imported, and a loader that finds no
+libpython, give NULL from the instantiate call and a logged line; and under valgrind a run, a rerun, an
+unload and a reload and a normal exit make no invalid memory access.
 """
 
-import math
-import os
-import platform
+import re
 import shutil
 import subprocess
 import sys
-import sysconfig
-import xml.etree.ElementTree as ET
 import zipfile
-from pathlib import Path
 
+import numpy as np
 import pytest
 
+from harness.core import fmu_binary
+from harness.core.fmu_binary import c_host
 from plant_fmu import physics
 
-SOURCE = Path(__file__).parent / "c_host" / "fmi2_host.c"
-OUTPUTS = ("x", "y", "theta1", "theta2", "omega1", "omega2")
 START = dict(theta1_0=0.3, theta2_0=0.5, omega1_0=0.2, omega2_0=-0.4, max_step=2.5e-4)
 TORQUE = dict(tau1=0.5, tau2=-0.2)
-H, N = 1e-3, 1000
-TOL = 1e-12
-
-
-def shared_libpython():
-    """The running interpreter's shared libpython (a venv's is its base's), or skip."""
-    if not sysconfig.get_config_var("Py_ENABLE_SHARED"):
-        pytest.skip("this Python (%s) is built without a shared libpython (Py_ENABLE_SHARED = 0): "
-                    "a non-Python host has no libpython to load" % sys.executable)
-    libdir = sysconfig.get_config_var("LIBDIR") or ""
-    names = [sysconfig.get_config_var(k) for k in ("INSTSONAME", "LDLIBRARY")]
-    for name in filter(None, names):
-        path = Path(libdir) / name
-        if path.is_file() and ".so" in name:
-            return path
-    pytest.skip("no shared libpython found for %s (looked for %s in %s)"
-                % (sys.executable, " / ".join(filter(None, names)), libdir))
+OUTPUTS = ("x", "y", "theta1", "theta2", "omega1", "omega2")
 
 
 @pytest.fixture(scope="module")
-def host(tmp_path_factory):
-    """The compiled C host."""
-    if not (sys.platform.startswith("linux") and platform.machine() in ("x86_64", "AMD64")):
-        pytest.skip("the FMUs ship binaries/linux64 only for Linux x86_64 here")
-    gcc = shutil.which("gcc")
-    if gcc is None:
-        pytest.skip("gcc not found on PATH: cannot compile the C host")
-    exe = tmp_path_factory.mktemp("c_host") / "fmi2_host"
-    cmd = [gcc, "-std=c99", "-O2", "-Wall", "-Wextra", "-o", str(exe), str(SOURCE), "-ldl"]
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
-    assert done.returncode == 0, "%s\n%s" % (" ".join(cmd), done.stderr)
-    assert "warning" not in done.stderr, done.stderr
-    return exe
+def host():
+    if not sys.platform.startswith("linux"):
+        pytest.skip("the loader is built on Linux only")
+    path = c_host.host()
+    if path is None:
+        pytest.skip("no C compiler: the C host cannot be built")
+    return path
 
 
-@pytest.fixture(scope="module")
-def plant(fmu_dir, tmp_path_factory):
-    """The extracted plant FMU: library path, resource URI, GUID and value references."""
-    root = tmp_path_factory.mktemp("Manipulator")
-    with zipfile.ZipFile(fmu_dir / "Manipulator.fmu") as z:
-        z.extractall(root)
-    md = ET.parse(root / "modelDescription.xml").getroot()
-    ident = md.find("CoSimulation").get("modelIdentifier")
-    vr = {v.get("name"): int(v.get("valueReference")) for v in md.iter("ScalarVariable")}
-    lib = root / "binaries" / "linux64" / (ident + ".so")
-    assert lib.is_file(), sorted(p.name for p in (root / "binaries").rglob("*"))
-    return dict(lib=lib, resources=(root / "resources").as_uri(), guid=md.get("guid"), vr=vr)
+def run_host(host, args, tmp_path, wrap=()):
+    return subprocess.run([*wrap, str(host), *args], capture_output=True, text=True, timeout=600,
+                          env=c_host.bare_environment(tmp_path), cwd=tmp_path)
 
 
-def host_env(**extra):
-    env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "FMI2_HOST_LIBPYTHON")}
-    # the stdlib of the interpreter whose libpython is loaded, whatever python3 PATH finds
-    env["PYTHONHOME"] = (sys.base_prefix if sys.base_prefix == sys.base_exec_prefix
-                         else sys.base_prefix + os.pathsep + sys.base_exec_prefix)
-    env.update(extra)
-    return env
+def lines_of(stdout):
+    """{run number: [rows of floats]} of the host's output."""
+    runs, current = {}, None
+    for line in stdout.splitlines():
+        if line.startswith("run "):
+            current = runs.setdefault(int(line.split()[1]), [])
+        else:
+            current.append([float(v) for v in line.split()])
+    return runs
 
 
-def run_host(host, plant, options, env):
-    vr = plant["vr"]
-    args = [str(host), *options]
-    for name, value in START.items():
-        args += ["-P", "%d=%r" % (vr[name], value)]
-    for name, value in TORQUE.items():
-        args += ["-I", "%d=%r" % (vr[name], value)]
-    for name in OUTPUTS:
-        args += ["-O", str(vr[name])]
-    args += [str(plant["lib"]), plant["resources"], plant["guid"], str(N), repr(H)]
-    return subprocess.run(args, capture_output=True, text=True, timeout=60, env=env)
+def plant_args(fmu, tmp_path, name, n=1000, h=1e-3, index=0):
+    f = c_host.Extracted(fmu, tmp_path / name)
+    args = []
+    for var, value in START.items():
+        args += f.setting(index, var, value)
+    for var, value in TORQUE.items():
+        args += ["-I", "%d:%d=%r" % (index, f.variables[var].valueReference, value)]
+    for var in OUTPUTS:
+        args += ["-O", "%d:%d" % (index, f.variables[var].valueReference)]
+    return args, [str(f.library), f.resources, f.token], f
 
 
-def reference():
-    """States and TCP after initialization and after each step, by the physics module."""
+def physics_rows(n=1000, h=1e-3):
     p = physics.ArmParams()
     state = tuple(START[k] for k in ("theta1_0", "theta2_0", "omega1_0", "omega2_0"))
     rows = []
-    for k in range(N + 1):
+    for k in range(n + 1):
         if k:
-            state, failure = physics.integrate(p, state, TORQUE["tau1"], TORQUE["tau2"], 0.0, 0.0,
-                                               H, START["max_step"])
+            state, failure = physics.integrate(p, state, TORQUE["tau1"], TORQUE["tau2"], 0.0, 0.0, h,
+                                               START["max_step"])
             assert failure is None
         rows.append((*physics.tcp_xy(p, state[0], state[1]), *state))
     return rows
 
 
-@pytest.mark.parametrize("preload, path", [
-    ("dlopen", None),            # the host loads libpython itself, RTLD_NOW | RTLD_GLOBAL
-    ("LD_PRELOAD", None),        # the dynamic loader does, for an unmodified host
-    # with PYTHONHOME the python3 on PATH does not matter (without it, a same-version
-    # python3 elsewhere, e.g. Debian's /usr/bin/python3, lends its stdlib: see docs_c_host.md)
-    ("dlopen", "/usr/bin:/bin"),
-], ids=["dlopen", "LD_PRELOAD", "dlopen-system-PATH"])
-def test_c_host_steps_the_plant_like_the_physics_module(host, plant, preload, path):
-    libpython = shared_libpython()
-    env = host_env(**({"PATH": path} if path else {}))
-    if preload == "dlopen":
-        done = run_host(host, plant, ["-l", str(libpython)], env)
-    else:
-        done = run_host(host, plant, [], dict(env, LD_PRELOAD=str(libpython)))
-    report = "exit %d\nstderr:\n%s" % (done.returncode, done.stderr)
-    assert done.returncode == 0, report
-    assert "[fmu]" not in done.stderr, report          # the FMU logged nothing: no error
-    lines = done.stdout.splitlines()
-    assert len(lines) == N + 1, report
-    ref = reference()
-    max_diff, exact = 0.0, True
-    for k, (line, want) in enumerate(zip(lines, ref)):
-        fields = line.split()
-        assert int(fields[0]) == k and float(fields[1]) == k * H, line
-        assert int(fields[2]) == 0, "fmi2DoStep %d returned %s\n%s" % (k, fields[2], report)
-        got = [float(v) for v in fields[3:]]
-        assert len(got) == len(OUTPUTS), line
-        assert all(math.isfinite(v) for v in got), line
-        max_diff = max(max_diff, *(abs(a - b) for a, b in zip(got, want)))
-        exact = exact and got == list(want)
-    print("C host (%s of %s, PATH %s), %d steps of %g s: max |C host - physics| = %.3g over %s%s"
-          % (preload, libpython, path or "inherited", N, H, max_diff, ", ".join(OUTPUTS),
-             " (bit for bit)" if exact else ""))
-    assert max_diff <= TOL, max_diff
-    # the trajectory is not trivial: the arm swung a long way in the 1 s
-    first, last = ref[0], ref[-1]
-    assert abs(last[2] - first[2]) > 0.5 and abs(last[3] - first[3]) > 0.1, (first, last)
+@pytest.mark.parametrize("fmi", [2, 3])
+@pytest.mark.parametrize("name, sets", c_host.LOOPS, ids=[" ".join((n,) + s) for n, s in c_host.LOOPS])
+def test_every_fmu_in_a_loop_in_the_c_host_equals_the_harness(host, fmu_dir, fmi, name, sets):
+    diagram = c_host.loop_diagram(name, sets, fmi)
+    fmus, worst, exact = c_host.compare(diagram, host)
+    assert exact, "%s: |C host - harness| up to %.3g" % (diagram.name, worst)
 
 
-def test_without_libpython_the_fmu_does_not_load(host, plant):
-    """Why the preload is needed: the binary's Py* symbols are resolved from nowhere."""
-    shared_libpython()
-    done = run_host(host, plant, [], host_env())
-    assert done.returncode == 3, (done.returncode, done.stderr)
-    assert "undefined symbol" in done.stderr and "Py" in done.stderr, done.stderr
+def test_the_loops_hold_every_fmu(fmu_dir):
+    from harness.core import build
+
+    held = {c.path.name for n, s in c_host.LOOPS for c in c_host.loop_diagram(n, s, 2).components}
+    assert held == {spec.identifier + ".fmu" for spec in build.available_specs()}
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_the_plant_steps_like_the_physics_module(host, fmu_dir, fmi, tmp_path):
+    fmu = fmu_dir / "Manipulator.fmu" if fmi == 2 else fmu_dir / "fmi3" / "Manipulator.fmu"
+    args, spec, _ = plant_args(fmu, tmp_path, "plant")
+    done = run_host(host, [*args, "1000", "1e-3", *spec], tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "[fmu]" not in done.stderr, done.stderr
+    rows = lines_of(done.stdout)[0]
+    got = np.array([r[3:] for r in rows])
+    want = np.array(physics_rows())
+    assert np.array_equal(got, want), np.max(np.abs(got - want))
+    assert abs(want[-1, 2] - want[0, 2]) > 0.5     # the arm swung a long way in the 1 s
+
+
+def test_rerun_unload_reload_copies_and_both_versions_side_by_side(host, fmu_dir, tmp_path):
+    """Plant FMI 2.0 from two extractions (two copies of the library, each its own static state) and the plant
+    FMI 3.0, three runs in one process with dlclose and dlopen between: every run, every copy the same."""
+    a, spec_a, _ = plant_args(fmu_dir / "Manipulator.fmu", tmp_path, "a", index=0)
+    b, spec_b, _ = plant_args(fmu_dir / "Manipulator.fmu", tmp_path, "b", index=1)
+    c, spec_c, _ = plant_args(fmu_dir / "fmi3" / "Manipulator.fmu", tmp_path, "c", index=2)
+    done = run_host(host, [*a, *b, *c, "-r", "3", "-u", "200", "1e-3", *spec_a, *spec_b, *spec_c], tmp_path)
+    assert done.returncode == 0, done.stderr
+    runs = lines_of(done.stdout)
+    assert sorted(runs) == [0, 1, 2]
+    want = np.array(physics_rows(200))
+    for r in runs.values():
+        got = np.array(r)[:, 3:]
+        for copy in range(3):
+            assert np.array_equal(got[:, 6 * copy:6 * copy + 6], want)
+
+
+def test_a_loop_reruns_after_unloading(host, fmu_dir, tmp_path):
+    diagram = c_host.loop_diagram("thesis/tracking/ideal/cv_smc", (), 2)
+    once, _ = c_host.run(diagram, host)
+    again, _ = c_host.run(diagram, host, extra=("-r", "3", "-u"))
+    n = len(once["time"])
+    for key, column in once.items():
+        if key != "status":
+            assert np.array_equal(np.tile(column, 3), again[key]), key
+    assert len(again["time"]) == 3 * n
+
+
+def broken_copy(fmu, folder, module_text):
+    """The FMU with its slave module replaced by `module_text`: a model that cannot be imported."""
+    with zipfile.ZipFile(fmu) as z:
+        z.extractall(folder)
+        name = z.read("resources/slavemodule.txt").decode().strip()
+    (folder / "resources" / (name + ".py")).write_text(module_text)
+    return folder
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_a_model_that_cannot_be_imported_gives_null_and_the_python_error(host, fmu_dir, fmi, tmp_path):
+    fmu = fmu_dir / "Manipulator.fmu" if fmi == 2 else fmu_dir / "fmi3" / "Manipulator.fmu"
+    f = c_host.Extracted(fmu, tmp_path / "ok")
+    broken_copy(fmu, tmp_path / "ok", "import a_module_that_is_not_there\n")
+    done = run_host(host, ["10", "1e-3", str(f.library), f.resources, f.token], tmp_path)
+    assert done.returncode == 1, (done.returncode, done.stderr)
+    assert "did not instantiate" in done.stderr, done.stderr
+    logged = [line for line in done.stderr.splitlines() if line.startswith("[fmu]")]
+    assert len(logged) == 1, done.stderr
+    assert "status 4" in logged[0] and "ModuleNotFoundError" in logged[0], logged
+    assert "a_module_that_is_not_there" in logged[0], logged
+    print("FMI %d.0: fmi%sInstantiate%s returned NULL; logged: %s" % (fmi, fmi, "" if fmi == 2 else "CoSimulation",
+                                                                     logged[0]))
+
+
+@pytest.mark.parametrize("fmi", ["2.0", "3.0"])
+def test_without_a_shared_libpython_the_instantiate_call_says_so(host, fmu_dir, fmi, tmp_path):
+    """A loader built for a Python without a shared library, in a process that has none: NULL, one line."""
+    facts = fmu_binary.PythonFacts.of_this_python()
+    facts = fmu_binary.PythonFacts(library="", soname="", home=facts.home, version=facts.version,
+                                   include=facts.include)
+    loader, problem = fmu_binary._compile_loader(fmi, facts, fmu_binary.c_compiler(), tmp_path / "cache")
+    assert loader is not None, problem
+    fmu = fmu_dir / ("Manipulator.fmu" if fmi == "2.0" else "fmi3/Manipulator.fmu")
+    f = c_host.Extracted(fmu, tmp_path / "x")
+    shutil.copyfile(loader, f.library)
+    done = run_host(host, ["10", "1e-3", str(f.library), f.resources, f.token], tmp_path)
+    assert done.returncode == 1, done.stderr
+    logged = [line for line in done.stderr.splitlines() if line.startswith("[fmu]")]
+    assert len(logged) == 1 and "no shared libpython could be loaded" in logged[0], done.stderr
+    assert fmu_binary.ENV_LIBPYTHON in logged[0], logged
+
+
+def test_valgrind_finds_no_invalid_access_through_run_rerun_unload_and_exit(host, fmu_dir, tmp_path):
+    valgrind = shutil.which("valgrind")
+    if valgrind is None:
+        pytest.skip("valgrind is not installed")
+    a, spec_a, _ = plant_args(fmu_dir / "Manipulator.fmu", tmp_path, "a", index=0)
+    b, spec_b, _ = plant_args(fmu_dir / "fmi3" / "Manipulator.fmu", tmp_path, "b", index=1)
+    env = dict(c_host.bare_environment(tmp_path), PYTHONMALLOC="malloc")
+    done = subprocess.run([valgrind, "--error-exitcode=0", str(host), *a, *b, "-r", "2", "-u", "-e", "20", "1e-3",
+                           *spec_a, *spec_b], capture_output=True, text=True, timeout=600, env=env, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-3000:]
+    kinds = re.findall(r"^==\d+== (Invalid (?:read|write|free)[^\n]*|Mismatched free[^\n]*)", done.stderr, re.M)
+    assert kinds == [], "\n".join(kinds[:10])
+    assert len(lines_of(done.stdout)) == 2

@@ -373,8 +373,7 @@ def main(argv):
     if failure:
         print("VIOLATION " + failure)
     print("SUMMARY " + json.dumps(summary(counts)), flush=True)
-    # leave past pythonfmu 0.7.0's exit-time double free (harness.core.fmi.exit_process)
-    os._exit(1 if failure else 0)
+    sys.exit(1 if failure else 0)
 
 
 if __name__ == "__main__":

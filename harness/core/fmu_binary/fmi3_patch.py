@@ -1,4 +1,4 @@
-"""pythonfmu3's FMI 3.0 library, from the C++ sources its wheel ships, with four faults mended.
+"""pythonfmu3's FMI 3.0 library, from the C++ sources its wheel ships, with its faults mended.
 
 Each change replaces one exact piece of pythonfmu3 0.3.4's text; if a piece is not
 found exactly once (another pythonfmu3), nothing is patched and the build says so.
@@ -18,6 +18,7 @@ found exactly once (another pythonfmu3), nothing is patched and the build says s
    only where a Python call returned NULL).
 3. `pClass_` had no initial value, and the error path above releases it.
 4. A module without an Fmi3Slave class threw with the GIL still held.
+5. The reason of a Python exception is logged on one line ("what: Error(...)"), not two.
 """
 
 from pathlib import Path
@@ -38,13 +39,16 @@ CHANGES = (
      "    auto err = PyErr_Occurred();\n"
      "    if (err == nullptr) {\n"
      "        PyGILState_Release(gilState);\n"
-     "        throw cppfmu::FatalError((\"Fatal py exception encountered: \" + what + \"\\nno Python error set\").c_str());\n"
+     "        throw cppfmu::FatalError((\"Fatal py exception encountered: \" + what + \": no Python error set\").c_str());\n"
      "    }\n"
      "    {"),
     ("pythonfmu/PySlaveInstance.cpp",
      "            cleanPyObject();\n            throw cppfmu::FatalError(\"Unable to find class extending Fmi3SlaveBase!\");",
      "            cleanPyObject();\n            PyGILState_Release(gilState);\n"
      "            throw cppfmu::FatalError(\"Unable to find class extending Fmi3SlaveBase!\");"),
+    ("pythonfmu/PySlaveInstance.cpp",
+     "        oss << what << \"\\n\";",
+     "        oss << what << \": \";"),
     ("pythonfmu/PySlaveInstance.hpp",
      "    PyObject* pClass_;",
      "    PyObject* pClass_{};"),
