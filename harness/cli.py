@@ -140,6 +140,9 @@ def _cmd_bench(args):
     if args.links:
         bench.bench_links(rounds=args.rounds)
         return 0
+    if args.loader:
+        bench.bench_loader(rounds=args.rounds)
+        return 0
     if args.ur5_loop:
         bench.bench_ur5_loop(rounds=args.rounds)
         return 0
@@ -203,6 +206,9 @@ def make_parser():
     p.add_argument("--links", action="store_true",
                    help="only the 3-link arm against the 2-link (CV-SMC and RV-SMC: the master's loop, and "
                         "each FMU's doStep alone), which the default output also ends with")
+    p.add_argument("--loader", action="store_true",
+                   help="only the FMUs' binary per call: the loader and wrapper against the wrapper alone "
+                        "and pythonfmu's own library (getReal, setReal, doStep; FMI 2.0 and 3.0)")
     p.add_argument("--fmi", action="store_true",
                    help="only the FMI 3.0 FMUs' loop against the FMI 2.0 ones', which the default output also has")
     p.add_argument("--ur5-loop", action="store_true",

@@ -43,7 +43,9 @@ libcosim and Ecos, pinned to one CPU and not, then the thread-state probe
 of the process tree, the speed-up over one worker (`--speedup`) and of the
 native loop over the Python one (`--loops`). `bench_ur5` (ur5_plant.py, `--ur5`) times the UR5
 plant's doStep alone and its physics calls; `step_accuracy` (`--ur5-steps`) measures its
-accuracy against max_step, for the plant's default.
+accuracy against max_step, for the plant's default. `bench_loader` (loader.py, `--loader`) times
+the FMUs' binary per call: the loader forwarding to the wrapper, the wrapper alone, and pythonfmu's own
+library.
 """
 
 import importlib
@@ -53,7 +55,7 @@ import importlib
 _HOMES = {"bench_campaign": "campaign", "format_campaign_bench": "campaign", "bench_engines": "engines",
           "bench_fmi": "fmi_versions", "bench_links": "links", "thread_state_probe": "probe",
           "bench_steps": "steps", "bench_ur5": "ur5_plant", "step_accuracy": "ur5_plant",
-          "bench_ur5_loop": "ur5_loop"}
+          "bench_ur5_loop": "ur5_loop", "bench_loader": "loader"}
 
 
 def __getattr__(name):

@@ -9,6 +9,7 @@ harness's Gauss-Seidel run of the same diagram: equal bit for bit.
 """
 
 import os
+import sys
 import subprocess
 import tempfile
 import zipfile
@@ -213,3 +214,38 @@ def check_all(out=print):
                 out("FAIL  C host: %s: differs from the harness by up to %.3g" % (diagram.name, worst))
                 problems += 1
     return problems
+
+
+def main(argv=None):
+    """`python -m harness.core.fmu_binary.c_host NAME [--set K=V]... [--fmi 3]`: the scenario's loop in the C
+    host, the command it ran, and how it compares with the harness."""
+    import argparse
+    import shlex
+
+    parser = argparse.ArgumentParser(prog="python -m harness.core.fmu_binary.c_host",
+                                     description="Step a built-in scenario's FMU-only loop (%d steps) in the "
+                                                 "plain C host and compare it with the harness." % STEPS)
+    parser.add_argument("name")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--fmi", type=int, choices=(2, 3), default=2)
+    args = parser.parse_args(argv)
+    try:
+        executable = host()
+        if executable is None:
+            print("no C compiler: the C host cannot be built")
+            return 2
+        diagram = loop_diagram(args.name, args.set, args.fmi)
+        with tempfile.TemporaryDirectory(prefix="armchost_") as tmp:
+            host_args, _ = loop_arguments(diagram, tmp)
+        print("$ env -i PATH=<an empty folder> %s" % shlex.join([executable.name, *host_args[:6], "..."]))
+        fmus, worst, exact = compare(diagram, executable)
+    except (HostError, ValueError) as exc:
+        print("error: %s" % exc)
+        return 2
+    print("%s: %s, %d steps: %s" % (diagram.name, ", ".join(fmus), STEPS,
+                                   "equal to the harness bit for bit" if exact else "differs by up to %.3g" % worst))
+    return 0 if exact else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
