@@ -153,6 +153,9 @@ def _cmd_bench(args):
     if args.links:
         bench.bench_links(rounds=args.rounds)
         return 0
+    if args.loader:
+        bench.bench_loader(rounds=args.rounds)
+        return 0
     if args.ur5_loop:
         bench.bench_ur5_loop(rounds=args.rounds)
         return 0
@@ -185,7 +188,8 @@ def make_parser():
                         "commands find it through $%s" % (locations.ENV, locations.ENV))
     p.set_defaults(func=_cmd_build)
 
-    p = sub.add_parser("validate", help="run FMPy's validation on every FMU in fmus/ and fmus/fmi3/")
+    p = sub.add_parser("validate", help="run FMPy's validation on every FMU in fmus/ and fmus/fmi3/, and step "
+                                        "them in a plain C host with nothing of Python")
     p.add_argument("--dir", help="folder of .fmu files, and of FMI 3.0 ones in its fmi3/ (default: the FMU "
                                  "folder the build writes, fmus/)")
     p.set_defaults(func=_cmd_validate)
@@ -218,6 +222,9 @@ def make_parser():
     p.add_argument("--links", action="store_true",
                    help="only the 3-link arm against the 2-link (CV-SMC and RV-SMC: the master's loop, and "
                         "each FMU's doStep alone), which the default output also ends with")
+    p.add_argument("--loader", action="store_true",
+                   help="only the FMUs' binary per call: the loader and wrapper against the wrapper alone "
+                        "and pythonfmu's own library (getReal, setReal, doStep; FMI 2.0 and 3.0)")
     p.add_argument("--fmi", action="store_true",
                    help="only the FMI 3.0 FMUs' loop against the FMI 2.0 ones', which the default output also has")
     p.add_argument("--ur5-loop", action="store_true",
@@ -265,8 +272,8 @@ def main(argv=None):
 
 
 def console(argv=None):
-    """The `arm-cosim` console script and `python -m harness`: main, then leave the process
-    past pythonfmu's exit-time double free (see harness.core.fmi.exit_process)."""
+    """The `arm-cosim` console script and `python -m harness`: main, then end the process
+    (harness.core.fmi.exit_process: as any program, unless pythonfmu's own FMU libraries are loaded)."""
     from .core.fmi import exit_process
 
     try:

@@ -5,9 +5,9 @@ package is: a checkout, or site-packages after `pip install`. The FMU folder
 is chosen once per process (output_root): `build --out DIR` (use_output),
 else $ARMCOSIM_FMUS, else a checkout's own fmus/, else fmus/ in the current
 folder. Never site-packages: a user does not look there, and on a system or
-read-only install may not write there. The FMI 3.0 FMUs go into its fmi3/,
-and the native stepping loop into a checkout's build/native/, else the FMU
-folder's native/.
+read-only install may not write there. The FMI 3.0 FMUs go into its fmi3/;
+what the build compiles (the native stepping loop, the FMUs' binaries) into
+a checkout's build/, else the FMU folder's build/.
 """
 
 import os
@@ -56,10 +56,15 @@ def use_output(folder):
     return _output
 
 
-def native_dir():
-    """Where the native stepping loop is built: a checkout's build/native/, else native/ in the FMU folder."""
+def build_dir():
+    """Where the build compiles what it needs beside the FMUs: a checkout's build/, else build/ in the FMU folder."""
     out = output_root()
-    return ROOT / "build" / "native" if out == ROOT / "fmus" and is_checkout() else out / "native"
+    return ROOT / "build" if out == ROOT / "fmus" and is_checkout() else out / "build"
+
+
+def native_dir():
+    """Where the native stepping loop is built: build_dir()'s native/."""
+    return build_dir() / "native"
 
 
 def child_env():

@@ -2,8 +2,8 @@
 
 `python -m harness build` compiles native_loop.c with the system's C compiler
 (`$CC`, else Python's own, else `cc`, `gcc`, `clang`) into
-build/native/armloop-<hash of the source>.so (an install's: native/ in its FMU
-folder, harness.core.locations): a changed source is a library that is not
+build/native/armloop-<hash of the source>.so (an install's: build/native/ in
+its FMU folder, harness.core.locations): a changed source is a library that is not
 there yet, never a stale one. Without a compiler, or if the
 compile fails, the build says so in one line and the Python loop runs.
 

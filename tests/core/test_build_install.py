@@ -109,7 +109,12 @@ def first(venv, tmp_path_factory):
     return here, built, harness(venv, here, *command.split()[3:])
 
 
-def test_the_readmes_first_run_from_an_empty_folder(venv, first):
+def _binaries(fmu):
+    with zipfile.ZipFile(fmu) as z:
+        return sorted(n for n in z.namelist() if n.startswith("binaries/"))
+
+
+def test_the_readmes_first_run_from_an_empty_folder(venv, first, fmu_dir, fmu3_dir):
     here, built, res = first
     assert built.returncode == 0, built.stderr
     assert "built       fmus/Manipulator.fmu" in built.stdout and "built       fmus/fmi3/Ur5.fmu" in built.stdout
@@ -121,27 +126,30 @@ def test_the_readmes_first_run_from_an_empty_folder(venv, first):
     every = sorted(s.identifier + ".fmu" for s in build.SPECS)
     assert sorted(p.name for p in (here / "fmus").glob("*.fmu")) == every
     assert sorted(p.name for p in (here / "fmus" / "fmi3").glob("*.fmu")) == every
-    loops = list((here / "fmus" / "native").glob("armloop-*"))   # none without a C compiler
+    loops = list((here / "fmus" / "build" / "native").glob("armloop-*"))   # none without a C compiler
     assert ("(native loop)" if loops else "(python loop)") in res.stdout and len(loops) <= 1
     with zipfile.ZipFile(here / "fmus" / "Manipulator.fmu") as z:
         shipped = [n for n in z.namelist() if n.endswith("/plant_fmu/physics.py")]
         assert len(shipped) == 1 and z.read(shipped[0]).decode().endswith(MARK)
+    # the FMUs' binaries (the loader, the wrappers) compiled from the installed package's sources, as here
+    for installed, checkout in ((here / "fmus", fmu_dir), (here / "fmus" / "fmi3", fmu3_dir)):
+        assert _binaries(installed / "Manipulator.fmu") == _binaries(checkout / "Manipulator.fmu")
     assert not [p for p in ("fmus", "build") if (venv["site"] / p).exists()]   # nothing in site-packages
     assert sorted(p.name for p in here.iterdir()) == ["fmus", "out"]
 
 
 def test_a_chosen_folder_serves_every_command_and_the_api(venv, first, tmp_path):
     chosen, elsewhere = tmp_path / "my fmus", _empty(tmp_path, "elsewhere")
-    shutil.copytree(first[0] / "fmus", chosen, ignore=shutil.ignore_patterns("native"))   # current FMUs, no loop
+    shutil.copytree(first[0] / "fmus", chosen, ignore=shutil.ignore_patterns("native"))   # all but the loop
     res = harness(venv, _empty(tmp_path, "build here"), "build", "--out", str(chosen))
     assert res.returncode == 0, res.stderr
     assert "up to date  %s" % (chosen / "fmi3" / "Pid.fmu") in res.stdout.splitlines(), res.stdout
     assert not list((tmp_path / "build here").iterdir())
-    loops = [len(list((folder / "native").glob("armloop-*"))) for folder in (chosen, first[0] / "fmus")]
+    loops = [len(list((folder / "build" / "native").glob("armloop-*"))) for folder in (chosen, first[0] / "fmus")]
     assert loops[0] == loops[1], loops   # the native loop built into the chosen folder too (if a compiler is there)
     use = {locations.ENV: str(chosen)}
     res = harness(venv, elsewhere, "validate", env=use)
-    assert res.returncode == 0 and "ok    fmi3/Ur5.fmu" in res.stdout, res.stdout + res.stderr
+    assert res.returncode == 0 and "ok    fmi3/Ur5.fmu" in res.stdout, res.stdout + res.stderr   # and the C host
     res = harness(venv, elsewhere, "export-ssp", "thesis/regulation/ideal/pid", "loop.ssp", env=use)
     assert res.returncode == 0 and (elsewhere / "loop.ssp").is_file(), res.stderr
     (elsewhere / "c.toml").write_text('name = "c"\nproblems = ["regulation"]\nvariants = ["ideal"]\n'

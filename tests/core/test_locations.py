@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from harness.core import build, locations, native
+from harness.core import build, fmu_binary, locations, native
 
 
 def _other_project(path):
@@ -44,6 +44,7 @@ def unresolved(monkeypatch):
 def test_this_checkout_builds_into_its_fmus_and_build_native(unresolved):
     assert build.fmu_dir() == locations.ROOT / "fmus" and build.fmu_dir("3.0") == locations.ROOT / "fmus" / "fmi3"
     assert locations.native_dir() == locations.ROOT / "build" / "native"
+    assert fmu_binary.cache_dir() == locations.ROOT / "build" / "fmu-binary"
     assert native.library_path().parent == locations.native_dir()
 
 
@@ -56,7 +57,8 @@ def test_a_chosen_folder_holds_every_fmu_and_the_native_loop(tmp_path, monkeypat
     spec = build.SPECS[0]
     assert spec.path_for("2.0") == tmp_path / "chosen" / (spec.identifier + ".fmu")
     assert spec.path_for("3.0") == tmp_path / "chosen" / "fmi3" / (spec.identifier + ".fmu")
-    assert native.library_path().parent == tmp_path / "chosen" / "native"
+    assert native.library_path().parent == tmp_path / "chosen" / "build" / "native"
+    assert fmu_binary.cache_dir() == tmp_path / "chosen" / "build" / "fmu-binary"
     assert locations.child_env()[locations.ENV] == str(tmp_path / "chosen")
     assert locations.missing("no FMUs in X") == (
         "no FMUs in X: run `python -m harness build --out %s`, or set ARMCOSIM_FMUS to the folder the FMUs were "
