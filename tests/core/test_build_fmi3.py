@@ -18,16 +18,10 @@ from support.build_copy import (PLANT, ROOT, assert_ships_private_sources, plant
                                 run_harness as _harness, shift_tcp_x, slave_module as _slave_module)
 
 
-_BUILD_ONE = build.build_one   # before any test patches it
-
-
 @pytest.fixture
 def source_copy3(tmp_path, monkeypatch):
-    """A copy of the plant's shipped sources, with build_one building both versions into it (copy/fmus/fmi3)."""
-    root = plant_source_copy(tmp_path, monkeypatch)
-    monkeypatch.setattr(build, "build_one", lambda spec, dest_dir=None, fmi="2.0":
-                        _BUILD_ONE(spec, dest_dir or build.fmu_dir(fmi), fmi))
-    return root
+    """A copy of the plant's shipped sources, the FMU folder in it: both versions build into copy/fmus/, fmus/fmi3/."""
+    return plant_source_copy(tmp_path, monkeypatch)
 
 
 def test_build_writes_both_versions_and_reports_them_up_to_date(fmu_dir, fmu3_dir):
