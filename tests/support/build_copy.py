@@ -34,7 +34,7 @@ def plant_source_copy(tmp_path, monkeypatch):
     # let a build of the copy land there.
     real_build_one = build.build_one
     monkeypatch.setattr(build, "build_one",
-                        lambda spec, dest_dir=None: real_build_one(spec, dest_dir or build.FMU_DIR))
+                        lambda spec, dest_dir=None, **kw: real_build_one(spec, dest_dir or build.FMU_DIR, **kw))
     return root
 
 

@@ -190,37 +190,40 @@ def _run(cmd):
     return lines[-1] if lines else "exit %d" % r.returncode
 
 
-def _compile_loader(fmi, facts, cc, folder):
-    source = LOADER.read_text() + "\n" + forwarders(fmi)
-    path = folder / ("loader%s-%s.so" % (fmi[0], _digest(source, facts, cc)))
+def _compiled(path, what, command):
+    """`path` if it is built, else command(part) compiled into a temporary file moved there: (path, None), or
+    (None, the one-line problem)."""
     if path.is_file():
         return path, None
+    with tempfile.TemporaryDirectory(prefix="armbin_") as tmp:
+        part = Path(tmp) / path.name
+        err = _run(command(part))
+        if err:
+            return None, "%s did not compile (%s)" % (what, err)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        shutil.move(str(part), str(path))
+    for old in path.parent.glob(path.name.split("-")[0] + "-*"):   # of earlier sources
+        if old != path:
+            old.unlink(missing_ok=True)
+    return path, None
+
+
+def _compile_loader(fmi, facts, cc, folder):
+    source = LOADER.read_text() + "\n" + forwarders(fmi)
     with tempfile.TemporaryDirectory(prefix="armloader_") as tmp:
         src = Path(tmp) / "loader.c"
         src.write_text(source)
-        part = Path(tmp) / path.name
-        err = _run([cc, *CFLAGS, "-DARMCOSIM_FMI=%s" % fmi[0], *facts.defines(), "-I", str(fmi_headers()),
-                    "-I", facts.include, "-o", str(part), str(src), "-ldl", "-pthread"])
-        if err:
-            return None, "the loader did not compile (%s)" % err
-        folder.mkdir(parents=True, exist_ok=True)
-        shutil.move(str(part), str(path))
-    return path, None
+        return _compiled(folder / ("loader%s-%s.so" % (fmi[0], _digest(source, facts, cc))), "the loader",
+                         lambda part: [cc, *CFLAGS, "-DARMCOSIM_FMI=%s" % fmi[0], *facts.defines(),
+                                       "-I", str(fmi_headers()), "-I", facts.include, "-o", str(part), str(src),
+                                       "-ldl", "-pthread"])
 
 
 def _compile_fmi2_wrapper(facts, cc, folder):
-    source = FMI2_WRAPPER.read_text()
-    path = folder / ("wrapper2-%s.so" % _digest(source, facts, cc))
-    if path.is_file():
-        return path, None
-    with tempfile.TemporaryDirectory(prefix="armwrap_") as tmp:
-        part = Path(tmp) / path.name
-        err = _run([cc, *CFLAGS, "-I", str(fmi_headers()), "-I", facts.include, "-o", str(part), str(FMI2_WRAPPER)])
-        if err:
-            return None, "the FMI 2.0 wrapper did not compile (%s)" % err
-        folder.mkdir(parents=True, exist_ok=True)
-        shutil.move(str(part), str(path))
-    return path, None
+    path = folder / ("wrapper2-%s.so" % _digest(FMI2_WRAPPER.read_text(), facts, cc))
+    return _compiled(path, "the FMI 2.0 wrapper",
+                     lambda part: [cc, *CFLAGS, "-I", str(fmi_headers()), "-I", facts.include, "-o", str(part),
+                                   str(FMI2_WRAPPER)])
 
 
 def _compile_fmi3_wrapper(facts, cxx, folder):
@@ -234,16 +237,10 @@ def _compile_fmi3_wrapper(facts, cxx, folder):
             return None, str(e)
         files = sorted(tree.rglob("*.[ch]pp")) + sorted(tree.rglob("*.h"))
         path = folder / ("wrapper3-%s.so" % _digest(*(f.read_bytes() for f in files), facts, cxx))
-        if path.is_file():
-            return path, None
-        part = Path(tmp) / path.name
-        err = _run([cxx, "-O2", "-shared", "-fPIC", "-std=c++17", "-DPy_LIMITED_API", "-I", str(tree),
-                    "-I", facts.include, "-o", str(part), *(str(tree / f) for f in fmi3_patch.UNITS), "-pthread"])
-        if err:
-            return None, "the FMI 3.0 wrapper did not compile (%s)" % err
-        folder.mkdir(parents=True, exist_ok=True)
-        shutil.move(str(part), str(path))
-    return path, None
+        return _compiled(path, "the FMI 3.0 wrapper",
+                         lambda part: [cxx, "-O2", "-shared", "-fPIC", "-std=c++17", "-DPy_LIMITED_API",
+                                       "-I", str(tree), "-I", facts.include, "-o", str(part),
+                                       *(str(tree / f) for f in fmi3_patch.UNITS), "-pthread"])
 
 
 def prepare(fmi, folder=None):
