@@ -25,8 +25,8 @@ _BUILD_ONE = build.build_one   # before any test patches it
 def source_copy3(tmp_path, monkeypatch):
     """A copy of the plant's shipped sources, with build_one building both versions into it (copy/fmus/fmi3)."""
     root = plant_source_copy(tmp_path, monkeypatch)
-    monkeypatch.setattr(build, "build_one", lambda spec, dest_dir=None, fmi="2.0":
-                        _BUILD_ONE(spec, dest_dir or build.fmu_dir(fmi), fmi))
+    monkeypatch.setattr(build, "build_one", lambda spec, dest_dir=None, fmi="2.0", **kw:
+                        _BUILD_ONE(spec, dest_dir or build.fmu_dir(fmi), fmi, **kw))
     return root
 
 
