@@ -237,7 +237,7 @@ def main(argv=None):
         diagram = loop_diagram(args.name, args.set, args.fmi)
         with tempfile.TemporaryDirectory(prefix="armchost_") as tmp:
             host_args, _ = loop_arguments(diagram, tmp)
-        print("$ env -i PATH=<an empty folder> %s" % shlex.join([executable.name, *host_args[:6], "..."]))
+        print("ran: env -i PATH=<an empty folder> %s" % shlex.join([executable.name, *host_args[:6], "..."]))
         fmus, worst, exact = compare(diagram, executable)
     except (HostError, ValueError) as exc:
         print("error: %s" % exc)
