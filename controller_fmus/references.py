@@ -41,7 +41,7 @@ def _polar(r, dr, ddr, phi, dphi, ddphi):
 def thesis_tracking(t):
     """The project's stand-in for the thesis's Figure 5.1 trajectory.
 
-    # thesis-notes: z_d = r e^{j phi}, r = 0.22 + 0.07 cos(2 pi (t - 4.7)/7.5),
+    # docs/models.md, Reference trajectories: thesis_tracking, z_d = r e^{j phi}, r = 0.22 + 0.07 cos(2 pi (t - 4.7)/7.5),
     #               phi = atan2(0.2, 0.1) + 0.8 sin(2 pi t / 7.5)
     """
     w = 2.0 * math.pi / 7.5

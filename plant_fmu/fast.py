@@ -25,7 +25,7 @@ def arm_rk4(p, state, u1, u2, dt, n):
     """n classical RK4 steps of dt [s] of the 2-link arm (physics.ArmParams p), u = tau - tau_d held.
 
     Returns (state, failure) as physics.integrate does.
-    # thesis-notes: M(q) qdd + C(q,w) w + diag(b) w + G(q) + tau_d = tau
+    # docs/models.md, The 2-link arm: EOM, M(q) qdd + C(q,w) w + diag(b) w + G(q) + tau_d = tau
     """
     hh = 0.5 * dt
     h6 = dt / 6.0

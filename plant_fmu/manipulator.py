@@ -18,7 +18,7 @@ class Manipulator(plant_base.PlantSlave):
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0, step_size=1e-4)
 
     N = 2
-    # nominal masses and lengths: thesis-notes, "Plant"
+    # docs/models.md, The 2-link arm: Parameters (nominal masses and lengths)
     PHYSICAL, INITIAL_STATE, INPUTS, OUTPUTS, STATE_NAMES = plant_base.variables(N, (1.5, 2.0), (0.1, 0.2))
 
     def rebuild(self):

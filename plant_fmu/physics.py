@@ -4,7 +4,7 @@ Plain Python (math, cmath) because this module runs inside every FMU, in
 whatever interpreter the importing tool embeds; on 2x2 algebra plain floats
 are also several times faster than numpy.
 
-Conventions (thesis-notes, "Plant"): theta1 from +x, theta2 relative to
+Conventions (docs/models.md, The 2-link arm): theta1 from +x, theta2 relative to
 link 1, gravity along -y, uniform bars (centre of mass at l/2,
 I = m l^2 / 12). Angles in rad, rates in rad/s, lengths in m, masses in kg,
 torques in N.m. Vectors are tuples of floats; the complex TCP z = x + j y.
@@ -38,16 +38,16 @@ class ArmParams:
         self.m1, self.m2, self.l1, self.l2 = float(m1), float(m2), float(l1), float(l2)
         self.g, self.b1, self.b2 = float(g), float(b1), float(b2)
         m1, m2, l1, l2, g = self.m1, self.m2, self.l1, self.l2, self.g
-        # thesis-notes: uniform bars, I_i = m_i l_i^2 / 12 (not Table 5.1's rounding)
+        # docs/models.md, The 2-link arm: Parameters, I_i = m_i l_i^2 / 12 (not Table 5.1's rounding)
         self.I1 = m1 * l1 * l1 / 12.0
         self.I2 = m2 * l2 * l2 / 12.0
-        # thesis-notes: M11 = a1 + a2 c2, M12 = a3 + a2 c2 / 2, M22 = a3
+        # docs/models.md, The 2-link arm: M, M11 = a1 + a2 c2, M12 = a3 + a2 c2 / 2, M22 = a3
         self.a1 = m1 * l1 * l1 / 4.0 + self.I1 + m2 * (l1 * l1 + l2 * l2 / 4.0) + self.I2
         self.a2 = m2 * l1 * l2
         self.a3 = m2 * l2 * l2 / 4.0 + self.I2
-        # thesis-notes: h = m2 l1 l2 sin(theta2) / 2 = hc sin(theta2)
+        # docs/models.md, The 2-link arm: C w, h = m2 l1 l2 sin(theta2) / 2 = hc sin(theta2)
         self.hc = m2 * l1 * l2 / 2.0
-        # thesis-notes: G1 = g1c cos(theta1) + g2c cos(th12), G2 = g2c cos(th12)
+        # docs/models.md, The 2-link arm: G, G1 = g1c cos(theta1) + g2c cos(th12), G2 = g2c cos(th12)
         self.g1c = (m1 * l1 / 2.0 + m2 * l1) * g
         self.g2c = m2 * g * l2 / 2.0
 
@@ -65,19 +65,19 @@ class ArmParams:
 # --- dynamics ---------------------------------------------------------------
 
 def mass_matrix(p, theta2):
-    """M(q) as (M11, M12, M22) [kg.m^2]; M21 = M12.  # thesis-notes: M"""
+    """M(q) as (M11, M12, M22) [kg.m^2]; M21 = M12.  # docs/models.md, The 2-link arm: M"""
     c2 = math.cos(theta2)
     return p.a1 + p.a2 * c2, p.a3 + 0.5 * p.a2 * c2, p.a3
 
 
 def coriolis(p, theta2, omega1, omega2):
-    """C(q, w) w [N.m].  # thesis-notes: C(q,w) w = [-h (2 w1 w2 + w2^2), h w1^2]"""
+    """C(q, w) w [N.m].  # docs/models.md, The 2-link arm: C w = [-h (2 w1 w2 + w2^2), h w1^2]"""
     h = p.hc * math.sin(theta2)
     return -h * (2.0 * omega1 * omega2 + omega2 * omega2), h * omega1 * omega1
 
 
 def gravity(p, theta1, theta2):
-    """G(q) [N.m].  # thesis-notes: G"""
+    """G(q) [N.m].  # docs/models.md, The 2-link arm: G"""
     g2 = p.g2c * math.cos(theta1 + theta2)
     return p.g1c * math.cos(theta1) + g2, g2
 
@@ -105,7 +105,7 @@ def integrate(p, state, tau1, tau2, tau_d1, tau_d2, h, max_step):
     state = (theta1, theta2, omega1, omega2). Returns (state, failure):
     failure is None, or (substep index, the non-finite state it produced)
     with state the last finite one. The substeps are fast.arm_rk4's.
-    # thesis-notes: M(q) qdd + C(q,w) w + diag(b) w + G(q) + tau_d = tau
+    # docs/models.md, The 2-link arm: EOM, M(q) qdd + C(q,w) w + diag(b) w + G(q) + tau_d = tau
     """
     n = substep_count(h, max_step)
     return fast.arm_rk4(p, state, tau1 - tau_d1, tau2 - tau_d2, h / n, n)
@@ -114,7 +114,7 @@ def integrate(p, state, tau1, tau2, tau_d1, tau_d2, h, max_step):
 # --- kinematics -------------------------------------------------------------
 
 def tcp(p, theta1, theta2):
-    """TCP position z = x + j y [m].  # thesis-notes: z = l1 e^{j theta1} + l2 e^{j th12}"""
+    """TCP position z = x + j y [m].  # docs/models.md, The 2-link arm: TCP, z = l1 e^{j theta1} + l2 e^{j th12}"""
     return p.l1 * cmath.exp(1j * theta1) + p.l2 * cmath.exp(1j * (theta1 + theta2))
 
 
@@ -128,7 +128,7 @@ def tcp_xy(p, theta1, theta2):
 def xi(p, theta1, theta2):
     """Complex Jacobian (xi1, xi2) [m/rad], zdot = xi^T w.
 
-    # thesis-notes: xi = j [l1 e^{j theta1} + l2 e^{j th12}, l2 e^{j th12}]
+    # docs/models.md, The 2-link arm: xi = j [l1 e^{j theta1} + l2 e^{j th12}, l2 e^{j th12}]
     """
     e2 = p.l2 * cmath.exp(1j * (theta1 + theta2))
     return 1j * (p.l1 * cmath.exp(1j * theta1) + e2), 1j * e2
@@ -137,7 +137,7 @@ def xi(p, theta1, theta2):
 def zeta(p, theta1, theta2, omega1, omega2):
     """Velocity-product term of zddot [m/s^2].
 
-    # thesis-notes: zeta = -(l1 w1^2 e^{j theta1} + l2 (w1+w2)^2 e^{j th12})
+    # docs/models.md, The 2-link arm: zeta = -(l1 w1^2 e^{j theta1} + l2 (w1+w2)^2 e^{j th12})
     """
     w12 = omega1 + omega2
     return -(p.l1 * omega1 * omega1 * cmath.exp(1j * theta1)
@@ -173,7 +173,7 @@ def inverse_kinematics(p, x, y):
     Returns (theta1, theta2, clamped): outside the reachable annulus the
     arccos argument is clamped to [-1, 1] (the nearest stretched or folded
     pose, pointing at the target) and clamped is True.
-    # thesis-notes: theta2 = arccos((x^2+y^2-l1^2-l2^2)/(2 l1 l2)),
+    # docs/models.md, The 2-link arm: Inverse kinematics, theta2 = arccos((x^2+y^2-l1^2-l2^2)/(2 l1 l2)),
     #               theta1 = atan2(y, x) - atan2(l2 sin theta2, l1 + l2 cos theta2)
     """
     l1, l2 = p.l1, p.l2
@@ -196,7 +196,7 @@ def inverse_kinematics(p, x, y):
 def model_terms(p, theta1, theta2, omega1, omega2):
     """(M11, M12, M22, n1, n2): M(q) [kg.m^2] and n = C(q,w) w + G(q) [N.m], no friction.
 
-    # thesis-notes: M, C(q,w) w, G (as mass_matrix, coriolis, gravity)
+    # docs/models.md, The 2-link arm: Fused evaluations; M, C(q,w) w, G (as mass_matrix, coriolis, gravity)
     """
     c2 = math.cos(theta2)
     h = p.hc * math.sin(theta2)

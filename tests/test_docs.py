@@ -207,3 +207,27 @@ def test_marked_examples_run_as_written(page, tmp_path, fmu_dir):
                 got = [line.rstrip() for line in (res.stdout + res.stderr).splitlines()]
                 assert len(got) == len(expected) and all(map(_matches, expected, got)), \
                     "%s: %s\nexpected:\n%s\ngot:\n%s" % (_rel(page), command, "\n".join(expected), "\n".join(got))
+
+
+# A citation of an equation's home in code or a campaign file: the page's name, a comma, then one of its
+# headings, quoted or not, before a colon (a name the line wraps is not checked).
+CITATION = re.compile(r'docs/models\.md, (?:"([^"\n]+)"|([A-Z][^:,;()"\n]*?)\s*(?=[:,;)(]))')
+
+
+def test_code_cites_sections_that_docs_models_has():
+    headings = {line.lstrip("#").strip() for line in (ROOT / "docs" / "models.md").read_text().splitlines()
+                if line.startswith("#")}
+    tracked = subprocess.run(["git", "ls-files", "*.py", "*.toml", "*.c"], cwd=ROOT, capture_output=True,
+                             text=True).stdout.split()
+    if not tracked:
+        pytest.skip("not a git checkout: no list of tracked files")
+    cited, unknown = 0, []
+    for rel in tracked:
+        for k, line in enumerate((ROOT / rel).read_text().splitlines(), 1):
+            for m in CITATION.finditer(line):
+                cited += 1
+                name = (m.group(1) or m.group(2)).strip()
+                if name not in headings:
+                    unknown.append("%s:%d: %r" % (rel, k, name))
+    assert cited > 50
+    assert not unknown, "\n".join(unknown)

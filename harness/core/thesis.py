@@ -1,6 +1,6 @@
 """The thesis's test matrix (chapter 5) as scenarios: 2 problems x 5 variants x 4 controllers.
 
-Values from ../shared/thesis-notes.md, "The thesis's test matrix".
+Values from the thesis's chapter 5 (the tests: section 5.1; the gains: sections 5.3, 5.4); docs/scenarios.md, Built-in scenarios.
 Names: thesis/<problem>/<variant>/<controller>.
 """
 
@@ -14,7 +14,7 @@ LABELS = {"cv_smc": "CV-SMC", "rv_smc": "RV-SMC", "sfc": "SFC", "pid": "PID"}  #
 L1, L2 = 0.1, 0.2
 NOISE_SEED = 20240501
 
-# thesis-notes: gains per problem
+# the thesis, sections 5.3 (regulation) and 5.4 (tracking): gains per problem (docs/scenarios.md, Built-in scenarios)
 GAINS = {
     "regulation": {
         "cv_smc": {"lam": 0.05, "k": 750.0},
@@ -36,7 +36,7 @@ DECIMATION = {"regulation": 1, "tracking": 10}
 
 
 def _regulation_target():
-    q1, q2 = math.pi / 6, math.pi / 3  # thesis-notes: TCP = FK(pi/6, pi/3) exactly
+    q1, q2 = math.pi / 6, math.pi / 3  # docs/models.md, Where the implementation departs from the thesis: the regulation target, FK(pi/6, pi/3) exactly
     return (L1 * math.cos(q1) + L2 * math.cos(q1 + q2), L1 * math.sin(q1) + L2 * math.sin(q1 + q2))
 
 

@@ -1,4 +1,4 @@
-"""The thesis's claims (a)-(f) (../shared/thesis-notes.md), checked against a campaign's runs.
+"""The thesis's claims (a)-(f) (its chapter 5, sections 5.3 to 5.5; docs/study.md, One settling time for every controller), checked against a campaign's runs.
 
 Every number in the claims table is computed here from the runs' KPIs
 (kpis.json, from every sample) and envelope.csv (window aggregates of

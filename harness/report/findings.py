@@ -41,7 +41,7 @@ def change_sentence(mine, theirs, here, there):
 def thesis_claims(doc, claims, meta=None, other=None):
     """The claims table; with other (comparison()) the other campaign's verdict beside each, and what changed."""
     doc.h(2, "Claims of the thesis", "claims")
-    doc.p("Each claim of the thesis (../shared/thesis-notes.md, (a)-(f)) against this campaign's runs. The "
+    doc.p("Each claim of the thesis (its chapter 5, (a)-(f)) against this campaign's runs. The "
           "evidence is computed by harness/report/claims.py from the runs' KPIs and every-sample window aggregates; "
           "the rule turns the thesis's words into thresholds. Verdict: **holds** (every sub-condition), "
           "**partly** (some), **does not hold** (none), not evaluated (a needed run is missing, was not run, "

@@ -28,7 +28,7 @@ def test_two_link_tables_are_the_arms():
     ) + references.SIGNALS
     assert base.TORQUES == (("tau1", "N.m", "torque command of joint 1, held over the step"),
                             ("tau2", "N.m", "torque command of joint 2, held over the step"))
-    # thesis-notes, "Plant": the nominal values
+    # docs/models.md, The 2-link controllers: Nominal model (the nominal values)
     assert base.NOMINAL == (
         ("m1", "kg", "nominal mass of link 1 in the controller's model (uniform bar), > 0", 1.5, 0.0),
         ("m2", "kg", "nominal mass of link 2 in the controller's model (uniform bar), > 0", 2.0, 0.0),

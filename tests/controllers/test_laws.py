@@ -1,10 +1,10 @@
-"""Each control law, run through its built FMU, against the notes' formulas.
+"""Each control law, run through its built FMU, against its formulas in docs/models.md.
 
 The reference values come from an independent evaluation written here from
-shared/thesis-notes.md (numpy and complex arithmetic, matrix inverses by
+docs/models.md (The 2-link arm, The 2-link controllers and one section per law) (numpy and complex arithmetic, matrix inverses by
 np.linalg), never from controller_fmus or plant_fmu. Samples are a few
 hundred random states and references away from the singular poses, where
-every law must be exactly the notes' formula (singular stays false); the
+every law must be exactly its formula (singular stays false); the
 guards are tested in test_controller_fmus.py.
 """
 
@@ -23,10 +23,10 @@ OTHER = dict(m1=1.2, m2=2.6, l1=0.12, l2=0.23, g=9.7)   # a controller model tha
 MODELS = {"nominal": NOMINAL, "other": OTHER}
 
 
-# --- the notes' formulas, independently ------------------------------------------
+# --- docs/models.md's formulas, independently ------------------------------------------
 
 def arm(P, q, w):
-    """M, n = C w + G, z, zdot, xi, zeta, J, Jdot w of the notes (numpy / complex)."""
+    """M, n = C w + G, z, zdot, xi, zeta, J, Jdot w of docs/models.md, The 2-link arm (numpy / complex)."""
     m1, m2, l1, l2, g = P["m1"], P["m2"], P["l1"], P["l2"], P["g"]
     I1, I2 = m1 * l1 ** 2 / 12, m2 * l2 ** 2 / 12
     c2, th12 = math.cos(q[1]), q[0] + q[1]
@@ -165,7 +165,7 @@ def run_samples(slave, law, P, seed, outs):
 @pytest.mark.parametrize("model", MODELS)
 @pytest.mark.parametrize("law", ["simplified", "equivalent"])
 @pytest.mark.parametrize("eps", [0.0, 0.2])
-def test_cv_smc_equals_the_notes(fmu_dir, law, eps, model):
+def test_cv_smc_equals_its_formula(fmu_dir, law, eps, model):   (a rename; optional)
     P = MODELS[model]
     lam, k = 0.05, 750.0
     s = Slave(fmu_dir, "CvSmc", {"law": law}, dict(P, lam=lam, k=k, eps=eps))
@@ -181,7 +181,7 @@ def test_cv_smc_equals_the_notes(fmu_dir, law, eps, model):
 @pytest.mark.parametrize("model", MODELS)
 @pytest.mark.parametrize("space", ["cartesian", "joint"])
 @pytest.mark.parametrize("eps", [0.0, 0.1])
-def test_rv_smc_equals_the_notes(fmu_dir, space, eps, model):
+def test_rv_smc_equals_its_formula(fmu_dir, space, eps, model):   (a rename; optional)
     P = MODELS[model]
     lam, k = 0.05, 25.0
     s = Slave(fmu_dir, "RvSmc", {"space": space}, dict(P, lam=lam, k=k, eps=eps))
@@ -195,7 +195,7 @@ def test_rv_smc_equals_the_notes(fmu_dir, space, eps, model):
 
 
 @pytest.mark.parametrize("model", MODELS)
-def test_pid_equals_the_notes_with_its_integral(fmu_dir, model):
+def test_pid_equals_its_formula_with_its_integral(fmu_dir, model):   (a rename; optional)
     P = MODELS[model]
     gains = dict(Kp1=500.0, Kd1=50.0, Kp2=500.0, Ki2=10.0, Kd2=50.0)
     s = Slave(fmu_dir, "Pid", {}, dict(P, **gains))
@@ -212,7 +212,7 @@ def test_pid_equals_the_notes_with_its_integral(fmu_dir, model):
 
 
 @pytest.mark.parametrize("model", MODELS)
-def test_sfc_equals_the_notes_with_its_integrals(fmu_dir, model):
+def test_sfc_equals_its_formula_with_its_integrals(fmu_dir, model):   (a rename; optional)
     P = MODELS[model]
     gains = dict(K11=255.5, K12=-46352.0, K21=196.7, K22=-44838.0, Ki1=-5000.0, Ki2=-3000.0)
     s = Slave(fmu_dir, "Sfc", {}, dict(P, **gains))

@@ -154,7 +154,7 @@ def test_n3_rv_smc_with_an_exact_model_slides_at_minus_k_sgn_sigma(eps, d_null):
 
 
 def _xi_independent(lengths, q):
-    """xi_k = j sum_{i>=k} l_i e^{j phi_i} (thesis-notes, n-link xi), written out again."""
+    """xi_k = j sum_{i>=k} l_i e^{j phi_i} (docs/models.md, The n-link chain: Kinematics, the n-link xi), written out again."""
     phis = [sum(q[:i + 1]) for i in range(len(q))]
     return [1j * sum(lengths[i] * cmath.exp(1j * phis[i]) for i in range(k, len(q))) for k in range(len(q))]
 

@@ -2,7 +2,7 @@
 its velocity and acceleration, the Jacobian and its rate, the reach and the inverse kinematics.
 
 Every expected value here comes from the kinematics definitions of
-../shared/thesis-notes.md (z = l1 e^{j q1} + l2 e^{j (q1 + q2)}), finite
+docs/models.md, The 2-link arm: TCP (z = l1 e^{j q1} + l2 e^{j (q1 + q2)}), finite
 differences along an analytic joint trajectory, and the Euler-Lagrange
 inverse dynamics of support.mechanics; nothing is copied from the module
 under test.

@@ -90,7 +90,7 @@ def test_equations_of_motion_equal_euler_lagrange():
 
 
 def test_forward_dynamics_solves_the_eom_with_friction_and_disturbance_signs():
-    """EOM of the notes: M qdd + C w + diag(b) w + G + tau_d = tau."""
+    """docs/models.md, The 2-link arm: EOM, M qdd + C w + diag(b) w + G + tau_d = tau."""
     el = euler_lagrange()
     rng = np.random.default_rng(3)
     for k in range(300):

@@ -7,7 +7,7 @@ For the FMU-state replay tests (tests/plant/test_fmu_base.py) and the FMI 3.0 ag
 import math
 
 H = 1e-3
-LOOP = {  # controller -> its tracking-problem gains (thesis-notes)
+LOOP = {  # controller -> its tracking-problem gains (the thesis, section 5.4; docs/scenarios.md, Built-in scenarios)
     "CvSmc": dict(lam=0.045, k=250.0, eps=0.01),
     "RvSmc": dict(lam=0.05, k=100.0, eps=0.01),
     "Sfc": dict(K11=75.0, K12=-12500.0, K21=75.0, K22=-6250.0, Ki1=-5000.0, Ki2=-5000.0),

@@ -17,7 +17,7 @@ from plant_fmu import chain, physics
 def forward_dynamics(p, theta1, theta2, omega1, omega2, tau1, tau2, tau_d1=0.0, tau_d2=0.0):
     """Joint accelerations qdd [rad/s^2] from the EOM.
 
-    # thesis-notes: M(q) qdd + C(q,w) w + diag(b) w + G(q) + tau_d = tau
+    # docs/models.md, The 2-link arm: EOM, M(q) qdd + C(q,w) w + diag(b) w + G(q) + tau_d = tau
     The formulas of physics.mass_matrix, coriolis and gravity, in the order
     plant_fmu.fast.arm_rk4 evaluates them.
     """

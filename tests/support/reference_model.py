@@ -1,6 +1,6 @@
-"""Independent reference implementations for tests: the four laws in numpy, from the notes.
+"""Independent reference implementations for tests: the four laws in numpy, from docs/models.md.
 
-Written from ../shared/thesis-notes.md without calling controller_fmus, so
+Written from docs/models.md (The 2-link arm, The 2-link controllers and one section per law) without calling controller_fmus, so
 a test comparing an FMU with these compares two implementations. The
 nominal model (M, C w, G) is written here in matrix form too.
 """
@@ -14,7 +14,7 @@ NOMINAL = dict(m1=1.5, m2=2.0, l1=0.1, l2=0.2, g=9.81)
 
 
 def model(q, w, m1, m2, l1, l2, g):
-    """(M, C(q,w) w, G) of the notes as numpy arrays."""
+    """(M, C(q,w) w, G) of docs/models.md, The 2-link arm, as numpy arrays."""
     I1, I2 = m1 * l1 ** 2 / 12, m2 * l2 ** 2 / 12
     c2, s2 = math.cos(q[1]), math.sin(q[1])
     M = np.array([[m1 * l1 ** 2 / 4 + I1 + m2 * (l1 ** 2 + l2 ** 2 / 4 + l1 * l2 * c2) + I2,
@@ -47,7 +47,7 @@ def ik(x, y, l1, l2):
 
 
 def joint_reference(p, v, a, l1, l2):
-    """q_d, qd_d, qdd_d from a TCP reference (notes: J(q_d)^-1 ...)."""
+    """q_d, qd_d, qdd_d from a TCP reference (docs/models.md, The joint-space reference: J(q_d)^-1 ...)."""
     qd = ik(p[0], p[1], l1, l2)
     _, xi, _ = kinematics(qd, np.zeros(2), l1, l2)
     J = real_jacobian(xi)
