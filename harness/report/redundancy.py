@@ -2,7 +2,8 @@
 
 The thesis's claims (harness.report.claims) compare four controllers of the
 2-link arm; on the 3-link arm only the sliding-mode laws are built (PID and
-SFC need a unique inverse kinematics). Issue 12 asks of such a campaign:
+SFC need a unique inverse kinematics). The questions for such a campaign
+(docs/study.md, "The 3-link arm: a redundant arm under the thesis's matrix"):
 which controller tracks better, at what effort, and how much self-motion
 each lets through. Each statement below is worded from the numbers, not
 typed in; its evidence lists them per variant:
