@@ -165,7 +165,7 @@ def run_samples(slave, law, P, seed, outs):
 @pytest.mark.parametrize("model", MODELS)
 @pytest.mark.parametrize("law", ["simplified", "equivalent"])
 @pytest.mark.parametrize("eps", [0.0, 0.2])
-def test_cv_smc_equals_its_formula(fmu_dir, law, eps, model):   (a rename; optional)
+def test_cv_smc_equals_its_formula(fmu_dir, law, eps, model):
     P = MODELS[model]
     lam, k = 0.05, 750.0
     s = Slave(fmu_dir, "CvSmc", {"law": law}, dict(P, lam=lam, k=k, eps=eps))
@@ -181,7 +181,7 @@ def test_cv_smc_equals_its_formula(fmu_dir, law, eps, model):   (a rename; optio
 @pytest.mark.parametrize("model", MODELS)
 @pytest.mark.parametrize("space", ["cartesian", "joint"])
 @pytest.mark.parametrize("eps", [0.0, 0.1])
-def test_rv_smc_equals_its_formula(fmu_dir, space, eps, model):   (a rename; optional)
+def test_rv_smc_equals_its_formula(fmu_dir, space, eps, model):
     P = MODELS[model]
     lam, k = 0.05, 25.0
     s = Slave(fmu_dir, "RvSmc", {"space": space}, dict(P, lam=lam, k=k, eps=eps))
@@ -195,7 +195,7 @@ def test_rv_smc_equals_its_formula(fmu_dir, space, eps, model):   (a rename; opt
 
 
 @pytest.mark.parametrize("model", MODELS)
-def test_pid_equals_its_formula_with_its_integral(fmu_dir, model):   (a rename; optional)
+def test_pid_equals_its_formula_with_its_integral(fmu_dir, model):
     P = MODELS[model]
     gains = dict(Kp1=500.0, Kd1=50.0, Kp2=500.0, Ki2=10.0, Kd2=50.0)
     s = Slave(fmu_dir, "Pid", {}, dict(P, **gains))
@@ -212,7 +212,7 @@ def test_pid_equals_its_formula_with_its_integral(fmu_dir, model):   (a rename; 
 
 
 @pytest.mark.parametrize("model", MODELS)
-def test_sfc_equals_its_formula_with_its_integrals(fmu_dir, model):   (a rename; optional)
+def test_sfc_equals_its_formula_with_its_integrals(fmu_dir, model):
     P = MODELS[model]
     gains = dict(K11=255.5, K12=-46352.0, K21=196.7, K22=-44838.0, Ki1=-5000.0, Ki2=-3000.0)
     s = Slave(fmu_dir, "Sfc", {}, dict(P, **gains))

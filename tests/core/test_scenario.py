@@ -17,7 +17,7 @@ def test_the_thesis_matrix_has_40_resolvable_cells(fmu_dir):
         assert resolved["controller"]["type"] == name.split("/")[-1]
 
 
-def test_matrix_values_follow_the_thesis():   (a rename; optional; the values: the thesis's chapter 5, docs/scenarios.md, Built-in scenarios)
+def test_matrix_values_follow_the_thesis():
     reg = thesis.scenario("regulation", "ideal", "cv_smc")
     assert (reg["controller"]["lam"], reg["controller"]["k"]) == (0.05, 750.0)
     assert reg["plant"]["theta1_0"] == 8 * math.pi / 9 and reg["plant"]["theta2_0"] == math.pi / 12

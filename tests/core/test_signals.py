@@ -28,7 +28,7 @@ def test_reference_derivatives_match_finite_differences(make):
         assert np.max(np.abs(fd_a - getattr(ref, acc))) < 1e-7
 
 
-def test_thesis_tracking_stand_in_follows_its_formula():   (a rename; optional; docs/models.md, Reference trajectories: thesis_tracking)
+def test_thesis_tracking_stand_in_follows_its_formula():
     ref = signals.thesis_tracking(T)
     r = np.hypot(ref.x, ref.y)
     k = int(np.argmax(r))
