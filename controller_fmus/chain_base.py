@@ -13,7 +13,7 @@ import operator
 from plant_fmu import chain
 
 from . import laws, laws_chain
-from .controller_base import DISCRETIZATION, ControllerSlave, SlidingMode, variables
+from .controller_base import DISCRETIZATION, SATURATION, ControllerSlave, SlidingMode, variables
 
 __all__ = ["ChainControllerSlave", "N", "JOINTS", "MASSES", "LENGTHS", "NULL_SPEED"]
 
@@ -32,7 +32,7 @@ class ChainControllerSlave(SlidingMode, ControllerSlave):
 
     INPUTS, TORQUES, NOMINAL = variables(N, MASSES, LENGTHS)
     SHARED_DIAGNOSTICS = (NULL_SPEED,)
-    OPTIONS = (DISCRETIZATION,)
+    OPTIONS = (DISCRETIZATION, SATURATION)
     STATE = ControllerSlave.STATE + SlidingMode.STATE
     GUARD_TEXT = {
         laws.GUARD_JACOBIAN: "near-singular Jacobian (1/cond(J) < %g): damped least squares replaces "

@@ -29,10 +29,10 @@ from typing import NamedTuple
 from plant_fmu import physics
 from plant_fmu.fmu_base import ArmSlave, DefaultExperiment, angle_origin, attribute_setter
 
-from . import laws, references
+from . import implicit, laws, references
 
 __all__ = ["ControllerSlave", "ArmControllerSlave", "Gain", "SEMANTICS", "variables", "smc_gain_error",
-           "SlidingMode", "DISCRETIZATION"]
+           "SlidingMode", "DISCRETIZATION", "SATURATION"]
 
 
 class Gain(NamedTuple):
@@ -333,26 +333,30 @@ class ArmControllerSlave(ControllerSlave):
         return True
 
 
-# docs/models.md, "Implicit sliding modes": the sliding-mode controllers' String option and delay
-DISCRETIZATION = ("discretization", "explicit", laws.DISCRETIZATIONS,
+# docs/models.md, "Implicit sliding modes": the sliding-mode controllers' String options and delay
+DISCRETIZATION = ("discretization", "explicit", implicit.DISCRETIZATIONS,
                   "discretisation of the switching term: explicit (the sampled sign, as in the thesis) or "
                   "implicit (backward Euler: each doStep(t, h) the switching value that puts the predicted "
                   "sigma of the next sample on the surface, saturated; docs/models.md, Implicit sliding modes)")
+SATURATION = ("saturation", "clip", implicit.SATURATIONS,
+              "how the implicit law meets tau_max: clip (its torque clipped per joint) or bounded (where clipping "
+              "would act, the torque in the box |tau_i| <= tau_max that brings the predicted sigma nearest the "
+              "surface by the nominal model; docs/models.md, Implicit sliding modes, Within the bound)")
 DELAY = ("delay", 0, "known loop delay in controller samples between a measurement and its torque taking "
-                     "effect, >= 0: the implicit law predicts sigma over the torques already sent "
-                     "(0 = none; unused by the explicit law)", 0)
+                     "effect, >= 0: the implicit law predicts sigma through the nominal model over the torques "
+                     "already sent after tau_max (0 = none; unused by the explicit law)", 0)
 
 
 class SlidingMode:
     """Mixin of the sliding-mode FMUs (before their ControllerSlave base): the options
-    `discretization` and `delay` and the delay line of the switching values already sent.
+    `discretization`, `saturation` and `delay` and the delay line of the torques already sent.
 
-    A law stores its switching value (a 2-tuple) in self._u; `self._sent` is None until the
-    first evaluation fills the line with it (the torque of initialization, held by a delay).
+    `self._sent` (the torques sent after the limit, oldest first) is None until the first doStep
+    fills the line with the torque of initialization, which a delayed actuator holds at first.
     """
 
     INTEGERS = (DELAY,)
-    STATE = ("_sent", "_u")
+    STATE = ("_sent",)
 
     def validate_gains(self):
         """The sliding-mode gains lam, k, eps and the options: an error message or None."""
@@ -365,25 +369,38 @@ class SlidingMode:
         if self.discretization == "implicit" and self.eps != 0.0:
             return ("eps = %r: the implicit law has no boundary layer (set eps = 0 with "
                     "discretization = implicit)" % self.eps)
+        if self.saturation == "bounded" and self.discretization != "implicit":
+            return ("saturation = \"bounded\": only the implicit law solves its step within tau_max "
+                    "(set discretization = implicit, or saturation = clip)")
         return None
 
     def configure(self):
         self._implicit = self.discretization == "implicit"
+        self._bounded = self.saturation == "bounded"
 
     def reset_states(self):
         self._sent = None
-        self._u = (0.0, 0.0)
 
-    def sent(self):
-        """The switching values already sent and not yet acting, oldest first (delay of them)."""
-        return (self._u,) * self.delay if self._sent is None else self._sent
-
-    def keep(self, u):
-        """Store the switching value just computed (the first one fills the delay line)."""
+    def sent_torques(self):
+        """The torques already sent after the limit and not yet acting, oldest first (delay of them)."""
         if self._sent is None:
-            self._sent = (u,) * self.delay
-        self._u = u
+            line = (self._outputs(),) * self.delay
+            if self._h > 0.0:    # the first doStep: the outputs hold the torque of initialization
+                self._sent = line
+            return line
+        return self._sent
+
+    def _outputs(self):
+        return tuple(getattr(self, name) for name in self._tau_names)
+
+    def within_bound(self, tau, step):
+        """tau, or where the implicit law's tau leaves the box |tau_i| <= tau_max with saturation =
+        bounded, implicit.box_step's torque for step = (s, B)."""
+        tmax = self.tau_max
+        if not (self._bounded and tmax > 0.0 and any(v > tmax or v < -tmax for v in tau)):
+            return tau
+        return implicit.box_step(step[0], step[1], tmax, tuple(min(max(v, -tmax), tmax) for v in tau))
 
     def advance(self, h):
         if self._implicit:
-            self._sent = laws.delay_push(self._sent, self._u)
+            self._sent = implicit.delay_push(self._sent, self._outputs())

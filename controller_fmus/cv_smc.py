@@ -1,7 +1,7 @@
 """The CV-SMC FMU: the thesis's complex-valued sliding mode controller of the TCP."""
 
-from . import laws
-from .controller_base import DISCRETIZATION, SEMANTICS, ArmControllerSlave, Gain, SlidingMode
+from . import implicit, laws
+from .controller_base import DISCRETIZATION, SATURATION, SEMANTICS, ArmControllerSlave, Gain, SlidingMode
 
 LAWS = ("simplified", "equivalent")
 
@@ -31,6 +31,7 @@ class CvSmc(SlidingMode, ArmControllerSlave):
         ("law", "simplified", LAWS,
          "control law: simplified (tau = -k gamma, the thesis's) or equivalent (tau_eq - k gamma)"),
         DISCRETIZATION,
+        SATURATION,
     )
     STATE = ArmControllerSlave.STATE + SlidingMode.STATE
 
@@ -40,11 +41,12 @@ class CvSmc(SlidingMode, ArmControllerSlave):
 
     def evaluate(self):
         if self._implicit:
-            tau1, tau2, sigma, flags, u = laws.cv_smc_implicit(
-                self.model, self.lam, self.k, self._equivalent, self._h, self.sent(),
+            tau1, tau2, sigma, flags, step = implicit.cv_smc_implicit(
+                self.model, self.lam, self.k, self._equivalent, self._h, self.sent_torques(),
                 self.theta1, self.theta2, self.omega1, self.omega2, self.x_ref + 1j * self.y_ref,
-                self.vx_ref + 1j * self.vy_ref, self.ax_ref + 1j * self.ay_ref)
-            self.keep(u)
+                self.vx_ref + 1j * self.vy_ref, self.ax_ref + 1j * self.ay_ref, self._bounded)
+            if step is not None:
+                tau1, tau2 = self.within_bound((tau1, tau2), step)
             return tau1, tau2, flags, (sigma.real, sigma.imag)
         tau1, tau2, sigma, flags = laws.cv_smc(
             self.model, self.lam, self.k, self.eps, self._equivalent,

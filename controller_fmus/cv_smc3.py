@@ -34,10 +34,12 @@ class CvSmc3(ChainControllerSlave):
 
     def law(self, q, w):
         if self._implicit:
-            tau, sigma, flags, u = laws_chain.cv_smc_chain_implicit(
-                self.model, self.lam, self.k, self.d_null, self._h, self.sent(), q, w,
-                self.x_ref + 1j * self.y_ref, self.vx_ref + 1j * self.vy_ref, self.ax_ref + 1j * self.ay_ref)
-            self.keep(u)
+            tau, sigma, flags, step = laws_chain.cv_smc_chain_implicit(
+                self.model, self.lam, self.k, self.d_null, self._h, self.sent_torques(), q, w,
+                self.x_ref + 1j * self.y_ref, self.vx_ref + 1j * self.vy_ref, self.ax_ref + 1j * self.ay_ref,
+                self._bounded)
+            if step is not None:
+                tau = self.within_bound(tau, step)
             return tau, flags, (sigma.real, sigma.imag)
         tau, sigma, flags = laws_chain.cv_smc_chain(
             self.model, self.lam, self.k, self.eps, self.d_null, q, w,

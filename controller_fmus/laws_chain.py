@@ -24,10 +24,11 @@ import math
 
 from plant_fmu import chain
 
-from .laws import GUARD_JACOBIAN, GUARD_REACH, RHO_MIN, implicit_switch, sgn
+from .implicit import delay_ahead, implicit_switch
+from .laws import GUARD_JACOBIAN, GUARD_REACH, RHO_MIN, sgn
 
 __all__ = ["chain_reach", "chain_reach_flag", "pseudo_inverse", "null_projector", "null_motion",
-           "null_speed", "cv_smc_chain", "rv_smc_chain", "cv_smc_chain_implicit"]
+           "null_speed", "cv_smc_chain", "rv_smc_chain", "chain_surface", "cv_smc_chain_implicit"]
 
 
 def chain_reach(p):
@@ -180,28 +181,56 @@ def rv_smc_chain(p, lam, k, eps, d_null, q, w, x_d, y_d, vx_d, vy_d, ax_d, ay_d,
     return tau, s1, s2, GUARD_JACOBIAN if guarded else 0
 
 
-def cv_smc_chain_implicit(p, lam, k, d_null, h, sent, q, w, z_d, zdot_d, zddot_d):
-    """The n-joint CV-SMC with the implicit switching value. Returns (tau n-tuple [N.m], sigma, flags, u).
-
-    As cv_smc_implicit; the null-space damping torque -d_null N w stays as in the
-    explicit law, and its effect on sigma enters the drift:
-    D = Psi - lam J M^-1 (C w + G + d_null N w). J is 2 x n, J M^-1 J^T still 2 x 2 SPD.
-    """
-    tau0, sigma, flags = cv_smc_chain(p, lam, 0.0, 0.0, d_null, q, w, z_d, zdot_d)
+def _surface_terms(p, q, w):
+    """(xi, J rows (jr, ji), M^-1 J^T columns (xr, xim), C w + G, zdot) of the chain at q, w."""
     xi = chain.xi(p, q)
     jr = [x.real for x in xi]
     ji = [x.imag for x in xi]
     mm, cw, gv = chain.model_terms(p, q, w)
     xr = chain.solve_spd(mm, jr)                 # M^-1 J^T, column by column
     xim = chain.solve_spd(mm, ji)
+    zdot = sum((x * wk for x, wk in zip(xi, w)), 0j)
+    return xi, jr, ji, xr, xim, [c + g for c, g in zip(cw, gv)], zdot
+
+
+def chain_surface(p, lam, q, w, zdot_d, zddot_d):
+    """(D, R) of the chain's TCP surface sigma = e + lam edot (both n-joint laws'): sigma' = D + R tau.
+
+    docs/models.md, "Implicit sliding modes": D = Psi - lam J M^-1 (C w + G), R = lam J M^-1 (2 x n);
+    zdot_d, zddot_d the complex reference velocity and acceleration.
+    """
+    xi, jr, ji, xr, xim, n, zdot = _surface_terms(p, q, w)
+    psi = (zdot - zdot_d) + lam * (chain.zeta(p, q, w) - zddot_d)
+    return ((psi.real - lam * sum(a * b for a, b in zip(xr, n)), psi.imag - lam * sum(a * b for a, b in zip(xim, n))),
+            (tuple(lam * a for a in xr), tuple(lam * a for a in xim)))
+
+
+def cv_smc_chain_implicit(p, lam, k, d_null, h, sent, q, w, z_d, zdot_d, zddot_d, ahead=False):
+    """The n-joint CV-SMC with the implicit switching value. Returns (tau n-tuple [N.m], sigma, flags, step).
+
+    As implicit.cv_smc_implicit (sent: the torques sent, step for box_step with `ahead`); the
+    null-space damping torque tau_0 = -d_null N w stays as in the explicit law, and its effect on
+    sigma enters the step's drift: D - lam J M^-1 tau_0 (D = Psi - lam J M^-1 (C w + G)).
+    J is 2 x n, J M^-1 J^T still 2 x 2 SPD.
+    """
+    tau0, sigma, flags = cv_smc_chain(p, lam, 0.0, 0.0, d_null, q, w, z_d, zdot_d)
+    xi, jr, ji, xr, xim, n, zdot = _surface_terms(p, q, w)
     lam1 = lam * sum(a * b for a, b in zip(jr, xr))
     lam2 = lam * sum(a * b for a, b in zip(jr, xim))
     lam3 = lam * sum(a * b for a, b in zip(ji, xim))
-    zdot = sum((x * wk for x, wk in zip(xi, w)), 0j)
     psi = (zdot - zdot_d) + lam * (chain.zeta(p, q, w) - zddot_d)
-    rest = [c + g - t for c, g, t in zip(cw, gv, tau0)]     # C w + G minus the null-space torque
+    rest = [v - t for v, t in zip(n, tau0)]     # C w + G minus the null-space torque
     drift = (h * (psi.real - lam * sum(a * b for a, b in zip(xr, rest))),
              h * (psi.imag - lam * sum(a * b for a, b in zip(xim, rest))))
-    u = implicit_switch(lam1, lam2, lam3, drift, (sigma.real, sigma.imag), h * k, len(sent) + 1, sent)
+    st = (sigma.real + drift[0], sigma.imag + drift[1])
+    step = None
+    if sent or ahead:
+        full = (psi.real - lam * sum(a * b for a, b in zip(xr, n)), psi.imag - lam * sum(a * b for a, b in zip(xim, n)))
+        rows = (tuple(lam * a for a in xr), tuple(lam * a for a in xim))
+        ahead1, ahead2 = delay_ahead(h, full, rows, sent) if sent else (0.0, 0.0)
+        st = (st[0] + ahead1, st[1] + ahead2)
+        step = ((sigma.real + h * full[0] + ahead1, sigma.imag + h * full[1] + ahead2),
+                tuple(tuple(h * r for r in row) for row in rows))
+    u = implicit_switch(lam1, lam2, lam3, st, h * k)
     tau = tuple(t - k * (r * u[0] + i * u[1]) for t, r, i in zip(tau0, jr, ji))
-    return tau, sigma, flags, u
+    return tau, sigma, flags, step if ahead else None

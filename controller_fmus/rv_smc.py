@@ -1,7 +1,7 @@
 """The RV-SMC FMU: the real-valued sliding mode controller, Cartesian or joint space."""
 
-from . import laws
-from .controller_base import DISCRETIZATION, SEMANTICS, ArmControllerSlave, Gain, SlidingMode
+from . import implicit, laws
+from .controller_base import DISCRETIZATION, SATURATION, SEMANTICS, ArmControllerSlave, Gain, SlidingMode
 
 SPACES = ("cartesian", "joint")
 
@@ -34,6 +34,7 @@ class RvSmc(SlidingMode, ArmControllerSlave):
          "sliding surface on the TCP (cartesian, the thesis's comparison) or on the joints "
          "(joint, reference through inverse kinematics, elbow theta2 >= 0)"),
         DISCRETIZATION,
+        SATURATION,
     )
     STATE = ArmControllerSlave.STATE + SlidingMode.STATE
 
@@ -51,13 +52,24 @@ class RvSmc(SlidingMode, ArmControllerSlave):
         return tau1, tau2, flags, (s1, s2)
 
     def _evaluate_implicit(self):
-        # docs/models.md, "Implicit sliding modes": v = clip(st / (h k), -1, 1), st = sigma - h k sum(sent)
-        hk = self._h * self.k
-        sent = self.sent()
-        o1, o2 = hk * sum(v[0] for v in sent), hk * sum(v[1] for v in sent)
-        tau1, tau2, s1, s2, flags = self._law(
-            self.model, self.lam, self.k, hk,
-            self.theta1, self.theta2, self.omega1, self.omega2,
-            self.x_ref, self.y_ref, self.vx_ref, self.vy_ref, self.ax_ref, self.ay_ref, o1, o2)
-        self.keep((laws.sgn(s1 - o1, hk), laws.sgn(s2 - o2, hk)))
+        # docs/models.md, "Implicit sliding modes": v = clip(st / (h k), -1, 1), st = sigma_k + d h D + h R sum(sent),
+        # passed to the law as the offset o = sigma_k - st
+        h = self._h
+        hk = h * self.k
+        sent = self.sent_torques()
+        o1 = o2 = a1 = a2 = 0.0
+        refs = (self.x_ref, self.y_ref, self.vx_ref, self.vy_ref, self.ax_ref, self.ay_ref)
+        state = (self.theta1, self.theta2, self.omega1, self.omega2)
+        if sent or self._bounded:
+            if self.space == "joint":
+                drift, rows = implicit.joint_surface(self.model, self.lam, *state, *refs)
+            else:
+                drift, rows = implicit.cartesian_surface(self.model, self.lam, *state, *refs[2:])
+            if sent:
+                a1, a2 = implicit.delay_ahead(h, drift, rows, sent)
+                o1, o2 = -a1, -a2
+        tau1, tau2, s1, s2, flags = self._law(self.model, self.lam, self.k, hk, *state, *refs, o1, o2)
+        if self._bounded:
+            step = ((s1 + h * drift[0] + a1, s2 + h * drift[1] + a2), tuple(tuple(h * r for r in row) for row in rows))
+            tau1, tau2 = self.within_bound((tau1, tau2), step)
         return tau1, tau2, flags, (s1, s2)

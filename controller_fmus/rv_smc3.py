@@ -1,6 +1,6 @@
 """The RvSmc3 FMU: the real-valued Cartesian sliding mode controller of a 3-joint planar chain."""
 
-from . import laws, laws_chain
+from . import implicit, laws_chain
 from .chain_base import ChainControllerSlave
 from .controller_base import SEMANTICS, Gain
 
@@ -39,12 +39,22 @@ class RvSmc3(ChainControllerSlave):
                 self.model, self.lam, self.k, self.eps, self.d_null, q, w,
                 self.x_ref, self.y_ref, self.vx_ref, self.vy_ref, self.ax_ref, self.ay_ref)
             return tau, flags, (s1, s2)
-        # docs/models.md, "Implicit sliding modes": v = clip(st / (h k), -1, 1), st = sigma - h k sum(sent)
-        hk = self._h * self.k
-        sent = self.sent()
-        o1, o2 = hk * sum(v[0] for v in sent), hk * sum(v[1] for v in sent)
+        # docs/models.md, "Implicit sliding modes": v = clip(st / (h k), -1, 1), st = sigma_k + d h D + h R sum(sent),
+        # passed to the law as the offset o = sigma_k - st
+        h = self._h
+        hk = h * self.k
+        sent = self.sent_torques()
+        o1 = o2 = a1 = a2 = 0.0
+        if sent or self._bounded:
+            drift, rows = laws_chain.chain_surface(self.model, self.lam, q, w, self.vx_ref + 1j * self.vy_ref,
+                                                   self.ax_ref + 1j * self.ay_ref)
+            if sent:
+                a1, a2 = implicit.delay_ahead(h, drift, rows, sent)
+                o1, o2 = -a1, -a2
         tau, s1, s2, flags = laws_chain.rv_smc_chain(
             self.model, self.lam, self.k, hk, self.d_null, q, w,
             self.x_ref, self.y_ref, self.vx_ref, self.vy_ref, self.ax_ref, self.ay_ref, o1, o2)
-        self.keep((laws.sgn(s1 - o1, hk), laws.sgn(s2 - o2, hk)))
+        if self._bounded:
+            step = ((s1 + h * drift[0] + a1, s2 + h * drift[1] + a2), tuple(tuple(h * r for r in row) for row in rows))
+            tau = self.within_bound(tau, step)
         return tau, flags, (s1, s2)

@@ -63,7 +63,7 @@ _BASE = ("plant_fmu/__init__.py", VERSION_MODULE, "plant_fmu/model_description.p
          "plant_fmu/value_access.py", "plant_fmu/fmu_state.py", "plant_fmu/fmu_base.py")
 _ARM = _BASE + ("plant_fmu/fast.py", "plant_fmu/physics.py")     # the 2-link model
 _CHAIN = _ARM + ("plant_fmu/chain.py",)                          # the n-link model (imports physics)
-_CONTROL = _ARM + ("controller_fmus/__init__.py", "controller_fmus/laws.py",
+_CONTROL = _ARM + ("controller_fmus/__init__.py", "controller_fmus/laws.py", "controller_fmus/implicit.py",
                    "controller_fmus/references.py", "controller_fmus/controller_base.py")
 # the 3-joint controllers: the chain laws and base on top of the 2-link controllers' modules they import
 _CONTROL3 = _CONTROL + ("plant_fmu/chain.py", "controller_fmus/laws_chain.py", "controller_fmus/chain_base.py")

@@ -1,4 +1,4 @@
-"""The implicit switching value (laws.solve_disk, the RV clip law) and the FMUs' discretization option.
+"""The implicit switching value (implicit.solve_disk, the RV clip law) and the FMUs' discretization option.
 
 docs/models.md, "Implicit sliding modes". Residuals are relative to |st| + l_max |u|, the size
 of the terms of x = st - A u (x itself can be far smaller than st, and carry st's round-off).
@@ -10,7 +10,7 @@ import random
 import numpy as np
 import pytest
 
-from controller_fmus import laws
+from controller_fmus import implicit, laws
 from harness.core import run as run_mod
 from support.fmu_slave import Slave
 
@@ -27,7 +27,7 @@ def spd(rng, cond):
 
 
 def check_inclusion(a, lmax, st):
-    u1, u2, mu = laws.solve_disk(*a, *st)
+    u1, u2, mu = implicit.solve_disk(*a, *st)
     a11, a12, a22 = a
     x1, x2 = st[0] - (a11 * u1 + a12 * u2), st[1] - (a12 * u1 + a22 * u2)
     scale = math.hypot(*st) + lmax * math.hypot(u1, u2)
@@ -69,7 +69,7 @@ def test_far_from_the_surface_u_tends_to_the_unit_vector():
     a, lmax = spd(rng, 1e3)
     for r, tol in ((1e2, 1e-1), (1e4, 1e-3), (1e6, 1e-5)):
         st = (r * lmax * 0.6, -r * lmax * 0.8)
-        u1, u2, _ = laws.solve_disk(*a, *st)
+        u1, u2, _ = implicit.solve_disk(*a, *st)
         assert math.hypot(u1 - 0.6, u2 + 0.8) <= tol
 
 
@@ -84,8 +84,8 @@ def test_the_rv_clip_law_closed_form():
 
 
 def test_delay_line():
-    assert laws.delay_push((), (1.0, 0.0)) == ()
-    assert laws.delay_push(((1.0, 0.0), (2.0, 0.0)), (3.0, 0.0)) == ((2.0, 0.0), (3.0, 0.0))
+    assert implicit.delay_push((), (1.0, 0.0)) == ()
+    assert implicit.delay_push(((1.0, 0.0), (2.0, 0.0)), (3.0, 0.0)) == ((2.0, 0.0), (3.0, 0.0))
 
 
 REGULAR = dict(theta1=0.4, theta2=1.1, omega1=0.3, omega2=-0.2, x_ref=0.12, y_ref=0.15,
