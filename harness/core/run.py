@@ -95,6 +95,9 @@ def resolve_scenario(raw, base_dir, unknown_parameters=True):
         native.choose(sc["simulation"]["loop"])   # "native" asked for and not built: refused here
     except native.NativeError as exc:
         raise RunError(str(exc)) from None
+    problem = motor_limit(sc, declared)
+    if problem:
+        raise RunError(problem)
     # Fill every parameter from the FMUs' start values, so the file says all.
     for section, path in fmus.items():
         for key, value in _fmu_defaults(path).items():
@@ -107,6 +110,29 @@ def resolve_scenario(raw, base_dir, unknown_parameters=True):
     if problem:
         raise RunError(problem)
     return sc, fmus
+
+
+def motor_limit(sc, declared):
+    """Give the controller its motor's torque limit (docs/scenarios.md, "[actuator]"); a message or None.
+
+    With an actuator whose tau_max [N.m] is > 0 and a controller with a tau_max the scenario does
+    not give (its FMU's start value is not given), the controller's becomes the actuator's; one
+    given above the actuator's is refused; 0 (no limit of the controller's own) is allowed.
+    """
+    if "actuator" not in sc or "tau_max" not in declared["controller"]:
+        return None
+    actuator = sc["actuator"].get("tau_max", declared["actuator"]["tau_max"].start
+                                  if "tau_max" in declared["actuator"] else 0.0)
+    if not (schema.is_number(actuator) and actuator > 0.0):
+        return None
+    ctrl = sc["controller"]
+    if "tau_max" not in ctrl:
+        ctrl["tau_max"] = float(actuator)
+    elif schema.is_number(ctrl["tau_max"]) and ctrl["tau_max"] > actuator:
+        return ("[controller] tau_max = %s N.m is above [actuator] tau_max = %s N.m: the controller cannot "
+                "command more than its motor gives (leave it out to take the motor's, or 0 for no limit "
+                "of its own)" % (schema.as_toml(ctrl["tau_max"]), schema.as_toml(actuator)))
+    return None
 
 
 class Prepared:
@@ -285,25 +311,32 @@ def execute(prepared, out_dir, on_progress=None, store_decimation=None, on_table
         raise
 
 
-def _execute(prepared, out_dir, on_progress, store_decimation, on_table):
-    out_dir.mkdir(parents=True, exist_ok=True)
-    sc = prepared.scenario
+def recorded(sc, fmus):
+    """The scenario a run folder records (its scenario.toml) of a resolved scenario and its {section: FMU
+    path} (resolve_scenario's): a CSV reference as the folder's own copy reference.csv, FMUs by name or path."""
     resolved = dict(sc)
-    if sc["reference"]["type"] == "csv":  # the run folder carries its own copy of the table
-        src = Path(sc["reference"]["path"])
-        src = src if src.is_absolute() else prepared.base_dir / src
-        if src.resolve() != (out_dir / "reference.csv").resolve():
-            shutil.copyfile(src, out_dir / "reference.csv")
+    if sc["reference"]["type"] == "csv":
         resolved = dict(sc, reference={"type": "csv", "path": "reference.csv"})
-    for section, path in (("plant", prepared.plant_fmu), ("controller", prepared.ctrl_fmu),
-                          *prepared.device_fmus.items()):
+    for section, path in fmus.items():
         # An FMU given by bare name, or one of the project's, by name (a run folder moves between
         # machines); one given by a path elsewhere by its absolute path, which runs again from
         # wherever the written scenario is read.
         given = Path(sc[section]["fmu"])
         bare = len(given.parts) == 1 or path.parent == scn.project_fmus(sc["simulation"]["fmi"]).resolve()
         resolved[section] = dict(sc[section], fmu=path.name if bare else str(path))
-    _atomic_write(out_dir / "scenario.toml", scn.dump(resolved))
+    return resolved
+
+
+def _execute(prepared, out_dir, on_progress, store_decimation, on_table):
+    out_dir.mkdir(parents=True, exist_ok=True)
+    sc = prepared.scenario
+    if sc["reference"]["type"] == "csv":  # the run folder carries its own copy of the table
+        src = Path(sc["reference"]["path"])
+        src = src if src.is_absolute() else prepared.base_dir / src
+        if src.resolve() != (out_dir / "reference.csv").resolve():
+            shutil.copyfile(src, out_dir / "reference.csv")
+    fmus = dict({"plant": prepared.plant_fmu, "controller": prepared.ctrl_fmu}, **prepared.device_fmus)
+    _atomic_write(out_dir / "scenario.toml", scn.dump(recorded(sc, fmus)))
     wall = _time.perf_counter()
     dec = store_decimation or sc["simulation"]["decimation"]
     result, table = simulate(prepared, on_progress, dec)

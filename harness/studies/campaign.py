@@ -72,13 +72,13 @@ def _check_values(raw, base_dir, where):
 
     So a bad value in a set, a sweep or a draw stops the campaign before any run starts.
     A parameter the run's FMU does not have fails only that run: a sweep may cover
-    controllers that lack its key. Returns {section: FMU path} of the plant, the controller and the
-    sensor and actuator where the run has them.
+    controllers that lack its key. Returns the resolved scenario and {section: FMU path} of the plant,
+    the controller and the sensor and actuator where the run has them.
     """
     from ..core.run import RunError, resolve_scenario
 
     try:
-        return resolve_scenario(raw, base_dir, unknown_parameters=False)[1]
+        return resolve_scenario(raw, base_dir, unknown_parameters=False)
     except (scn.ScenarioError, RunError) as exc:
         raise CampaignError("%s: %s" % (where, exc)) from None
 
@@ -212,7 +212,7 @@ class Campaign:
 
     def _task(self, problem, variant, ctrl, combo, sample, variates, defaults_cache):
         spec = self.spec
-        raw, base_dir, plain = self._base_scenario(problem, variant, ctrl)
+        raw, base_dir, plain, source = self._base_scenario(problem, variant, ctrl)
         axes = {"problem": problem, "variant": variant["name"], "controller": ctrl["name"]}
         # A controller is its thesis type and its set; the gains file's gains were tuned for that
         # controller, and every set after them overrides them.
@@ -231,35 +231,39 @@ class Campaign:
             extra.append("%s=%s" % (_safe(sw["name"]), _safe(_fmt_axis(value))))
         rid = "%s/%s/%s" % (problem, variant["name"], ctrl["name"])
         where = "run %s" % (rid + ("/" + ",".join(extra) if extra else ""))
-        raw = _apply_sets(raw, sets, where)
         # Every value checked before any run starts; this also finds the run's FMUs.
-        fmus = _check_values(raw, base_dir, where)
+        sc, fmus = _check_values(_apply_sets(raw, sets, where), base_dir, where)
         self._check_gain_names(problem, ctrl, fmus["controller"])
-        for section in fmus:
-            raw.setdefault(section, {})
         if sample is not None:
             axes["sample"] = sample
-            draw_sets = self._draw_sets(raw, fmus, variates, sample, defaults_cache, axes, where)
+            draws = self._draw_sets(_apply_sets(raw, sets, where), fmus, variates, sample, defaults_cache, axes,
+                                    where)
             extra.append("sample=%04d" % sample)
             where = "run %s/%s" % (rid, ",".join(extra))
-            raw = _apply_sets(raw, draw_sets, where)
-            _check_values(raw, base_dir, where)  # the drawn values too
+            sets += draws
+            sc, fmus = _check_values(_apply_sets(raw, sets, where), base_dir, where)   # the drawn values too
         if extra:
             rid += "/" + ",".join(extra)
         if not plain:
-            raw["name"] = "%s/%s" % (spec["name"], rid)
-        files = self._attach_files(raw, fmus, base_dir, where)
-        return {"id": rid, "axes": axes, "scenario": raw, "files": files, "steps": _steps(raw),
-                "store_decimation": spec["store_decimation"]}
+            sc["name"] = "%s/%s" % (spec["name"], rid)
+        # The run's scenario is the resolved one, as `harness run` resolves the source and the sets:
+        # resolving it again in the worker gives it back (only its FMU files are the campaign's copies).
+        files = self._attach_files(sc, fmus, base_dir, where)
+        return {"id": rid, "axes": axes, "scenario": sc, "files": files, "steps": _steps(sc),
+                "store_decimation": spec["store_decimation"], "source": source, "sets": sets}
 
     def _base_scenario(self, problem, variant, ctrl):
-        """(scenario, its folder, plain) a run starts from: plain if it is a thesis cell as it is."""
+        """(scenario, its folder, plain, source) a run starts from: plain if it is a thesis cell as it is;
+        source what `harness run` takes for it, a built-in name or the base file."""
         spec = self.spec
         if spec["base"] is None:
             plain = (variant["from"] == variant["name"] and ctrl["from"] == ctrl["name"]
                      and not variant["set"] and not ctrl["set"] and not spec["sweeps"] and not spec["monte_carlo"])
-            return matrix_of(spec).scenario(problem, variant["from"], ctrl["from"]), Path.cwd(), plain
-        return copy.deepcopy(spec["base"]["scenario"]), Path(spec["base"]["dir"]), False
+            matrix = matrix_of(spec)
+            kind = next(name for name, module in scn.MATRICES.items() if module is matrix)
+            return (matrix.scenario(problem, variant["from"], ctrl["from"]), Path.cwd(), plain,
+                    "%s/%s/%s/%s" % (kind, problem, variant["from"], ctrl["from"]))
+        return copy.deepcopy(spec["base"]["scenario"]), Path(spec["base"]["dir"]), False, spec["base"]["file"]
 
     def _draw_sets(self, raw, fmus, variates, sample, defaults_cache, axes, where):
         """--set assignments of sample's Monte Carlo draws (each from its nominal in raw); adds them to axes."""
