@@ -1,7 +1,9 @@
 """Campaigns on the local process pool: summary vs single runs, failures, resume after SIGKILL."""
 
+import hashlib
 import json
 import os
+import random
 import signal
 import subprocess
 import sys
@@ -11,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from harness.studies import campaign, campaign_run, results
+from harness.studies import campaign, campaign_file, campaign_run, results
 from harness.core import kpis, run
 from support.small_campaign import small_campaign
 
@@ -268,3 +270,58 @@ def test_a_campaign_with_an_encoder_and_an_actuator_ships_their_fmus(tmp_path, f
     assert cli.main(["campaign", str(path), "--out", str(out), "--jobs", "1", "--quiet", "--no-report"]) == 0
     header = (out / "runs" / "regulation" / "ideal" / "pid" / "timeseries.csv").read_text().splitlines()[0]
     assert header.endswith(",theta1_meas,theta2_meas,omega1_meas,omega2_meas,tau_act1,tau_act2,saturated")
+
+
+def _as_recorded(sc, fmus):
+    """A resolved scenario as its run folder's scenario.toml says it, without the `name` line and with
+    each FMU by its content's sha256 (a campaign's FMUs are its attached copies)."""
+    from harness.core import scenario as scn
+
+    rec = run.recorded(sc, fmus)
+    rec.pop("name", None)
+    for section, path in fmus.items():
+        rec[section] = dict(rec[section], fmu=hashlib.sha256(Path(path).read_bytes()).hexdigest())
+    return scn.dump(rec)
+
+
+def _cells(camp, size=30, largest=200):
+    """Every run of a campaign, or, above `largest` runs, a seeded sample of `size` that holds every
+    controller and every sweep value at least once."""
+    tasks = camp.tasks
+    if len(tasks) <= largest:
+        return tasks
+    rng = random.Random(0)
+    picked = {}
+    for axis in ["controller"] + [s["name"] for s in camp.spec["sweeps"]]:
+        for value in sorted({repr(t["axes"][axis]) for t in tasks}):
+            task = rng.choice([t for t in tasks if repr(t["axes"][axis]) == value])
+            picked[task["id"]] = task
+    while len(picked) < size:
+        task = rng.choice(tasks)
+        picked[task["id"]] = task
+    return list(picked.values())
+
+
+@pytest.mark.parametrize("name", campaign_file.builtin_names())
+def test_every_cell_resolves_to_its_run(name, fmu_dir, tmp_path):
+    # A cell is `harness run` of its source and sets: the same scenario.toml but the name (the
+    # preset's delay and the motor's tau_max included), and resolving a resolved scenario is the identity.
+    from harness.core import scenario as scn
+
+    camp = campaign.load(name)
+    for task in _cells(camp):
+        folder = tmp_path / hashlib.sha256(json.dumps(sorted(task["files"].items())).encode()).hexdigest()[:12]
+        if not folder.is_dir():   # the worker's staging: the task's files under their names
+            folder.mkdir()
+            for file_name, sha in task["files"].items():
+                (folder / file_name).write_bytes(camp.blobs[sha])
+        (folder / "scenario.toml").write_text(scn.dump(task["scenario"]))
+        cell, cell_fmus = run.resolve_scenario(*scn.load(folder / "scenario.toml"))
+        assert scn.dump(cell) == scn.dump(task["scenario"]), task["id"]      # idempotent
+        raw, base_dir = scn.load(task["source"])
+        alone, alone_fmus = run.resolve_scenario(scn.apply_sets(raw, scn.anchor_paths(task["sets"], Path.cwd())),
+                                                 base_dir)
+        assert _as_recorded(cell, cell_fmus) == _as_recorded(alone, alone_fmus), task["id"]
+        (folder / "alone.toml").write_text(scn.dump(alone))   # the run's resolved scenario, read back
+        again, _ = run.resolve_scenario(scn.load(folder / "alone.toml")[0], base_dir)
+        assert scn.dump(again) == scn.dump(alone), task["id"]
