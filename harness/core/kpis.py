@@ -18,6 +18,9 @@ NAMES = ("int_avg_error", "int_einf", "max_uinf", "int_uinf", "settling_time",
          "overshoot_x", "overshoot_y", "final_error", "rms_error", "chattering",
          "chattering_inf", "hf_share", "saturated_time", "rms_error_after_transient",
          "chattering_inf_after_transient")
+# A run with an actuator also has these: the command's own total variation (the torque KPIs are then
+# of the torque the arm felt, tau_act*; docs/scenarios.md, "KPIs").
+COMMAND = ("chattering_command",)
 BAND = 0.02  # settling band, fraction of |z_d|
 HF_CUTOFF = 50.0  # [Hz]: hf_share is the torques' power above it
 # the initial transient's end [s] after the start, per problem: rms_error_after_transient from there on
@@ -198,15 +201,20 @@ def finite_prefix(*signals):
     return [a[:n] for a in arrays]
 
 
-def compute(t, x, y, x_ref, y_ref, *taus, problem=None, saturated=None):
+def compute(t, x, y, x_ref, y_ref, *taus, problem=None, saturated=None, commands=None):
     """Every KPI, as a dict keyed by NAMES (all None without a finite sample); taus: tau1, ..., tauN.
 
     problem: "regulation" or "tracking" (problem_of), where the transient ends; None gives no
     rms_error_after_transient. saturated: the run's `saturated` column, or None without an actuator.
+    commands: with an actuator, the controller's commands tau1..tauN (taus are then the applied
+    torques): adds COMMAND, their total variation per second.
     """
-    t, x, y, x_ref, y_ref, *taus = finite_prefix(t, x, y, x_ref, y_ref, *taus)
+    n = len(taus)
+    t, x, y, x_ref, y_ref, *taus = finite_prefix(t, x, y, x_ref, y_ref, *taus, *(commands or ()))
+    taus, commands = taus[:n], (taus[n:] if commands is not None else None)
+    names = NAMES + (COMMAND if commands is not None else ())
     if not len(t):
-        return {name: None for name in NAMES}
+        return {name: None for name in names}
     if saturated is not None:
         saturated = np.asarray(saturated)[:len(t)]
     with np.errstate(over="ignore", invalid="ignore"):  # an overflow becomes None below, not a warning
@@ -215,6 +223,8 @@ def compute(t, x, y, x_ref, y_ref, *taus, problem=None, saturated=None):
                    saturated_time=saturated_time(t, saturated),
                    rms_error_after_transient=rms_error(t, x - x_ref, y - y_ref, TRANSIENT.get(problem)),
                    chattering_inf_after_transient=chattering_inf(t, *taus, t_from=TRANSIENT.get(problem)))
+        if commands is not None:
+            out["chattering_command"] = chattering(t, *commands)
     # finite inputs can still overflow (an integral of 1e308 N.m): kpis.json holds no NaN or inf
     return {k: finite(v) for k, v in out.items()}
 

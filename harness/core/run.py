@@ -251,17 +251,21 @@ def compute_kpis(table, reference_type=None):
     """The KPIs of a full-rate table (harness.core.kpis); reference_type ([reference] type) sets the problem.
 
     A "point" reference is regulation, any other tracking (kpis.problem_of); None leaves
-    rms_error_after_transient None. The time saturated comes from a `saturated` column (an actuator's).
+    rms_error_after_transient None. With an actuator (tau_act* and `saturated` columns) the torque
+    KPIs are of the applied torques tau_act*, and chattering_command of the commands tau*.
     """
     if "z" in table and "qw_ref" in table:   # a UR5 run (harness.core.pose_kpis)
         if len(table["time"]) < 2:
             return {name: None for name in pose_kpis.NAMES}
         return pose_kpis.compute(table, kpis.problem_of(reference_type))
+    commands = [table[name] for name in torques(MAX_LINKS) if name in table]
+    applied = [table["tau_act%d" % i] for i in range(1, len(commands) + 1) if "tau_act%d" % i in table]
     if len(table["time"]) < 2:
-        return {name: None for name in kpis.NAMES}
-    taus = [table[name] for name in torques(MAX_LINKS) if name in table]
-    return kpis.compute(table["time"], table["x"], table["y"], table["x_ref"], table["y_ref"], *taus,
-                        problem=kpis.problem_of(reference_type), saturated=table.get("saturated"))
+        return {name: None for name in kpis.NAMES + (kpis.COMMAND if applied else ())}
+    # with an actuator the torque KPIs are of the torque the arm felt, the command's variation beside them
+    return kpis.compute(table["time"], table["x"], table["y"], table["x_ref"], table["y_ref"], *(applied or commands),
+                        problem=kpis.problem_of(reference_type), saturated=table.get("saturated"),
+                        commands=commands if applied else None)
 
 
 def _atomic_write(path, text):

@@ -20,7 +20,7 @@ from . import findings, plotting, preset_claims
 RATE_KEY, PRESET_KEY = "controller.step", "hardware.preset"
 RATE_KPIS = ("rms_error_after_transient", "chattering_inf", "chattering_inf_after_transient")
 PRESET_KPIS = ("rms_error_after_transient", "chattering_inf_after_transient", "max_uinf", "saturated_time",
-               "hf_share")
+               "hf_share", "chattering_command")
 NO_VALUE = "\u2014"
 
 

@@ -48,8 +48,10 @@ KPI_INFO = {  # name: (label, unit, scale to the unit shown)
     "rms_error_after_transient": ("RMS |e| after the transient (0.5 s / 1 s)", "mm", 1e3),
     "chattering_inf_after_transient": ("total variation of u per second after the transient, largest joint",
                                        "N.m/s", 1.0),
+    "chattering_command": ("total variation of the command per second, sum over joints (with an actuator)",
+                           "N.m/s", 1.0),
 }
-KPI_NONE = {"saturated_time": "no actuator"}  # what a KPI's None means, where it is not "no value"
+KPI_NONE = {"saturated_time": "no actuator", "chattering_command": "no actuator"}  # what a KPI's None means, where it is not "no value"
 
 
 BOX_KPIS = ("int_avg_error", "final_error", "max_uinf", "int_uinf", "settling_time")

@@ -133,7 +133,7 @@ def kpi_tables(doc, rows, problems, controllers, grouping):
         columns = list(dict.fromkeys(grouping.column(r) for r in rows if r["problem"] == p))
         doc.h(3, "Problem: %s" % p)
         items = []
-        for k in kpi_mod.NAMES:
+        for k in kpi_mod.NAMES + tuple(k for k in kpi_mod.COMMAND if any(r.get(k) is not None for r in rows)):
             lab, unit, scale = KPI_INFO[k]
             trs, cls = _kpi_table_rows(rows, p, columns, controllers, k, grouping)
             items.append(("%s: %s [%s]" % (p, lab, unit), ["controller"] + [grouping.column_label(c) for c in columns],

@@ -106,11 +106,13 @@ def load_runs(out_dir, meta=None):
 
 
 def kpi_names(runs):
-    """The KPI columns of a campaign's summary: the planar runs' (kpis.NAMES), then those of the UR5's
-    runs (harness.core.pose_kpis.NAMES) that are not among them, where a run has them."""
+    """The KPI columns of a campaign's summary: the planar runs' (kpis.NAMES), then those of runs with an
+    actuator (kpis.COMMAND) and of the UR5's runs (harness.core.pose_kpis.NAMES) that are not among them,
+    where a run has them."""
     from ..core import pose_kpis
 
-    extra = tuple(k for k in pose_kpis.NAMES if k not in kpi_mod.NAMES and any(k in r.kpis for r in runs))
+    extra = tuple(k for k in kpi_mod.COMMAND + pose_kpis.NAMES
+                  if k not in kpi_mod.NAMES and any(k in r.kpis for r in runs))
     return kpi_mod.NAMES + extra
 
 

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from harness.core import run
+from harness.core import scenario as scn
 
 SHORT = ["--set", "simulation.stop=0.02"]
 
@@ -281,3 +282,44 @@ def test_compute_kpis_takes_the_problem_from_the_reference_type_and_saturation_f
     assert run.compute_kpis(table, "point")["saturated_time"] is None
     table["saturated"] = (t >= 1.0).astype(np.int8)
     assert run.compute_kpis(table, "point")["saturated_time"] == pytest.approx(0.5)
+
+
+def test_with_an_actuator_the_torque_kpis_are_of_the_applied_torque_and_the_command_variation_beside():
+    rng = np.random.default_rng(3)
+    t = np.arange(2001) * 1e-4
+    table = {"time": t, "x": 0.2 + 0 * t, "y": 0.1 + 0 * t, "x_ref": 0.2 + 0 * t, "y_ref": 0.1 + 0 * t,
+             "tau1": 40.0 * rng.standard_normal(len(t)), "tau2": 30.0 * rng.standard_normal(len(t))}
+    alone = run.compute_kpis(dict(table), "point")
+    assert "chattering_command" not in alone                 # no actuator: the KPIs of old
+    table.update(tau_act1=np.clip(table["tau1"], -5, 5), tau_act2=np.clip(table["tau2"], -5, 5),
+                 saturated=np.ones(len(t), dtype=np.int8))
+    felt = run.compute_kpis(table, "point")
+    # by hand: the applied torques' peak, and both total variations per second
+    assert felt["max_uinf"] == max(np.abs(table["tau_act1"]).max(), np.abs(table["tau_act2"]).max()) == 5.0
+    tv = lambda *us: sum(sum(abs(float(u[k + 1] - u[k])) for k in range(len(u) - 1)) for u in us) / 0.2
+    assert felt["chattering"] == pytest.approx(tv(table["tau_act1"], table["tau_act2"]), rel=1e-12)
+    assert felt["chattering_command"] == pytest.approx(tv(table["tau1"], table["tau2"]), rel=1e-12)
+    assert alone["chattering"] == felt["chattering_command"]
+    assert felt["chattering_inf"] < alone["chattering_inf"] and felt["int_uinf"] < alone["int_uinf"]
+
+
+@pytest.mark.parametrize("controller", ["cv_smc", "rv_smc", "sfc", "pid"])
+def test_the_controller_takes_its_motors_torque_limit(fmu_dir, controller):
+    raw, base = scn.load("thesis/tracking/ideal/%s" % controller)
+    preset = scn.apply_sets(raw, ["hardware.preset=lab"])
+    assert run.resolve_scenario(preset, base)[0]["controller"]["tau_max"] == 5.0        # the motor's
+    assert run.resolve_scenario(scn.apply_sets(preset, ["controller.tau_max=3"]), base)[0]["controller"]["tau_max"] == 3.0
+    assert run.resolve_scenario(scn.apply_sets(preset, ["controller.tau_max=0"]), base)[0]["controller"]["tau_max"] == 0.0
+    assert run.resolve_scenario(raw, base)[0]["controller"]["tau_max"] == 0.0          # no actuator: the FMU's
+    mine = scn.apply_sets(raw, ["actuator.tau_max=0"])                                       # a motor without a limit
+    assert run.resolve_scenario(mine, base)[0]["controller"]["tau_max"] == 0.0
+    with pytest.raises(run.RunError, match=r"\[controller\] tau_max = 6 N.m is above \[actuator\] tau_max = 5"):
+        run.resolve_scenario(scn.apply_sets(preset, ["controller.tau_max=6"]), base)
+
+
+def test_a_controller_limit_above_the_motors_is_one_line_exit_2(fmu_dir, tmp_path):
+    proc = cli("run", "thesis/regulation/ideal/pid", "--set", "hardware.preset=industrial",
+               "--set", "controller.tau_max=10", "--out", tmp_path / "r")
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and "is above [actuator] tau_max = 5" in proc.stderr
+
