@@ -345,11 +345,14 @@ def _seconds(ts):
 
 def _tunable(controller):
     """The names of a resolved [controller] table's gains: the time-scaled ones and the rest
-    of the FMU's tunable parameters (eps, tau_max), read from its model description."""
+    of the FMU's tunable parameters (eps), read from its model description; not the torque limit
+    (tau_max, tau_max1..), the hardware's: a gains file that set it would take a preset's motor
+    limit to every run of a campaign, exact hardware's too."""
     from ..core import model_info
 
     path = scn.find_fmu(controller["fmu"], Path.cwd())
-    return [name for name, p in model_info.parameters(path).items() if p.variability == "tunable"]
+    return [name for name, p in model_info.parameters(path).items()
+            if p.variability == "tunable" and not name.startswith("tau_max")]
 
 
 def csv_columns(study=None):

@@ -321,21 +321,13 @@ def test_the_bounded_step_for_three_joints_is_the_minimiser_nearest_the_clipped_
 
 # --- the prediction over the torques applied, in a loop where the limit binds ----------------------
 
-def _late(result, t_from=1.0):
-    """(RMS |e| [m], torque TV per second, infinity norm [N.m/s]) from t_from [s] of a delayed_loop.run."""
-    t, e, tau = result
-    late = [i for i, ti in enumerate(t) if ti >= t_from]
-    tv = sum(max(abs(tau[i + 1][0] - tau[i][0]), abs(tau[i + 1][1] - tau[i][1])) for i in late[:-1])
-    return math.sqrt(sum(e[i] ** 2 for i in late) / len(late)), tv / (t[late[-1]] - t[late[0]])
-
-
 def test_with_the_limit_binding_and_the_encoder_late_the_applied_torque_prediction_holds_the_surface(fmu_dir):
     # docs/models.md, "Implicit sliding modes", "Delay": a 2^17-count encoder one sample late, a 5 N.m
     # limit that binds while sliding; the monolithic loop with each prediction, and the FMUs' run.
     from support import delayed_loop
 
-    applied = _late(delayed_loop.run("applied", stop=3.0, counts=2 ** 17))
-    switching = _late(delayed_loop.run("switching", stop=3.0, counts=2 ** 17))
+    applied = delayed_loop.late(delayed_loop.run("applied", stop=3.0, counts=2 ** 17))
+    switching = delayed_loop.late(delayed_loop.run("switching", stop=3.0, counts=2 ** 17))
     assert applied[0] < 0.5e-3 and switching[0] > 5e-3 and switching[0] > 30 * applied[0]
     sets = ["simulation.stop=3.0", "controller.step=1e-3", "controller.discretization=implicit", "controller.eps=0.0",
             "controller.delay=1", "sensor.delay=1", "sensor.rate=difference", "sensor.counts=131072",
