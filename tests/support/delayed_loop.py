@@ -140,7 +140,7 @@ def late(result, t_from=1.0):
 
 if __name__ == "__main__":
     # PYTHONPATH=. python tests/support/delayed_loop.py: the table of docs/models.md, "Implicit sliding modes"
-    print("| encoder | motor lag | prediction | saturation | RMS |e| 1-3 s [mm] | torque TV 1-3 s [N.m/s] |")
+    print("| encoder | motor lag | prediction | saturation | RMS \\|e\\| 1-3 s [mm] | torque TV 1-3 s [N.m/s] |")
     print("|---|---|---|---|---|---|")
     for enc in (0, 2 ** 17):
         for lag_s, how, sat in ((0.0, "applied", "clip"), (0.0, "applied", "bounded"), (0.0, "switching", "clip"),
