@@ -348,12 +348,9 @@ DELAY = ("delay", 0, "known loop delay in controller samples between a measureme
 
 
 class SlidingMode:
-    """Mixin of the sliding-mode FMUs (before their ControllerSlave base): the options
-    `discretization`, `saturation` and `delay` and the delay line of the torques already sent.
-
-    `self._sent` (the torques sent after the limit, oldest first) is None until the first doStep
-    fills the line with the torque of initialization, which a delayed actuator holds at first.
-    """
+    """Mixin of the sliding-mode FMUs (before their ControllerSlave base): the options `discretization`,
+    `saturation`, `delay` and the line of torques sent after the limit (`_sent`, oldest first; None until
+    the first doStep fills it with the torque of initialization, which a delayed actuator holds at first)."""
 
     INTEGERS = (DELAY,)
     STATE = ("_sent",)
@@ -384,18 +381,14 @@ class SlidingMode:
     def sent_torques(self):
         """The torques already sent after the limit and not yet acting, oldest first (delay of them)."""
         if self._sent is None:
-            line = (self._outputs(),) * self.delay
+            line = (tuple(getattr(self, name) for name in self._tau_names),) * self.delay
             if self._h > 0.0:    # the first doStep: the outputs hold the torque of initialization
                 self._sent = line
             return line
         return self._sent
 
-    def _outputs(self):
-        return tuple(getattr(self, name) for name in self._tau_names)
-
     def within_bound(self, tau, step):
-        """tau, or where the implicit law's tau leaves the box |tau_i| <= tau_max with saturation =
-        bounded, implicit.box_step's torque for step = (s, B)."""
+        """tau, or with saturation = bounded where tau leaves |tau_i| <= tau_max, box_step's for step = (s, B)."""
         tmax = self.tau_max
         if not (self._bounded and tmax > 0.0 and any(v > tmax or v < -tmax for v in tau)):
             return tau
@@ -403,4 +396,4 @@ class SlidingMode:
 
     def advance(self, h):
         if self._implicit:
-            self._sent = implicit.delay_push(self._sent, self._outputs())
+            self._sent = implicit.delay_push(self._sent, tuple(getattr(self, name) for name in self._tau_names))
