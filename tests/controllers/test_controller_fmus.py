@@ -78,6 +78,13 @@ def test_interface(fmu_dir, ident):
         assert variables[name].get("variability") == "fixed"
         assert variables[name].find("String").get("start") == start
         assert all(c in variables[name].get("description") for c in choices)
+    if ident in ("CvSmc", "RvSmc"):      # the sliding modes' options, after the law's own, then the delay
+        assert by["parameter"][-4:] == [OPTIONS[ident][0], "discretization", "saturation", "delay"]
+        for name, start, choices in (("discretization", "explicit", ("explicit", "implicit")),
+                                     ("saturation", "clip", ("clip", "bounded"))):
+            assert variables[name].get("variability") == "fixed"
+            assert variables[name].find("String").get("start") == start
+            assert all(c in variables[name].get("description") for c in choices)
     assert validate_fmu(str(path)) == []
 
 
@@ -196,6 +203,8 @@ def test_guard_is_continuous_and_idle_away_from_the_singularity(fmu_dir):
     ("Pid", {}, {"tau_max": -1.0}, "tau_max"),
     ("CvSmc", {"law": "exact"}, {}, "law"),
     ("RvSmc", {"space": "polar"}, {}, "space"),
+    ("CvSmc", {"saturation": "bounded"}, {}, "saturation"),       # bounded: the implicit law's only
+    ("RvSmc", {"saturation": "soft"}, {}, "saturation"),
 ])
 def test_invalid_parameters_are_an_error_naming_them(fmu_dir, ident, strings, params, name):
     s = Slave(fmu_dir, ident, strings, params)

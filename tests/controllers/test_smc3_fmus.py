@@ -82,7 +82,7 @@ def test_model_description(fmu_dir, ident):
     by = {c: [n for n, v in variables.items() if v.get("causality") == c] for c in ("input", "output", "parameter")}
     assert by["input"] == list(INPUTS)
     assert by["output"] == ["tau1", "tau2", "tau3", *DIAGNOSTICS[ident], "null_speed", "singular"]
-    assert by["parameter"] == [*NOMINAL, *GAINS[ident], "tau_max", "discretization", "delay"]
+    assert by["parameter"] == [*NOMINAL, *GAINS[ident], "tau_max", "discretization", "saturation", "delay"]
     assert variables["singular"].find("Boolean") is not None
     declared = {u.get("name") for u in root.iter("Unit")}
     for name, v in variables.items():
