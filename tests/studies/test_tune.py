@@ -110,8 +110,10 @@ def test_a_campaigns_controllers_are_tuned_as_it_runs_them(tmp_path, fmu_dir):
         assert [t["id"] for t in camp.tasks] == ["tracking/%s/%s/time_scale=%s" % (v, controller, a)
                                                 for v in tune.STARTS for a in ("0.5", "2.0")]
         for t in camp.tasks:
-            sc = t["scenario"]
-            assert sc["plant"]["links"] == 3 and sc["controller"]["d_null"] == d_null
+            sc = t["scenario"]    # resolved, as run resolves it: the gains time scaled from their base
+            a = t["axes"]["time_scale"]
+            assert sc["plant"]["links"] == 3 and sc["controller"]["base_gains"]["d_null"] == d_null
+            assert sc["controller"]["d_null"] == d_null * a and sc["controller"]["time_scale"] == a
             assert sc["controller"]["fmu"] == {"cv_smc": "CvSmc3.fmu", "rv_smc": "RvSmc3.fmu"}[controller]
             assert sc["plant"]["fmu"] == "Manipulator3.fmu"
     # a campaign of a scenario file has no ideal and initial starts to tune from
