@@ -71,7 +71,8 @@ def _read(out):
                                                     ("thesis/tracking/ideal/cv_smc", 3, LINKS3)])
 def test_a_run_with_both_devices_quantises_and_saturates(fmu_dir, tmp_path, scenario, links, extra):
     out = tmp_path / "r"
-    proc = cli("run", scenario, "--out", out, *sets(*SHORT, *extra, *DEVICES))
+    # the controller without a limit of its own (it takes the motor's otherwise), so the actuator clips
+    proc = cli("run", scenario, "--out", out, *sets(*SHORT, *extra, *DEVICES, "controller.tau_max=0.0"))
     assert proc.returncode == 0, proc.stderr
     table, header = _read(out)
     plain = run.base_columns(links)
