@@ -22,7 +22,7 @@ failures inside is given up for the next. Without any bracket the
 controller's status is "not reached" with the closest a found.
 
 Writes DIR/tuned.toml (one table per problem and controller: time_scale,
-every tunable parameter as set, what was measured), DIR/tune.csv (every run
+every tunable parameter as set but the torque limit, what was measured), DIR/tune.csv (every run
 of every evaluation) and each run's files under DIR/runs/ (as a campaign's);
 `python -m harness tune` adds DIR/tune-<problem>.png (harness.report.figures.fig_tune).
 """
@@ -372,7 +372,7 @@ def write_outputs(out, searches, entries, columns=CSV_COLUMNS):
         doc.setdefault(problem, {})[controller] = {k: (v if v != math.inf else "never") for k, v in e.items()
                                                   if v is not None}
     header = ("# Gains tuned by `python -m harness tune` to one settling time from the worst start\n"
-              "# (time_scale: the factor on the thesis's gains; every tunable parameter as set).\n")
+              "# (time_scale: the factor on the thesis's gains; every tunable parameter as set but tau_max).\n")
     (out / "tuned.toml").write_text(header + tomli_w.dumps(doc))
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
