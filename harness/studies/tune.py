@@ -22,7 +22,7 @@ failures inside is given up for the next. Without any bracket the
 controller's status is "not reached" with the closest a found.
 
 Writes DIR/tuned.toml (one table per problem and controller: time_scale,
-every tunable parameter as set, what was measured), DIR/tune.csv (every run
+every tunable parameter as set but the torque limit, what was measured), DIR/tune.csv (every run
 of every evaluation) and each run's files under DIR/runs/ (as a campaign's);
 `python -m harness tune` adds DIR/tune-<problem>.png (harness.report.figures.fig_tune).
 """
@@ -345,11 +345,14 @@ def _seconds(ts):
 
 def _tunable(controller):
     """The names of a resolved [controller] table's gains: the time-scaled ones and the rest
-    of the FMU's tunable parameters (eps, tau_max), read from its model description."""
+    of the FMU's tunable parameters (eps), read from its model description; not the torque limit
+    (tau_max, tau_max1..), the hardware's: a gains file that set it would take a preset's motor
+    limit to every run of a campaign, exact hardware's too."""
     from ..core import model_info
 
     path = scn.find_fmu(controller["fmu"], Path.cwd())
-    return [name for name, p in model_info.parameters(path).items() if p.variability == "tunable"]
+    return [name for name, p in model_info.parameters(path).items()
+            if p.variability == "tunable" and not name.startswith("tau_max")]
 
 
 def csv_columns(study=None):
@@ -369,7 +372,7 @@ def write_outputs(out, searches, entries, columns=CSV_COLUMNS):
         doc.setdefault(problem, {})[controller] = {k: (v if v != math.inf else "never") for k, v in e.items()
                                                   if v is not None}
     header = ("# Gains tuned by `python -m harness tune` to one settling time from the worst start\n"
-              "# (time_scale: the factor on the thesis's gains; every tunable parameter as set).\n")
+              "# (time_scale: the factor on the thesis's gains; every tunable parameter as set but tau_max).\n")
     (out / "tuned.toml").write_text(header + tomli_w.dumps(doc))
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
