@@ -294,7 +294,7 @@ class ArmControllerSlave(ControllerSlave):
     them without building a tuple (the hot path of doStep).
     """
 
-    # nominal masses and lengths: thesis-notes, "Plant"
+    # docs/models.md, The 2-link controllers: Nominal model (nominal masses and lengths, defaults those of the plant)
     INPUTS, TORQUES, NOMINAL = variables(2, (1.5, 2.0), (0.1, 0.2))
     GUARD_TEXT = {
         laws.GUARD_JACOBIAN: "near-singular Jacobian (1/cond(J) < %g): damped least squares replaces "
@@ -303,7 +303,7 @@ class ArmControllerSlave(ControllerSlave):
                           "the nearest stretched or folded pose",
     }
     POSE = ("theta2",)            # the elbow angle decides the 2-link arm's singularity
-    FORMULA = "the notes' formula"  # the 2-link laws are thesis-notes' formulas
+    FORMULA = "the law's formula"  # docs/models.md, The 2-link controllers: Guards (with the flags clear, each law is its formula)
 
     def nominal_model(self):
         return physics.ArmParams(self.m1, self.m2, self.l1, self.l2, self.g)

@@ -8,10 +8,10 @@ returns (tau1, tau2 [N.m], diagnostics..., flags). `flags` is 0, or a
 bitwise OR of GUARD_JACOBIAN / GUARD_REACH telling which guard changed the
 result (or, for GUARD_REACH, that the reference is unreachable); with
 flags == 0 the result is exactly the formula of
-shared/thesis-notes.md ("Controllers"). Conventions from the notes: joint
+docs/models.md, The 2-link controllers (and one section per law). Conventions (same section): joint
 errors are plain differences, sign(0) = 0, gamma = 0 when sigma = 0.
 
-Guards (the only places a law departs from the notes, each flagged):
+Guards (docs/models.md, The 2-link controllers: Guards; the only places a law departs from its formula, each flagged):
 - GUARD_JACOBIAN: J^-1 is replaced by damped least squares when the
   Jacobian's inverse condition number rho = s_min / s_max drops below
   RHO_MIN (about |theta2| < 3.7 deg stretched, 1.4 deg folded, for the
@@ -19,7 +19,7 @@ Guards (the only places a law departs from the notes, each flagged):
 - GUARD_REACH: a reference outside the reachable annulus is mapped by
   physics.inverse_kinematics with its arccos argument clamped (the nearest
   stretched or folded pose, pointing at the reference). The Cartesian laws
-  that invert nothing (simplified CV-SMC, SFC) stay the notes' formula but
+  that invert nothing (simplified CV-SMC, SFC) stay their formula but
   raise the flag too: the reference they chase cannot be reached.
 """
 
@@ -54,7 +54,7 @@ def reach_flag(p, x_d, y_d):
 def sgn(v, eps):
     """sign(v) with sign(0) = 0; with a boundary layer eps > 0: clip(v / eps, -1, 1).
 
-    # thesis-notes: RV-SMC "sign per component; boundary layer: clip(sigma/eps, -1, 1)"
+    # docs/models.md, The 2-link controllers: sgn, per component; boundary layer clip(v / eps, -1, 1)
     """
     if eps > 0.0:
         v = v / eps
@@ -98,7 +98,7 @@ def joint_reference(p, x_d, y_d, vx_d, vy_d, ax_d, ay_d, acceleration=True):
 
     Returns (q1_d, q2_d [rad], qd1_d, qd2_d [rad/s], qdd1_d, qdd2_d [rad/s^2], flags);
     with acceleration=False the last two are not computed and returned as 0.0.
-    # thesis-notes: IK (elbow branch theta2 >= 0); qd_d = J(q_d)^-1 pdot_d,
+    # docs/models.md, The joint-space reference: q_d = IK (elbow branch theta2 >= 0); qd_d = J(q_d)^-1 pdot_d,
     #               qdd_d = J(q_d)^-1 (pdd_d - Jdot(q_d, qd_d) qd_d)
     """
     q1, q2, clamped = physics.inverse_kinematics(p, x_d, y_d)
@@ -127,11 +127,11 @@ def cv_smc(p, lam, k, eps, equivalent, theta1, theta2, omega1, omega2, z_d, zdot
         xi1, xi2, zt = physics.xi_zeta(p, theta1, theta2, omega1, omega2)
     else:
         xi1, xi2 = physics.xi(p, theta1, theta2)
-    z = -1j * xi1                       # thesis-notes: xi1 = j z
-    ezdot = xi1 * omega1 + xi2 * omega2 - zdot_d   # thesis-notes: zdot = xi^T w
-    # thesis-notes: CV-SMC sigma = (z - z_d) + lam (zdot - zdot_d)
+    z = -1j * xi1                       # docs/models.md, The CV-SMC: z = -j xi1 (xi1 = j z)
+    ezdot = xi1 * omega1 + xi2 * omega2 - zdot_d   # docs/models.md, The CV-SMC: z, zdot = xi^T w
+    # docs/models.md, The CV-SMC: sigma = (z - z_d) + lam (zdot - zdot_d)
     sigma = (z - z_d) + lam * ezdot
-    # thesis-notes: CV-SMC gamma = Re(conj(sigma) xi) / |sigma|; boundary layer: max(|sigma|, eps);
+    # docs/models.md, The CV-SMC: gamma = Re(conj(sigma) xi) / max(|sigma|, eps) (Boundary layer eps);
     # gamma = 0 when sigma = 0
     mag = abs(sigma)
     if mag < eps:
@@ -141,9 +141,9 @@ def cv_smc(p, lam, k, eps, equivalent, theta1, theta2, omega1, omega2, z_d, zdot
         tau1, tau2 = (u * xi1).real, (u * xi2).real
     else:
         tau1 = tau2 = 0.0
-    if not equivalent:                          # thesis-notes: tau = -k gamma
+    if not equivalent:                          # docs/models.md, The CV-SMC: The simplified law, tau = -k gamma
         return tau1, tau2, sigma, reach_flag(p, z_d.real, z_d.imag)
-    # thesis-notes: CV-SMC equivalent control: tau_eq solves xi^T M^-1 (tau_eq - C w - G) = -Psi / lam,
+    # docs/models.md, The CV-SMC: The equivalent control, tau_eq solves xi^T M^-1 (tau_eq - C w - G) = -Psi / lam,
     # Psi = (zdot - zdot_d) + lam (zeta - zddot_d). Split into real and imaginary parts, with
     # J = [Re xi^T; Im xi^T]: tau_eq = C w + G - M J^-1 (Re Psi, Im Psi) / lam (the 1/lam the thesis drops).
     psi = ezdot + lam * (zt - zddot_d)
@@ -160,15 +160,15 @@ def rv_smc_cartesian(p, lam, k, eps, theta1, theta2, omega1, omega2,
     """Real-valued SMC on the TCP (thesis 4.2.2). Returns (tau1, tau2 [N.m], sigma1, sigma2 [m], flags).
 
     lam [s] > 0, k [m/s] >= 0, eps [m] >= 0 (0: sign law); o1, o2 [m]: an offset
-    taken off sigma inside the sign only (0: the notes' law; docs/models.md,
+    taken off sigma inside the sign only (0: the formula of docs/models.md, The RV-SMC: Cartesian; docs/models.md,
     "Implicit sliding modes": the switching values already sent).
-    # thesis-notes: RV-SMC Cartesian: e = p - p_d, sigma = e + lam (pdot - pdot_d),
+    # docs/models.md, The RV-SMC: Cartesian, e = p - p_d, sigma = e + lam (pdot - pdot_d),
     #   Psi = (pdot - pdot_d) + lam (Jdot w - pdd_d), Gam = lam J,
     #   tau = -M Gam^-1 Psi + C w + G - k M Gam^-1 sign(sigma),
     # computed as C w + G - M J^-1 (Psi + k sign(sigma)) / lam, since Gam^-1 = J^-1 / lam.
     """
     xi1, xi2, zt = physics.xi_zeta(p, theta1, theta2, omega1, omega2)
-    # thesis-notes: J = [[Re xi1, Re xi2], [Im xi1, Im xi2]]; pdot = J w; Jdot w = (Re zeta, Im zeta);
+    # docs/models.md, The 2-link arm: J = [[Re xi1, Re xi2], [Im xi1, Im xi2]]; pdot = J w; Jdot w = (Re zeta, Im zeta);
     # p = (x, y) = (Im xi1, -Re xi1) since xi1 = j z
     j11, j12, j21, j22 = xi1.real, xi2.real, xi1.imag, xi2.imag
     evx = j11 * omega1 + j12 * omega2 - vx_d
@@ -191,7 +191,7 @@ def rv_smc_joint(p, lam, k, eps, theta1, theta2, omega1, omega2,
 
     lam [s] > 0, k [rad/s] >= 0, eps [rad] >= 0 (0: sign law); o1, o2 [rad]: an offset
     taken off sigma inside the sign only, as in rv_smc_cartesian.
-    # thesis-notes: RV-SMC joint: e = q - q_d (IK), sigma = e + lam (w - qd_d),
+    # docs/models.md, The RV-SMC: Joint space, e = q - q_d (IK), sigma = e + lam (w - qd_d),
     #   tau = M (qdd_d - (w - qd_d) / lam) + C w + G - (k / lam) M sign(sigma)
     """
     q1d, q2d, qd1, qd2, qdd1, qdd2, flags = joint_reference(p, x_d, y_d, vx_d, vy_d, ax_d, ay_d)
@@ -212,7 +212,7 @@ def pid(p, kp1, kd1, kp2, ki2, kd2, int_e2, theta1, theta2, omega1, omega2,
     Gains: kp [1/s^2], kd [1/s], ki2 [1/s^3]; int_e2 [rad.s] the integral of
     e2 up to this sample (the caller advances it). Returns
     (tau1, tau2 [N.m], e2 [rad] (the integrand), flags).
-    # thesis-notes: PID: tau = M v + C w + G, e = q_d - q (IK), edot = qd_d - w,
+    # docs/models.md, The PID: tau = M v + C w + G, e = q_d - q (IK), edot = qd_d - w,
     #   v1 = Kp e1 + Kd edot1, v2 = Kp e2 + Ki int e2 + Kd edot2; no acceleration feed-forward
     """
     q1d, q2d, qd1, qd2, _, _, flags = joint_reference(p, x_d, y_d, vx_d, vy_d, 0.0, 0.0,
@@ -233,7 +233,7 @@ def sfc(p, k11, k12, k21, k22, ki1, ki2, int_ex, int_ey, theta1, theta2, omega1,
     integrands), flags); the law inverts nothing, so it is finite in every
     configuration and for every reference, and flags is GUARD_REACH only
     for an unreachable reference.
-    # thesis-notes: SFC: tau = M v + C w + G,
+    # docs/models.md, The SFC: tau = M v + C w + G,
     #   v1 = -(K11 omega1 + K12 (x - x_d) + Ki1 int(x - x_d)),
     #   v2 = -(K21 omega2 + K22 (y - y_d) + Ki2 int(y - y_d))
     """

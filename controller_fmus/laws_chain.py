@@ -6,9 +6,9 @@ Every law takes the controller's NOMINAL model `p` (chain.ChainParams, no
 friction), its gains, the measured state q, w (n-sequences [rad], [rad/s])
 and the TCP reference, and returns (tau [N.m] as an n-tuple, diagnostics...,
 flags), flags as in laws.py (GUARD_JACOBIAN / GUARD_REACH). Conventions
-from the notes: sign(0) = 0, gamma = 0 when sigma = 0.
+from docs/models.md, The 2-link controllers: Conventions: sign(0) = 0, gamma = 0 when sigma = 0.
 
-With J the real 2 x n Jacobian [Re xi; Im xi] (thesis-notes: the n-link xi),
+With J the real 2 x n Jacobian [Re xi; Im xi] (docs/models.md, The n-link chain: Kinematics, the n-link xi),
 J+ = J^T (J J^T)^-1 its right pseudo-inverse and N = I - J+ J the projector
 onto its null space (the self-motion that leaves the TCP still). For n = 2,
 away from singularity, J+ = J^-1 and N = 0, and the laws are laws.cv_smc
@@ -116,11 +116,11 @@ def cv_smc_chain(p, lam, k, eps, d_null, q, w, z_d, zdot_d):
     simplified law; with d_null > 0 it uses J+ and flags GUARD_JACOBIAN too.
     """
     xi = chain.xi(p, q)
-    z = -1j * xi[0]                     # thesis-notes: xi_1 = j z_n (xi_k = j sum_{i>=k} l_i e^{j phi_i})
+    z = -1j * xi[0]                     # docs/models.md, The n-link chain: Kinematics, xi_1 = j z_n (xi_k = j sum_{i>=k} l_i e^{j phi_i})
     zdot = 0j
-    for x, wk in zip(xi, w):            # thesis-notes: zdot = xi^T w
+    for x, wk in zip(xi, w):            # docs/models.md, The n-link chain: Kinematics, zdot = xi^T w
         zdot += x * wk
-    # thesis-notes: CV-SMC sigma = (z - z_d) + lam (zdot - zdot_d)
+    # docs/models.md, The n-joint CV-SMC: sigma = (z - z_d) + lam (zdot - zdot_d)
     sigma = (z - z_d) + lam * (zdot - zdot_d)
     # docs/models.md, "The n-joint CV-SMC": gamma = Re(conj(sigma) xi) / max(|sigma|, eps), an n-vector;
     # gamma = 0 when sigma = 0
@@ -154,8 +154,8 @@ def rv_smc_chain(p, lam, k, eps, d_null, q, w, x_d, y_d, vx_d, vy_d, ax_d, ay_d,
     flags: GUARD_JACOBIAN when J+ is damped (as laws.rv_smc_cartesian).
     """
     xi = chain.xi(p, q)
-    zt = chain.zeta(p, q, w)    # thesis-notes: Jdot w = (Re zeta, Im zeta)
-    jr = [x.real for x in xi]           # thesis-notes: J = [Re xi; Im xi], pdot = J w
+    zt = chain.zeta(p, q, w)    # docs/models.md, The n-link chain: Kinematics, Jdot w = (Re zeta, Im zeta)
+    jr = [x.real for x in xi]           # docs/models.md, The n-link chain: Kinematics, J = [Re xi; Im xi], pdot = J w
     ji = [x.imag for x in xi]
     vx = vy = 0.0
     for r, i, wk in zip(jr, ji, w):

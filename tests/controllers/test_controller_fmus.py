@@ -21,7 +21,7 @@ CONTROLLERS = ("CvSmc", "RvSmc", "Sfc", "Pid")
 INPUTS = ("theta1", "theta2", "omega1", "omega2", "x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref")
 DIAGNOSTICS = {"CvSmc": ("sigma_re", "sigma_im"), "RvSmc": ("sigma1", "sigma2"),
                "Sfc": ("int_ex", "int_ey"), "Pid": ("int_e2",)}
-# thesis-notes: regulation gains (the start values); eps and tau_max 0
+# the thesis, section 5.3: regulation gains (the start values; docs/scenarios.md, Built-in scenarios); eps and tau_max 0
 GAINS = {
     "CvSmc": dict(lam=0.05, k=750.0, eps=0.0),
     "RvSmc": dict(lam=0.05, k=25.0, eps=0.0),
@@ -30,7 +30,7 @@ GAINS = {
 }
 OPTIONS = {"CvSmc": ("law", "simplified", ("simplified", "equivalent")),
            "RvSmc": ("space", "cartesian", ("cartesian", "joint"))}
-# thesis-notes: regulation start and target (TCP = FK of q = (pi/6, pi/3) exactly)
+# the thesis, section 5.3: regulation start and target (docs/models.md, Where the implementation departs from the thesis: the regulation target, FK of q = (pi/6, pi/3) exactly)
 Q0 = (8 * math.pi / 9, math.pi / 12)
 TARGET = (0.1 * math.cos(math.pi / 6) + 0.2 * math.cos(math.pi / 2),
           0.1 * math.sin(math.pi / 6) + 0.2 * math.sin(math.pi / 2))
@@ -130,7 +130,7 @@ IN_HOLE = dict(REGULAR, x_ref=0.02, y_ref=-0.01)           # inside |l1 - l2|
 ON_RIM = dict(REGULAR, x_ref=0.3 * math.cos(0.7), y_ref=0.3 * math.sin(0.7))  # q_d stretched
 STRETCHED = dict(REGULAR, theta2=0.0)                      # measured theta2 = 0
 FOLDED = dict(REGULAR, theta2=math.pi)
-# Which laws invert something there (thesis-notes): the Cartesian laws J(q)^-1 at the
+# Which laws invert something there (docs/models.md, The 2-link controllers: Guards): the Cartesian laws J(q)^-1 at the
 # measured pose, the joint laws IK and J(q_d)^-1 at the reference. The simplified CV-SMC
 # and the SFC invert nothing: finite everywhere, so their singular flag stays false.
 GUARDED = {
@@ -304,7 +304,7 @@ def test_regulation_reaches_the_target_with_the_thesis_gains(fmu_dir, ident, str
 
 
 def test_equivalent_cv_smc_crosses_the_stretched_singularity_finitely(fmu_dir):
-    """thesis-notes: from the study's start, law = equivalent drives theta2 through 0 in ~11 ms.
+    """docs/models.md, The CV-SMC: The equivalent control; from the study's start, law = equivalent drives theta2 through 0 in ~11 ms.
 
     The guard keeps the torque finite and flags singular while it engages.
     """

@@ -26,7 +26,7 @@ MEASURED = ("theta1", "theta2", "theta3", "omega1", "omega2", "omega3")
 REF = ("x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref")
 INPUTS = MEASURED + REF
 DIAGNOSTICS = {"CvSmc3": ("sigma_re", "sigma_im"), "RvSmc3": ("sigma1", "sigma2")}
-# thesis-notes: the 2-link regulation gains as defaults; d_null 0 (no null-space damping)
+# the thesis, section 5.3: the 2-link regulation gains as defaults (docs/scenarios.md, Built-in scenarios); d_null 0 (no null-space damping)
 GAINS = {"CvSmc3": dict(lam=0.05, k=750.0, eps=0.0, d_null=0.0),
          "RvSmc3": dict(lam=0.05, k=25.0, eps=0.0, d_null=0.0)}
 UNITS = {"CvSmc3": dict(lam="s", k="N", eps="m", d_null="N.m.s/rad"),

@@ -163,7 +163,7 @@ def test_run_api_reports_status_without_raising(fmu_dir, tmp_path):
 
 
 def test_equivalent_cv_smc_through_the_singularity_is_a_failed_run(fmu_dir, tmp_path):
-    """The notes: from the study's start pose the equivalent-control CV-SMC drives theta2
+    """docs/models.md, The CV-SMC: The equivalent control; from the study's start pose the equivalent-control CV-SMC drives theta2
     through the stretched-arm singularity within about 11 ms. The guarded law stays finite,
     but it is not the law there: the run is reported failed, with the guard's own message."""
     out = tmp_path / "eq"

@@ -12,7 +12,7 @@ from controller_fmus import implicit
 from plant_fmu import devices, physics
 
 P = physics.ArmParams()
-START = (8.0 * math.pi / 9.0, math.pi / 12.0, 0.0, 0.0)      # thesis-notes: the regulation start
+START = (8.0 * math.pi / 9.0, math.pi / 12.0, 0.0, 0.0)      # docs/models.md, Where the implementation departs from the thesis: the regulation start
 TARGET = physics.tcp_xy(P, math.pi / 6.0, math.pi / 3.0)      # and its target, FK exactly
 
 
