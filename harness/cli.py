@@ -4,7 +4,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .core import build, locations
+from .fmus import build, locations
 
 
 class UsageError(Exception):
@@ -12,7 +12,7 @@ class UsageError(Exception):
 
 
 def _cmd_build(args):
-    from .core import native
+    from .cosim import native
 
     if args.out is not None:
         locations.use_output(args.out)
@@ -23,15 +23,15 @@ def _cmd_build(args):
     try:
         build.build_all(force=args.force, versions=build.FMI_VERSIONS)   # fmus/ (FMI 2.0) and fmus/fmi3/
         if args.force:
-            native.library_path().unlink(missing_ok=True)
-        native.build()   # the native stepping loop, if a C compiler is there; never required
+            native.library_path(locations.native_dir()).unlink(missing_ok=True)
+        native.build(locations.native_dir(), shown=locations.shown)   # the native stepping loop, if a C compiler is there; never required
     except OSError as exc:  # e.g. a folder inside the FMU folder that cannot be written
         raise UsageError("the build failed: %s" % exc) from None
     return 0
 
 
 def _cmd_validate(args):
-    from .core.validate import validate_all
+    from .interop.validate import validate_all
 
     folder = Path(args.dir) if args.dir else locations.output_root()
     if not any(folder.glob("*.fmu")) and not any(folder.glob(build.FMI3_SUBDIR + "/*.fmu")):
@@ -74,7 +74,7 @@ def _write_animation(path, table, prepared, name):
 
 def _cmd_run(args):
     from .core import run, scenario, signals
-    from .core.fmi import FmuError
+    from .cosim.fmi import FmuError
 
     gif = _animation_path(args.animate)  # a bad suffix is refused before anything runs
     try:
@@ -273,8 +273,8 @@ def main(argv=None):
 
 def console(argv=None):
     """The `arm-cosim` console script and `python -m harness`: main, then end the process
-    (harness.core.fmi.exit_process: as any program, unless pythonfmu's own FMU libraries are loaded)."""
-    from .core.fmi import exit_process
+    (harness.fmus.process.exit_process: as any program, unless pythonfmu's own FMU libraries are loaded)."""
+    from .fmus.process import exit_process
 
     try:
         code = main(argv)

@@ -2,7 +2,7 @@
 
 import pytest
 
-from harness.core import build
+from harness.fmus import build
 
 
 @pytest.fixture(scope="session")
@@ -30,8 +30,8 @@ def pytest_sessionfinish(session, exitstatus):
 def pytest_unconfigure(config):
     # Where the FMUs keep pythonfmu's own libraries (a build without a C compiler), leave past
     # their exit-time double free, which can abort a finished session with exit code 134
-    # (harness.core.fmi.pythonfmu_binaries_loaded says why); otherwise end as any session.
-    from harness.core.fmi import exit_process, pythonfmu_binaries_loaded
+    # (harness.fmus.process.pythonfmu_binaries_loaded says why); otherwise end as any session.
+    from harness.fmus.process import exit_process, pythonfmu_binaries_loaded
 
     if "status" in _EXIT and pythonfmu_binaries_loaded():
         exit_process(_EXIT["status"])

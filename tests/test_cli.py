@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from harness.core import build
+from harness.fmus import build
 
 ROOT = Path(__file__).resolve().parent.parent
 SHORT = ["--set", "simulation.stop=0.02"]
@@ -224,7 +224,7 @@ def test_console_script_is_the_same_cli():
 
 def test_an_fmu_folder_that_cannot_be_written_or_holds_no_fmus_is_one_line(tmp_path, monkeypatch, capsys):
     from harness import cli as harness_cli
-    from harness.core import locations
+    from harness.fmus import locations
 
     monkeypatch.setattr(locations, "_output", locations.output_root())   # build --out sets it for the process
     (tmp_path / "a file").write_text("")

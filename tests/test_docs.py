@@ -7,9 +7,9 @@ Conventions for the pages (what this module checks):
   (lower case; punctuation other than - and _ dropped; spaces to -; a repeated heading gets
   -1, -2, ...). A bare (#anchor) is a heading of the page itself.
 - Files. A name in backticks that starts with one of the repository's folders (ROOTS) or is one
-  of its top-level files, e.g. `harness/core/master.py` or `fmus/fmi3/`, exists. Skipped: names
+  of its top-level files, e.g. `harness/cosim/master.py` or `fmus/fmi3/`, exists. Skipped: names
   with a placeholder (<, *, ..., $, {, a space), names under out/, and the build artefacts under
-  fmus/ and build/ when nothing is built. A dotted module name, `harness.core.fmi.exit_process`,
+  fmus/ and build/ when nothing is built. A dotted module name, `harness.fmus.process.exit_process`,
   `plant_fmu.physics`, names a module of the tree and, after it, at most one name that module
   defines or imports.
 - Examples. A line `<!-- test: run -->` (or `<!-- test: run, exit N -->`) just before an

@@ -7,12 +7,17 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 HARNESS = ROOT / "harness"
 # what each group may import from the harness besides itself
+# (cosim: the co-simulation engine, arm- and study-agnostic; fmus: building and locating the
+# project's FMUs, which needs the engine's choices but no scenario; core: the study's scenarios,
+# one run and its KPIs)
 ALLOWED = {
-    "core": set(),
-    "studies": {"core"},
-    "interop": {"core"},
-    "report": {"core", "studies"},
-    "top": {"core", "studies", "interop", "report"},
+    "cosim": set(),
+    "fmus": {"cosim"},
+    "core": {"cosim", "fmus"},
+    "studies": {"core", "cosim", "fmus"},
+    "interop": {"core", "cosim", "fmus"},
+    "report": {"core", "studies", "cosim"},
+    "top": {"core", "studies", "interop", "report", "cosim", "fmus"},
 }
 # packages of the top level: like the command line and the API they use every group (the
 # benchmarks time the API's campaign run), and no group uses them
@@ -58,7 +63,7 @@ def _harness_modules():
 
 def test_harness_is_grouped_by_role():
     groups = {p.name for p in HARNESS.iterdir() if p.is_dir() and (p / "__init__.py").is_file()}
-    assert groups == {"core", "studies", "report", "interop"} | TOP_PACKAGES
+    assert groups == {"cosim", "fmus", "core", "studies", "report", "interop"} | TOP_PACKAGES
     top = sorted(p.name for p in HARNESS.glob("*.py"))
     assert len(top) <= 8, top  # the command line and the API; the rest lives in its group
 

@@ -5,7 +5,7 @@ Four figures, printed from one invocation:
 * harness (steps.py): the master's loop on plant + CV-SMC
   (thesis/tracking/ideal/cv_smc), timed per block of 1000 steps (the
   master's progress callback, timing.py), median over the blocks, in
-  microseconds per step, with the native stepping loop (harness.core.native,
+  microseconds per step, with the native stepping loop (harness.cosim.native,
   if built) and with the Python loop, and with the controller at its own
   step of 1e-3 s (`[controller] step`, the first of those loops) against
   1e-4 s;

@@ -9,8 +9,9 @@ import sys
 import tempfile
 from pathlib import Path
 
-from ..core import native
-from ..core.locations import ROOT, child_env
+from ..cosim import native
+from ..fmus import locations
+from ..fmus.locations import ROOT, child_env
 from ..interop import engines as interop_engines, ssp, system
 from .probe import thread_state_probe
 from .timing import SCENARIO, sets_for
@@ -31,8 +32,8 @@ def _time_engine(engine, ssp_path, steps, pin):
 
 
 def _loop_name():
-    """The stepping loop a run here gets by default (harness.core.native.choose)."""
-    return native.choose("auto")
+    """The stepping loop a run here gets by default (harness.cosim.native.choose)."""
+    return native.choose("auto", locations.native_dir())
 
 
 def bench_engines(repeats=3, steps=ENGINE_STEPS, out=print):
@@ -40,7 +41,7 @@ def bench_engines(repeats=3, steps=ENGINE_STEPS, out=print):
 
     The loop is SCENARIO as `harness.interop.system` wires it, exported once with
     `harness.interop.ssp` (h = 1e-4 s, `steps` steps); every engine runs that archive
-    (the harness: its FMUs and start values, through harness.core.master, Jacobi).
+    (the harness: its FMUs and start values, through harness.cosim.master, Jacobi).
     Each measurement is one fresh process timing the stepping loop only (load
     and initialization excluded); pinned = os.sched_setaffinity({0}) before
     anything is loaded, so the engines' worker threads share the one CPU.

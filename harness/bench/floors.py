@@ -15,7 +15,9 @@ import dataclasses
 import time
 from ctypes import POINTER, c_double, c_int, c_size_t, c_uint, c_void_p
 
-from ..core import native, run
+from ..cosim import native
+from ..fmus import locations
+from ..core import run
 from .timing import BLOCK, SCENARIO, sets_for
 
 READY = "PyDLL, ready-made arguments"
@@ -35,7 +37,8 @@ def native_floor(master, decimation=1, block=BLOCK):
     """µs per step of arm_floor (the master's FMI calls in a plain C loop, GIL held) per block of
     `block` steps, on the master's Stepping after its own initialization."""
     s = _stepping(master, decimation)
-    loop = native.Loop(s)   # s keeps the record arrays the C loop points into alive
+    # s keeps the record arrays the C loop points into alive
+    loop = native.Loop(s, native.library(locations.native_dir()))
     out = []
     for k in range(0, s.n_steps - block + 1, block):
         t0 = time.perf_counter()

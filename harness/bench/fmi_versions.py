@@ -2,7 +2,8 @@
 
 import statistics
 
-from ..core import choices, native
+from ..cosim import choices, native
+from ..fmus import locations
 from .timing import BLOCK, SCENARIO, harness_blocks
 
 
@@ -13,7 +14,7 @@ def bench_fmi(rounds=5, steps=5000, out=print):
     `steps` steps timed per block of BLOCK steps, the four alternating round by round.
     Returns {loop: {2: median µs/step, 3: median, "ratio": 3 / 2, "blocks": n}}.
     """
-    loops = choices.STEPPING_LOOPS if native.library() is not None else ("python",)
+    loops = choices.STEPPING_LOOPS if native.library(locations.native_dir()) is not None else ("python",)
     samples = {(loop, fmi): [] for loop in loops for fmi in (2, 3)}
     for r in range(rounds):
         for loop in loops:

@@ -7,7 +7,7 @@ from ctypes import c_double, c_int, c_void_p
 
 from ..core import run, schema
 from ..core.closed_loop import measured
-from ..core.fmi import Instance
+from ..cosim.fmi import Instance
 from .timing import BLOCK, harness_blocks
 
 LINK_CONTROLLERS = ("cv_smc", "rv_smc")

@@ -14,8 +14,8 @@ import zipfile
 from ctypes import POINTER, c_bool, c_double, c_int, c_size_t, c_uint, c_void_p
 from pathlib import Path
 
-from ..core import build, fmu_binary
-from ..core.fmi import Instance
+from ..fmus import build, fmu_binary
+from ..cosim.fmi import Instance
 
 CALLS = 2000
 ROUTES = ("loader", "wrapper alone", "pythonfmu's own")

@@ -9,8 +9,8 @@ import tempfile
 from ctypes import c_double, c_int, c_uint, c_void_p
 from pathlib import Path
 
-from ..core import build
-from ..core.fmi import Instance
+from ..fmus import build
+from ..cosim.fmi import Instance
 
 SOURCE = Path(__file__).with_name("thread_probe.c")
 

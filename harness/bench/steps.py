@@ -11,7 +11,8 @@ import sys
 import tempfile
 import time
 
-from ..core import choices, native
+from ..cosim import choices, native
+from ..fmus import locations
 from .floors import FLOORS, c_floor_blocks, python_floor_blocks
 from .timing import BLOCK, SCENARIO, harness_blocks
 
@@ -82,7 +83,7 @@ def bench_steps(rounds=5, steps=10000, out=print):
     Each round runs, in one process and in turn, the master's native loop and its Python loop,
     the C floor (if the native loop is built) and the three Python ctypes floors.
     """
-    built = native.library() is not None
+    built = native.library(locations.native_dir()) is not None
     loops, c_floor, floors, rated = _samples(rounds, steps, built)
     med_loop = {loop: statistics.median(v) for loop, v in loops.items()}
     med = {kind: statistics.median(v) for kind, v in floors.items()}

@@ -13,8 +13,8 @@ import statistics
 import time
 from ctypes import c_double, c_int, c_void_p
 
-from ..core import build
-from ..core.fmi import Instance
+from ..fmus import build
+from ..cosim.fmi import Instance
 from .timing import BLOCK
 
 JOINTS = range(1, 7)

@@ -1,6 +1,6 @@
 """A run's size, estimated before it runs, and the limits past which it is refused in one line.
 
-A run holds its whole record in memory (harness.core.master: (steps + 1) rows of
+A run holds its whole record in memory (harness.cosim.master: (steps + 1) rows of
 float64 columns, and the Boolean record of int8), then writes every decimation-th
 row as CSV text (harness.core.run.write_csv); the plant integrates each step in
 ceil(step / max_step) RK4 substeps (an upper bound of the plant's count, which
@@ -26,7 +26,7 @@ from pathlib import Path
 
 from . import scenario as scn, schema, signals
 from .closed_loop import REFERENCE, measured
-from .model_info import ModelInfo
+from ..cosim.model_info import ModelInfo
 from .schema import as_toml
 
 MEMORY_FRACTION = 0.25
@@ -99,7 +99,7 @@ def stored_rows(steps, decimation):
 def real_columns(plant, controller, noisy, *devices):
     """The record's float64 columns: the FMUs' Real outputs (plant, controller, the sensor's and actuator's
     if any), the reference and disturbance signals, and one column per noisy measurement
-    (harness.core.closed_loop, harness.core.plan)."""
+    (harness.core.closed_loop, harness.cosim.plan)."""
     links = len(plant.torques("input"))
     return sum(len(info.named("output", "Real")) for info in (plant, controller) + devices) + len(REFERENCE) \
         + links + noisy

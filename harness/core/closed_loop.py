@@ -20,7 +20,7 @@ and the signals around it come in one of two forms:
   deviations, other samples.
 
 The controller comes first, then the plant: in this order a Gauss-Seidel
-master runs the thesis's sampled-data loop (harness.core.master).
+master runs the thesis's sampled-data loop (harness.cosim.master).
 
 A scenario's optional [sensor] and [actuator] put the encoder and the actuator FMUs in the loop:
 
@@ -36,9 +36,10 @@ arrays form the harness noise rides on the plant -> sensor wires.
 
 from pathlib import Path
 
-from . import build, locations, scenario as scn, schema, signals
-from .diagram import Component, Connection, Diagram
-from .model_info import ModelInfo
+from ..fmus import build, locations
+from . import scenario as scn, schema, signals
+from ..cosim.diagram import Component, Connection, Diagram
+from ..cosim.model_info import ModelInfo
 
 TRAJECTORY_FMU = "Trajectory.fmu"
 POSE_TRAJECTORY_FMU = "PoseTrajectory.fmu"   # the UR5's: SPATIAL_SIGNALS, tool poses

@@ -9,11 +9,13 @@ from pathlib import Path
 
 import numpy as np
 
-from . import budget, closed_loop, gains, kpis, native, pose_kpis, pose_signals, scenario as scn, schema, signals
+from . import budget, closed_loop, gains, kpis, pose_kpis, pose_signals, scenario as scn, schema, signals
+from ..cosim import native
+from ..fmus import locations
 from .closed_loop import REFERENCE, measured, torques
-from .diagram import ConfigError
-from .master import Master
-from .model_info import ModelInfo
+from ..cosim.diagram import ConfigError
+from ..cosim.master import Master
+from ..cosim.model_info import ModelInfo
 
 
 def base_columns(links=2):
@@ -92,7 +94,7 @@ def resolve_scenario(raw, base_dir, unknown_parameters=True):
     if problem:
         raise RunError(problem)
     try:
-        native.choose(sc["simulation"]["loop"])   # "native" asked for and not built: refused here
+        native.choose(sc["simulation"]["loop"], locations.native_dir())   # "native" asked for and not built: refused here
     except native.NativeError as exc:
         raise RunError(str(exc)) from None
     problem = motor_limit(sc, declared)
@@ -165,13 +167,13 @@ class Prepared:
         self.scenario = sc
 
     def diagram(self, sources="arrays"):
-        """The scenario's closed loop as a harness.core.diagram.Diagram (harness.core.closed_loop)."""
+        """The scenario's closed loop as a harness.cosim.diagram.Diagram (harness.core.closed_loop)."""
         return closed_loop.diagram(self, sources)
 
     def master(self):
         """A Master of the scenario's closed loop with its signals as arrays, as `harness run` steps it."""
         sim = self.scenario["simulation"]
-        return Master(self.diagram(), sim["ordering"], sim["loop"])
+        return Master(self.diagram(), sim["ordering"], sim["loop"], locations.native_dir())
 
 
 def simulate(prepared, on_progress=None, decimation=None):

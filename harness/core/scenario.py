@@ -3,7 +3,7 @@
 Sections: [simulation] start, stop, step [s], ordering, decimation (store
 every n-th communication point), on_singular ("fail": a run in which the
 controller raised `singular` is failed; "warn": it stays ok), loop (the stepping loop:
-"auto", "native", "python"; harness.core.native), fmi (2 or 3: the FMI version of the
+"auto", "native", "python"; harness.cosim.native), fmi (2 or 3: the FMI version of the
 project's FMUs a scenario names, fmus/ or fmus/fmi3/); [plant] and [controller] the FMUs'
 parameters by their FMU names ([plant] also `links`, 2 (default) or 3, which
 picks the plant and controller FMUs; [controller] also `type`; either may
@@ -25,7 +25,9 @@ import math
 import tomllib
 from pathlib import Path
 
-from . import build, diagram, locations, schema, thesis, ur5_study
+from ..fmus import build, locations
+from ..cosim import diagram
+from . import schema, thesis, ur5_study
 
 SECTIONS = ("simulation", "plant", "controller", "reference", "disturbance", "noise") + schema.DEVICES + ("hardware",)
 OPTIONAL = schema.DEVICES + ("hardware",)  # sections a resolved scenario has only where the scenario gives them
@@ -315,7 +317,7 @@ def _resolve_devices(out, links):
 
 def factor(scenario, section):
     """The multiple of [simulation] step that a section's component steps at: its `step` [s] over
-    the base step, 1 without one (harness.core.diagram.factor; ScenarioError in one line)."""
+    the base step, 1 without one (harness.cosim.diagram.factor; ScenarioError in one line)."""
     table, sim = scenario[section], scenario["simulation"]
     if "step" not in table:
         return 1
@@ -329,7 +331,7 @@ def factor(scenario, section):
 
 
 def n_steps(sim):
-    """The number of steps of a [simulation] table (harness.core.diagram.n_steps)."""
+    """The number of steps of a [simulation] table (harness.cosim.diagram.n_steps)."""
     return diagram.n_steps(sim["start"], sim["stop"], sim["step"])
 
 

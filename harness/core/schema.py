@@ -16,76 +16,17 @@ The kinds of the harness's own keys are the tables below. [plant] and
 (a finite int or float, within min and max where declared), Integer (an
 int, not a float or a bool; 32-bit), Boolean, String; the allowed values of
 a String parameter come from the FMU's own annotation, so the FMU
-declaration stays their only home (harness.core.model_info reads them).
+declaration stays their only home (harness.cosim.model_info reads them).
 """
 
 import dataclasses
-import math
 import re
 from pathlib import Path
 
-from . import choices
-
-_BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")  # a TOML key that needs no quotes
-
-
-# --- kinds of value ------------------------------------------------------------
-
-def is_number(value):
-    """A finite int or float (a bool is not a number here, whatever Python says)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        return False
-    try:
-        return math.isfinite(value)
-    except OverflowError:  # an int too large for a float
-        return False
-
-
-def is_integer(value):
-    """An int, not a bool."""
-    return isinstance(value, int) and not isinstance(value, bool)
-
-
-@dataclasses.dataclass(frozen=True)
-class Kind:
-    """A kind of value: its test and what the refusal says it must be."""
-
-    must: str
-    test: object  # value -> bool
-
-    def problem(self, value):
-        """The refusal's predicate ("must be ...") for value, or None if value is of this kind."""
-        return None if self.test(value) else "must be " + self.must
-
-
-@dataclasses.dataclass(frozen=True)
-class Choice:
-    """One of a fixed set of strings."""
-
-    options: tuple
-
-    def problem(self, value):
-        """The refusal's predicate ("is not ...") for value, or None if it is one of the options."""
-        if isinstance(value, str) and value in self.options:
-            return None
-        return "is not " + alternatives(self.options)
-
-
-def alternatives(options):
-    """'a or b', or 'one of a, b, c'."""
-    if len(options) == 2:
-        return "%s or %s" % tuple(options)
-    return "one of " + ", ".join(options)
-
-
-NUMBER = Kind("a finite number", is_number)
-POSITIVE = Kind("positive (a finite number > 0)", lambda v: is_number(v) and v > 0)
-NON_NEGATIVE = Kind("a finite number >= 0", lambda v: is_number(v) and v >= 0)
-STD = Kind("a standard deviation: a finite number >= 0", NON_NEGATIVE.test)
-SEED = Kind("a seed: an integer >= 0", lambda v: is_integer(v) and v >= 0)
-COUNT = Kind("a positive integer", lambda v: is_integer(v) and v >= 1)
-PATH = Kind("a file name (a non-empty string)", lambda v: isinstance(v, str) and v != "")
-TEXT = Kind("a string", lambda v: isinstance(v, str))
+from ..cosim import choices
+# the kinds of value and the refusal's form, the engine's too (its model information checks parameters)
+from ..cosim.kinds import (COUNT, NON_NEGATIVE, NUMBER, PATH, POSITIVE, SEED, STD, TEXT, Choice, Kind,  # noqa: F401
+                           alternatives, as_toml, is_integer, is_number, key_problem, refusal)
 
 
 # --- the harness's own keys ------------------------------------------------------
@@ -188,43 +129,6 @@ NOISE = dict({"seed": Key(SEED)},
 def default_type(section):
     """The signal type of a [reference] or [disturbance] table without `type`."""
     return next(iter(SIGNALS[section]))
-
-
-# --- messages --------------------------------------------------------------------
-
-def as_toml(value):
-    """value as written in TOML, on one line (floats exactly, nan and inf as TOML spells them).
-
-    A value TOML has no spelling for (None, from a scenario dict) is shown by its repr.
-    """
-    if isinstance(value, (list, tuple)):
-        return "[%s]" % ", ".join(as_toml(v) for v in value)
-    if isinstance(value, dict):
-        return "{%s}" % ", ".join("%s = %s" % (k if _BARE_KEY.match(str(k)) else as_toml(k), as_toml(v))
-                                  for k, v in value.items())
-    import tomli_w
-
-    try:
-        return tomli_w.dumps({"v": value})[len("v = "):].strip()
-    except TypeError:
-        return repr(value)
-
-
-def refusal(section, key, value, predicate):
-    """'[section] key = <value> <predicate>': the one line every malformed value gets.
-
-    section None: a top-level key.
-    """
-    where = "" if section is None else "[%s] " % section
-    return "%s%s = %s %s" % (where, key, as_toml(value), predicate)
-
-
-def key_problem(section, key, value, kind, note=""):
-    """The refusal of one value of a kind (Kind or Choice), or None; note is appended."""
-    predicate = kind.problem(value)
-    if predicate is None:
-        return None
-    return refusal(section, key, value, predicate + note)
 
 
 # --- sections --------------------------------------------------------------------
@@ -346,7 +250,7 @@ def ur5_problem(scenario):
 def links_problem(links, fmus, given=None):
     """The plant, controller or device FMU that does not have `links` joints, as one line; or None.
 
-    fmus: {"plant": ModelInfo, "controller": ModelInfo} (harness.core.model_info), and those of
+    fmus: {"plant": ModelInfo, "controller": ModelInfo} (harness.cosim.model_info), and those of
     "sensor" and "actuator" where the scenario has them; given: what set the number of joints
     (default `[plant] links = N`).
     """

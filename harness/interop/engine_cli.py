@@ -24,7 +24,7 @@ from .harness_engine import time_harness
 def time_stepping(engine, ssp_path, n_steps=None, pin=False):
     """Microseconds per step of an engine's stepping loop (load and initialization excluded).
 
-    engine: "libcosim", "ecos" or "harness" (harness.core.master, Jacobi, on the
+    engine: "libcosim", "ecos" or "harness" (harness.cosim.master, Jacobi, on the
     archive's own FMUs and start values as `harness.interop.system` would wire them:
     here rebuilt from the SSD). pin: first restrict this process (and the
     threads it will start) to CPU 0.
@@ -86,6 +86,6 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    from ..core.fmi import exit_process
+    from ..fmus.process import exit_process
 
     exit_process(main())

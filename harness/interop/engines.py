@@ -10,7 +10,7 @@ DefaultExperiment and fixed-step annotation unless given.
 All three engines are Jacobi masters: at t_k every FMU steps over
 [t_k, t_k + h] with the inputs it holds, then the outputs are copied along
 the connections, so every connection has a one-step delay. That is
-`harness.core.master.Master(..., ordering="jacobi")`. What else differs:
+`harness.cosim.master.Master(..., ordering="jacobi")`. What else differs:
 
 * libcosim (`libcosimpy`, the Open Simulation Platform's C++ engine, its
   own FMI loader): time is an integer number of nanoseconds; t_k is

@@ -10,6 +10,7 @@ import time as _time
 
 import numpy as np
 
+from ..fmus import locations
 from .engines import EngineError, _fmpy_parameter_set
 
 
@@ -28,7 +29,7 @@ def harness_fmpy_convention(system):
     import dataclasses
 
     from . import system as hs
-    from ..core.master import Master
+    from ..cosim.master import Master
 
     zero_at = {}
 
@@ -42,7 +43,7 @@ def harness_fmpy_convention(system):
 
     for _ in range(5):
         first = dataclasses.replace(system, connections=configured(1), stop=system.start)
-        with Master(first, ordering="jacobi") as m:
+        with Master(first, ordering="jacobi", native_dir=locations.native_dir()) as m:
             res = m.run()
         if res.status != "ok":
             raise EngineError("harness: %s" % res.reason)
@@ -59,16 +60,16 @@ def harness_fmpy_convention(system):
 # --- timing ---------------------------------------------------------------------------------------------
 
 def time_harness(ssp_path, start, step, n):
-    """Microseconds per step of the harness's stepping loop (harness.core.master, Jacobi) on an archive's own
+    """Microseconds per step of the harness's stepping loop (harness.cosim.master, Jacobi) on an archive's own
     FMUs and start values, wired as `harness.interop.system` would wire them (here rebuilt from the SSD)."""
     import tempfile
 
-    from ..core.master import Master
+    from ..cosim.master import Master
 
     with tempfile.TemporaryDirectory(prefix="armcosim-ssp-") as folder:
         stamps = []
         diagram = _diagram_of_archive(ssp_path, folder, start, step, n)
-        with Master(diagram, ordering="jacobi") as m:
+        with Master(diagram, ordering="jacobi", native_dir=locations.native_dir()) as m:
             res = m.run(on_progress=lambda k, _: stamps.append((k, _time.perf_counter())))
     if res.status != "ok":
         raise EngineError("harness: %s" % res.reason)
@@ -79,13 +80,13 @@ def time_harness(ssp_path, start, step, n):
 
 
 def _diagram_of_archive(ssp_path, folder, start, step, n_steps):
-    """The harness.core.diagram.Diagram of an archive, n_steps of step [s] from start, each component at
+    """The harness.cosim.diagram.Diagram of an archive, n_steps of step [s] from start, each component at
     the factor of its step size hint; its files are extracted into folder."""
     import zipfile
 
     from fmpy.ssp.ssd import find_components, get_connections, read_ssd
 
-    from ..core.diagram import Component, Connection, Diagram, factor
+    from ..cosim.diagram import Component, Connection, Diagram, factor
     from .ssp import step_hints
 
     with zipfile.ZipFile(ssp_path) as z:

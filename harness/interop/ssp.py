@@ -1,4 +1,4 @@
-"""Export a `harness.core.diagram.Diagram` of FMUs as an SSP 1.0 archive, and check archives against the SSP schemas.
+"""Export a `harness.cosim.diagram.Diagram` of FMUs as an SSP 1.0 archive, and check archives against the SSP schemas.
 
     python -m harness export-ssp SCENARIO OUT.ssp [--set section.key=value ...]
 
@@ -11,7 +11,7 @@ The archive (a zip, as SSP 1.0 specifies) holds
   (`com.opensimulationplatform`: `osp:FixedStepAlgorithm baseStepSize`),
   the one standard way SSP 1.0 leaves for naming a master algorithm;
 * for a component stepping at a multiple d of the base step
-  (`harness.core.diagram.Component.factor`), the OSP annotation
+  (`harness.cosim.diagram.Component.factor`), the OSP annotation
   `osp:StepSizeHint value` = d h [s] (libcosim and Ecos read it; none at the
   base step, so a single-rate archive has none; docs/interop.md,
   "Multi-rate systems");
@@ -40,8 +40,8 @@ import zipfile
 from pathlib import Path
 
 from ..core.closed_loop import LoopError, check_fmu
-from ..core.diagram import ConfigError
-from ..core.model_info import ModelInfo, value_type
+from ..cosim.diagram import ConfigError
+from ..cosim.model_info import ModelInfo, value_type
 
 SSD_NAME = "SystemStructure.ssd"
 PARAMETER_SET = "scenario"     # the name of every .ssv parameter set (Ecos applies a set by name)
@@ -81,7 +81,7 @@ def check_fmus(system):
 
 
 def check_wiring(system):
-    """The diagram's wiring and start values (harness.core.diagram's one check), and what an SSP cannot carry."""
+    """The diagram's wiring and start values (harness.cosim.diagram's one check), and what an SSP cannot carry."""
     try:
         system.check()
     except ConfigError as exc:

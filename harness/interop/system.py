@@ -11,8 +11,9 @@ import numpy as np
 
 from ..core import run as _run, scenario as scn
 from ..core.closed_loop import LoopError, check_fmu, project_fmu
-from ..core.diagram import ConfigError, Diagram
-from ..core.master import Master
+from ..cosim.diagram import ConfigError, Diagram
+from ..cosim.master import Master
+from ..fmus import locations
 
 __all__ = ["Diagram", "SystemError", "check_fmu", "from_scenario", "master", "project_fmu", "run"]
 
@@ -35,7 +36,7 @@ def from_scenario(source, sets=()):
 
 def master(diagram, ordering="jacobi"):
     """A harness Master of the diagram (components in the diagram's order)."""
-    return Master(diagram, ordering=ordering)
+    return Master(diagram, ordering=ordering, native_dir=locations.native_dir())
 
 
 def run(diagram, ordering="jacobi"):

@@ -10,8 +10,7 @@ None with no data.
 import numpy as np
 
 from ..core import pose_kpis
-from .plotting import (failed_note, finite_range, log_y, ordered, pyplot, save, status_note,
-                       style, usable)
+from .plotting import failed_note, finite_range, log_y, ordered, pyplot, save, status_note, style, usable
 from .ur5_section import label
 from .time_figures import REF_STYLE, _band, _env, _symlog, _thin
 

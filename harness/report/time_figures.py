@@ -9,8 +9,7 @@ import numpy as np
 
 from ..core import series
 from ..core.kpis import finite
-from .plotting import (clean, failed_note, finite_range, label, log_y, mark_singular, no_data, ordered,
-                       pyplot, save, status_note, style, usable)
+from .plotting import clean, failed_note, finite_range, label, log_y, mark_singular, no_data, ordered, pyplot, save, status_note, style, usable
 
 REF_STYLE = dict(color="0.55", lw=3.2, alpha=0.55, solid_capstyle="butt")
 PLANE_FROM = 0.5  # the sigma-plane panel shows the second half of a run (after the reaching phase)

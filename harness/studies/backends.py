@@ -51,12 +51,12 @@ def make(jobs=None, scheduler=None):
 
 def _leave_worker():
     """A pool worker's last exit handler where pythonfmu's own FMU libraries may be loaded
-    (harness.core.fmi.pythonfmu_binaries_loaded: a build without a C compiler): flush, then os._exit,
+    (harness.fmus.process.pythonfmu_binaries_loaded: a build without a C compiler): flush, then os._exit,
     past their exit-time double free, which can abort a worker as its pool shuts down. atexit runs
     handlers last in, first out: those registered after this one (the FMU folder's removal) have run;
     before it is only multiprocessing's own exit function, which the process has already run when it
     returned. With the project's loader, the worker ends as any process."""
-    from ..core.fmi import pythonfmu_binaries_loaded
+    from ..fmus.process import pythonfmu_binaries_loaded
 
     if not pythonfmu_binaries_loaded():
         return
@@ -74,7 +74,7 @@ def _init_worker(work_dir=None, fmus=None):
     atexit.register(_leave_worker)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the client decides what an interrupt stops
     if fmus is not None:  # the client's FMU folder (its native loop), whatever this process would resolve
-        from ..core import locations
+        from ..fmus import locations
         locations.use_output(fmus)
     if work_dir is not None:
         from .worker import use_work_dir
@@ -124,7 +124,7 @@ class LocalBackend:
             return t["id"], (t, {sha: payloads[sha] for sha in set(t["files"].values())}), limits.get(t["id"])
 
         queue = [job(t) for t in tasks]
-        from ..core.locations import output_root
+        from ..fmus.locations import output_root
 
         pool = Pool(min(self.jobs, len(tasks)) or 1, run_task, initializer=_init_worker,
                     initargs=(work, str(output_root())))

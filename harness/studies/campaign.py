@@ -23,7 +23,7 @@ import numpy as np
 
 from ..core import kpis as kpi_mod
 from ..core import scenario as scn
-from ..core import model_info
+from ..cosim import model_info
 from .campaign_file import CampaignError, check_sets, gains_path, matrix_of, normalize, read_definition
 
 FORMAT = 1

@@ -17,8 +17,7 @@ from pathlib import Path
 from ..core import budget, scenario as scn
 from .campaign_file import CampaignError
 from .interrupt import Interrupted, Terminated, sigterm_raises
-from .results import (_write_json, error_report, group_not_ok, run_dir, run_status,
-                      write_summary)
+from .results import _write_json, error_report, group_not_ok, run_dir, run_status, write_summary
 
 
 class DiskFull(RuntimeError):

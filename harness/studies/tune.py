@@ -348,7 +348,7 @@ def _tunable(controller):
     of the FMU's tunable parameters (eps), read from its model description; not the torque limit
     (tau_max, tau_max1..), the hardware's: a gains file that set it would take a preset's motor
     limit to every run of a campaign, exact hardware's too."""
-    from ..core import model_info
+    from ..cosim import model_info
 
     path = scn.find_fmu(controller["fmu"], Path.cwd())
     return [name for name, p in model_info.parameters(path).items()

@@ -31,7 +31,7 @@ def use_work_dir(path):
 
 def _stage_dir():
     """This process's staging folder: inside its FMU-extraction folder, removed with it at exit."""
-    from ..core.fmi import process_dir
+    from ..cosim.fmi import process_dir
 
     path = process_dir() / "stage"
     path.mkdir(exist_ok=True)
@@ -69,7 +69,7 @@ def run_task(task, payloads):
 
 def _run_task(task, payloads):
     from ..core import run, signals
-    from ..core.fmi import FmuError
+    from ..cosim.fmi import FmuError
 
     wall = time.perf_counter()
     sc = task["scenario"]

@@ -6,13 +6,15 @@ Structure only: the machine is shared, so no timing is asserted beyond being pos
 
 import pytest
 
+from harness.fmus import locations
 from harness.bench import floors
 from harness.bench.timing import SCENARIO
-from harness.core import native, run
+from harness.cosim import native
+from harness.core import run
 
 
 def test_the_c_floor_makes_the_masters_calls_on_its_layout(fmu_dir):
-    if native.library() is None:
+    if native.library(locations.native_dir()) is None:
         pytest.skip("the native loop is not built here")
     prepared = run.Prepared(SCENARIO, ["simulation.stop=0.3"])
     with prepared.master() as master:

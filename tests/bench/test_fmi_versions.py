@@ -7,16 +7,17 @@ import math
 
 import pytest
 
+from harness.fmus import locations
 from harness.bench import fmi_versions
 from harness.bench.timing import BLOCK
 
 
 def test_bench_fmi_times_both_versions_per_loop(fmu_dir, fmu3_dir):
-    from harness.core import native
+    from harness.cosim import native
 
     lines = []
     res = fmi_versions.bench_fmi(rounds=2, steps=2 * BLOCK, out=lines.append)
-    assert set(res) == ({"native", "python"} if native.library() is not None else {"python"})
+    assert set(res) == ({"native", "python"} if native.library(locations.native_dir()) is not None else {"python"})
     for loop, row in res.items():
         assert all(math.isfinite(row[f]) and row[f] > 0 for f in (2, 3))
         assert row["ratio"] == pytest.approx(row[3] / row[2]) and row["blocks"] == 2

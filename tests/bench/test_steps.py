@@ -5,18 +5,19 @@ Structure only: the machine is shared, so no timing is asserted beyond being pos
 
 import math
 
+from harness.fmus import locations
 from harness.bench import steps
 from harness.bench.floors import FLOORS
 from harness.bench.timing import BLOCK
 
 
 def test_bench_steps_times_both_loops_and_both_floors(fmu_dir, monkeypatch):
-    from harness.core import native
+    from harness.cosim import native
 
     monkeypatch.setattr(steps, "_whole_run", lambda: (1.0, 70.0, 75000))   # the subprocess run is not the point
     lines = []
     res = steps.bench_steps(rounds=1, steps=3 * BLOCK, out=lines.append)
-    built = native.library() is not None
+    built = native.library(locations.native_dir()) is not None
     assert set(res["loops_us_per_step"]) == ({"native", "python"} if built else {"python"})
     assert res["harness_us_per_step"] == res["loops_us_per_step"]["native" if built else "python"]
     assert set(res["floors_us_per_step"]) == set(FLOORS)

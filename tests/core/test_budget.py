@@ -12,7 +12,7 @@ import pytest
 
 from harness import cli
 from harness.core import budget, run
-from harness.core.model_info import ModelInfo
+from harness.cosim.model_info import ModelInfo
 from harness.studies import campaign, worker
 from support.small_campaign import small_campaign
 

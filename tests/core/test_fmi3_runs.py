@@ -12,7 +12,9 @@ import sys
 
 import pytest
 
-from harness.core import build, model_info, run, scenario as scn, thesis
+from harness.fmus import build
+from harness.cosim import model_info
+from harness.core import run, scenario as scn, thesis
 
 
 @pytest.fixture(scope="module", autouse=True)

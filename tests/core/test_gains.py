@@ -8,7 +8,8 @@ from xml.etree import ElementTree
 
 import pytest
 
-from harness.core import gains, model_info, run
+from harness.core import gains, run
+from harness.cosim import model_info
 
 CONTROLLERS = ("CvSmc", "RvSmc", "Sfc", "Pid")
 

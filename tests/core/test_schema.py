@@ -23,7 +23,9 @@ import sys
 import pytest
 import tomli_w
 
-from harness.core import build, model_info, run, scenario as scn, schema, thesis
+from harness.fmus import build
+from harness.cosim import model_info
+from harness.core import run, scenario as scn, schema, thesis
 from harness.studies import campaign, campaign_run
 from harness import cli
 from harness.interop import ssp

@@ -1,4 +1,4 @@
-"""The FMUs in a plain C host (harness/core/fmu_binary/fmi_host.c): nothing preloaded, no PYTHONHOME, no
+"""The FMUs in a plain C host (harness/fmus/fmu_binary/fmi_host.c): nothing preloaded, no PYTHONHOME, no
 python3 on PATH, nothing in the environment at all.
 
 Every FMU of both versions steps in a closed loop equal to the harness's Gauss-Seidel run bit for bit; the
@@ -17,8 +17,8 @@ import zipfile
 import numpy as np
 import pytest
 
-from harness.core import fmu_binary
-from harness.core.fmu_binary import c_host
+from harness.fmus import fmu_binary
+from harness.interop import c_host
 from plant_fmu import physics
 
 START = dict(theta1_0=0.3, theta2_0=0.5, omega1_0=0.2, omega2_0=-0.4, max_step=2.5e-4)
@@ -86,7 +86,7 @@ def test_every_fmu_in_a_loop_in_the_c_host_equals_the_harness(host, fmu_dir, fmi
 
 
 def test_the_loops_hold_every_fmu(fmu_dir):
-    from harness.core import build
+    from harness.fmus import build
 
     held = {c.path.name for n, s in c_host.LOOPS for c in c_host.loop_diagram(n, s, 2).components}
     assert held == {spec.identifier + ".fmu" for spec in build.available_specs()}

@@ -3,7 +3,7 @@
 libcosim (libcosimpy), Ecos (ecospy) and FMPy's fmpy.ssp load the archive
 of `harness.interop.ssp` with their own FMI code; the TCP trajectory (plant x, y)
 must equal the harness's run of the same FMUs with the same scheme
-(`harness.core.master`, ordering "jacobi") to 1e-9 m. fmpy.ssp starts every
+(`harness.cosim.master`, ordering "jacobi") to 1e-9 m. fmpy.ssp starts every
 connection at 0 (see harness.interop.engines): it is compared with the harness run
 configured so (`harness.interop.harness_engine`), and its difference from the
 plain Jacobi run is shown too. Short runs: 0.3 s at h = 1e-3 s.

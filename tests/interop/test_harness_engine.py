@@ -9,7 +9,7 @@ import sys
 
 import pytest
 
-from harness.core.diagram import Diagram
+from harness.cosim.diagram import Diagram
 from harness.interop import engines, harness_engine, ssp, system as hs
 
 SHORT = ["simulation.step=1e-3", "simulation.stop=0.3"]

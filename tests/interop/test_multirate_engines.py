@@ -1,6 +1,6 @@
 """Multi-rate systems in SSP: the step size hints of `harness.interop.ssp`, run by libcosim, Ecos and fmpy.ssp.
 
-A component of factor d (harness.core.diagram.Component.factor) is exported
+A component of factor d (harness.cosim.diagram.Component.factor) is exported
 with an OSP StepSizeHint of d h. libcosim runs it with the harness's
 multi-rate Jacobi (docs/models.md, "Multi-rate co-simulation") to round-off;
 Ecos makes a decimated component's outputs visible right after its step

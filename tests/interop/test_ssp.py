@@ -7,10 +7,10 @@ import zipfile
 import pytest
 from lxml import etree
 
-from harness.core import build
+from harness.fmus import build
 from harness import cli
 from harness.interop import ssp, system as hs
-from harness.core.diagram import Component, Connection, Diagram
+from harness.cosim.diagram import Component, Connection, Diagram
 
 SHORT = ["simulation.step=1e-3", "simulation.stop=0.2"]
 NS = ssp.NS

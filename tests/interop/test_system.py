@@ -7,7 +7,8 @@ import shutil
 import numpy as np
 import pytest
 
-from harness.core import build, closed_loop, run
+from harness.fmus import build
+from harness.core import closed_loop, run
 from harness.interop import system
 
 SHORT = ["simulation.stop=0.2"]

@@ -141,7 +141,7 @@ def test_state_replays_delay_line_and_torques(version, dirs):
 
 @pytest.mark.parametrize("ident", ["Actuator", "Actuator3"])
 def test_model_description_minima(version, dirs, ident):
-    from harness.core.model_info import parameters
+    from harness.cosim.model_info import parameters
 
     p = parameters(dirs[version] / (ident + ".fmu"))
     assert {n: p[n].minimum for n in ("tau_max", "bits", "slew", "tau_a", "delay")} == dict(

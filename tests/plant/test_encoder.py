@@ -158,7 +158,7 @@ def test_state_replays_ring_buffer_and_filter(version, dirs):
 
 @pytest.mark.parametrize("ident", ["Encoder", "Encoder3"])
 def test_model_description_minima_and_choices(version, dirs, ident):
-    from harness.core.model_info import parameters
+    from harness.cosim.model_info import parameters
 
     p = parameters(dirs[version] / (ident + ".fmu"))
     assert (p["counts"].type, p["counts"].minimum, p["delay"].minimum) == ("Integer", 0, 0)

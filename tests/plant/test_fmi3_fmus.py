@@ -15,7 +15,7 @@ import pytest
 from support.fmu3_slave import Slave3
 from support.fmu_loop import H, REF, Loop
 from support.fmu_slave import Slave
-from harness.core import build
+from harness.fmus import build
 
 ALL = [s.identifier for s in build.SPECS]
 CONTROLLERS = ("CvSmc", "RvSmc", "Sfc", "Pid")

@@ -17,7 +17,7 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from harness.core import build
+from harness.fmus import build
 
 ALL = [s.identifier for s in build.SPECS]
 CONTROLLERS = ("CvSmc", "RvSmc", "Sfc", "Pid")

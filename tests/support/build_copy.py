@@ -9,7 +9,7 @@ import textwrap
 import zipfile
 from pathlib import Path
 
-from harness.core import build, locations
+from harness.fmus import build, locations
 
 ROOT = Path(build.__file__).resolve().parents[2]
 PLANT = next(s for s in build.SPECS if s.identifier == "Manipulator")
@@ -22,7 +22,7 @@ def run_harness(*args, cwd=ROOT):
 
 
 def plant_source_copy(tmp_path, monkeypatch):
-    """A copy of the plant's shipped sources; harness.core.build pointed at it (FMUs into copy/fmus)."""
+    """A copy of the plant's shipped sources; harness.fmus.build pointed at it (FMUs into copy/fmus)."""
     root = tmp_path / "src"
     for rel in PLANT.files:
         dest = root / rel

@@ -26,7 +26,7 @@ from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 from hypothesis.stateful import RuleBasedStateMachine, initialize, precondition, rule, run_state_machine_as_test
 
-from harness.core.model_info import ModelInfo
+from harness.cosim.model_info import ModelInfo
 from support import fmi_standard as std
 from support.fmi_call_values import StateRules, ValueRules
 from support.fmi_raw import ERROR, RawFMU

@@ -1,7 +1,7 @@
 """A campaign whose one run hangs: two thesis controllers and a CV-SMC that never returns from doStep.
 
 The fixture `hung_file` builds tests/support/hung_controller.py with the
-project's builder (harness.core.build.build_one), as the project's FMUs are
+project's builder (harness.fmus.build.build_one), as the project's FMUs are
 built, and writes the campaign file beside it.
 """
 
@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from harness.core import build
+from harness.fmus import build
 
 HUNG_FMU = build.FmuSpec("HungCvSmc", "tests.support.hung_controller",
                          build.SPECS[[s.identifier for s in build.SPECS].index("CvSmc")].files

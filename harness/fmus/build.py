@@ -1,0 +1,282 @@
+"""Build the project's FMUs with pythonfmu, each under names unique to its build.
+
+Every pythonfmu FMU of a process shares one interpreter and one
+`sys.modules`, so two FMUs that shipped a module `physics` would both run
+whichever loaded first. Each FMU therefore ships the project's runtime
+packages under a private top-level package `_<identifier>_<digest>`, where
+digest hashes every shipped file (and the pythonfmu version): FMUs of
+different builds, or different FMUs of one build, never share a module.
+Inside that package the source tree is copied as is, with its absolute
+imports of `plant_fmu` / `controller_fmus` rewritten to the private name.
+
+Every FMU is built twice from the same model class: as an FMI 2.0
+co-simulation FMU with pythonfmu (`fmus/<Name>.fmu`) and as an FMI 3.0 one
+with pythonfmu3 (`fmus/fmi3/<Name>.fmu`). The two differ in the builder, the
+entry-point stub (the class each builder's loader looks for) and one
+shipped line: the FMI 3.0 FMU's copy of `plant_fmu/fmi_version.py` says
+FMI_VERSION = "3.0", from which `plant_fmu.fmu_base` builds on pythonfmu3.
+Their private names differ too (`_<identifier>_fmi3_<digest>`), so both
+versions of an FMU load side by side in one process.
+"""
+
+import dataclasses
+import hashlib
+import re
+import shutil
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+
+from ..cosim import choices
+from . import fmu_binary
+from ..cosim.choices import fmi_label
+from .locations import output_root, shown
+
+ROOT = Path(__file__).resolve().parents[2]  # harness/fmus/build.py -> the sources: a checkout, or site-packages
+FMI_VERSIONS = tuple(fmi_label(v) for v in choices.FMI_VERSIONS)  # every FMU is built for both: "2.0", "3.0"
+FMI3_SUBDIR = "fmi3"           # FMI 3.0 FMUs: fmus/fmi3/<Name>.fmu
+VERSION_MODULE = "plant_fmu/fmi_version.py"   # shipped in every FMU; says which version it is
+_VERSION_LINE = re.compile(r'^FMI_VERSION = "2\.0"$', re.M)
+RUNTIME_PACKAGES = ("plant_fmu", "controller_fmus")
+_IMPORT = re.compile(r"^(\s*)(from|import)\s+(plant_fmu|controller_fmus)\b", re.M)
+
+
+@dataclasses.dataclass(frozen=True)
+class FmuSpec:
+    """One FMU: its model identifier, the class implementing it, the files it ships."""
+
+    identifier: str
+    module: str            # dotted module of the slave class, e.g. "plant_fmu.manipulator"
+    files: tuple           # source files (relative to ROOT) shipped in the FMU
+
+    @property
+    def path(self):
+        """The FMI 2.0 FMU."""
+        return output_root() / (self.identifier + ".fmu")
+
+    def path_for(self, fmi="2.0"):
+        """The FMU of FMI version `fmi` ("2.0": fmus/<Name>.fmu, "3.0": fmus/fmi3/<Name>.fmu)."""
+        return self.path if fmi == "2.0" else fmu_dir(fmi) / (self.identifier + ".fmu")
+
+
+_BASE = ("plant_fmu/__init__.py", VERSION_MODULE, "plant_fmu/model_description.py", "plant_fmu/fmi_states.py",
+         "plant_fmu/value_access.py", "plant_fmu/fmu_state.py", "plant_fmu/fmu_base.py")
+_ARM = _BASE + ("plant_fmu/fast.py", "plant_fmu/physics.py")     # the 2-link model
+_CHAIN = _ARM + ("plant_fmu/chain.py",)                          # the n-link model (imports physics)
+_CONTROL = _ARM + ("controller_fmus/__init__.py", "controller_fmus/laws.py", "controller_fmus/implicit.py",
+                   "controller_fmus/references.py", "controller_fmus/controller_base.py")
+# the 3-joint controllers: the chain laws and base on top of the 2-link controllers' modules they import
+_CONTROL3 = _CONTROL + ("plant_fmu/chain.py", "controller_fmus/laws_chain.py", "controller_fmus/chain_base.py")
+_DEVICES = _BASE + ("plant_fmu/devices.py",)                    # the encoder's and actuator's models
+# the spatial chain and the UR5's constants (the n-link chain's RK4 substeps)
+_SPATIAL = _CHAIN + ("plant_fmu/quaternion.py", "plant_fmu/spatial_chain.py", "plant_fmu/spatial_dynamics.py",
+                     "plant_fmu/spatial.py", "plant_fmu/ur5_model.py")
+# the spatial controllers: the UR5 model and the spatial laws on top of the 2-link controllers' modules
+_SPATIAL_CONTROL = _CONTROL + _SPATIAL[len(_ARM):] + ("controller_fmus/pose_references.py",
+                                                      "controller_fmus/laws_spatial.py",
+                                                      "controller_fmus/spatial_base.py")
+
+SPECS = [
+    FmuSpec("Manipulator", "plant_fmu.manipulator", _ARM + ("plant_fmu/plant_base.py", "plant_fmu/manipulator.py")),
+    FmuSpec("Manipulator3", "plant_fmu.manipulator3", _CHAIN + ("plant_fmu/plant_base.py",
+                                                                 "plant_fmu/manipulator3.py")),
+    FmuSpec("Ur5", "plant_fmu.ur5", _SPATIAL + ("plant_fmu/plant_base.py", "plant_fmu/ur5.py")),
+    FmuSpec("CvSmc", "controller_fmus.cv_smc", _CONTROL + ("controller_fmus/cv_smc.py",)),
+    FmuSpec("RvSmc", "controller_fmus.rv_smc", _CONTROL + ("controller_fmus/rv_smc.py",)),
+    FmuSpec("CvSmc3", "controller_fmus.cv_smc3", _CONTROL3 + ("controller_fmus/cv_smc3.py",)),
+    FmuSpec("RvSmc3", "controller_fmus.rv_smc3", _CONTROL3 + ("controller_fmus/rv_smc3.py",)),
+    FmuSpec("Sfc", "controller_fmus.sfc", _CONTROL + ("controller_fmus/sfc.py",)),
+    FmuSpec("Pid", "controller_fmus.pid", _CONTROL + ("controller_fmus/pid.py",)),
+    FmuSpec("Trajectory", "controller_fmus.trajectory",
+            _BASE + ("controller_fmus/__init__.py", "controller_fmus/references.py",
+                     "controller_fmus/reference_source.py", "controller_fmus/trajectory.py",
+                     "controller_fmus/reference_table.csv")),
+    FmuSpec("SensorNoise", "plant_fmu.sensor_noise", _BASE + ("plant_fmu/sensor_noise.py",)),
+    FmuSpec("Encoder", "plant_fmu.encoder", _DEVICES + ("plant_fmu/encoder.py",)),
+    FmuSpec("Encoder3", "plant_fmu.encoder", _DEVICES + ("plant_fmu/encoder.py",)),
+    FmuSpec("Actuator", "plant_fmu.actuator", _DEVICES + ("plant_fmu/actuator.py",)),
+    FmuSpec("Actuator3", "plant_fmu.actuator", _DEVICES + ("plant_fmu/actuator.py",)),
+    FmuSpec("QuatSmc", "controller_fmus.quat_smc", _SPATIAL_CONTROL + ("controller_fmus/quat_smc.py",)),
+    FmuSpec("RvSmc6", "controller_fmus.rv_smc6", _SPATIAL_CONTROL + ("controller_fmus/rv_smc6.py",)),
+    FmuSpec("PoseTrajectory", "controller_fmus.pose_trajectory",
+            _BASE + ("plant_fmu/quaternion.py", "controller_fmus/__init__.py", "controller_fmus/pose_references.py",
+                     "controller_fmus/reference_source.py", "controller_fmus/pose_trajectory.py")),
+]
+
+
+# The slave module pythonfmu loads. Its loader wants a line "class <Name>(Fmi2Slave):",
+# and with pythonfmu 0.7.0 an FMU whose class has no __init__ of its own crashes the
+# process on the second fmi2Instantiate after a fmi2FreeInstance (seen here; a test
+# instantiates and frees each FMU repeatedly), so the stub defines one.
+STUB = '''"""pythonfmu entry point of the {cls} FMU, build {digest} (generated by harness.fmus.build)."""
+from {pkg}.{module} import {cls} as Fmi2Slave
+
+
+class {cls}(Fmi2Slave):
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+'''
+
+# The FMI 3.0 entry point: pythonfmu3's loader wants "class <Name>(Fmi3Slave):".
+STUB3 = '''"""pythonfmu3 entry point of the {cls} FMI 3.0 FMU, build {digest} (generated by harness.fmus.build)."""
+from {pkg}.{module} import {cls} as Fmi3Slave
+
+
+class {cls}(Fmi3Slave):
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+'''
+
+
+def fmu_dir(fmi="2.0"):
+    """Where the FMUs of FMI version `fmi` are built and found: the FMU folder (fmus/), its fmi3/."""
+    return output_root() if fmi == "2.0" else output_root() / FMI3_SUBDIR
+
+
+def _check_version(fmi):
+    if fmi not in FMI_VERSIONS:
+        raise ValueError("FMI version %r: this project builds %s" % (fmi, ", ".join(FMI_VERSIONS)))
+
+
+def version_module(fmi="2.0"):
+    """The text of plant_fmu/fmi_version.py as shipped in an FMU of version `fmi`."""
+    _check_version(fmi)
+    text = (ROOT / VERSION_MODULE).read_text()
+    if fmi == "2.0":
+        return text
+    if len(_VERSION_LINE.findall(text)) != 1:
+        raise ValueError('%s: expected one line FMI_VERSION = "2.0"' % VERSION_MODULE)
+    return _VERSION_LINE.sub('FMI_VERSION = "%s"' % fmi, text)
+
+
+def available_specs():
+    """The specs whose source files exist (controllers land after the plant)."""
+    return [s for s in SPECS if all((ROOT / f).is_file() for f in s.files)]
+
+
+def digest(spec, fmi="2.0"):
+    """Hash of everything the FMU ships: its files, its stub and the pythonfmu (pythonfmu3) version."""
+    _check_version(fmi)
+    if fmi == "2.0":
+        import pythonfmu
+
+        h = hashlib.sha256(("pythonfmu " + pythonfmu.__version__ + "\n").encode())
+        h.update(spec.identifier.encode() + STUB.encode())
+    else:
+        import pythonfmu3
+
+        h = hashlib.sha256(("pythonfmu3 " + pythonfmu3.__version__ + "\nFMI " + fmi + "\n").encode())
+        h.update(spec.identifier.encode() + STUB3.encode() + version_module(fmi).encode())
+    for rel in sorted(spec.files):
+        h.update(rel.encode() + b"\0" + (ROOT / rel).read_bytes() + b"\0")
+    return h.hexdigest()[:12]
+
+
+def _infix(fmi):
+    return "" if fmi == "2.0" else "fmi3_"
+
+
+def private_package(spec, fmi="2.0"):
+    return "_%s_%s%s" % (spec.identifier.lower(), _infix(fmi), digest(spec, fmi))
+
+
+def slave_module(spec, fmi="2.0"):
+    return "%s_%s%s" % (spec.identifier, _infix(fmi), digest(spec, fmi))
+
+
+def built_module(path):
+    """The slave module name recorded in a built FMU, or None."""
+    try:
+        with zipfile.ZipFile(path) as z:
+            return z.read("resources/slavemodule.txt").decode().strip()
+    except (OSError, KeyError, zipfile.BadZipFile):
+        return None
+
+
+def is_current(spec, fmi="2.0", binaries=None):
+    """Whether the FMU is built from today's sources, with today's loader and wrapper (when they build)."""
+    path = spec.path_for(fmi)
+    if not (path.is_file() and built_module(path) == slave_module(spec, fmi)):
+        return False
+    return binaries is None or fmu_binary.installed(path, spec.identifier, binaries)
+
+
+def _stage(spec, stage, fmi="2.0"):
+    """Copy the shipped files into stage/<private package>/ and write the slave stub."""
+    pkg = private_package(spec, fmi)
+    (stage / pkg).mkdir()
+    version = "" if fmi == "2.0" else " (FMI %s)" % fmi
+    (stage / pkg / "__init__.py").write_text('"""Private copy of the project runtime, build %s%s."""\n'
+                                              % (digest(spec, fmi), version))
+    for rel in spec.files:
+        text = version_module(fmi) if rel == VERSION_MODULE else (ROOT / rel).read_text()
+        for match in _IMPORT.finditer(text):
+            if match.group(2) == "import":
+                raise ValueError("%s: use 'from %s... import ...', not 'import %s'"
+                                 % (rel, match.group(3), match.group(3)))
+        text = _IMPORT.sub(lambda m: "%sfrom %s.%s" % (m.group(1), pkg, m.group(3)), text)
+        dest = stage / pkg / rel
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        dest.write_text(text)
+    stub = stage / (slave_module(spec, fmi) + ".py")
+    template = STUB if fmi == "2.0" else STUB3
+    stub.write_text(template.format(cls=spec.identifier, digest=digest(spec, fmi), pkg=pkg, module=spec.module))
+    return stub, stage / pkg
+
+
+def build_one(spec, dest_dir=None, fmi="2.0", binaries=None):
+    """Build one FMU of FMI version `fmi` into dest_dir (default fmus/, fmus/fmi3/); returns its path.
+
+    binaries: the loader and wrapper to install (fmu_binary.prepare(fmi), the default).
+    """
+    _check_version(fmi)
+    binaries = fmu_binary.prepare(fmi) if binaries is None else binaries
+    if fmi == "2.0":
+        from pythonfmu.builder import FmuBuilder
+    else:
+        from pythonfmu3.builder import FmuBuilder
+
+    dest_dir = fmu_dir(fmi) if dest_dir is None else Path(dest_dir)
+    dest_dir.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="armfmu_") as tmp:
+        stub, pkg_dir = _stage(spec, Path(tmp), fmi)
+        saved_path = list(sys.path)
+        try:
+            out = FmuBuilder.build_FMU(stub, dest=Path(tmp) / "out", project_files=[pkg_dir])
+            fmu_binary.install(out, spec.identifier, binaries)
+        finally:
+            sys.path[:] = saved_path
+            for name in [m for m in sys.modules if m == stub.stem or m.startswith(pkg_dir.name)]:
+                del sys.modules[name]
+        target = dest_dir / (spec.identifier + ".fmu")
+        partial = target.with_suffix(".fmu.part")
+        shutil.copyfile(out, partial)
+        partial.replace(target)  # atomic: an importer never sees half an FMU
+    return target
+
+
+def build_all(force=False, out=print, versions=("2.0",)):
+    """Build every FMU whose sources changed, for each FMI version in `versions`; returns the paths.
+
+    `python -m harness build` builds both versions (FMI_VERSIONS); the default here
+    is the FMI 2.0 FMUs the harness runs.
+    """
+    paths = []
+    for fmi in versions:
+        _check_version(fmi)
+        binaries = fmu_binary.prepare(fmi)
+        if binaries.problem:
+            out("FMI %s binaries: %s" % (fmi, binaries.problem))
+        for spec in available_specs():
+            path = spec.path_for(fmi)
+            if not force and is_current(spec, fmi, binaries):
+                out("up to date  %s" % shown(path, ROOT))
+            else:
+                if fmi == "2.0":
+                    build_one(spec, binaries=binaries)
+                else:
+                    build_one(spec, fmi=fmi, binaries=binaries)
+                out("built       %s  (build %s)" % (shown(path, ROOT), digest(spec, fmi)))
+            paths.append(path)
+    return paths
