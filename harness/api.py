@@ -12,33 +12,10 @@ an FMU that fails mid-run is a result with status "failed", not an exception.
 """
 
 import tempfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
-
-@dataclass
-class RunResult:
-    """One run: status "ok" or "failed", its reason, KPIs and full-rate time series.
-
-    series maps each timeseries.csv column (time [s], theta1 [rad], x [m],
-    tau1 [N.m], ...) to a numpy array over every communication point.
-    """
-
-    status: str
-    reason: str
-    failed_at: float | None
-    kpis: dict
-    series: dict
-    scenario: dict
-    out: Path | None = None
-    steps: int = 0
-    wall_time_s: float = field(default=0.0, repr=False)
-
-    @property
-    def ok(self):
-        return self.status == "ok"
+from .core.run import RunResult  # noqa: F401  (one run's result: the API's, the CLI's and the campaign worker's)
 
 
 def _assignments(sets):
@@ -53,7 +30,8 @@ def _assignments(sets):
 
 
 def run_scenario(scenario, set=None, out=None, reference_csv=None):
-    """Run one scenario (a built-in name, a TOML file, or a scenario dict); returns a RunResult.
+    """Run one scenario (a built-in name, a TOML file, or a scenario dict); returns a RunResult
+    (harness.core.run.RunResult).
 
     set: overrides, {"plant.m1": 2.25, "controller.law": "equivalent"} or
     ["plant.m1=2.25", ...]. out: a folder for the run's files (timeseries.csv,
@@ -62,17 +40,12 @@ def run_scenario(scenario, set=None, out=None, reference_csv=None):
     """
     from .core import run
 
-    prepared = run.Prepared(scenario, _assignments(set), reference_csv)
-    captured = []
+    prepared = run.prepare(scenario, _assignments(set), reference_csv)
     with tempfile.TemporaryDirectory(prefix="armcosim-run-") as scratch:
         folder = Path(out) if out is not None else Path(scratch)
-        report = run.execute(prepared, folder, on_table=captured.append)
-    table = captured[0] if captured else {}
-    return RunResult(status=report["status"], reason=report.get("reason", ""),
-                     failed_at=report.get("failed_at"), kpis=dict(report["kpis"]),
-                     series={k: np.asarray(v) for k, v in table.items()}, scenario=prepared.scenario,
-                     out=None if out is None else Path(out), steps=report["steps"],
-                     wall_time_s=report["wall_time_s"])
+        result = run.execute(prepared, folder)
+    result.out = None if out is None else Path(out)
+    return result
 
 
 def run_campaign(campaign, out, jobs=None, scheduler=None, resume=False, retry_failed=False, sets=(), gains=None,

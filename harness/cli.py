@@ -59,14 +59,14 @@ def _write_animation(path, table, prepared, name):
     [plant]; the spatial arm in 3-D from its joint origins); print the path."""
     from .report import arm, arm3d
 
-    plant = prepared.scenario["plant"]
+    plant, drawing = prepared.scenario["plant"], prepared.arm.drawing
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        if arm3d.is_spatial(table):
-            frames = arm3d.animate(path, table, title=f"{name}, {str(plant.get('model', 'spatial')).upper()}")
+        if drawing == "spatial":
+            frames = arm3d.animate(path, table, title=f"{name}, {prepared.arm.name.upper()}")
         else:
             frames = arm.animate(path, table, arm.plant_lengths(plant),
-                                 title=f"{name}, {plant['links']} links")
+                                 title=f"{name}, {prepared.arm.joints} links")
     except (OSError, ValueError) as exc:
         raise UsageError(f"--animate {path}: {exc}") from None
     print(f"animation: {frames} frames -> {path}")
@@ -81,29 +81,22 @@ def _cmd_run(args):
         prepared = run.Prepared(args.scenario, args.set, args.reference_csv)
     except (scenario.ScenarioError, run.RunError, signals.SignalError) as exc:
         raise UsageError(exc) from None
-    tables = []
     try:
-        report = run.execute(prepared, args.out, on_table=tables.append if gif else None)
+        res = run.execute(prepared, args.out)
     except run.RunError as exc:
         raise UsageError(exc) from None
     except (OSError, FmuError) as exc:  # loading or initializing an FMU failed
         raise UsageError(exc) from None
-    k = report["kpis"]
-    name = report.get("name") or args.scenario
-    if report["status"] == "ok" and "int_avg_error" not in k:   # a UR5 run's KPIs
-        from .core import pose_kpis
-        print(f"{name}: ok, {report['steps']} steps in {report['wall_time_s']:.2f} s ({report['loop']} loop); "
-              f"{pose_kpis.line(k)} -> {args.out}")
-    elif report["status"] == "ok":
-        print(f"{name}: ok, {report['steps']} steps in {report['wall_time_s']:.2f} s ({report['loop']} loop); int_avg_error "
-              f"{k['int_avg_error']:.4g} m.s, max_uinf {k['max_uinf']:.4g} N.m, final_error "
-              f"{k['final_error']:.3g} m -> {args.out}")
+    name = res.report.get("name") or args.scenario
+    if res.ok:
+        print(f"{name}: ok, {res.steps} steps in {res.wall_time_s:.2f} s ({res.loop} loop); "
+              f"{res.arm.summary(res.kpis)} -> {args.out}")
     else:
-        print(f"{name}: FAILED at t = {report.get('failed_at')} s ({report['loop']} loop): {report['reason']} "
+        print(f"{name}: FAILED at t = {res.failed_at} s ({res.loop} loop): {res.reason} "
               f"(results so far in {args.out})", file=sys.stderr)
     if gif is not None:  # a failed run too: the GIF shows what ran
-        _write_animation(gif, tables[0], prepared, name)
-    return 0 if report["status"] == "ok" else 1
+        _write_animation(gif, res.series, prepared, name)
+    return 0 if res.ok else 1
 
 
 def _cmd_export_ssp(args):

@@ -24,8 +24,8 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from . import scenario as scn, schema, signals
-from .closed_loop import REFERENCE, measured
+from . import arms, scenario as scn, schema, signals
+from .arms import measured
 from ..cosim.model_info import ModelInfo
 from .schema import as_toml
 
@@ -96,13 +96,13 @@ def stored_rows(steps, decimation):
     return -(-rows // decimation) + (1 if (rows - 1) % decimation else 0)
 
 
-def real_columns(plant, controller, noisy, *devices):
+def real_columns(arm, plant, controller, noisy, *devices):
     """The record's float64 columns: the FMUs' Real outputs (plant, controller, the sensor's and actuator's
-    if any), the reference and disturbance signals, and one column per noisy measurement
+    if any), the arm's reference signals and the disturbance signals, and one column per noisy measurement
     (harness.core.closed_loop, harness.cosim.plan)."""
     links = len(plant.torques("input"))
-    return sum(len(info.named("output", "Real")) for info in (plant, controller) + devices) + len(REFERENCE) \
-        + links + noisy
+    return sum(len(info.named("output", "Real")) for info in (plant, controller) + devices) \
+        + len(arm.reference_columns) + links + noisy
 
 
 def bool_columns(plant, controller, *devices):
@@ -110,11 +110,12 @@ def bool_columns(plant, controller, *devices):
     return sum(len(info.named("output", "Boolean")) for info in (plant, controller) + devices)
 
 
-def csv_columns(plant, controller, *devices):
-    """timeseries.csv's columns, at most: time, the FMUs' outputs, x_ref and y_ref, the disturbance
-    torques (harness.core.run.simulate)."""
+def csv_columns(arm, plant, controller, *devices):
+    """timeseries.csv's columns, at most: time, the FMUs' outputs, the arm's reference columns (x_ref and
+    y_ref; a spatial arm's pose), the disturbance torques (harness.core.run.assemble)."""
     links = len(plant.torques("input"))
-    return 1 + sum(len(info.named("output")) for info in (plant, controller) + devices) + 2 + links
+    written = sum(1 for c in arm.base_columns() if c.endswith("_ref"))
+    return 1 + sum(len(info.named("output")) for info in (plant, controller) + devices) + written + links
 
 
 def estimate(sc, infos, decimation=None):
@@ -133,8 +134,10 @@ def estimate(sc, infos, decimation=None):
     if schema.is_number(max_step) and max_step > 0:
         ratio = sim["step"] / max_step
         per_step = float(max(1, math.ceil(ratio))) if math.isfinite(ratio) else math.inf
-    return Estimate(steps, real_columns(plant, controller, noisy, *devices), bool_columns(plant, controller, *devices),
-                    stored_rows(steps, decimation or sim["decimation"]), csv_columns(plant, controller, *devices),
+    arm = arms.describe(sc)
+    return Estimate(steps, real_columns(arm, plant, controller, noisy, *devices),
+                    bool_columns(plant, controller, *devices),
+                    stored_rows(steps, decimation or sim["decimation"]), csv_columns(arm, plant, controller, *devices),
                     per_step)
 
 
@@ -256,16 +259,18 @@ def campaign_bytes(tasks, blobs):
     with tempfile.TemporaryDirectory(prefix="budget-") as scratch:
         for task in tasks:
             sc, files = task["scenario"], task["files"]
-            pair = tuple(files[sc[section]["fmu"]] for section in ("plant", "controller") + schema.DEVICES
+            arm = arms.describe(sc)
+            shas = tuple(files[sc[section]["fmu"]] for section in ("plant", "controller") + schema.DEVICES
                          if section in sc)
+            pair = (arm.name,) + shas
             if pair not in columns:
                 infos = []
-                for sha in pair:
+                for sha in shas:
                     path = Path(scratch) / (sha + ".fmu")
                     if not path.is_file():
                         path.write_bytes(blobs[sha])
                     infos.append(ModelInfo.of(path))
-                columns[pair] = csv_columns(*infos)
+                columns[pair] = csv_columns(arm, *infos)
             rows = stored_rows(task["steps"], task["store_decimation"])
             total += columns[pair] * (CSV_NAME_BYTES + rows * CSV_VALUE_BYTES)
     return total

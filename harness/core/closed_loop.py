@@ -38,28 +38,16 @@ from pathlib import Path
 
 from ..fmus import build, locations
 from . import scenario as scn, schema, signals
+from .arms import POSE_TRAJECTORY_FMU, REFERENCE, TRAJECTORY_FMU, measured, torques
 from ..cosim.diagram import Component, Connection, Diagram
 from ..cosim.model_info import ModelInfo
 
-TRAJECTORY_FMU = "Trajectory.fmu"
-POSE_TRAJECTORY_FMU = "PoseTrajectory.fmu"   # the UR5's: SPATIAL_SIGNALS, tool poses
 NOISE_FMU = "SensorNoise.fmu"
-REFERENCE = ("x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref")
 SOURCES = ("arrays", "fmus")
 
 
 class LoopError(ValueError):
     """The scenario cannot be expressed in the asked form (or its FMUs are missing or stale); one line."""
-
-
-def measured(links=2):
-    """The plant outputs the controller measures: theta1..thetaN [rad], omega1..omegaN [rad/s]."""
-    return tuple("theta%d" % i for i in range(1, links + 1)) + tuple("omega%d" % i for i in range(1, links + 1))
-
-
-def torques(links=2):
-    """tau1..tauN, the controller's torque outputs and the plant's inputs [N.m]."""
-    return tuple("tau%d" % i for i in range(1, links + 1))
 
 
 def check_fmu(path):
@@ -154,10 +142,8 @@ def _with_signal_fmus(prepared, ctrl, plant, feedback, name, devices):
     checked = {k: Component(c.name, check_fmu(c.path), c.parameters, factor=c.factor) for k, c in devices.items()}
     components = _in_order(Component("controller", check_fmu(ctrl.path), ctrl.parameters, factor=ctrl.factor),
                            Component("plant", check_fmu(plant.path), plant.parameters), checked)
-    if prepared.ur5:
-        source, parameters, wires = POSE_TRAJECTORY_FMU, _pose_trajectory_parameters(ref), prepared.ref.columns()
-    else:
-        source, parameters, wires = TRAJECTORY_FMU, _trajectory_parameters(ref), REFERENCE
+    source, wires = prepared.arm.reference_fmu, prepared.arm.reference_columns
+    parameters = {TRAJECTORY_FMU: _trajectory_parameters, POSE_TRAJECTORY_FMU: _pose_trajectory_parameters}[source](ref)
     components.append(Component("trajectory", project_fmu(source, sim["fmi"]), parameters))
     connections = [Connection("trajectory.%s" % r, "controller.%s" % r) for r in wires]
     connections += _sensed(links, devices)

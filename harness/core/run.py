@@ -1,5 +1,8 @@
-"""One closed-loop run: scenario -> master -> timeseries.csv, kpis.json, scenario.toml."""
+"""One closed-loop run in three steps: `prepare` (the scenario resolved and checked, its FMUs found
+once, its arm described, its signals and diagram made), `simulate` (the master: the full-rate table),
+`write` (timeseries.csv, kpis.json, scenario.toml); `execute` does the last two and returns a RunResult."""
 
+import dataclasses
 import errno
 import json
 import os
@@ -9,37 +12,12 @@ from pathlib import Path
 
 import numpy as np
 
-from . import budget, closed_loop, gains, kpis, pose_kpis, pose_signals, scenario as scn, schema, signals
+from . import arms, budget, closed_loop, gains, kpis, scenario as scn, schema, signals
 from ..cosim import native
-from ..fmus import locations
-from .closed_loop import REFERENCE, measured, torques
 from ..cosim.diagram import ConfigError
 from ..cosim.master import Master
 from ..cosim.model_info import ModelInfo
-
-
-def base_columns(links=2):
-    """The first columns of timeseries.csv, in order (a controller's other outputs follow).
-
-    links "ur5": the UR5's (ur5_columns)."""
-    if links == "ur5":
-        return ur5_columns()
-    return ("time",) + measured(links) + ("x", "y", "x_ref", "y_ref") + torques(links)
-
-
-POSE = pose_kpis.POSE   # the UR5's tool pose outputs: x, y, z, qw..qz
-JOINT_ORIGINS = tuple("joint%d_%s" % (i, c) for i in range(1, 7) for c in "xyz")   # for drawing the arm
-
-
-def ur5_columns():
-    """The first columns of a UR5 run's timeseries.csv: time, joints, tool pose, its reference,
-    torques (the joint origins come after the controller's outputs and the disturbances)."""
-    joints = schema.UR5_JOINTS
-    return ("time",) + measured(joints) + POSE + tuple(c + "_ref" for c in POSE) + torques(joints)
-
-
-MEASURED = measured()  # the 2-link arm's
-MAX_LINKS = schema.MAX_JOINTS
+from ..fmus import locations
 
 
 class RunError(ValueError):
@@ -50,31 +28,41 @@ class NoSpaceError(RunError):
     """A file of the run could not be written: no space left on its device (errno ENOSPC)."""
 
 
-def device_fmus(sc, base_dir):
-    """{section: FMU path} of a resolved scenario's [sensor] and [actuator], those it has."""
-    return {section: scn.find_fmu(sc[section]["fmu"], base_dir, sc["simulation"]["fmi"])
-            for section in schema.DEVICES if section in sc}
+@dataclasses.dataclass
+class RunResult:
+    """One run: status "ok" or "failed", its reason, KPIs and full-rate time series.
+
+    series maps each timeseries.csv column (time [s], theta1 [rad], x [m], tau1 [N.m], ...) to a
+    numpy array over every communication point; report is kpis.json as written; loop the stepping
+    loop that ran ("native", "python"); arm the run's harness.core.arms.Arm.
+    """
+
+    status: str
+    reason: str
+    failed_at: float | None
+    kpis: dict
+    series: dict
+    scenario: dict
+    out: Path | None = None
+    steps: int = 0
+    wall_time_s: float = dataclasses.field(default=0.0, repr=False)
+    loop: str = None
+    arm: arms.Arm = dataclasses.field(default=None, repr=False)
+    report: dict = dataclasses.field(default=None, repr=False)
+
+    @property
+    def ok(self):
+        return self.status == "ok"
 
 
-def device_columns(links=2, sections=schema.DEVICES):
-    """The columns a scenario's devices add to timeseries.csv, after the others: with a sensor, the
-    controller's inputs as it measured them; with an actuator, the applied torques and `saturated`."""
-    columns = ()
-    if "sensor" in sections:
-        columns += tuple(m + "_meas" for m in measured(links))
-    if "actuator" in sections:
-        columns += tuple("tau_act%d" % i for i in range(1, links + 1)) + ("saturated",)
-    return columns
-
-
-def _fmu_defaults(path):
-    """Start values of an FMU's parameters, by name, typed."""
-    return {name: p.start for name, p in ModelInfo.of(path).parameters.items() if p.start is not None}
+def fmu_defaults(info):
+    """Start values of an FMU's parameters (its ModelInfo), by name, typed."""
+    return {name: p.start for name, p in info.parameters.items() if p.start is not None}
 
 
 def resolve_scenario(raw, base_dir, unknown_parameters=True):
-    """Resolve, check and fill a scenario: (scenario, {section: FMU path}) of the plant, the controller and
-    the sensor and actuator where it has them.
+    """Resolve, check and fill a scenario: (scenario, {section: FMU path}, {section: ModelInfo}) of the plant,
+    the controller and the sensor and actuator where it has them.
 
     Every value is checked (harness.core.schema) before anything runs: ScenarioError
     or RunError, one line; a parameter the FMU does not have too, unless
@@ -83,26 +71,25 @@ def resolve_scenario(raw, base_dir, unknown_parameters=True):
     and a run too big for this machine is refused (harness.core.budget).
     """
     sc = scn.resolve(raw, base_dir)
+    arm = arms.describe(sc)
     fmus = {section: scn.find_fmu(sc[section]["fmu"], base_dir, sc["simulation"]["fmi"])
-            for section in ("plant", "controller")}
-    fmus.update(device_fmus(sc, base_dir))
+            for section in ("plant", "controller") + schema.DEVICES if section in sc}
     infos = {section: ModelInfo.of(path) for section, path in fmus.items()}
     declared = {section: info.parameters for section, info in infos.items()}
-    given = '[plant] model = "ur5" (6 joints)' if scn.is_ur5(sc) else None
     problem = (schema.scenario_problem(sc, declared, unknown_parameters)
-               or schema.links_problem(scn.joints(sc), infos, given))
+               or schema.links_problem(arm.joints, infos, arm.given()))
     if problem:
         raise RunError(problem)
     try:
-        native.choose(sc["simulation"]["loop"], locations.native_dir())   # "native" asked for and not built: refused here
+        native.choose(sc["simulation"]["loop"], locations.native_dir())   # "native" and not built: refused here
     except native.NativeError as exc:
         raise RunError(str(exc)) from None
     problem = motor_limit(sc, declared)
     if problem:
         raise RunError(problem)
     # Fill every parameter from the FMUs' start values, so the file says all.
-    for section, path in fmus.items():
-        for key, value in _fmu_defaults(path).items():
+    for section, info in infos.items():
+        for key, value in fmu_defaults(info).items():
             sc[section].setdefault(key, value)
     try:
         gains.apply_time_scale(sc["controller"], declared["controller"])
@@ -111,7 +98,7 @@ def resolve_scenario(raw, base_dir, unknown_parameters=True):
     problem = budget.problem(sc, infos)
     if problem:
         raise RunError(problem)
-    return sc, fmus
+    return sc, fmus, infos
 
 
 def motor_limit(sc, declared):
@@ -138,7 +125,7 @@ def motor_limit(sc, declared):
 
 
 class Prepared:
-    """A resolved scenario with its signals, ready to simulate."""
+    """A resolved scenario with its FMUs, arm, signals and loop, ready to simulate (`prepare`)."""
 
     def __init__(self, source, sets=(), reference_csv=None):
         raw, base_dir = scn.load(source) if not isinstance(source, dict) else (source, Path.cwd())
@@ -146,38 +133,47 @@ class Prepared:
         if reference_csv is not None:
             raw["reference"] = {"type": "csv", "path": str(Path(reference_csv).resolve())}
         self.base_dir = base_dir
-        sc, fmus = resolve_scenario(raw, base_dir)
-        self.plant_fmu, self.ctrl_fmu = fmus["plant"], fmus["controller"]
-        self.device_fmus = {s: fmus[s] for s in schema.DEVICES if s in fmus}  # those the scenario has
+        sc, self.fmus, self.infos = resolve_scenario(raw, base_dir)
+        self.arm = arms.describe(sc)
+        self.plant_fmu, self.ctrl_fmu = self.fmus["plant"], self.fmus["controller"]
+        self.device_fmus = {s: self.fmus[s] for s in schema.DEVICES if s in self.fmus}  # those the scenario has
         sim = sc["simulation"]
+        self.loop = native.choose(sim["loop"], locations.native_dir())   # resolve_scenario refused what cannot be
         self.n = scn.n_steps(sim)
         self.t = sim["start"] + sim["step"] * np.arange(self.n + 1)
-        self.ur5 = scn.is_ur5(sc)
-        self.links = scn.joints(sc)
+        self.links = self.arm.joints
         try:
-            if self.ur5:
-                self.ref = pose_signals.reference(sc["reference"], self.t)
-            else:
-                self.ref = signals.reference(sc["reference"], self.t, base_dir)
-                signals.check_reachable(self.ref, [sc["plant"]["l%d" % i] for i in range(1, self.links + 1)], self.t)
+            self.ref = self.arm.reference(sc["reference"], self.t, base_dir)
+            self.arm.check_reachable(self.ref, sc["plant"], self.t)
             self.tau_d = signals.disturbance(sc["disturbance"], self.t, sc["noise"]["seed"], self.links)
             self.noise = signals.sensor_noise(sc["noise"], self.t, sc["noise"]["seed"])
         except signals.SignalError as exc:
             raise RunError(str(exc)) from None
         self.scenario = sc
+        self._diagram = None
 
     def diagram(self, sources="arrays"):
-        """The scenario's closed loop as a harness.cosim.diagram.Diagram (harness.core.closed_loop)."""
-        return closed_loop.diagram(self, sources)
+        """The scenario's closed loop as a harness.cosim.diagram.Diagram (harness.core.closed_loop); the
+        arrays form is made once."""
+        if sources != "arrays":
+            return closed_loop.diagram(self, sources)
+        if self._diagram is None:
+            self._diagram = closed_loop.diagram(self, sources)
+        return self._diagram
 
     def master(self):
         """A Master of the scenario's closed loop with its signals as arrays, as `harness run` steps it."""
-        sim = self.scenario["simulation"]
-        return Master(self.diagram(), sim["ordering"], sim["loop"], locations.native_dir())
+        return Master(self.diagram(), self.scenario["simulation"]["ordering"], self.loop, locations.native_dir())
+
+
+def prepare(source, sets=(), reference_csv=None):
+    """Step one: a Prepared run of a scenario (a built-in name, a TOML file or a dict) with --set
+    assignments; ScenarioError or RunError in one line."""
+    return Prepared(source, sets, reference_csv)
 
 
 def simulate(prepared, on_progress=None, decimation=None):
-    """Run the master; returns (Result, table) where table maps CSV column -> array.
+    """Step two: run the master; returns (Result, table) where table maps CSV column -> array.
 
     decimation: the rows that will be stored (default the scenario's); the
     master reads Boolean outputs only there (and wherever an FMU logged).
@@ -186,41 +182,43 @@ def simulate(prepared, on_progress=None, decimation=None):
     with prepared.master() as master:
         try:
             result = master.run(decimation or sim["decimation"], on_progress)
-        except (ConfigError, KeyError) as exc:
+        except ConfigError as exc:
             raise RunError(str(exc).strip('"')) from None
+    return result, assemble(result, prepared)
+
+
+def assemble(result, prepared):
+    """The run's table {CSV column: array} from the master's record, in the arm's column order
+    (harness.core.arms.Arm.columns) with the controller's other outputs and Booleans after its base ones."""
+    arm = prepared.arm
     cols = {name: i for i, name in enumerate(result.columns)}
     rec = result.record
-    rows = len(result.time)
-    links = prepared.links
-    ur5 = prepared.ur5
-    plant_side = measured(links) + (POSE + JOINT_ORIGINS if ur5 else ("x", "y"))
-    references = tuple(prepared.ref.columns()) if ur5 else REFERENCE
+    plant_side = arm.plant_columns()
     table = {"time": result.time}
-    for name in base_columns("ur5" if ur5 else links)[1:]:  # the plant's outputs, then the reference and torque at the controller
+    for name in arm.base_columns()[1:]:  # the plant's outputs, then the reference and torque at the controller
         source = "plant." if name in plant_side else "controller."
         table[name] = rec[:, cols[source + name]]
+    skip = set(arms.torques(arm.joints)) | set(arm.reference_columns) | set(plant_side)
     for name, column in result.signals().items():  # the controller's other outputs
         comp, _, var = name.partition(".")
-        if comp == "controller" and var not in torques(links) and var not in references and var not in plant_side:
+        if comp == "controller" and var not in skip:
             table[var] = column
     for j, name in enumerate(result.bool_columns):
         if name.partition(".")[0] not in schema.DEVICES:
             table[name.partition(".")[2]] = result.bool_record[:, j]
-    for i in range(1, links + 1):
+    for i in range(1, arm.joints + 1):
         table["tau_d%d" % i] = rec[:, cols["plant.tau_d%d" % i]]
-    if ur5:
-        table.update({name: rec[:, cols["plant." + name]] for name in JOINT_ORIGINS})
-    if prepared.device_fmus:
-        table.update(_device_table(result, prepared, cols))
-    assert all(len(v) == rows for v in table.values())
-    return result, table
+    table.update({name: rec[:, cols["plant." + name]] for name in arm.trailing_plant_columns()})
+    table.update(_device_table(result, prepared, cols))
+    assert all(len(v) == len(result.time) for v in table.values())
+    return table
 
 
 def _device_table(result, prepared, cols):
-    """The device columns (device_columns) of a run: the sensor's outputs, the actuator's torques
-    and its `saturated` (-1 where not read, as every Boolean)."""
+    """The device columns (harness.core.arms.device_columns) of a run: the sensor's outputs, the actuator's
+    torques and its `saturated` (-1 where not read, as every Boolean)."""
     table = {}
-    for name in device_columns(prepared.links, tuple(prepared.device_fmus)):
+    for name in arms.device_columns(prepared.links, tuple(prepared.device_fmus)):
         if name == "saturated":
             table[name] = result.bool_record[:, result.bool_columns.index("actuator.saturated")]
         elif name.startswith("tau_act"):
@@ -249,25 +247,13 @@ def _fail_on_guard(result, table):
                      "runs ok): %s" % (result.failed_at, warnings[0] if warnings else "no warning logged"))
 
 
-def compute_kpis(table, reference_type=None):
-    """The KPIs of a full-rate table (harness.core.kpis); reference_type ([reference] type) sets the problem.
-
-    A "point" reference is regulation, any other tracking (kpis.problem_of); None leaves
-    rms_error_after_transient None. With an actuator (tau_act* and `saturated` columns) the torque
-    KPIs are of the applied torques tau_act*, and chattering_command of the commands tau*.
+def compute_kpis(table, arm, reference_type=None):
+    """The KPIs of a full-rate table of an arm's run (harness.core.arms.Arm.compute_kpis); reference_type
+    ([reference] type) sets the problem (kpis.problem_of): a "point" reference is regulation, any other
+    tracking; None leaves rms_error_after_transient None. With an actuator (tau_act* and `saturated`
+    columns) the torque KPIs are of the applied torques tau_act*, and chattering_command of the commands tau*.
     """
-    if "z" in table and "qw_ref" in table:   # a UR5 run (harness.core.pose_kpis)
-        if len(table["time"]) < 2:
-            return {name: None for name in pose_kpis.NAMES}
-        return pose_kpis.compute(table, kpis.problem_of(reference_type))
-    commands = [table[name] for name in torques(MAX_LINKS) if name in table]
-    applied = [table["tau_act%d" % i] for i in range(1, len(commands) + 1) if "tau_act%d" % i in table]
-    if len(table["time"]) < 2:
-        return {name: None for name in kpis.NAMES + (kpis.COMMAND if applied else ())}
-    # with an actuator the torque KPIs are of the torque the arm felt, the command's variation beside them
-    return kpis.compute(table["time"], table["x"], table["y"], table["x_ref"], table["y_ref"], *(applied or commands),
-                        problem=kpis.problem_of(reference_type), saturated=table.get("saturated"),
-                        commands=commands if applied else None)
+    return arm.compute_kpis(table, kpis.problem_of(reference_type))
 
 
 def _atomic_write(path, text):
@@ -296,25 +282,30 @@ def write_csv(path, table, decimation=1):
     _atomic_write(path, "\n".join(lines) + "\n")
 
 
-def execute(prepared, out_dir, on_progress=None, store_decimation=None, on_table=None):
-    """Simulate and write the run's three files into out_dir; returns the kpis.json dict.
+def execute(prepared, out_dir, on_progress=None, store_decimation=None):
+    """Simulate and write the run's three files into out_dir; returns the RunResult.
 
-    on_table(table), if given, receives the full-rate table (CSV column -> array)
-    before the decimated CSV is written. A time series that would not fit out_dir's
-    free space is refused before the run (RunError); a write that finds no space
-    left ends the run with NoSpaceError.
+    A time series that would not fit out_dir's free space is refused before the run (RunError); a
+    write that finds no space left ends the run with NoSpaceError.
     """
-    infos = {"plant": ModelInfo.of(prepared.plant_fmu), "controller": ModelInfo.of(prepared.ctrl_fmu)}
-    infos.update({section: ModelInfo.of(path) for section, path in prepared.device_fmus.items()})
-    problem = budget.disk_problem(prepared.scenario, infos, out_dir, store_decimation)
+    problem = budget.disk_problem(prepared.scenario, prepared.infos, out_dir, store_decimation)
     if problem:
         raise RunError(problem)
+    out_dir = Path(out_dir)
     try:
-        return _execute(prepared, Path(out_dir), on_progress, store_decimation, on_table)
+        begin(prepared, out_dir)
+        wall = _time.perf_counter()
+        dec = store_decimation or prepared.scenario["simulation"]["decimation"]
+        result, table = simulate(prepared, on_progress, dec)
+        wall = _time.perf_counter() - wall
+        report = write(prepared, result, table, out_dir, dec, begun=True)
     except OSError as exc:
         if exc.errno == errno.ENOSPC:
             raise NoSpaceError("no space left on device") from None
         raise
+    return RunResult(status=report["status"], reason=report.get("reason", ""), failed_at=report.get("failed_at"),
+                     kpis=dict(report["kpis"]), series=table, scenario=prepared.scenario, out=out_dir,
+                     steps=report["steps"], wall_time_s=wall, loop=result.loop, arm=prepared.arm, report=report)
 
 
 def recorded(sc, fmus):
@@ -333,7 +324,9 @@ def recorded(sc, fmus):
     return resolved
 
 
-def _execute(prepared, out_dir, on_progress, store_decimation, on_table):
+def begin(prepared, out_dir):
+    """Before the simulation: out_dir made, a CSV reference copied in, scenario.toml written (a run
+    that fails keeps them)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     sc = prepared.scenario
     if sc["reference"]["type"] == "csv":  # the run folder carries its own copy of the table
@@ -341,15 +334,17 @@ def _execute(prepared, out_dir, on_progress, store_decimation, on_table):
         src = src if src.is_absolute() else prepared.base_dir / src
         if src.resolve() != (out_dir / "reference.csv").resolve():
             shutil.copyfile(src, out_dir / "reference.csv")
-    fmus = dict({"plant": prepared.plant_fmu, "controller": prepared.ctrl_fmu}, **prepared.device_fmus)
-    _atomic_write(out_dir / "scenario.toml", scn.dump(recorded(sc, fmus)))
-    wall = _time.perf_counter()
-    dec = store_decimation or sc["simulation"]["decimation"]
-    result, table = simulate(prepared, on_progress, dec)
-    wall = _time.perf_counter() - wall
-    if on_table is not None:
-        on_table(table)
-    write_csv(out_dir / "timeseries.csv", table, dec)
+    _atomic_write(out_dir / "scenario.toml", scn.dump(recorded(sc, prepared.fmus)))
+
+
+def write(prepared, result, table, out_dir, decimation, begun=False):
+    """Step three: timeseries.csv (every decimation-th row and the last) and kpis.json of a simulated
+    run, with scenario.toml unless `begin` wrote it (begun); returns kpis.json's dict. A guarded
+    singularity fails an ok run here where [simulation] on_singular = "fail"."""
+    sc, out_dir = prepared.scenario, Path(out_dir)
+    if not begun:
+        begin(prepared, out_dir)
+    write_csv(out_dir / "timeseries.csv", table, decimation)
     if result.status == "ok" and sc["simulation"]["on_singular"] == "fail":
         _fail_on_guard(result, table)
     report = {"status": result.status}
@@ -358,9 +353,11 @@ def _execute(prepared, out_dir, on_progress, store_decimation, on_table):
         report["failed_at"] = result.failed_at
     report["name"] = sc.get("name", "")
     report["steps"] = max(len(table["time"]) - 1, 0)
-    report["kpis"] = compute_kpis(table, sc["reference"].get("type", schema.default_type("reference")))
+    report["kpis"] = compute_kpis(table, prepared.arm, sc["reference"].get("type", schema.default_type("reference")))
     report["singular_fraction"] = (float(np.mean(table["singular"][table["singular"] >= 0]))
                                    if "singular" in table and (table["singular"] >= 0).any() else None)
+    report["arm"] = prepared.arm.name
+    # not in kpis.json: the wall time and the loop (the files of two identical runs are identical,
+    # whichever loop ran)
     _atomic_write(out_dir / "kpis.json", json.dumps(report, indent=2, allow_nan=False) + "\n")
-    # not in kpis.json: the files of two identical runs must be identical, whichever loop ran
-    return dict(report, wall_time_s=wall, loop=result.loop)
+    return report

@@ -13,7 +13,8 @@ harness.core.signals). Optional: [sensor] and [actuator], the encoder and the ac
 parameters (`fmu` and `step` as the controller's; absent, the loop has no devices and the
 resolved scenario no such tables); [hardware] `preset`, a named set of [sensor], [actuator] and
 [controller] keys (schema.HARDWARE_PRESETS) expanded first, the scenario's own keys winning; and
-top-level `name` and `description`.
+top-level `name` and `description`. A resolved scenario also has [arm] `name`, the arm its
+[plant] chose (harness.core.arms; given, it must agree with [plant]).
 
 A resolved scenario lists every value the run used, FMU start values
 included, so writing it back (`dump`) and running that file reproduces
@@ -27,31 +28,14 @@ from pathlib import Path
 
 from ..fmus import build, locations
 from ..cosim import diagram
-from . import schema, thesis, ur5_study
+from . import arms, schema, thesis, ur5_study
 
-SECTIONS = ("simulation", "plant", "controller", "reference", "disturbance", "noise") + schema.DEVICES + ("hardware",)
-OPTIONAL = schema.DEVICES + ("hardware",)  # sections a resolved scenario has only where the scenario gives them
+SECTIONS = ("simulation", "plant", "controller", "reference", "disturbance", "noise") + schema.DEVICES + ("hardware", "arm")
+OPTIONAL = schema.DEVICES + ("hardware", "arm")  # sections a resolved scenario has only where the scenario gives them
 TOP_KEYS = ("name", "description")
 SIMULATION = {"start": 0.0, "stop": 1.0, "step": 1e-4, "ordering": "gauss-seidel", "decimation": 1,
               "on_singular": "fail", "loop": "auto", "fmi": 2}
-# The project's FMUs by number of links ([plant] links) and controller type.
-PLANT_FMUS = {2: "Manipulator.fmu", 3: "Manipulator3.fmu", "ur5": "Ur5.fmu"}
-CONTROLLER_FMUS = {2: {"cv_smc": "CvSmc.fmu", "rv_smc": "RvSmc.fmu", "sfc": "Sfc.fmu", "pid": "Pid.fmu"},
-                   3: {"cv_smc": "CvSmc3.fmu", "rv_smc": "RvSmc3.fmu"},
-                   # the UR5's task-space laws under the planar ones' names, so the tables line up
-                   "ur5": {"cv_smc": "QuatSmc.fmu", "rv_smc": "RvSmc6.fmu"}}
-# The device FMUs by section and number of links.
-DEVICE_FMUS = {"sensor": {2: "Encoder.fmu", 3: "Encoder3.fmu"}, "actuator": {2: "Actuator.fmu", 3: "Actuator3.fmu"}}
-CONTROLLER_TYPES = tuple(CONTROLLER_FMUS[2])
-# Why a type has no FMU for more links (README, "The 3-link arm").
-NOT_BUILT = {"sfc": "it feedback-linearises the joint coordinates of a unique inverse kinematics, which a "
-                    "redundant arm does not have",
-             "pid": "it controls joint angles from a unique inverse kinematics, which a redundant arm does not have"}
-# Why a type has no FMU for the UR5 (docs/scenarios.md, "The UR5").
-NOT_BUILT_UR5 = {"sfc": "it feedback-linearises the joint coordinates of a unique inverse kinematics, and the "
-                        "6-joint arm's analytic one has up to eight branches; the UR5 study is of task-space laws",
-                 "pid": "it controls joint angles from a unique inverse kinematics, and the 6-joint arm's analytic "
-                        "one has up to eight branches; the UR5 study is of task-space laws"}
+CONTROLLER_TYPES = arms.CONTROLLER_TYPES
 
 
 class ScenarioError(ValueError):
@@ -191,8 +175,7 @@ def resolve(scenario, base_dir="."):
     if not math.isfinite(n) or abs(n - round(n)) > 1e-9 * max(1.0, n):  # inf: 1e308 - -1e308
         raise ScenarioError("[simulation] (stop - start) / step = %.12g is not a whole number of steps" % n)
 
-    links = _resolve_plant(out)
-    arm = "ur5" if is_ur5(out) else links
+    arm = _resolve_plant(out)
     ctrl = out["controller"]
     if "type" not in ctrl:
         raise ScenarioError("[controller] type is missing: it must be %s" % schema.alternatives(CONTROLLER_TYPES))
@@ -200,20 +183,14 @@ def resolve(scenario, base_dir="."):
     if problem:
         raise ScenarioError(problem)
     if "fmu" not in ctrl:
-        if ctrl["type"] not in CONTROLLER_FMUS[arm]:
-            if arm == "ur5":
-                raise ScenarioError("[controller] type = %s has no UR5 FMU: %s (UR5 controllers: %s)"
-                                    % (schema.as_toml(ctrl["type"]), NOT_BUILT_UR5[ctrl["type"]],
-                                       ", ".join(CONTROLLER_FMUS[arm])))
-            raise ScenarioError("[controller] type = %s has no %d-link FMU: %s (%d-link controllers: %s)"
-                                % (schema.as_toml(ctrl["type"]), links, NOT_BUILT[ctrl["type"]], links,
-                                   ", ".join(CONTROLLER_FMUS[links])))
-        ctrl["fmu"] = CONTROLLER_FMUS[arm][ctrl["type"]]
-    devices = [d for d in schema.DEVICES if d in out]
-    if arm == "ur5" and devices:
-        raise ScenarioError("[%s]: the UR5 has no encoder or actuator FMU; leave [sensor] and [actuator] out"
-                            % devices[0])
-    _resolve_devices(out, links)
+        problem = arm.refusal(ctrl["type"])
+        if problem:
+            raise ScenarioError(problem)
+        ctrl["fmu"] = arm.controller_fmus[ctrl["type"]]
+    problem = arm.devices_refusal([d for d in schema.DEVICES if d in out])
+    if problem:
+        raise ScenarioError(problem)
+    _resolve_devices(out, arm)
     for section in ("plant", "controller") + tuple(d for d in schema.DEVICES if d in out):
         problem = schema.key_problem(section, "fmu", out[section]["fmu"], schema.PATH)
         if problem:
@@ -225,47 +202,27 @@ def resolve(scenario, base_dir="."):
     for section in schema.RATED:
         if section in out:
             factor(out, section)
+    out["arm"] = arm.record()
     return out
-
-
-def is_ur5(scenario):
-    """Whether a scenario's [plant] is the UR5 (model = "ur5"), not a planar arm."""
-    return (scenario.get("plant") or {}).get("model") == "ur5"
-
-
-def joints(scenario):
-    """The number of joints of a resolved scenario's arm: the planar arm's links, the UR5's 6."""
-    return schema.UR5_JOINTS if is_ur5(scenario) else scenario["plant"]["links"]
 
 
 def _resolve_plant(out):
     """Check [plant]'s structural keys and put them first (`fmu`, then `links` or `model`, one order
-    however the scenario was put together); returns the number of joints."""
+    however the scenario was put together); returns the arm (harness.core.arms)."""
     plant = out["plant"]
     problem = schema.table_problem("plant", plant, schema.PLANT)
     if problem:
         raise ScenarioError(problem)
-    if plant.get("model") == "ur5":
-        if "links" in plant:
-            raise ScenarioError("[plant] links = %s: `links` is the planar arm's; the UR5 (model = \"ur5\") "
-                                "has 6 joints" % schema.as_toml(plant["links"]))
-        problem = schema.ur5_problem(out)
-        if problem:
-            raise ScenarioError(problem)
-        out["plant"] = dict({"fmu": plant.get("fmu", PLANT_FMUS["ur5"]), "model": "ur5"},
-                            **{k: v for k, v in plant.items() if k not in ("fmu", "model")})
-        return schema.UR5_JOINTS
-    plant.setdefault("links", schema.LINKS[0])
-    problem = schema.joint_problem(out, plant["links"])
+    try:
+        arm = arms.describe(out)
+        table = arm.plant_table(plant)
+    except arms.ArmError as exc:
+        raise ScenarioError(str(exc)) from None
+    problem = arm.joint_problem(out)   # on the table as given: the first problem in the user's order
     if problem:
         raise ScenarioError(problem)
-    links = plant["links"]
-    # a planar scenario's resolved table is what it was before the UR5: `model` only where it is given
-    head = {"fmu": plant.get("fmu", PLANT_FMUS[links]), "links": links}
-    if "model" in plant:
-        head["model"] = plant["model"]
-    out["plant"] = dict(head, **{k: v for k, v in plant.items() if k not in ("fmu", "links", "model")})
-    return links
+    out["plant"] = table
+    return arm
 
 
 def expand_hardware(scenario):
@@ -302,7 +259,7 @@ def expand_hardware(scenario):
     return out
 
 
-def _resolve_devices(out, links):
+def _resolve_devices(out, arm):
     """[sensor] and [actuator], where given: their FMU and their step [s] first. The sensor samples
     at the controller's step unless told otherwise, the actuator at the plant's (the base step)."""
     steps = {"sensor": out["controller"].get("step", out["simulation"]["step"]),
@@ -310,7 +267,7 @@ def _resolve_devices(out, links):
     for section in schema.DEVICES:
         if section in out:
             table = out[section]
-            out[section] = dict({"fmu": table.get("fmu", DEVICE_FMUS[section][links]),
+            out[section] = dict({"fmu": table.get("fmu", arm.device_fmus[section]),
                                  "step": table.get("step", steps[section])},
                                 **{k: v for k, v in table.items() if k not in ("fmu", "step")})
 

@@ -286,11 +286,8 @@ def scenario_problem(scenario, declared, unknown=True):
     problem = table_problem(None, scenario, TOP) or simulation_problem(scenario["simulation"])
     for section in ("reference", "disturbance", "noise"):
         problem = problem or signal_problem(section, scenario[section])
+    # (the joints the keys name were checked by the arm's description: harness.core.scenario.resolve)
     problem = problem or table_problem("plant", scenario["plant"], PLANT)
-    if scenario["plant"].get("model") == "ur5":
-        problem = problem or ur5_problem(scenario)
-    else:
-        problem = problem or joint_problem(scenario, scenario["plant"].get("links", LINKS[0]))
     for section in ("plant", "controller"):
         problem = problem or parameters_problem(section, scenario[section], declared[section], unknown)
     problem = problem or table_problem("controller", scenario["controller"], CONTROLLER)

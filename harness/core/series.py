@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import kpis
+from . import arms, kpis
 
 ENVELOPE_ROWS = 1000
 ENVELOPE_FILE = "envelope.csv"
@@ -40,8 +40,9 @@ def window_steps(n_rows):
     return w + (w % 2)
 
 
-def envelope(table, window=None):
-    """Window aggregates of a run table (column -> full-rate array); dict of arrays."""
+def envelope(table, arm, window=None):
+    """Window aggregates of a run table (column -> full-rate array) of an arm's run
+    (harness.core.arms.Arm: its self-motion joint, if redundant); dict of arrays."""
     t = np.asarray(table["time"], dtype=float)
     n = len(t)
     if n == 0:
@@ -80,9 +81,10 @@ def envelope(table, window=None):
     out["cum_eavg"] = cumulative_trapezoid(eavg, t, initial=0.0)[idx]
     out["cum_einf"] = cumulative_trapezoid(einf, t, initial=0.0)[idx]
     out["cum_uinf"] = cumulative_trapezoid(uinf, t, initial=0.0)[idx]
-    if "theta3" in table:  # the redundant arm's self-motion: how far joint 3 goes, how fast the null space moves
-        a = np.asarray(table["theta3"], float)
-        out["theta3_min"], out["theta3_max"] = mn(a), mx(a)
+    joint = arm.self_motion   # a redundant arm's self-motion: how far its joint goes, how fast the null space moves
+    if joint is not None and joint in table:
+        a = np.asarray(table[joint], float)
+        out[joint + "_min"], out[joint + "_max"] = mn(a), mx(a)
     if "null_speed" in table:
         a = np.asarray(table["null_speed"], float)
         out["null_speed_max"], out["null_speed_mean"] = mx(a), mean(a)
@@ -184,7 +186,7 @@ class RunData:
         ts = self.timeseries
         if (env is None and ts is not None and all(c in ts for c in ENVELOPE_INPUTS)
                 and len(ts["time"]) > 1):
-            env = envelope(ts, window=1)
+            env = envelope(ts, arms.describe(self.scenario), window=1)
         return env
 
     @functools.cached_property

@@ -76,7 +76,6 @@ def _run_task(task, payloads):
     name = sc.get("name", "")
     out = Path(tempfile.mkdtemp(prefix="run-", dir=_stage_dir()))
     scenario_file = None
-    captured = []
     try:
         try:
             folder = _stage_files(task["files"], payloads)
@@ -86,12 +85,13 @@ def _run_task(task, payloads):
         except (scn.ScenarioError, run.RunError, signals.SignalError) as exc:
             report = error_report(name, str(exc))
         else:
-            # run.execute computes the KPIs from every sample; keep its full-rate table for envelope.csv
-            report = run.execute(prepared, out, store_decimation=task["store_decimation"],
-                                 on_table=captured.append)
-            report.pop("wall_time_s", None)
-            if captured and len(captured[0]["time"]):
-                (out / series.ENVELOPE_FILE).write_text(series.envelope_csv(series.envelope(captured[0])))
+            # run.execute computes the KPIs from every sample; its full-rate table gives envelope.csv
+            result = run.execute(prepared, out, store_decimation=task["store_decimation"])
+            report = result.report
+            if len(result.series["time"]):
+                (out / series.ENVELOPE_FILE).write_text(series.envelope_csv(series.envelope(result.series,
+                                                                                           result.arm)))
+            del result   # the full-rate table is not kept while the files are read
     except FmuError as exc:  # an FMU refused its set-up or a step: the simulation failed
         report = _failed_report(name, str(exc))
     except run.RunError as exc:  # the run could not be written (no space left on device): its own words
@@ -101,7 +101,6 @@ def _run_task(task, payloads):
     finally:
         if scenario_file is not None and scenario_file.exists():
             scenario_file.unlink()
-        captured.clear()
     if not (out / "kpis.json").is_file():  # a run that failed before run.execute wrote its files
         (out / "kpis.json").write_text(json.dumps(report, indent=2) + "\n")
         if not (out / "scenario.toml").is_file():
