@@ -15,7 +15,9 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from .core.run import RunResult  # noqa: F401  (one run's result: the API's, the CLI's and the campaign worker's)
+from .core.run import RunResult   # one run's result: the API's, the CLI's and the campaign worker's
+
+__all__ = ["RunResult", "CampaignResult", "run_scenario", "run_campaign", "load_campaign"]
 
 
 def _assignments(sets):

@@ -59,10 +59,10 @@ def _write_animation(path, table, prepared, name):
     [plant]; the spatial arm in 3-D from its joint origins); print the path."""
     from .report import arm, arm3d
 
-    plant, drawing = prepared.scenario["plant"], prepared.arm.drawing
+    plant = prepared.scenario["plant"]
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        if drawing == "spatial":
+        if prepared.arm.three_d:
             frames = arm3d.animate(path, table, title=f"{name}, {prepared.arm.name.upper()}")
         else:
             frames = arm.animate(path, table, arm.plant_lengths(plant),
@@ -166,6 +166,41 @@ def _prog():
     return "arm-cosim" if Path(sys.argv[0]).name == "arm-cosim" else "python -m harness"
 
 
+def _add_bench(sub):
+    """The `bench` subcommand: which benchmark, and how many rounds."""
+    p = sub.add_parser("bench", help="measure the co-simulation step against the raw FMI floor and the "
+                                     "3-link arm's against the 2-link's, or a whole campaign (--campaign thesis)")
+    p.add_argument("--campaign", metavar="NAME", help="time a whole campaign instead (e.g. thesis)")
+    p.add_argument("--jobs", type=int, default=None, help="worker processes for --campaign")
+    p.add_argument("--speedup", action="store_true", help="with --campaign: also time --jobs 1 and report the ratio")
+    p.add_argument("--loops", action="store_true",
+                   help="with --campaign: time it with the Python stepping loop, then the native one, and the ratio")
+    p.add_argument("--rounds", type=int, default=5,
+                   help="alternating rounds (harness vs floor: 10 000 steps each; --links: 5000 steps per "
+                        "controller and arm)")
+    p.add_argument("--links", action="store_true",
+                   help="only the 3-link arm against the 2-link (CV-SMC and RV-SMC: the master's loop, and "
+                        "each FMU's doStep alone), which the default output also ends with")
+    p.add_argument("--loader", action="store_true",
+                   help="only the FMUs' binary per call: the loader and wrapper against the wrapper alone "
+                        "and pythonfmu's own library (getReal, setReal, doStep; FMI 2.0 and 3.0)")
+    p.add_argument("--fmi", action="store_true",
+                   help="only the FMI 3.0 FMUs' loop against the FMI 2.0 ones', which the default output also has")
+    p.add_argument("--ur5-loop", action="store_true",
+                   help="only the UR5's closed loop (QuatSmc and RvSmc6, FMI 2.0 and 3.0): steps per second")
+    p.add_argument("--engines", action="store_true",
+                   help="instead: harness (Jacobi) vs libcosim vs Ecos on the same exported loop, pinned "
+                        "to one CPU and not, each run in its own process")
+    p.add_argument("--repeats", type=int, default=3, help="with --engines: runs per engine and pinning")
+    p.add_argument("--ur5", action="store_true",
+                   help="only the UR5 plant: its doStep alone at max_step = 1e-4 s and its physics calls "
+                        "(mass matrix, bias, forward dynamics)")
+    p.add_argument("--ur5-steps", action="store_true",
+                   help="only the UR5 plant's accuracy against its max_step (1e-4 to 2e-3 s, against 1e-5 s) "
+                        "on a free swing and a PD motion of 1 s")
+    p.set_defaults(func=_cmd_bench)
+
+
 def make_parser():
     parser = argparse.ArgumentParser(
         prog=_prog(),
@@ -202,37 +237,7 @@ def make_parser():
                         "also of a failed run")
     p.set_defaults(func=_cmd_run)
 
-    p = sub.add_parser("bench", help="measure the co-simulation step against the raw FMI floor and the "
-                                     "3-link arm's against the 2-link's, or a whole campaign (--campaign thesis)")
-    p.add_argument("--campaign", metavar="NAME", help="time a whole campaign instead (e.g. thesis)")
-    p.add_argument("--jobs", type=int, default=None, help="worker processes for --campaign")
-    p.add_argument("--speedup", action="store_true", help="with --campaign: also time --jobs 1 and report the ratio")
-    p.add_argument("--loops", action="store_true",
-                   help="with --campaign: time it with the Python stepping loop, then the native one, and the ratio")
-    p.add_argument("--rounds", type=int, default=5,
-                   help="alternating rounds (harness vs floor: 10 000 steps each; --links: 5000 steps per "
-                        "controller and arm)")
-    p.add_argument("--links", action="store_true",
-                   help="only the 3-link arm against the 2-link (CV-SMC and RV-SMC: the master's loop, and "
-                        "each FMU's doStep alone), which the default output also ends with")
-    p.add_argument("--loader", action="store_true",
-                   help="only the FMUs' binary per call: the loader and wrapper against the wrapper alone "
-                        "and pythonfmu's own library (getReal, setReal, doStep; FMI 2.0 and 3.0)")
-    p.add_argument("--fmi", action="store_true",
-                   help="only the FMI 3.0 FMUs' loop against the FMI 2.0 ones', which the default output also has")
-    p.add_argument("--ur5-loop", action="store_true",
-                   help="only the UR5's closed loop (QuatSmc and RvSmc6, FMI 2.0 and 3.0): steps per second")
-    p.add_argument("--engines", action="store_true",
-                   help="instead: harness (Jacobi) vs libcosim vs Ecos on the same exported loop, pinned "
-                        "to one CPU and not, each run in its own process")
-    p.add_argument("--repeats", type=int, default=3, help="with --engines: runs per engine and pinning")
-    p.add_argument("--ur5", action="store_true",
-                   help="only the UR5 plant: its doStep alone at max_step = 1e-4 s and its physics calls "
-                        "(mass matrix, bias, forward dynamics)")
-    p.add_argument("--ur5-steps", action="store_true",
-                   help="only the UR5 plant's accuracy against its max_step (1e-4 to 2e-3 s, against 1e-5 s) "
-                        "on a free swing and a PD motion of 1 s")
-    p.set_defaults(func=_cmd_bench)
+    _add_bench(sub)
 
     p = sub.add_parser("export-ssp", help="write a scenario as an SSP 1.0 archive (FMUs, .ssd, .ssv)",
                        description="Write SCENARIO's FMUs, connections, start values and experiment as an "

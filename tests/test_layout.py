@@ -109,3 +109,56 @@ def test_fmu_runtime_code_is_plain_python():
             for imp in _imports(path):
                 top = imp.split(".")[0]
                 assert top not in ("harness", "numpy", "scipy", "fmpy"), (path, imp)
+
+
+# What tells one arm from another: the arms' names, their [plant] keys, and the columns and KPI names
+# only one arm has. Only harness/core/arms.py (the arms' one description) may test a value against them.
+ARM_MARKERS = {"ur5", "planar", "spatial", "model", "links", "z", "qw", "qw_ref", "z_ref", "theta3", "joint1_x",
+               "int_avg_error", "rms_angle_after_transient"}
+ARMS_HOME = HARNESS / "core" / "arms.py"
+
+
+def _arm_tests(path):
+    """(line, text) of the places in a file that compare a value with an arm marker, or look up a marker
+    key of a scenario's [plant] to compare it."""
+    tree = ast.parse(path.read_text())
+    out = []
+
+    def marker(node):
+        if isinstance(node, ast.Constant) and isinstance(node.value, str) and node.value in ARM_MARKERS:
+            return True
+        # plant.get("model"), plant["links"], ...: a marker key read to be compared
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr == "get":
+            return bool(node.args) and marker(node.args[0])
+        if isinstance(node, ast.Subscript):
+            return marker(node.slice)
+        return False
+
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Compare):
+            operands = [node.left] + node.comparators
+            if any(marker(o) for o in operands) and any(isinstance(op, (ast.Eq, ast.NotEq, ast.In, ast.NotIn))
+                                                         for op in node.ops):
+                out.append((node.lineno, ast.unparse(node)))
+    return out
+
+
+def test_one_place_tells_which_arm_a_run_is():
+    bad = []
+    for path in sorted(HARNESS.rglob("*.py")):
+        if path == ARMS_HOME:
+            continue
+        bad += ["%s:%d: %s" % (path.relative_to(ROOT), line, text) for line, text in _arm_tests(path)]
+    assert not bad, "tests for an arm outside harness/core/arms.py (ask its description instead):\n" + "\n".join(bad)
+
+
+def test_the_arm_test_finds_what_it_is_for(tmp_path):
+    probe = tmp_path / "probe.py"
+    probe.write_text('def f(sc, table, k):\n'
+                     '    a = sc["plant"].get("model") == "ur5"\n'
+                     '    b = "qw_ref" in table\n'
+                     '    c = "int_avg_error" not in k\n'
+                     '    d = sc["plant"]["links"] == 3\n'
+                     '    e = "x" in table\n')
+    assert [line for line, _ in _arm_tests(probe)] == [2, 3, 4, 5]
+    assert _arm_tests(ARMS_HOME), "the arms' description tests the arm: the test sees it"

@@ -73,7 +73,8 @@ class Arm:
 
     name: the `[arm] name` a resolved scenario records; joints: the joint count; plant_fmu,
     controller_fmus {type: file}, device_fmus {section: file} ({}: no devices): the project's FMUs;
-    drawing: how the report and `run --animate` draw it ("planar", "spatial").
+    reference_fmu, reference_columns: the reference source FMU and the controller's reference inputs;
+    family: "planar" (drawn in its plane) or "spatial" (drawn in 3-D; its task a tool pose).
     """
 
     name: str
@@ -81,11 +82,15 @@ class Arm:
     plant_fmu: str
     controller_fmus: dict
     device_fmus: dict
-    drawing: str
     reference_fmu: str
     reference_columns: tuple
     self_motion: str = None   # the joint whose range measures the self-motion of a redundant arm
-    tuned_by: str = "planar"  # which of a study's alternatives (harness.studies.tune) applies: `pick`
+    family: str = "planar"
+
+    @property
+    def three_d(self):
+        """Whether the arm is drawn in 3-D (harness.report.arm3d) rather than in its plane (harness.report.arm)."""
+        return self.family == "spatial"
 
     def record(self):
         """The `[arm]` table of a resolved scenario (and kpis.json's "arm")."""
@@ -93,7 +98,7 @@ class Arm:
 
     def pick(self, **by_family):
         """The value of by_family for this arm's family (keys "planar", "spatial")."""
-        return by_family[self.tuned_by]
+        return by_family[self.family]
 
     # --- the time series ----------------------------------------------------------------
 
@@ -213,7 +218,7 @@ class PlanarArm(Arm):
 class SpatialArm(Arm):
     """A spatial chain of revolute joints (the UR5): its tool pose and the task-space laws."""
 
-    tuned_by: str = "spatial"
+    family: str = "spatial"
 
     def base_columns(self):
         return ("time",) + measured(self.joints) + POSE + tuple(c + "_ref" for c in POSE) + torques(self.joints)
@@ -274,14 +279,14 @@ def planar(links):
                          if links == 2 else {"cv_smc": "CvSmc3.fmu", "rv_smc": "RvSmc3.fmu"}),
         device_fmus={"sensor": {2: "Encoder.fmu", 3: "Encoder3.fmu"}[links],
                      "actuator": {2: "Actuator.fmu", 3: "Actuator3.fmu"}[links]},
-        drawing="planar", reference_fmu=TRAJECTORY_FMU, reference_columns=REFERENCE,
+        reference_fmu=TRAJECTORY_FMU, reference_columns=REFERENCE,
         self_motion="theta3" if links == 3 else None)
 
 
 # the UR5's task-space laws under the planar ones' names, so the tables line up
 UR5 = SpatialArm(name="ur5", joints=schema.UR5_JOINTS, plant_fmu="Ur5.fmu",
                  controller_fmus={"cv_smc": "QuatSmc.fmu", "rv_smc": "RvSmc6.fmu"}, device_fmus={},
-                 drawing="spatial", reference_fmu=POSE_TRAJECTORY_FMU, reference_columns=POSE_REFERENCE)
+                 reference_fmu=POSE_TRAJECTORY_FMU, reference_columns=POSE_REFERENCE)
 ARMS = {arm.name: arm for arm in (planar(2), planar(3), UR5)}
 # the built-in matrices' arms (harness.core.thesis, harness.core.ur5_study)
 MATRIX_ARMS = {"thesis": "planar2", "spatial": "ur5"}
@@ -304,10 +309,22 @@ def describe(scenario):
     if not isinstance(table, dict) or set(table) - {"name"}:
         raise ArmError("[arm] has one key, name (the harness writes it); got %s" % schema.as_toml(table))
     recorded = table.get("name")
+    problem = None if recorded is None else schema.key_problem("arm", "name", recorded, schema.Choice(tuple(ARMS)))
+    if problem:
+        raise ArmError(problem)
     if recorded is not None and recorded != chosen.name:
         raise ArmError("[arm] name = %s, but [plant] gives the %s arm (%s); leave [arm] out, the harness writes it"
                        % (schema.as_toml(recorded), chosen.name, ", ".join(sorted(ARMS))))
     return chosen
+
+
+def of_run(scenario):
+    """The Arm of a saved run's scenario.toml (describe), or None where it names no arm the harness has
+    (a folder from elsewhere: the report leaves such a run out of the arms' sections)."""
+    try:
+        return describe(scenario)
+    except ArmError:
+        return None
 
 
 def of_matrix(matrix):

@@ -30,9 +30,12 @@ def joint_count(table):
     return n
 
 
-def is_spatial(table):
-    """Whether a table has what a 3-D drawing needs: joint origins, the tool point and its orientation."""
-    return joint_count(table) > 0 and all(c in table for c in ("time", "x", "y", "z", "qw", "qx", "qy", "qz"))
+DRAWN = ("time", "x", "y", "z", "qw", "qx", "qy", "qz")   # with the joint origins, what a 3-D drawing reads
+
+
+def missing_columns(table):
+    """The columns a 3-D drawing needs that table lacks (joint1_x.. as "joint origins")."""
+    return ([] if joint_count(table) else ["joint origins"]) + [c for c in DRAWN if c not in table]
 
 
 def _col(table, name, rows=None):
@@ -47,7 +50,7 @@ def polyline(table):
     """(finite-row mask, time [s], points (rows, N + 2, 3) [m]): the base origin, the N joint origins
     and the tool point of each row whose time and points are all finite."""
     n = joint_count(table)
-    if not is_spatial(table):
+    if missing_columns(table):
         raise ValueError("the table has no joint origins joint1_x/y/z.. with x, y, z and qw..qz: no spatial "
                          "arm to draw")
     t = np.asarray(table["time"], dtype=float)
@@ -229,13 +232,14 @@ def animate(path, table, fps=25, duration=None, title=None):
 def fig_run_snapshots(job):
     """A report's 3-D snapshot job ({"runs": [(id, axes, folder)], "title", "path"}): fig_snapshots of the
     saved runs that have a spatial arm in their time series; returns the path, or None if none has."""
-    from ..core import series
+    from ..core import arms, series
 
     drawable, notes = [], ""
     for rid, axes, folder in job["runs"]:
         run = series.load_run(folder, rid, axes)
-        ts = run.timeseries
-        if ts is not None and len(ts.get("time", ())) >= 2 and is_spatial(ts) and polyline(ts)[1].size:
+        ts, arm = run.timeseries, arms.of_run(run.scenario)
+        if (ts is not None and arm is not None and arm.three_d and len(ts.get("time", ())) >= 2
+                and not missing_columns(ts) and polyline(ts)[1].size):
             drawable.append((axes["controller"], ts))
             notes += status_note(run)
     title = job["title"] + (notes if len(drawable) == 1 else "")   # one run: its status in the title

@@ -22,6 +22,7 @@ is left out of the comparison. Statements are only made for 3-link runs
 
 import numpy as np
 
+from ..core import arms
 from ..core.kpis import finite
 from ..core.thesis import LABELS
 from . import claims
@@ -31,8 +32,9 @@ PAIR = ("cv_smc", "rv_smc")
 
 
 def is_redundant(run):
-    """Whether a run is of the 3-link arm (its scenario says [plant] links = 3)."""
-    return (run.scenario.get("plant") or {}).get("links") == 3
+    """Whether a run is of a redundant arm, one with self-motion (its description, harness.core.arms)."""
+    arm = arms.of_run(run.scenario)
+    return arm is not None and arm.self_motion is not None
 
 
 def _label(c):

@@ -15,7 +15,7 @@ lower RMS orientation error after the transient, and an integral and a peak of |
 most claims.FAR_LESS of the RV-SMC's.
 """
 
-from ..core import ur5_study
+from ..core import arms, ur5_study
 from ..core.kpis import finite
 from . import claims, plotting
 
@@ -41,8 +41,9 @@ def label(controller):
 
 
 def is_spatial(run):
-    """Whether a run is of the spatial arm: its scenario's [plant] model is "ur5"."""
-    return ((run.scenario or {}).get("plant") or {}).get("model") == "ur5"
+    """Whether a run is of a spatial arm (its description's drawing, harness.core.arms)."""
+    arm = arms.of_run(run.scenario)
+    return arm is not None and arm.three_d
 
 
 def is_spatial_group(members):

@@ -39,7 +39,7 @@ from pathlib import Path
 
 from ..core import kpis as kpi_mod
 from ..core import scenario as scn
-from ..core import thesis, ur5_study
+from ..core import arms, thesis, ur5_study
 from .campaign import Campaign
 from .campaign_file import CampaignError, normalize, read_definition
 
@@ -163,14 +163,14 @@ class Search:
         return min(usable, key=lambda p: (abs(p[1].worst[0] - self.target), p[0]))[1]
 
 
-def _spatial(study):
-    """Whether a study (a normalized campaign, or None for the thesis's) is of the UR5's matrix."""
-    return study is not None and study.get("matrix") == "spatial"
+def arm_of(study):
+    """The arm of a study's matrix (a normalized campaign, or None for the thesis's; harness.core.arms)."""
+    return arms.of_matrix(None if study is None else study.get("matrix"))
 
 
 def targets_of(study):
     """The settling time targets [s] by problem of a study: the thesis's, or the UR5's."""
-    return SPATIAL_TARGETS if _spatial(study) else TARGETS
+    return arm_of(study).pick(planar=TARGETS, spatial=SPATIAL_TARGETS)
 
 
 def _check(problems, controllers, target, study=None):
@@ -357,10 +357,9 @@ def _tunable(controller):
 
 def csv_columns(study=None):
     """tune.csv's columns: CSV_COLUMNS, with a UR5 study's pose KPIs (harness.core.pose_kpis)."""
-    if not _spatial(study):
-        return CSV_COLUMNS
-    from ..core import pose_kpis
-    return CSV_COLUMNS[:7] + tuple(k for k in pose_kpis.NAMES if k != "settling_time")
+    arm = arm_of(study)
+    return arm.pick(planar=CSV_COLUMNS,
+                    spatial=CSV_COLUMNS[:7] + tuple(k for k in arm.kpi_names() if k != "settling_time"))
 
 
 def write_outputs(out, searches, entries, columns=CSV_COLUMNS):

@@ -73,14 +73,17 @@ def test_decimation_1_of_a_long_run_is_refused_for_its_csv_text(fmu_dir):
         run.Prepared(CELL, ["simulation.stop=1000.0"])
 
 
-@pytest.mark.parametrize("sets", [
-    ["simulation.stop=0.05"],
-    ["simulation.stop=0.05", "noise.theta1_deg=0.1", "noise.omega2=0.01", "simulation.decimation=3"],
-    ["simulation.stop=0.05", "plant.links=3", "controller.d_null=1.0", "noise.theta3=0.001"],
-    ["simulation.stop=0.05", "simulation.fmi=3"],
+@pytest.mark.parametrize("cell, sets", [
+    (CELL, ["simulation.stop=0.05"]),
+    (CELL, ["simulation.stop=0.05", "noise.theta1_deg=0.1", "noise.omega2=0.01", "simulation.decimation=3"]),
+    (CELL, ["simulation.stop=0.05", "plant.links=3", "controller.d_null=1.0", "noise.theta3=0.001"]),
+    (CELL, ["simulation.stop=0.05", "simulation.fmi=3"]),
+    (CELL, ["simulation.stop=0.05", "hardware.preset=lab"]),
+    # the UR5's 19 reference signals and its 7 written pose references, not the planar arm's 6 and 2
+    ("spatial/tracking/ideal/cv_smc", ["simulation.stop=0.01"]),
 ])
-def test_the_record_estimate_is_the_masters_record(fmu_dir, fmu3_dir, tmp_path, sets):
-    prepared = run.Prepared(CELL, sets)
+def test_the_record_estimate_is_the_masters_record(fmu_dir, fmu3_dir, tmp_path, cell, sets):
+    prepared = run.Prepared(cell, sets)
     est = budget.estimate(prepared.scenario, _infos(prepared))
     result, table = run.simulate(prepared)
     assert result.status == "ok"

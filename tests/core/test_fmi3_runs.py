@@ -14,6 +14,7 @@ import pytest
 
 from harness.fmus import build
 from harness.cosim import model_info
+from harness.core import arms
 from harness.core import run, scenario as scn, thesis
 
 
@@ -39,7 +40,7 @@ def assert_same(pair):
     assert a.bool_record.tobytes() == b.bool_record.tobytes()
     assert (a.status, a.failed_at) == (b.status, b.failed_at)
     assert a.reason.replace("fmi2", "fmi3") == b.reason
-    assert run.compute_kpis(ta) == run.compute_kpis(tb)
+    assert run.compute_kpis(ta, arms.planar(2)) == run.compute_kpis(tb, arms.planar(2))
 
 
 CELLS = [(name, ordering) for name in thesis.names() for ordering in ("gauss-seidel", "jacobi")]

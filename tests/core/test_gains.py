@@ -44,7 +44,7 @@ def test_time_exponents_follow_from_the_units(fmu_dir, name):
 
 def _settling(name, a, sets=()):
     r = run.Prepared(name, ["controller.time_scale=%r" % a] + list(sets))
-    report = run.execute(r, Path(__import__("tempfile").mkdtemp()))
+    report = run.execute(r, Path(__import__("tempfile").mkdtemp())).report
     assert report["status"] == "ok"
     return report["kpis"]["settling_time"], r.scenario["controller"]
 

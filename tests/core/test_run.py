@@ -7,6 +7,7 @@ import sys
 import numpy as np
 import pytest
 
+from harness.core import arms
 from harness.core import run
 from harness.core import scenario as scn
 
@@ -158,7 +159,7 @@ def test_fmu_failure_mid_run_keeps_partial_results(fmu_dir, tmp_path):
 
 def test_run_api_reports_status_without_raising(fmu_dir, tmp_path):
     prepared = run.Prepared("thesis/regulation/ideal/pid", ["simulation.stop=0.01", "controller.Kp1=1e200"])
-    report = run.execute(prepared, tmp_path / "r")
+    report = run.execute(prepared, tmp_path / "r").report
     assert report["status"] == "failed"
 
 
@@ -252,7 +253,7 @@ def test_a_3_link_run_wires_every_joint_and_reproduces(fmu_dir, tmp_path):
 
 @pytest.mark.parametrize("controller, d_null", [("cv_smc", 1.0), ("rv_smc", 20.0)])
 def test_each_3_link_controller_regulates_and_tracks_the_thesis_problems(fmu_dir, controller, d_null):
-    """Issue 12: |e(1 s)| < 2 mm from the thesis's regulation start; RMS after settling < 5 mm on the
+    """The 3-link arm (docs/study.md, "The 3-link arm"): |e(1 s)| < 2 mm from the thesis's regulation start; RMS after settling < 5 mm on the
     stand-in (the thesis's gains; 2-link figures with them: CV-SMC 0.5 mm, RV-SMC 3.9 mm)."""
     sets = ["plant.links=3", "controller.d_null=%r" % d_null]
     reg = run.Prepared("thesis/regulation/ideal/%s" % controller, sets)
@@ -260,7 +261,7 @@ def test_each_3_link_controller_regulates_and_tracks_the_thesis_problems(fmu_dir
     final = float(np.hypot(table["x"][-1] - table["x_ref"][-1], table["y"][-1] - table["y_ref"][-1]))
     trk = run.Prepared("thesis/tracking/ideal/%s" % controller, sets)
     result, table = run.simulate(trk)
-    k = run.compute_kpis(table)
+    k = run.compute_kpis(table, trk.arm)
     print("3-link %s (d_null %g): |e(1 s)| = %.3g mm regulating; tracking RMS %.3g mm after %.3g s, "
           "theta3 in [%.3g, %.3g] rad, max null_speed after settling %.3g rad/s"
           % (controller, d_null, 1e3 * final, 1e3 * k["rms_error"], k["settling_time"], table["theta3"].min(),
@@ -275,13 +276,13 @@ def test_compute_kpis_takes_the_problem_from_the_reference_type_and_saturation_f
     e = np.where(t < 0.5, 0.1, np.where(t < 1.0, 0.01, 0.001))
     table = {"time": t, "x": 0.2 + e, "y": 0.1 + 0 * t, "x_ref": 0.2 + 0 * t, "y_ref": 0.1 + 0 * t,
              "tau1": np.sin(t), "tau2": np.cos(t)}
-    assert run.compute_kpis(table, "circle")["rms_error_after_transient"] == pytest.approx(0.001)
-    regulation = run.compute_kpis(table, "point")["rms_error_after_transient"]
+    assert run.compute_kpis(table, arms.planar(2), "circle")["rms_error_after_transient"] == pytest.approx(0.001)
+    regulation = run.compute_kpis(table, arms.planar(2), "point")["rms_error_after_transient"]
     after = t >= 0.5
     assert regulation == pytest.approx(np.sqrt(np.mean(e[after] ** 2)))
-    assert run.compute_kpis(table, "point")["saturated_time"] is None
+    assert run.compute_kpis(table, arms.planar(2), "point")["saturated_time"] is None
     table["saturated"] = (t >= 1.0).astype(np.int8)
-    assert run.compute_kpis(table, "point")["saturated_time"] == pytest.approx(0.5)
+    assert run.compute_kpis(table, arms.planar(2), "point")["saturated_time"] == pytest.approx(0.5)
 
 
 def test_with_an_actuator_the_torque_kpis_are_of_the_applied_torque_and_the_command_variation_beside():
@@ -289,11 +290,11 @@ def test_with_an_actuator_the_torque_kpis_are_of_the_applied_torque_and_the_comm
     t = np.arange(2001) * 1e-4
     table = {"time": t, "x": 0.2 + 0 * t, "y": 0.1 + 0 * t, "x_ref": 0.2 + 0 * t, "y_ref": 0.1 + 0 * t,
              "tau1": 40.0 * rng.standard_normal(len(t)), "tau2": 30.0 * rng.standard_normal(len(t))}
-    alone = run.compute_kpis(dict(table), "point")
+    alone = run.compute_kpis(dict(table), arms.planar(2), "point")
     assert "chattering_command" not in alone                 # no actuator: the KPIs of old
     table.update(tau_act1=np.clip(table["tau1"], -5, 5), tau_act2=np.clip(table["tau2"], -5, 5),
                  saturated=np.ones(len(t), dtype=np.int8))
-    felt = run.compute_kpis(table, "point")
+    felt = run.compute_kpis(table, arms.planar(2), "point")
     # by hand: the applied torques' peak, and both total variations per second
     assert felt["max_uinf"] == max(np.abs(table["tau_act1"]).max(), np.abs(table["tau_act2"]).max()) == 5.0
     tv = lambda *us: sum(sum(abs(float(u[k + 1] - u[k])) for k in range(len(u) - 1)) for u in us) / 0.2

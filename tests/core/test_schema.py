@@ -69,6 +69,7 @@ EXTRA_HOSTS = {
 # What the harness's own keys must be (an independent statement of harness.core.values' tables).
 HARNESS_KINDS = {
     (None, "name"): ("text",),
+    ("arm", "name"): ("choice", ("planar2", "planar3", "ur5")),
     ("simulation", "start"): ("number",), ("simulation", "stop"): ("number",),
     ("simulation", "step"): ("positive",), ("simulation", "decimation"): ("count",),
     ("simulation", "ordering"): ("choice", ("gauss-seidel", "jacobi")),

@@ -25,10 +25,8 @@ def regulation(tmp_path_factory):
     """{controller: (kpis.json, table)} of spatial/regulation/ideal/<controller>, 2 s."""
     out = {}
     for c in CONTROLLERS:
-        tables = []
-        report = run.execute(run.Prepared("spatial/regulation/ideal/%s" % c), tmp_path_factory.mktemp(c),
-                             on_table=tables.append)
-        out[c] = (report, tables[0])
+        result = run.execute(run.Prepared("spatial/regulation/ideal/%s" % c), tmp_path_factory.mktemp(c))
+        out[c] = (result.report, result.series)
     return out
 
 
@@ -44,7 +42,7 @@ def test_regulation_reaches_the_set_point_within_1_mm_and_half_a_degree(regulati
 @pytest.mark.parametrize("controller", CONTROLLERS)
 def test_tracking_rms_errors_after_the_transient_are_under_2_mm_and_1_degree(controller, tmp_path):
     prepared = run.Prepared("spatial/tracking/ideal/%s" % controller, ["simulation.stop=2.5"])
-    report = run.execute(prepared, tmp_path)
+    report = run.execute(prepared, tmp_path).report
     assert report["status"] == "ok", report.get("reason")
     k = report["kpis"]
     assert k["rms_error_after_transient"] < 2e-3 and k["rms_angle_after_transient"] < 1.0, k

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from support import reference_model as R
+from harness.core import arms
 from harness.core import kpis, run
 from harness.cosim.diagram import Component, Diagram
 from harness.cosim.master import Master
@@ -73,7 +74,7 @@ def test_smc_with_boundary_layer_matches_monolithic_loop(fmu_dir, problem, contr
 def test_discontinuous_smc_matches_early_and_in_kpis(fmu_dir, problem, controller):
     table, ref = pair(problem, controller)
     assert max_position_gap(table, ref, rows=201) < 1e-6  # the first 0.02 s
-    ours = run.compute_kpis(table)
+    ours = run.compute_kpis(table, arms.planar(2))
     theirs = kpis.compute(ref["time"], ref["x"], ref["y"], ref["x_ref"], ref["y_ref"], ref["tau1"], ref["tau2"])
     for name in THESIS_KPIS:
         assert ours[name] == pytest.approx(theirs[name], rel=0.05), name

@@ -19,6 +19,7 @@ import pytest
 
 from harness.fmus import build, locations
 from harness.cosim import native
+from harness.core import arms
 from harness.core import run, thesis
 
 pytestmark = pytest.mark.skipif(native.library(locations.native_dir()) is None and native.compiler() is None,
@@ -51,7 +52,7 @@ def assert_identical(pair):
     assert (a.status, a.reason, a.failed_at) == (b.status, b.reason, b.failed_at)
     assert a.messages == b.messages
     assert list(ta) == list(tb) and all(ta[k].tobytes() == tb[k].tobytes() for k in ta)
-    ka, kb = run.compute_kpis(ta), run.compute_kpis(tb)
+    ka, kb = run.compute_kpis(ta, arms.planar(2)), run.compute_kpis(tb, arms.planar(2))
     assert ka == kb or all((x == y) or (x != x and y != y) for x, y in zip(ka.values(), kb.values()))
 
 
@@ -152,7 +153,7 @@ def test_a_non_finite_output_is_caught_between_blocks_as_in_python(monkeypatch):
 
 
 def test_native_asked_for_and_not_built_is_one_line(monkeypatch, tmp_path):
-    monkeypatch.setattr(native, "library_path", lambda: tmp_path / "armloop-missing.so")
+    monkeypatch.setattr(native, "library_path", lambda folder: tmp_path / "armloop-missing.so")
     with pytest.raises(run.RunError, match=r"native loop is asked for \(\[simulation\] loop = \"native\"\) but "
                                            r"not built"):
         run.Prepared("thesis/regulation/ideal/pid", ["simulation.loop=native"])
@@ -177,7 +178,7 @@ def test_the_environment_variable_sets_the_loop_for_the_whole_process(fmu_dir, t
 
 
 def test_without_a_compiler_or_with_a_failing_one_the_build_says_so(monkeypatch, tmp_path):
-    monkeypatch.setattr(native, "library_path", lambda: tmp_path / "armloop-x.so")
+    monkeypatch.setattr(native, "library_path", lambda folder: tmp_path / "armloop-x.so")
     lines = []
     monkeypatch.setattr(native, "compiler", lambda: None)
     assert native.build(locations.native_dir(), out=lines.append) is None

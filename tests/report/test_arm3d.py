@@ -95,7 +95,7 @@ def test_snapshots_at_given_times_and_of_a_diverged_run(tmp_path, table, figures
 
 def test_a_table_without_a_spatial_arm_is_refused(tmp_path, table):
     planar = {k: table[k] for k in ("time", "theta1", "theta2", "x", "y", "x_ref", "y_ref")}
-    assert not arm3d.is_spatial(planar) and arm3d.joint_count(planar) == 0 and arm3d.is_spatial(table)
+    assert arm3d.missing_columns(planar) and arm3d.joint_count(planar) == 0 and not arm3d.missing_columns(table)
     with pytest.raises(ValueError, match="no joint origins"):
         arm3d.fig_snapshots(tmp_path / "x.png", [("cv_smc", planar)])
     empty = {k: v[:0] for k, v in table.items()}

@@ -352,3 +352,33 @@ def test_report_compare_puts_both_verdicts_side_by_side(done, tmp_path):
     assert subprocess.run([sys.executable, "-m", "harness", "report", str(done)], capture_output=True,
                           timeout=300).returncode == 0
     assert "| verdict |" in (done / "report.md").read_text()
+
+
+def _strip_arm(folder):
+    """A campaign folder as runs saved it before they recorded their arm: no [arm], no "arm"."""
+    for path in folder.rglob("scenario.toml"):
+        text = path.read_text()
+        assert "\n[arm]\n" in text
+        path.write_text(text[:text.index("\n[arm]\n")] + "\n")
+    for path in folder.rglob("kpis.json"):
+        report = json.loads(path.read_text())
+        report.pop("arm", None)
+        path.write_text(json.dumps(report, indent=2) + "\n")
+
+
+def test_a_folder_saved_before_runs_recorded_their_arm_reports_and_compares_the_same(done, tmp_path):
+    new, old = tmp_path / "new", tmp_path / "old"
+    shutil.copytree(done, new)
+    shutil.copytree(done, old)
+    _strip_arm(old)
+    for folder, other in ((new, None), (old, None), (new, old)):
+        cmd = [sys.executable, "-m", "harness", "report", str(folder)] + (["--compare", str(other)] if other else [])
+        res = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+        assert res.returncode == 0, res.stderr
+        if other is None:
+            (folder / "alone.md").write_text((folder / "report.md").read_text().replace(folder.name, "DIR"))
+    assert (old / "alone.md").read_text() == (new / "alone.md").read_text()
+    md = (new / "report.md").read_text()
+    claims = md[md.index("## Claims of the thesis"):md.index("## Runs that are not ok")]
+    rows = [line for line in claims.splitlines() if line.startswith("| (")]
+    assert len(rows) == 6 and all("Unchanged" in r or "Not comparable" in r for r in rows)

@@ -49,7 +49,7 @@ def test_summary_matches_single_runs(small, tmp_path):
     for c in ("cv_smc", "rv_smc", "sfc", "pid"):
         single = tmp_path / c
         report = run.execute(run.Prepared("thesis/regulation/ideal/%s" % c, ["simulation.stop=0.05"]), single,
-                             store_decimation=5)
+                             store_decimation=5).report
         d = out / "runs" / "regulation" / "ideal" / c
         for name in ("kpis.json", "timeseries.csv", "scenario.toml"):  # bit for bit the run command's files
             assert (d / name).read_bytes() == (single / name).read_bytes(), (c, name)
@@ -316,12 +316,12 @@ def test_every_cell_resolves_to_its_run(name, fmu_dir, tmp_path):
             for file_name, sha in task["files"].items():
                 (folder / file_name).write_bytes(camp.blobs[sha])
         (folder / "scenario.toml").write_text(scn.dump(task["scenario"]))
-        cell, cell_fmus = run.resolve_scenario(*scn.load(folder / "scenario.toml"))
+        cell, cell_fmus, _ = run.resolve_scenario(*scn.load(folder / "scenario.toml"))
         assert scn.dump(cell) == scn.dump(task["scenario"]), task["id"]      # idempotent
         raw, base_dir = scn.load(task["source"])
-        alone, alone_fmus = run.resolve_scenario(scn.apply_sets(raw, scn.anchor_paths(task["sets"], Path.cwd())),
+        alone, alone_fmus, _ = run.resolve_scenario(scn.apply_sets(raw, scn.anchor_paths(task["sets"], Path.cwd())),
                                                  base_dir)
         assert _as_recorded(cell, cell_fmus) == _as_recorded(alone, alone_fmus), task["id"]
         (folder / "alone.toml").write_text(scn.dump(alone))   # the run's resolved scenario, read back
-        again, _ = run.resolve_scenario(scn.load(folder / "alone.toml")[0], base_dir)
+        again, _, _ = run.resolve_scenario(scn.load(folder / "alone.toml")[0], base_dir)
         assert scn.dump(again) == scn.dump(alone), task["id"]
