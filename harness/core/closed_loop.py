@@ -77,7 +77,7 @@ def diagram(prepared, sources="arrays"):
     sim = sc["simulation"]
     plant = Component("plant", prepared.plant_fmu, schema.fmu_parameters("plant", sc["plant"]))
     ctrl = Component("controller", prepared.ctrl_fmu, schema.fmu_parameters("controller", sc["controller"]),
-                     factor=scn.factor(sc, "controller"))
+                     factor=prepared.factors.get("controller", 1))
     devices = _devices(prepared)
     feedback = _feedback(links, devices)
     name = sc.get("name") or ""
@@ -96,7 +96,7 @@ def _devices(prepared):
     """{"sensor": Component, "actuator": Component} of the scenario's devices, those it has."""
     sc = prepared.scenario
     return {section: Component(section, path, schema.fmu_parameters(section, sc[section]),
-                               factor=scn.factor(sc, section))
+                               factor=prepared.factors.get(section, 1))
             for section, path in prepared.device_fmus.items()}
 
 

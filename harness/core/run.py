@@ -139,6 +139,8 @@ class Prepared:
         self.device_fmus = {s: self.fmus[s] for s in schema.DEVICES if s in self.fmus}  # those the scenario has
         sim = sc["simulation"]
         self.loop = native.choose(sim["loop"], locations.native_dir())   # resolve_scenario refused what cannot be
+        # each rated component's multiple of the base step (checked by scenario.resolve)
+        self.factors = {section: scn.factor(sc, section) for section in schema.RATED if section in sc}
         self.n = scn.n_steps(sim)
         self.t = sim["start"] + sim["step"] * np.arange(self.n + 1)
         self.links = self.arm.joints

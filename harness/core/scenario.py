@@ -63,13 +63,13 @@ def load(source):
         if len(parts) != 4:
             raise ScenarioError("built-in scenarios are named %s/<problem>/<variant>/<controller>, "
                                 "got %r" % (kind, text))
-        try:
-            return matrix.scenario(*parts[1:]), Path.cwd()
-        except KeyError:
+        if (parts[1] not in matrix.PROBLEMS or parts[2] not in matrix.VARIANTS
+                or parts[3] not in matrix.CONTROLLERS):
             raise ScenarioError(
                 "unknown built-in scenario %r: problem in {%s}, variant in {%s}, controller in {%s}"
                 % (text, ", ".join(matrix.PROBLEMS), ", ".join(matrix.VARIANTS),
-                   ", ".join(matrix.CONTROLLERS))) from None
+                   ", ".join(matrix.CONTROLLERS)))
+        return matrix.scenario(*parts[1:]), Path.cwd()
     path = Path(text)
     try:
         data = path.read_bytes()
