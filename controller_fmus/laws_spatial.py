@@ -4,10 +4,11 @@ docs/models.md, "The quaternion CV-SMC" and "The 6-joint RV-SMC". Plain Python
 like laws.py. The `*_terms` functions take the nominal model's terms as
 arguments (tool pose p [m] and quaternion, the 6 x n Jacobian J of the
 spatial contract, G, M, C w + G, Jdot w), the measured joint rates w
-[rad/s], the reference `ref` (the 19 values of pose_references.SPATIAL_SIGNALS,
-in that order), the gains and the orientation sign s of the last sample
-(None: not set yet, initialise from eta); `quat_smc` and `rv_smc6` compute
-those terms from a plant_fmu.spatial.SpatialChain and the joint angles q.
+[rad/s], the reference `ref` (a pose_references.PoseReference: p, v, a, q, w, aw),
+the gains and the orientation sign s of the last sample (None: not set yet,
+initialise from eta); `quat_smc` and `rv_smc6` compute those terms from a
+plant_fmu.spatial.SpatialChain and the joint angles q, all from one
+spatial.forward pass (one forward kinematics a step).
 Both return (tau n-tuple [N.m], s, diagnostics, flags), diagnostics as
 DIAGNOSTICS, flags as laws.py (GUARD_JACOBIAN, GUARD_REACH).
 
@@ -123,12 +124,12 @@ def surfaces(lam_p, lam_o, delta, p, q, jac, w, ref, s):
     """
     pdot = _rows_times(jac, (0, 1, 2), w)
     omega = _rows_times(jac, (3, 4, 5), w)
-    e_p = quat.sub(p, ref[0:3])
-    ev = quat.sub(pdot, ref[3:6])
+    e_p = quat.sub(p, ref.p)
+    ev = quat.sub(pdot, ref.v)
     sigma_p = quat.add(e_p, quat.scale(lam_p, ev))
-    eta, v = orientation_error(q, ref[9:13])
+    eta, v = orientation_error(q, ref.q)
     s = hysteresis_sign(eta, v, s, delta)
-    sigma_o = quat.add(quat.scale(lam_o, quat.sub(omega, ref[13:16])), quat.scale(s, v))
+    sigma_o = quat.add(quat.scale(lam_o, quat.sub(omega, ref.w)), quat.scale(s, v))
     return sigma_p, sigma_o, s, eta, v, ev, omega, e_p
 
 
@@ -164,10 +165,10 @@ def quat_smc_terms(gains, p, q, jac, grav, w, ref, s):
 
 def quat_smc(chain, gains, q, w, ref, s):
     """The quaternion CV-SMC of the nominal chain at joint angles q [rad], rates w [rad/s]."""
-    p, tool = spatial.tcp_pose(chain, q)
-    tau, s, diag, _ = quat_smc_terms(gains, p, tool, spatial.jacobian(chain, q), spatial.gravity(chain, q),
-                                     w, ref, s)
-    return tau, s, diag, reach_flag(chain, ref[0:3])
+    # one kinematics pass: the tool pose, J and G all read from it
+    data = spatial.forward(chain, q)
+    tau, s, diag, _ = quat_smc_terms(gains, data.p, data.quat, data.jacobian(), data.gravity(), w, ref, s)
+    return tau, s, diag, reach_flag(chain, ref.p)
 
 
 def rv_smc6_terms(gains, p, q, jac, jdot_w, mass, bias, w, ref, s):
@@ -181,13 +182,13 @@ def rv_smc6_terms(gains, p, q, jac, jdot_w, mass, bias, w, ref, s):
     lam_p, k_p, lam_o, k_o, eps_p, eps_o, delta = gains
     sigma_p, sigma_o, s, eta, v, ev, omega, e_p = surfaces(lam_p, lam_o, delta, p, q, jac, w, ref, s)
     # a_p = pdd_d - ((pdot - pdot_d) + k_p sgn(sigma_p)) / lam_p
-    a_p = tuple(ref[6 + i] - (ev[i] + k_p * sgn(sigma_p[i], eps_p)) / lam_p for i in range(3))
+    a_p = tuple(ref.a[i] - (ev[i] + k_p * sgn(sigma_p[i], eps_p)) / lam_p for i in range(3))
     # vdot = (eta (omega - omega_d) + (omega + omega_d) x v) / 2, v of q q_d* in the base frame
-    w_d = ref[13:16]
+    w_d = ref.w
     we = quat.sub(omega, w_d)
     vdot = quat.scale(0.5, quat.add(quat.scale(eta, we), quat.cross(quat.add(omega, w_d), v)))
     # a_o = omegadot_d - (s vdot + k_o sgn(sigma_o)) / lam_o
-    a_o = tuple(ref[16 + i] - (s * vdot[i] + k_o * sgn(sigma_o[i], eps_o)) / lam_o for i in range(3))
+    a_o = tuple(ref.aw[i] - (s * vdot[i] + k_o * sgn(sigma_o[i], eps_o)) / lam_o for i in range(3))
     rhs = tuple(a - b for a, b in zip(a_p + a_o, jdot_w))
     qdd, guarded = guarded_solve(jac, rhs)
     tau = tuple(sum(m * a for m, a in zip(row, qdd)) + b for row, b in zip(mass, bias))
@@ -196,11 +197,12 @@ def rv_smc6_terms(gains, p, q, jac, jdot_w, mass, bias, w, ref, s):
 
 def rv_smc6(chain, gains, q, w, ref, s):
     """The 6-joint RV-SMC of the nominal chain at joint angles q [rad], rates w [rad/s]."""
-    p, tool = spatial.tcp_pose(chain, q)
-    mass, bias = spatial.model_terms(chain, q, w)
-    tau, s, diag, flags = rv_smc6_terms(gains, p, tool, spatial.jacobian(chain, q), spatial.jdot_w(chain, q, w),
-                                        mass, bias, w, ref, s)
-    return tau, s, diag, flags | reach_flag(chain, ref[0:3])
+    # one kinematics pass: the tool pose, J, Jdot w, M and C w + G all read from it
+    data = spatial.forward(chain, q, w)
+    mass, bias = data.model_terms()
+    tau, s, diag, flags = rv_smc6_terms(gains, data.p, data.quat, data.jacobian(), data.jdot_w(), mass, bias,
+                                        w, ref, s)
+    return tau, s, diag, flags | reach_flag(chain, ref.p)
 
 
 # --- the guarded inverse: docs/models.md, "The 6-joint RV-SMC" -----------------------------------

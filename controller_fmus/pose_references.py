@@ -4,14 +4,17 @@ The spatial controllers' (QuatSmc, RvSmc6) reference inputs, SPATIAL_SIGNALS:
 the tool point's position, velocity and acceleration in the base frame and the
 tool frame's orientation (a unit quaternion (w, x, y, z)), angular velocity
 and angular acceleration, both in the base frame (docs/models.md, "The
-quaternion CV-SMC").
+quaternion CV-SMC"). A sample of them is a PoseReference, the 19 values
+grouped by what they are, so that a law reads each part by its name (ref.q).
 """
 
 import math
+from collections import namedtuple
 
 from plant_fmu import quaternion
 
-__all__ = ["SPATIAL_SIGNALS", "hold", "circle_and_turn", "pose", "pose_circle", "ramp_phase"]
+__all__ = ["SPATIAL_SIGNALS", "LAYOUT", "PoseReference", "hold", "circle_and_turn", "pose", "pose_circle",
+           "ramp_phase"]
 
 # The pose reference signals: the spatial controllers' inputs, in this order.
 SPATIAL_SIGNALS = (
@@ -36,10 +39,35 @@ SPATIAL_SIGNALS = (
     ("awz_ref", "rad/s2", "reference tool angular acceleration, z (base frame)"),
 )
 
+# SPATIAL_SIGNALS grouped, in their order: (PoseReference's field, how many signals it holds), the
+# fields named as harness.core.pose_signals.PoseReference's arrays are
+LAYOUT = (("p", 3), ("v", 3), ("a", 3), ("q", 4), ("w", 3), ("aw", 3))
+_SLICES = tuple(slice(start, start + n) for start, (_, n) in
+                zip([sum(n for _, n in LAYOUT[:k]) for k in range(len(LAYOUT))], LAYOUT))
+_ZERO = (0.0, 0.0, 0.0)
+
+
+class PoseReference(namedtuple("PoseReference", [field for field, _ in LAYOUT])):
+    """One sample of the pose reference, each field a tuple: p [m], v [m/s], a [m/s2] of the tool
+    point; q, the tool frame's unit quaternion (w, x, y, z); w [rad/s] and aw [rad/s2], its angular
+    velocity and acceleration; all in the base frame."""
+
+    __slots__ = ()
+
+    @classmethod
+    def of(cls, values):
+        """The PoseReference of the 19 values in SPATIAL_SIGNALS' order (a tuple or list)."""
+        values = tuple(values)
+        return cls(*(values[s] for s in _SLICES))
+
+    def values(self):
+        """The 19 values in SPATIAL_SIGNALS' order."""
+        return self.p + self.v + self.a + self.q + self.w + self.aw
+
 
 def hold(p, q):
     """A constant pose: the point p [m] and the unit quaternion q, at rest (the 19 values)."""
-    values = tuple(p) + (0.0,) * 6 + tuple(q) + (0.0,) * 6
+    values = PoseReference(tuple(p), _ZERO, _ZERO, tuple(q), _ZERO, _ZERO).values()
     return lambda t: values
 
 
@@ -62,7 +90,7 @@ def circle_and_turn(center, radius, period, q0, axis, amplitude, phase=0.0):
         st, ct = math.sin(w * t), math.cos(w * t)
         theta, rate, accel = amplitude * st, amplitude * w * ct, -amplitude * w * w * st
         q = quaternion.mul(quaternion.exp(quaternion.scale(theta, ax)), q0)
-        return p + v + a + q + quaternion.scale(rate, ax) + quaternion.scale(accel, ax)
+        return PoseReference(p, v, a, q, quaternion.scale(rate, ax), quaternion.scale(accel, ax)).values()
     return shape
 
 
@@ -94,7 +122,7 @@ def pose_circle(center, radius, q, period, ramp, phase=0.0):
     period [s], ramp [s], phase [rad]); the orientation is q, at rest."""
     r = quaternion.to_matrix(q)
     ey, ez = (r[0][1], r[1][1], r[2][1]), (r[0][2], r[1][2], r[2][2])
-    rest = tuple(q) + (0.0,) * 6
+    q = tuple(q)
 
     def shape(t):
         phi, dphi, ddphi = ramp_phase(t, period, ramp, phase)
@@ -104,5 +132,5 @@ def pose_circle(center, radius, q, period, ramp, phase=0.0):
         p = tuple(center[i] + radius * radial[i] for i in range(3))
         v = tuple(radius * dphi * tangent[i] for i in range(3))
         a = tuple(radius * (ddphi * tangent[i] - dphi * dphi * radial[i]) for i in range(3))
-        return p + v + a + rest
+        return PoseReference(p, v, a, q, _ZERO, _ZERO).values()
     return shape

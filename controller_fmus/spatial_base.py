@@ -19,7 +19,7 @@ from plant_fmu import ur5_model
 
 from . import laws, laws_spatial
 from .controller_base import ControllerSlave
-from .pose_references import SPATIAL_SIGNALS
+from .pose_references import SPATIAL_SIGNALS, PoseReference
 
 __all__ = ["SpatialControllerSlave", "N", "JOINTS", "spatial_variables"]
 
@@ -91,8 +91,9 @@ class SpatialControllerSlave(ControllerSlave):
         return self.validate_gains()
 
     def evaluate(self):
+        ref = PoseReference.of(self._get_ref(self))
         tau, self._s, diag, flags = self.LAW(self.model, self._get_gains(self), self._get_q(self),
-                                             self._get_w(self), self._get_ref(self), self._s)
+                                             self._get_w(self), ref, self._s)
         return tau, flags, diag
 
     def limit(self, tau, t):

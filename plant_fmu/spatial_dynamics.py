@@ -14,7 +14,7 @@ from .chain import rk4 as chain_rk4
 from .spatial_chain import kinematics
 
 __all__ = ["mass_matrix", "bias", "gravity", "inverse_dynamics", "forward_dynamics", "model_terms",
-           "integrate", "solve", "energy"]
+           "integrate", "solve", "energy", "setup", "gravity_of", "model_terms_of"]
 
 
 def _bodies(chain, mats, origins):
@@ -142,9 +142,15 @@ def _rnea(bodies, subspaces, w, qdd, g):
     return tau
 
 
+def setup(chain, mats, origins, axes):
+    """(bodies, subspaces): the dynamics' view of one kinematics pass (spatial_chain.kinematics' mats,
+    origins, axes), so that a caller who has them (spatial.forward's data) does not compute them again."""
+    return _bodies(chain, mats, origins), _subspaces(origins, axes)
+
+
 def _setup(chain, q):
     _, mats, origins, axes = kinematics(chain, q)
-    return _bodies(chain, mats, origins), _subspaces(origins, axes)
+    return setup(chain, mats, origins, axes)
 
 
 def mass_matrix(chain, q):
@@ -160,7 +166,12 @@ def bias(chain, q, w):
 
 def gravity(chain, q):
     """G(q) [N.m]."""
-    bodies, subspaces = _setup(chain, q)
+    return gravity_of(chain, _setup(chain, q))
+
+
+def gravity_of(chain, terms):
+    """G [N.m] from setup()'s (bodies, subspaces): RNEA at w = qdd = 0."""
+    bodies, subspaces = terms
     return tuple(_rnea(bodies, subspaces, (0.0,) * chain.n, None, chain.g))
 
 
@@ -173,7 +184,12 @@ def inverse_dynamics(chain, q, w, qdd):
 
 def model_terms(chain, q, w):
     """(M, bias) in one kinematics pass: M(q) [kg.m^2] as n rows, C w + G [N.m] (no friction)."""
-    bodies, subspaces = _setup(chain, q)
+    return model_terms_of(chain, _setup(chain, q), w)
+
+
+def model_terms_of(chain, terms, w):
+    """(M, C w + G) as model_terms, from setup()'s (bodies, subspaces) at q and the rates w [rad/s]."""
+    bodies, subspaces = terms
     return tuple(tuple(r) for r in _crba(bodies, subspaces)), tuple(_rnea(bodies, subspaces, w, None, chain.g))
 
 

@@ -88,7 +88,7 @@ class Ur5(plant_base.PlantSlave):
         state = self.state
         (self.theta1, self.theta2, self.theta3, self.theta4, self.theta5, self.theta6,
          self.omega1, self.omega2, self.omega3, self.omega4, self.omega5, self.omega6) = state
-        frames = spatial.frames(self.chain, state[:N])
+        frames = spatial.forward(self.chain, state[:N]).frames()
         (self.x, self.y, self.z), (self.qw, self.qx, self.qy, self.qz) = frames[N]
         for i, (origin, _) in enumerate(frames[:N], 1):
             setattr(self, "joint%d_x" % i, origin[0])

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from controller_fmus import laws, laws_spatial as ls
+from controller_fmus.pose_references import PoseReference
 from plant_fmu import quaternion as qt
 from plant_fmu import spatial, ur5_model
 
@@ -39,9 +40,9 @@ def _direction(v):
 
 
 def _reference(rnd, q_d=None):
-    """A random pose reference (SPATIAL_SIGNALS order)."""
-    return (_vec(rnd, 0.6) + _vec(rnd, 0.5) + _vec(rnd, 2.0) + (q_d or _unit(rnd))
-            + _vec(rnd, 1.0) + _vec(rnd, 3.0))
+    """A random pose reference."""
+    return PoseReference(_vec(rnd, 0.6), _vec(rnd, 0.5), _vec(rnd, 2.0), q_d or _unit(rnd),
+                         _vec(rnd, 1.0), _vec(rnd, 3.0))
 
 
 def _terms(rnd, n=6):
@@ -68,8 +69,8 @@ def test_q_and_minus_q_give_the_same_torque_exactly():
         t = _terms(rnd)
         q, ref = _unit(rnd), _reference(rnd)
         if case % 3 == 0:      # eta = 0 exactly: q_d = 1 and q a pure quaternion
-            q, ref = (0.0,) + q[1:], ref[:9] + qt.IDENTITY + ref[13:]
-        flipped_ref = ref[:9] + _neg(ref[9:13]) + ref[13:]
+            q, ref = (0.0,) + q[1:], ref._replace(q=qt.IDENTITY)
+        flipped_ref = ref._replace(q=_neg(ref.q))
         for s in (None, 1.0, -1.0):
             base = _both_laws(t, q, ref, s)
             for q2, ref2, s2 in ((_neg(q), ref, s), (q, flipped_ref, s), (_neg(q), flipped_ref, s)):
@@ -94,7 +95,7 @@ def test_the_hysteresis_keeps_s_from_chattering_in_noise_about_eta_0():
         for eta in etas:
             r = math.sqrt(1.0 - eta * eta)
             q = (eta, r * axis[0], r * axis[1], r * axis[2])
-            ref = (0.0,) * 9 + qt.IDENTITY + (0.0,) * 6
+            ref = PoseReference.of((0.0,) * 9 + qt.IDENTITY + (0.0,) * 6)
             _, s_new, diag, _ = ls.quat_smc_terms(gains, t["p"], q, t["jac"], t["grav"], t["w"], ref, s)
             assert diag[5] == s_new
             count += s is not None and s_new != s
@@ -170,9 +171,9 @@ def test_quat_smc_torque_is_jt_f_plus_gravity():
         tau, s, diag, flags = ls.quat_smc_terms(QUAT_GAINS, t["p"], q, t["jac"], t["grav"], t["w"], ref, None)
         jac, w = np.array(t["jac"]), np.array(t["w"])
         lam_p, k_p, lam_o, k_o, eps_p, eps_o, _ = QUAT_GAINS
-        sigma_p = np.array(t["p"]) - ref[0:3] + lam_p * (jac[:3] @ w - ref[3:6])
-        e = qt.mul(q, qt.conj(ref[9:13]))
-        sigma_o = lam_o * (jac[3:] @ w - ref[13:16]) + np.sign(e[0]) * np.array(e[1:])
+        sigma_p = np.array(t["p"]) - ref.p + lam_p * (jac[:3] @ w - ref.v)
+        e = qt.mul(q, qt.conj(ref.q))
+        sigma_o = lam_o * (jac[3:] @ w - ref.w) + np.sign(e[0]) * np.array(e[1:])
         f = np.concatenate([-k_p * sigma_p / max(np.linalg.norm(sigma_p), eps_p),
                             -k_o * sigma_o / max(np.linalg.norm(sigma_o), eps_o)])
         assert np.allclose(tau, jac.T @ f + t["grav"], rtol=1e-12, atol=1e-9)
@@ -237,8 +238,8 @@ def test_rv_smc6_with_the_exact_model_gives_sigma_rate_minus_k_sgn_sigma():
         w = tuple(rnd.uniform(-1.0, 1.0) for _ in range(6))
         p, tool = spatial.tcp_pose(UR5, q)
         q_d = qt.mul(qt.exp(_vec(rnd, 0.5)), tool)
-        ref = (qt.add(p, _vec(rnd, 0.05)) + _vec(rnd, 0.3) + _vec(rnd, 1.0) + q_d + _vec(rnd, 0.5)
-               + _vec(rnd, 1.0))
+        ref = PoseReference(qt.add(p, _vec(rnd, 0.05)), _vec(rnd, 0.3), _vec(rnd, 1.0), q_d, _vec(rnd, 0.5),
+                            _vec(rnd, 1.0))
         gains = RV_GAINS if case % 2 else (lam_p, k_p, lam_o, k_o, 0.0, 0.0, delta)
         tau, s, _, flags = ls.rv_smc6(UR5, gains, q, w, ref, None)
         assert flags == 0
@@ -248,9 +249,9 @@ def test_rv_smc6_with_the_exact_model_gives_sigma_rate_minus_k_sgn_sigma():
         def along(sign):   # the state and reference a time sign * dt on
             qq = tuple(a + sign * dt * b + 0.5 * dt * dt * c for a, b, c in zip(q, w, qdd))
             ww = tuple(b + sign * dt * c for b, c in zip(w, qdd))
-            rq = qt.mul(qt.exp(qt.scale(sign * dt, ref[13:16])), ref[9:13])
-            rr = (qt.add(ref[0:3], qt.scale(sign * dt, ref[3:6])) + qt.add(ref[3:6], qt.scale(sign * dt, ref[6:9]))
-                  + ref[6:9] + rq + qt.add(ref[13:16], qt.scale(sign * dt, ref[16:19])) + ref[16:19])
+            rq = qt.mul(qt.exp(qt.scale(sign * dt, ref.w)), ref.q)
+            rr = PoseReference(qt.add(ref.p, qt.scale(sign * dt, ref.v)), qt.add(ref.v, qt.scale(sign * dt, ref.a)),
+                               ref.a, rq, qt.add(ref.w, qt.scale(sign * dt, ref.aw)), ref.aw)
             return _sigma(UR5, qq, ww, rr, s, lam_p, lam_o)
         (sp1, so1), (sp0, so0) = along(1.0), along(-1.0)
         sp, so = _sigma(UR5, q, w, ref, s, lam_p, lam_o)

@@ -54,7 +54,8 @@ def _clamp(tau, limits):
 def _law(ident, values, s, limits=ur5_model.EFFORT_LIMITS):
     """The law function on the FMU's inputs, its torque limited as the FMU's: (outputs, s, flags)."""
     tau, s, diag, flags = LAW[ident](ur5_model.UR5, DEFAULTS[ident], tuple(values[n] for n in MEASURED[:6]),
-                                     tuple(values[n] for n in MEASURED[6:]), tuple(values[n] for n in REF), s)
+                                     tuple(values[n] for n in MEASURED[6:]),
+                                     pose_references.PoseReference.of(values[n] for n in REF), s)
     tau = _clamp(tau, limits)
     return list(tau) + list(diag), s, flags
 

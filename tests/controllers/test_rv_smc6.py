@@ -30,9 +30,10 @@ def _reference_near(q, shift=(0.02, -0.01, 0.03)):
 def test_the_wrist_singularity_is_guarded_finite_and_flagged():
     w = (0.1, -0.2, 0.1, 0.3, 0.2, -0.1)
     tau, _, _, flags = laws_spatial.rv_smc6(ur5_model.UR5, sl.RV_GAINS, WRIST_SINGULAR, w,
-                                            _reference_near(WRIST_SINGULAR), None)
+                                            pose_references.PoseReference.of(_reference_near(WRIST_SINGULAR)), None)
     assert flags == laws.GUARD_JACOBIAN and all(math.isfinite(v) for v in tau)
-    _, _, _, flags = laws_spatial.rv_smc6(ur5_model.UR5, sl.RV_GAINS, sl.POSE, w, _reference_near(sl.POSE), None)
+    _, _, _, flags = laws_spatial.rv_smc6(ur5_model.UR5, sl.RV_GAINS, sl.POSE, w,
+                                          pose_references.PoseReference.of(_reference_near(sl.POSE)), None)
     assert flags == 0
 
 

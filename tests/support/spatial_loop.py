@@ -39,11 +39,11 @@ def run(law, gains, reference, stop, q0=POSE, w0=(0.0,) * 6, h=H, chain=UR5, lim
     for k in range(int(round(stop / h))):
         t = k * h
         q, w = state[:6], state[6:]
-        ref = reference(t)
+        ref = pose_references.PoseReference.of(reference(t))
         tau, s, diag, flags = law(chain, gains, q, w, ref, s)
         tau = tuple(max(-m, min(m, v)) for v, m in zip(tau, limits))
         p, tool = spatial.tcp_pose(chain, q)
-        rows.append((t, qt.norm(qt.sub(p, ref[0:3])), angle_between(tool, ref[9:13]), tool, tau, s, flags))
+        rows.append((t, qt.norm(qt.sub(p, ref.p)), angle_between(tool, ref.q), tool, tau, s, flags))
         state, failure = spatial.integrate(chain, state, tau, None, h, h)
         if failure is not None:
             raise RuntimeError("the plant's state became non-finite at t = %g s" % t)
