@@ -6,7 +6,7 @@ orientation sign's hysteresis on a noisy eta; the surface's attitude dynamics in
 from random starts (|v| decays at the derived rate, the shorter way round); the guarded
 inverse against numpy. On the UR5 model (plant_fmu.spatial): the RV-SMC's sliding
 dynamics with an exact model, sigma' = -k sgn(sigma) by finite differences along the
-motion; the CV-SMC's torque is J^T f + G.
+motion; the CV-SMC's torque is J^T f + G. The PoseReference groups SPATIAL_SIGNALS in their order.
 """
 
 import math
@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from controller_fmus import laws, laws_spatial as ls
-from controller_fmus.pose_references import PoseReference
+from controller_fmus.pose_references import LAYOUT, SPATIAL_SIGNALS, PoseReference
 from plant_fmu import quaternion as qt
 from plant_fmu import spatial, ur5_model
 
@@ -258,3 +258,13 @@ def test_rv_smc6_with_the_exact_model_gives_sigma_rate_minus_k_sgn_sigma():
         rate = [(a - b) / (2 * dt) for a, b in zip(sp1 + so1, sp0 + so0)]
         expected = [-k_p * laws.sgn(v, gains[4]) for v in sp] + [-k_o * laws.sgn(v, gains[5]) for v in so]
         assert np.allclose(rate, expected, atol=1e-6)       # central differences: ~4e-9
+
+
+def test_the_pose_reference_groups_the_signals_in_their_order():
+    names = tuple(name for name, _, _ in SPATIAL_SIGNALS)
+    ref = PoseReference.of(names)
+    assert ref._fields == tuple(field for field, _ in LAYOUT)
+    assert ref.values() == names
+    assert ref.p == ("x_ref", "y_ref", "z_ref") and ref.q == ("qw_ref", "qx_ref", "qy_ref", "qz_ref")
+    for field in ("v", "a", "w", "aw"):
+        assert getattr(ref, field) == tuple("%s%s_ref" % (field, c) for c in "xyz")
