@@ -37,8 +37,8 @@ class KinematicsData:
 
     Attributes from the one kinematics pass: quats, mats, origins, axes (spatial_chain.kinematics),
     p [m] and quat, the tool's pose. Methods compute the rest from them the first time they are
-    called and keep it: jacobian(), jdot_w() (needs w), frames(), and the nominal dynamics
-    gravity() and model_terms() (needs w). Every result equals the one-call function's
+    called and keep it: jacobian(), jdot_w() (needs w), frames(), and the dynamics' terms
+    dynamics_terms(), gravity() and model_terms() (needs w). Every result equals the one-call function's
     (spatial.jacobian, spatial_dynamics.gravity, ...) bit for bit: the same operations on the same
     values, in the same order.
     """
@@ -90,21 +90,22 @@ class KinematicsData:
             self._jdot_w = qt.add(qt.add(av, qt.cross(aw, p)), qt.cross(om, vp)) + aw
         return self._jdot_w
 
-    def _dynamics(self):
-        # the bodies' spatial inertias and the joints' subspaces: shared by gravity() and model_terms()
+    def dynamics_terms(self):
+        """spatial_dynamics.setup's (bodies, subspaces) at q: the bodies' spatial inertias and the
+        joints' subspaces, shared by gravity(), model_terms() and the plant's next first RK4 stage."""
         if self._terms is None:
             self._terms = spatial_dynamics.setup(self.chain, self.mats, self.origins, self.axes)
         return self._terms
 
     def gravity(self):
         """G(q) [N.m] of the chain (spatial_dynamics.gravity)."""
-        return spatial_dynamics.gravity_of(self.chain, self._dynamics())
+        return spatial_dynamics.gravity_of(self.chain, self.dynamics_terms())
 
     def model_terms(self):
         """(M(q) [kg.m^2] as n rows, C(q, w) w + G(q) [N.m]) of the chain (spatial_dynamics.model_terms)."""
         if self.w is None:
             raise ValueError("KinematicsData.model_terms: the data was made without rates w")
-        return spatial_dynamics.model_terms_of(self.chain, self._dynamics(), self.w)
+        return spatial_dynamics.model_terms_of(self.chain, self.dynamics_terms(), self.w)
 
 
 def forward(chain, q, w=None):

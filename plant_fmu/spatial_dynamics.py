@@ -237,7 +237,12 @@ def solve(m, b):
 
 def _qdd(chain, q, w, u):
     """qdd [rad/s^2] with M qdd = u - C w - G - diag(b) w, u = tau - tau_d, as a list."""
-    bodies, subspaces = _setup(chain, q)
+    return _qdd_of(chain, _setup(chain, q), w, u)
+
+
+def _qdd_of(chain, terms, w, u):
+    """_qdd from setup()'s (bodies, subspaces) at q."""
+    bodies, subspaces = terms
     rhs = _rnea(bodies, subspaces, w, None, chain.g)
     rhs = [ui - ri - b * wi for ui, ri, b, wi in zip(u, rhs, chain.friction, w)]
     return _cholesky_solve(_crba(bodies, subspaces), rhs)
@@ -252,15 +257,24 @@ def forward_dynamics(chain, q, w, tau, tau_d=None):
     return tuple(_qdd(chain, q, w, u))
 
 
-def integrate(chain, state, tau, tau_d, h, max_step):
+def integrate(chain, state, tau, tau_d, h, max_step, start=None):
     """Integrate over h [s] in ceil(h / max_step) equal RK4 substeps, inputs held.
 
     state = (theta_1..theta_n, omega_1..omega_n); tau, tau_d n-sequences (tau_d None: zero).
     Returns (state, failure) as plant_fmu.chain.integrate does (its substeps, chain.rk4):
     failure is None, or (substep index, the non-finite state it produced) with state the last
-    finite one.
+    finite one. start: setup()'s (bodies, subspaces) at state's angles, if the caller has them
+    (the plant, from its outputs' kinematics): the first RK4 stage, at state, takes them instead
+    of a kinematics pass of its own.
     """
-    return chain_rk4(_qdd, chain, chain.n, state, tau, tau_d, h, max_step)
+    fd = _qdd
+    if start is not None:
+        pending = [start]
+
+        def fd(chain, q, w, u):
+            # rk4's first call is the first stage, at state's angles; every later one has its own q
+            return _qdd_of(chain, pending.pop() if pending else _setup(chain, q), w, u)
+    return chain_rk4(fd, chain, chain.n, state, tau, tau_d, h, max_step)
 
 
 def energy(chain, q, w):

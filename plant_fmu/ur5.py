@@ -88,7 +88,10 @@ class Ur5(plant_base.PlantSlave):
         state = self.state
         (self.theta1, self.theta2, self.theta3, self.theta4, self.theta5, self.theta6,
          self.omega1, self.omega2, self.omega3, self.omega4, self.omega5, self.omega6) = state
-        frames = spatial.forward(self.chain, state[:N]).frames()
+        data = spatial.forward(self.chain, state[:N])
+        # the next step's first RK4 stage is at this state: integrate takes its dynamics from this data
+        self._published = (state, data)
+        frames = data.frames()
         (self.x, self.y, self.z), (self.qw, self.qx, self.qy, self.qz) = frames[N]
         for i, (origin, _) in enumerate(frames[:N], 1):
             setattr(self, "joint%d_x" % i, origin[0])
@@ -96,5 +99,9 @@ class Ur5(plant_base.PlantSlave):
             setattr(self, "joint%d_z" % i, origin[2])
 
     def integrate(self, h):
+        state, data = self._published
+        # the published data is the state's only while neither the state (a tuple: replaced, never
+        # changed, also by an FMU state restore) nor the chain (rebuild) has been replaced since
+        start = data.dynamics_terms() if state is self.state and data.chain is self.chain else None
         return spatial.integrate(self.chain, self.state, [getattr(self, n) for n in TAUS],
-                                 [getattr(self, n) for n in DISTURBANCES], h, self.max_step)
+                                 [getattr(self, n) for n in DISTURBANCES], h, self.max_step, start)

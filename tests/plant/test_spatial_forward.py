@@ -5,8 +5,9 @@ the separate functions give when each starts from q again (tests/support/spatial
 holds them as they were before the pass was shared; spatial_dynamics.gravity and model_terms
 still start from q), on seeded random states of the UR5 and of a general chain, signed zeros
 and extreme angles included. The spatial laws, which read everything from one pass, must equal
-their terms computed the old way, and run the forward kinematics once per call. The
-independent checks of these quantities (Pinocchio, finite differences) are test_spatial.py's.
+their terms computed the old way, and run the forward kinematics once per call. The plant
+hands its outputs' pass to the next step's first RK4 stage: its steps equal spatial.integrate's
+bit for bit, with one pass fewer, also after an FMU state restore. The independent checks of these quantities (Pinocchio, finite differences) are test_spatial.py's.
 """
 
 import math
@@ -133,3 +134,69 @@ def test_each_law_runs_the_forward_kinematics_once_per_call(monkeypatch):
         del calls[:]
         law(ur5_model.UR5, gains, q, w, ref, None)
         assert calls == [q]
+
+
+# --- the plant: the outputs' pass feeds the next step's first RK4 stage ----------------------------
+
+def test_integrate_from_a_start_equals_integrate_bit_for_bit(monkeypatch):
+    calls = []
+    counted = lambda chain, q: calls.append(1) or old.kinematics(chain, q)
+    rnd = random.Random(35)
+    for name, chain in sorted(CHAINS.items()):
+        for q, w in states(random.Random(36), 60):
+            state = q + w
+            tau = tuple(rnd.uniform(-50.0, 50.0) for _ in range(6))
+            tau_d = tuple(rnd.uniform(-5.0, 5.0) for _ in range(6))
+            for h, substeps in ((1e-3, 1), (3e-3, 3)):
+                monkeypatch.setattr(spatial_dynamics, "kinematics", counted)
+                del calls[:]
+                want = spatial_dynamics.integrate(chain, state, tau, tau_d, h, 1e-3)
+                assert len(calls) == 4 * substeps
+                del calls[:]
+                start = spatial.forward(chain, q).dynamics_terms()
+                monkeypatch.setattr(spatial_dynamics, "kinematics", counted)
+                got = spatial_dynamics.integrate(chain, state, tau, tau_d, h, 1e-3, start)
+                assert len(calls) == 4 * substeps - 1, name
+                monkeypatch.undo()
+                assert bits(got[0]) == bits(want[0]) and (got[1] is None) == (want[1] is None)
+
+
+def _plant(q0, w0, **parameters):
+    from plant_fmu.ur5 import Ur5
+    plant = Ur5(instance_name="plant")
+    for i in range(6):
+        setattr(plant, "theta%d_0" % (i + 1), q0[i])
+        setattr(plant, "omega%d_0" % (i + 1), w0[i])
+    for name, value in parameters.items():
+        setattr(plant, name, value)
+    plant.setup_experiment(0.0)
+    plant.enter_initialization_mode()
+    plant.exit_initialization_mode()
+    return plant
+
+
+def test_the_plant_runs_four_kinematics_passes_a_step_and_integrates_as_before(monkeypatch):
+    calls = []
+    counted = lambda chain, q: calls.append(1) or old.kinematics(chain, q)
+    monkeypatch.setattr(spatial, "kinematics", counted)
+    monkeypatch.setattr(spatial_dynamics, "kinematics", counted)
+    rnd = random.Random(37)
+    q0, w0 = (0.3, -1.2, 1.4, -1.7, -1.5708, 0.4), (0.1, -0.2, 0.1, 0.3, 0.2, -0.1)
+    plant = _plant(q0, w0, max_step=1e-3, b2=0.3, payload=1.5)
+    chain = ur5_model.ur5(9.81, (0.0, 0.3, 0.0, 0.0, 0.0, 0.0), 1.5)
+    state, h = q0 + w0, 1e-3
+    for k in range(40):
+        tau = tuple(rnd.uniform(-20.0, 20.0) for _ in range(6))
+        for i, v in enumerate(tau, 1):
+            setattr(plant, "tau%d" % i, v)
+        if k == 20:
+            # a restored FMU state replaces the state and the chain: the published data is not theirs
+            plant._set_fmu_state(plant._get_fmu_state())
+        del calls[:]
+        assert plant.do_step(k * h, h) is True
+        # three RK4 stages and the outputs' pass, the first stage's taken from the last outputs' pass;
+        # after the restore all four stages run their own
+        assert len(calls) == (5 if k == 20 else 4), k
+        state, failure = spatial_dynamics.integrate(chain, state, tau, (0.0,) * 6, h, 1e-3)
+        assert failure is None and bits(plant.state) == bits(state)
+        assert bits((plant.x, plant.y, plant.z)) == bits(old.tcp_pose(chain, state[:6])[0])
