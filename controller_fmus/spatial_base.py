@@ -3,7 +3,8 @@
 Beside controller_base.ControllerSlave's machinery (sampled-data semantics,
 the checks, the outputs, the reports of a failed law and of a guard, the FMU
 state), a spatial controller has: the inputs theta1..theta6 [rad],
-omega1..omega6 [rad/s] and the pose reference (pose_references.SPATIAL_SIGNALS);
+omega1..omega6 [rad/s] and the pose reference (pose_references.SPATIAL_SIGNALS, handed
+to the law as a pose_references.PoseReference);
 the outputs tau1..tau6 [N.m], laws_spatial.DIAGNOSTICS and `singular`; its
 nominal model, the UR5 of plant_fmu.ur5_model with the parameters g and
 payload; a torque limit per joint, tau_max1..tau_max6 (defaults the UR5's
