@@ -19,6 +19,7 @@ from controller_fmus import laws_spatial as ls
 from controller_fmus.pose_references import PoseReference
 from plant_fmu import quaternion as qt
 from plant_fmu import spatial, spatial_dynamics, ur5_model
+from plant_fmu.ur5 import Ur5
 from support import spatial_reference as old
 
 QUAT_GAINS = (0.03, 400.0, 0.03, 20.0, 0.006, 0.05, 0.1)
@@ -162,7 +163,6 @@ def test_integrate_from_a_start_equals_integrate_bit_for_bit(monkeypatch):
 
 
 def _plant(q0, w0, **parameters):
-    from plant_fmu.ur5 import Ur5
     plant = Ur5(instance_name="plant")
     for i in range(6):
         setattr(plant, "theta%d_0" % (i + 1), q0[i])
