@@ -216,7 +216,7 @@ def test_the_unit_quaternions_stay_unit_over_a_run():
     ref = sl.tracking_reference()
     for t, _, _, tool, _, _, _ in rows:
         assert abs(qt.norm(tool[1:] + (tool[0],)) - 1.0) < 1e-12
-        eta, v = laws_spatial.orientation_error(tool, ref(t)[9:13])
+        eta, v = laws_spatial.orientation_error(tool, pose_references.PoseReference.of(ref(t)).q)
         assert abs(math.sqrt(eta * eta + qt.dot(v, v)) - 1.0) < 1e-12
 
 
