@@ -54,7 +54,8 @@ def _clamp(tau, limits):
 def _law(ident, values, s, limits=ur5_model.EFFORT_LIMITS):
     """The law function on the FMU's inputs, its torque limited as the FMU's: (outputs, s, flags)."""
     tau, s, diag, flags = LAW[ident](ur5_model.UR5, DEFAULTS[ident], tuple(values[n] for n in MEASURED[:6]),
-                                     tuple(values[n] for n in MEASURED[6:]), tuple(values[n] for n in REF), s)
+                                     tuple(values[n] for n in MEASURED[6:]),
+                                     pose_references.PoseReference.of(values[n] for n in REF), s)
     tau = _clamp(tau, limits)
     return list(tau) + list(diag), s, flags
 
@@ -215,7 +216,7 @@ def test_the_unit_quaternions_stay_unit_over_a_run():
     ref = sl.tracking_reference()
     for t, _, _, tool, _, _, _ in rows:
         assert abs(qt.norm(tool[1:] + (tool[0],)) - 1.0) < 1e-12
-        eta, v = laws_spatial.orientation_error(tool, ref(t)[9:13])
+        eta, v = laws_spatial.orientation_error(tool, pose_references.PoseReference.of(ref(t)).q)
         assert abs(math.sqrt(eta * eta + qt.dot(v, v)) - 1.0) < 1e-12
 
 
