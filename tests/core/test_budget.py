@@ -39,7 +39,8 @@ def _one_line_refusal(res, *words):
 
 
 def _infos(prepared):
-    return {"plant": ModelInfo.of(prepared.plant_fmu), "controller": ModelInfo.of(prepared.ctrl_fmu)}
+    """The run's ModelInfo by section, read again from its FMU files (the devices' too)."""
+    return {section: ModelInfo.of(path) for section, path in prepared.fmus.items()}
 
 
 def test_a_stop_of_1e300_is_refused_in_one_line(tmp_path, fmu_dir):

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from harness.core import run
+from harness.core import arms, run
 
 SHORT = ["simulation.stop=0.05", "controller.step=1e-3"]
 DEVICES = ["sensor.counts=4096", "sensor.rate=difference", "sensor.cutoff=200.0", "sensor.delay=1",
@@ -75,9 +75,9 @@ def test_a_run_with_both_devices_quantises_and_saturates(fmu_dir, tmp_path, scen
     proc = cli("run", scenario, "--out", out, *sets(*SHORT, *extra, *DEVICES, "controller.tau_max=0.0"))
     assert proc.returncode == 0, proc.stderr
     table, header = _read(out)
-    plain = run.base_columns(links)
+    plain = arms.planar(links).base_columns()
     assert header[:len(plain)] == list(plain)
-    assert header[-len(run.device_columns(links)):] == list(run.device_columns(links))
+    assert header[-len(arms.device_columns(links)):] == list(arms.device_columns(links))
     q = 2 * math.pi / 4096
     for i in range(1, links + 1):
         steps = table["theta%d_meas" % i] / q
@@ -109,9 +109,9 @@ def test_identity_devices_leave_the_run_bit_for_bit(fmu_dir, fmu3_dir, extra):
 
 def test_without_devices_the_table_has_no_device_columns(fmu_dir):
     table = run.simulate(run.Prepared("thesis/regulation/ideal/cv_smc", SHORT))[1]
-    assert not set(run.device_columns()) & set(table)
+    assert not set(arms.device_columns(2)) & set(table)
     only = run.simulate(run.Prepared("thesis/regulation/ideal/cv_smc", SHORT + ["sensor.counts=0"]))[1]
-    assert list(only)[-4:] == list(run.device_columns(2, ("sensor",)))
+    assert list(only)[-4:] == list(arms.device_columns(2, ("sensor",)))
 
 
 def test_both_forms_run_the_same_loop_with_devices(fmu_dir):

@@ -14,8 +14,7 @@ import pytest
 
 from harness.fmus import build
 from harness.cosim import model_info
-from harness.core import arms
-from harness.core import run, scenario as scn, thesis
+from harness.core import arms, run, scenario as scn, thesis
 
 
 @pytest.fixture(scope="module", autouse=True)

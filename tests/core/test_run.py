@@ -7,9 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from harness.core import arms
-from harness.core import run
-from harness.core import scenario as scn
+from harness.core import arms, run, scenario as scn
 
 SHORT = ["--set", "simulation.stop=0.02"]
 

@@ -5,7 +5,7 @@ import tomllib
 
 import pytest
 
-from harness.core import scenario as scn, thesis
+from harness.core import arms, scenario as scn, thesis
 
 
 def test_the_thesis_matrix_has_40_resolvable_cells(fmu_dir):
@@ -173,8 +173,8 @@ def test_a_ur5_scenario_resolves_to_its_fmus_and_a_planar_one_as_before(fmu_dir)
     for controller, fmu in (("cv_smc", "QuatSmc.fmu"), ("rv_smc", "RvSmc6.fmu")):
         resolved = scn.resolve(_ur5(controller=controller))
         assert list(resolved["plant"])[:2] == ["fmu", "model"] and resolved["plant"]["fmu"] == "Ur5.fmu"
-        assert resolved["controller"]["fmu"] == fmu and scn.joints(resolved) == 6
+        assert resolved["controller"]["fmu"] == fmu and arms.describe(resolved).joints == 6
     planar = scn.resolve(thesis.scenario("regulation", "ideal", "cv_smc"))
     assert list(planar["plant"])[:2] == ["fmu", "links"] and "model" not in planar["plant"]
     explicit = scn.resolve(scn.apply_sets(thesis.scenario("regulation", "ideal", "cv_smc"), ["plant.model=planar"]))
-    assert explicit["plant"]["model"] == "planar" and scn.joints(explicit) == 2
+    assert explicit["plant"]["model"] == "planar" and arms.describe(explicit).joints == 2

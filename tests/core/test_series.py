@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from harness.core import kpis, series
+from harness.core import arms, kpis, series
 
 
 def _table(links, n=2001, seed=3):
@@ -22,7 +22,7 @@ def _table(links, n=2001, seed=3):
 @pytest.mark.parametrize("links", [2, 3])
 def test_the_envelope_aggregates_every_torque_and_ends_on_the_kpis(links):
     table = _table(links)
-    env = series.envelope(table, window=100)
+    env = series.envelope(table, arms.planar(links), window=100)
     taus = [table["tau%d" % i] for i in range(1, links + 1)]
     k = kpis.compute(table["time"], table["x"], table["y"], table["x_ref"], table["y_ref"], *taus)
     # the running integral of ||u||_inf = max_i |tau_i| ends on the KPI; its window max is the peak
@@ -39,15 +39,18 @@ def test_the_envelope_aggregates_every_torque_and_ends_on_the_kpis(links):
 
 def test_a_3_link_run_read_back_without_an_envelope_gets_one_from_its_time_series():
     table = _table(3, n=11)
-    run = series.RunData("r", {}, {"status": "ok"}, timeseries=table)
+    run = series.RunData("r", {}, {"status": "ok"}, timeseries=table, scenario={"plant": {"links": 3}})
     assert run.envelope["tau3_max"].tolist() == table["tau3"].tolist()  # window 1: every row
+    assert run.envelope["theta3_min"].tolist() == table["theta3"].tolist()   # its arm's self-motion
 
 
 def test_a_ur5_run_s_envelope_has_all_six_torques_and_the_error_along_z():
     table = _table(6)
     n = len(table["time"])
     table["z"], table["z_ref"] = np.full(n, 0.3 + 4e-3), np.full(n, 0.3)   # 4 mm off along z only
-    env = series.envelope(table, window=100)
+    table["theta3"] = np.sin(table["time"])                                # the UR5 has a joint 3 too
+    env = series.envelope(table, arms.UR5, window=100)
+    assert "theta3_min" not in env   # a self-motion only a redundant arm has
     taus = np.abs([table["tau%d" % i] for i in range(1, 7)])
     assert all("tau%d_max" % i in env for i in range(1, 7))
     assert env["uinf_max"].max() == taus.max()            # the wrists' torques count in ||u||_inf

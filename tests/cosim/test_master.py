@@ -9,8 +9,7 @@ import numpy as np
 import pytest
 
 from support import reference_model as R
-from harness.core import arms
-from harness.core import kpis, run
+from harness.core import arms, kpis, run
 from harness.cosim.diagram import Component, Diagram
 from harness.cosim.master import Master
 

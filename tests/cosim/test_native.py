@@ -19,8 +19,7 @@ import pytest
 
 from harness.fmus import build, locations
 from harness.cosim import native
-from harness.core import arms
-from harness.core import run, thesis
+from harness.core import arms, run, thesis
 
 pytestmark = pytest.mark.skipif(native.library(locations.native_dir()) is None and native.compiler() is None,
                                 reason="no C compiler: the native loop cannot be built here")

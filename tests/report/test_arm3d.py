@@ -9,6 +9,7 @@ import pytest
 from PIL import Image
 
 from harness import cli
+from harness.core import arms
 from harness.report import arm, arm3d
 from plant_fmu import quaternion, spatial
 from plant_fmu.ur5_model import UR5
@@ -114,7 +115,8 @@ def test_animation_frames_follow_fps_and_the_cap(tmp_path, table, monkeypatch):
 
 def test_run_animate_draws_a_spatial_table_in_3d(tmp_path, table, capsys):
     short = {k: v[:101] for k, v in table.items()}   # 0.4 s
-    prepared = SimpleNamespace(scenario={"plant": {"model": "ur5"}})   # no link lengths: the 3-D path
+    scenario = {"plant": {"model": "ur5"}}   # no link lengths: the 3-D path
+    prepared = SimpleNamespace(scenario=scenario, arm=arms.describe(scenario))
     gif = tmp_path / "ur5.gif"
     cli._write_animation(gif, short, prepared, "ur5/tracking")
     assert gif_frames(gif)[0] == 11   # 0.4 s at 25 frames/s

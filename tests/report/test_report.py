@@ -153,7 +153,7 @@ import json  # noqa: E402
 import math  # noqa: E402
 
 from harness.core.kpis import NAMES as KPI_NAMES  # noqa: E402
-from harness.core import series  # noqa: E402
+from harness.core import arms, series  # noqa: E402
 from harness.report import page as report  # noqa: E402
 from harness.report.sections import NO_VALUE  # noqa: E402
 from harness.studies import results  # noqa: E402
@@ -181,7 +181,7 @@ def _write_run(out, run_id, status, reason="", value=None, table=None):
         names = list(table)
         lines = [",".join(names)] + [",".join(repr(float(v)) for v in row) for row in zip(*table.values())]
         (d / "timeseries.csv").write_text("\n".join(lines) + "\n")
-        (d / series.ENVELOPE_FILE).write_text(series.envelope_csv(series.envelope(table)))
+        (d / series.ENVELOPE_FILE).write_text(series.envelope_csv(series.envelope(table, arms.planar(2))))
 
 
 def _write_meta(out, run_ids, name="edge"):
@@ -376,7 +376,7 @@ def test_a_folder_saved_before_runs_recorded_their_arm_reports_and_compares_the_
         res = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
         assert res.returncode == 0, res.stderr
         if other is None:
-            (folder / "alone.md").write_text((folder / "report.md").read_text().replace(folder.name, "DIR"))
+            (folder / "alone.md").write_text((folder / "report.md").read_text().replace(str(folder), "DIR"))
     assert (old / "alone.md").read_text() == (new / "alone.md").read_text()
     md = (new / "report.md").read_text()
     claims = md[md.index("## Claims of the thesis"):md.index("## Runs that are not ok")]

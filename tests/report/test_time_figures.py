@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from harness.core import series
+from harness.core import arms, series
 from harness.core.series import RunData
 from harness.report import time_figures
 
@@ -40,7 +40,7 @@ def _one_row(table):
 
 def _run(controller, table, status="ok", envelope="compute"):
     if envelope == "compute":
-        envelope = series.envelope(table) if table and len(table["time"]) else {}
+        envelope = series.envelope(table, arms.planar(2)) if table and len(table["time"]) else {}
     return RunData("regulation/ideal/" + controller, {"problem": "regulation", "variant": "ideal",
                                                       "controller": controller},
                    {"status": status, "reason": "", "failed_at": 0.12 if status != "ok" else None},
