@@ -49,18 +49,18 @@ def finite(v):
     return f + 0.0 if math.isfinite(f) else None
 
 
-def _trapz(y, t):
+def trapezoid(y, t):
     return float(np.trapezoid(y, t)) if len(t) > 1 else 0.0
 
 
 def int_avg_error(t, ex, ey):
     """Integral of the average absolute error, int (|e_x| + |e_y|) / 2 dt [m.s] (thesis)."""
-    return _trapz(0.5 * (np.abs(ex) + np.abs(ey)), t)
+    return trapezoid(0.5 * (np.abs(ex) + np.abs(ey)), t)
 
 
 def int_einf(t, ex, ey):
     """Integral of the infinity norm of the error, int max(|e_x|, |e_y|) dt [m.s] (thesis)."""
-    return _trapz(np.maximum(np.abs(ex), np.abs(ey)), t)
+    return trapezoid(np.maximum(np.abs(ex), np.abs(ey)), t)
 
 
 def uinf(*taus):
@@ -75,7 +75,7 @@ def max_uinf(*taus):
 
 def int_uinf(t, *taus):
     """Integral of the infinity norm of the input, int max_i |tau_i| dt [N.m.s] (thesis)."""
-    return _trapz(uinf(*taus), t)
+    return trapezoid(uinf(*taus), t)
 
 
 def settling_time(t, x, y, x_ref, y_ref):

@@ -65,7 +65,7 @@ def device_columns(links=2, sections=schema.DEVICES):
     return columns
 
 
-def _fmu_defaults(path):
+def fmu_defaults(path):
     """Start values of an FMU's parameters, by name, typed."""
     return {name: p.start for name, p in ModelInfo.of(path).parameters.items() if p.start is not None}
 
@@ -100,7 +100,7 @@ def resolve_scenario(raw, base_dir, unknown_parameters=True):
         raise RunError(problem)
     # Fill every parameter from the FMUs' start values, so the file says all.
     for section, path in fmus.items():
-        for key, value in _fmu_defaults(path).items():
+        for key, value in fmu_defaults(path).items():
             sc[section].setdefault(key, value)
     try:
         gains.apply_time_scale(sc["controller"], declared["controller"])

@@ -17,7 +17,7 @@ import time as _time
 import numpy as np
 
 from . import ssp as _ssp
-from .engines import ENGINES, EngineError, _ecos_simulation, _experiment, _libcosim_execution, run
+from .engines import ENGINES, EngineError, ecos_simulation, experiment_times, libcosim_execution, run
 from .harness_engine import time_harness
 
 
@@ -31,10 +31,10 @@ def time_stepping(engine, ssp_path, n_steps=None, pin=False):
     """
     if pin:
         os.sched_setaffinity(0, {0})
-    start, step, n = _experiment(ssp_path, None, None, None)
+    start, step, n = experiment_times(ssp_path, None, None, None)
     n = n_steps or n
     if engine == "libcosim":
-        ex, h_ns = _libcosim_execution(ssp_path, step)
+        ex, h_ns = libcosim_execution(ssp_path, step)
         ex.step(1)  # initializes
         t0 = _time.perf_counter()
         ok = ex.step(n)
@@ -42,7 +42,7 @@ def time_stepping(engine, ssp_path, n_steps=None, pin=False):
         if not ok:
             raise EngineError("libcosim: the simulation failed")
     elif engine == "ecos":
-        sim = _ecos_simulation(ssp_path, step)
+        sim = ecos_simulation(ssp_path, step)
         sim.init(start, _ssp.PARAMETER_SET)
         sim.step(1)
         t0 = _time.perf_counter()

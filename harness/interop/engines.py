@@ -96,7 +96,7 @@ def missing(engine):
     return None
 
 
-def _experiment(ssp_path, start, stop, step):
+def experiment_times(ssp_path, start, stop, step):
     s0, s1, h = _ssp.experiment(ssp_path)
     start = s0 if start is None else start
     stop = s1 if stop is None else stop
@@ -116,7 +116,7 @@ def _split(ref):
 
 # --- libcosim ---------------------------------------------------------------------------------------
 
-def _libcosim_execution(ssp_path, step):
+def libcosim_execution(ssp_path, step):
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
 
@@ -136,8 +136,8 @@ def run_libcosim(ssp_path, outputs=OBSERVED, start=None, stop=None, step=None):
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimObserver import CosimObserver
 
-    start, step, n = _experiment(ssp_path, start, stop, step)
-    ex, h_ns = _libcosim_execution(ssp_path, step)
+    start, step, n = experiment_times(ssp_path, start, stop, step)
+    ex, h_ns = libcosim_execution(ssp_path, step)
     obs = CosimObserver.create_time_series(buffer_size=n + 10)
     ex.add_observer(obs)
     index = {info.name.decode(): info.index for info in ex.slave_infos()}
@@ -184,7 +184,7 @@ def _libcosim_held(obs, slave, vr, n, ref):
 
 # --- Ecos ---------------------------------------------------------------------------------------------
 
-def _ecos_simulation(ssp_path, step):
+def ecos_simulation(ssp_path, step):
     from ecospy import EcosLib, EcosSimulation
 
     EcosLib.set_log_level("err")
@@ -196,8 +196,8 @@ def _ecos_simulation(ssp_path, step):
 
 def run_ecos(ssp_path, outputs=OBSERVED, start=None, stop=None, step=None):
     """Run the archive in Ecos; see the module docstring for its conventions."""
-    start, step, n = _experiment(ssp_path, start, stop, step)
-    sim = _ecos_simulation(ssp_path, step)
+    start, step, n = experiment_times(ssp_path, start, stop, step)
+    sim = ecos_simulation(ssp_path, step)
     try:
         sim.init(start, _ssp.PARAMETER_SET)
         names = ["%s::%s" % _split(ref) for ref in outputs]
@@ -220,7 +220,7 @@ def run_ecos(ssp_path, outputs=OBSERVED, start=None, stop=None, step=None):
 
 # --- fmpy.ssp -----------------------------------------------------------------------------------------
 
-def _fmpy_parameter_set(ssp_path):
+def fmpy_parameter_set(ssp_path):
     """One parameter set of hierarchical names from every component's bound .ssv, typed."""
     from fmpy.ssp.ssd import Parameter, ParameterSet, find_components, read_ssd
 
@@ -262,8 +262,8 @@ def run_fmpy_ssp(ssp_path, outputs=OBSERVED, start=None, stop=None, step=None):
     """Run the archive in fmpy.ssp; returns steps 1..N (see the module docstring)."""
     from fmpy.ssp.simulation import simulate_ssp
 
-    start, step, n = _experiment(ssp_path, start, stop, step)
-    pset = _fmpy_parameter_set(ssp_path)
+    start, step, n = experiment_times(ssp_path, start, stop, step)
+    pset = fmpy_parameter_set(ssp_path)
     try:
         with _fmpy_string_setter():
             rec = simulate_ssp(str(ssp_path), start_time=start, stop_time=start + (n - 0.5) * step,

@@ -10,7 +10,7 @@ import time as _time
 
 import numpy as np
 
-from .engines import EngineError, _fmpy_parameter_set
+from .engines import EngineError, fmpy_parameter_set
 
 
 # --- the harness configured as an engine ----------------------------------------------------------------
@@ -90,7 +90,7 @@ def _diagram_of_archive(ssp_path, folder, start, step, n_steps):
 
     with zipfile.ZipFile(ssp_path) as z:
         z.extractall(folder)
-    pset = [(p.name.partition("."), p.value) for p in _fmpy_parameter_set(ssp_path).parameters]
+    pset = [(p.name.partition("."), p.value) for p in fmpy_parameter_set(ssp_path).parameters]
     hints = step_hints(ssp_path)
     system = read_ssd(str(ssp_path)).system
     comps = [Component(c.name, os.path.join(folder, c.source),

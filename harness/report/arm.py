@@ -61,7 +61,7 @@ def _arm(table, lengths):
     return ok, t[ok], joint_positions(thetas[:, ok], lengths)
 
 
-def _rows_at(t, instants):
+def rows_at(t, instants):
     """Row indices nearest to the given times [s], or to `instants` evenly spaced ones if an int."""
     if np.isscalar(instants):
         instants = np.linspace(t[0], t[-1], int(instants))
@@ -79,7 +79,7 @@ def _column(table, name):
     return np.where(np.isfinite(v), v, np.nan)
 
 
-def _fade(color, share):
+def faded(color, share):
     """The colour mixed with white: share 1 is the colour itself, 0 white."""
     from matplotlib.colors import to_rgb
 
@@ -102,7 +102,7 @@ def _limits(ax, points, reach):
     ax.set_ylabel("y [m]")
 
 
-def _thinned(n):
+def thinned_rows(n):
     """At most ~MAX_POINTS row indices of n, evenly spaced, the last one kept (a path's end): a
     full-rate table has ~10^5 rows, and a line needs far fewer."""
     return np.unique(np.append(np.arange(0, n, -(-n // MAX_POINTS)), n - 1)) if n else np.zeros(0, int)
@@ -110,7 +110,7 @@ def _thinned(n):
 
 def _paths(ax, table, color):
     """Draw the reference (thin grey) and the TCP path (run colour) [m]; returns their points (complex)."""
-    rows = _thinned(len(table["time"]))
+    rows = thinned_rows(len(table["time"]))
     ref = (_column(table, "x_ref") + 1j * _column(table, "y_ref"))[rows]
     tcp = (_column(table, "x") + 1j * _column(table, "y"))[rows]
     ax.plot(ref.real, ref.imag, label="reference", **REF_LINE)
@@ -133,10 +133,10 @@ def fig_snapshots(path, runs, lengths, instants=SNAPSHOTS, title=None):
     for i, (ax, (name, table), (t, z)) in enumerate(zip(axes[0], runs, arms)):
         color = style(name, i)["color"]
         shown.append(_paths(ax, table, color))
-        rows = _rows_at(t, instants) if t.size else []
+        rows = rows_at(t, instants) if t.size else []
         for k, row in enumerate(rows):
             share = FADE_FROM + (1 - FADE_FROM) * (k / max(len(rows) - 1, 1))
-            ax.plot(z[:, row].real, z[:, row].imag, "-o", color=_fade(color, share), lw=2.2, ms=4,
+            ax.plot(z[:, row].real, z[:, row].imag, "-o", color=faded(color, share), lw=2.2, ms=4,
                     label="arm (darker = later)" if k == len(rows) - 1 else None)
             ax.annotate(f"{t[row]:.3g} s", (z[-1, row].real, z[-1, row].imag), xytext=(4, 4),
                         textcoords="offset points", fontsize=7, color="0.25")
@@ -153,14 +153,14 @@ def fig_snapshots(path, runs, lengths, instants=SNAPSHOTS, title=None):
     return path
 
 
-def _frame_rows(t, fps, duration):
+def frame_rows(t, fps, duration):
     """Rows of the table for the GIF's frames: real time at fps [1/s] (or the run squeezed into
     duration [s] of GIF), at most MAX_FRAMES, the first and last rows included."""
     if fps <= 0:
         raise ValueError(f"fps = {fps!r} must be > 0")
     span = float(t[-1] - t[0])
     count = round(duration * fps) if duration is not None else int(span * fps) + 1
-    return _rows_at(t, max(1, min(MAX_FRAMES, count)))
+    return rows_at(t, max(1, min(MAX_FRAMES, count)))
 
 
 def _freeze(fig, ax, moving):
@@ -190,8 +190,8 @@ def animate(path, table, lengths, fps=25, duration=None, title=None):
     ok, t, z = _arm(table, lengths)
     if t.size == 0:
         raise ValueError("the table has no row with finite time and joint angles: nothing to animate")
-    frames = _frame_rows(t, fps, duration)
-    keep = np.union1d(_thinned(t.size), frames)   # the rows drawn: a thinned trail and every frame's own
+    frames = frame_rows(t, fps, duration)
+    keep = np.union1d(thinned_rows(t.size), frames)   # the rows drawn: a thinned trail and every frame's own
     frames = np.searchsorted(keep, frames)
     t, z = t[keep], z[:, keep]
     tcp = (_column(table, "x") + 1j * _column(table, "y"))[ok][keep]

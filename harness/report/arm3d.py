@@ -96,7 +96,7 @@ def _tool_axes(ax, origin, rot, length, alpha=1.0, lw=1.4, ls="-", gid=TOOL_AXIS
 
 def _paths(ax, table, color):
     """The reference path (thin grey) and the tool path (run colour) [m]; returns their points (k, 3)."""
-    rows = arm._thinned(len(table["time"]))
+    rows = arm.thinned_rows(len(table["time"]))
     ref = np.stack([_col(table, c, rows) for c in ("x_ref", "y_ref", "z_ref")], axis=-1)
     tool = np.stack([_col(table, c, rows) for c in ("x", "y", "z")], axis=-1)
     ax.plot(*ref.T, label="reference", **arm.REF_LINE)
@@ -120,13 +120,13 @@ def _panel(ax, name, table, color, instants, title=True):
     """One run's panel (a table with a finite row): the paths, the arm at the instants (fading), the
     tool axes at each, the reference pose at the last."""
     ok, t, pts = polyline(table)
-    rows = arm._rows_at(t, instants)
+    rows = arm.rows_at(t, instants)
     rot = rotation(*(_col(table, c)[ok] for c in ("qw", "qx", "qy", "qz")))
     side = _box(ax, np.vstack([_paths(ax, table, color)] + [pts[row] for row in rows]))
     _reference_frame(ax, table, np.flatnonzero(ok)[rows[-1]], AXIS_SHARE * side)
     for k, row in enumerate(rows):
         share = arm.FADE_FROM + (1 - arm.FADE_FROM) * (k / max(len(rows) - 1, 1))
-        line, = ax.plot(*pts[row].T, "-o", color=arm._fade(color, share), lw=2.4, ms=3.5,
+        line, = ax.plot(*pts[row].T, "-o", color=arm.faded(color, share), lw=2.4, ms=3.5,
                         label="arm (darker = later)" if k == len(rows) - 1 else None)
         line.set_gid(SNAPSHOT_GID)
         if np.isfinite(rot[row]).all():   # a NaN orientation (a run that overflowed) has no axes to draw
@@ -187,8 +187,8 @@ def animate(path, table, fps=25, duration=None, title=None):
     ok, t, pts = polyline(table)
     if t.size == 0:
         raise ValueError("the table has no row with finite time, joint origins and tool point: nothing to animate")
-    frames = arm._frame_rows(t, fps, duration)
-    keep = np.union1d(arm._thinned(t.size), frames)
+    frames = arm.frame_rows(t, fps, duration)
+    keep = np.union1d(arm.thinned_rows(t.size), frames)
     frames = np.searchsorted(keep, frames)
     t, pts = t[keep], pts[keep]
     rows = np.flatnonzero(ok)[keep]

@@ -72,23 +72,23 @@ def as_verb(verdict):
 NO_DATA = "no data"
 
 
-def _mm(v):
+def mm_text(v):
     """A length [m] as text in mm; "no data" for None or a non-finite value."""
     v = finite(v)
     return NO_DATA if v is None else "%.3g mm" % (1e3 * v)
 
 
-def _num(v, unit="", fmt="%.3g"):
+def number_text(v, unit="", fmt="%.3g"):
     v = finite(v)
     return NO_DATA if v is None else (fmt % v) + (" " + unit if unit else "")
 
 
-def _ratio(a, b):
+def finite_ratio(a, b):
     """a / b as a finite float; None if either is missing or b is zero (no ratio to speak of)."""
     return finite(a / b) if a is not None and b else None
 
 
-def _kpi(run, name):
+def kpi_of(run, name):
     """A KPI of an ok run as a finite float; None for a run that is not ok or a missing / non-finite value."""
     return finite(run.kpis.get(name)) if run.ok else None
 
@@ -208,7 +208,7 @@ def _claim_a(tab):
     parts, flags, numbers, reasons = [], [], {}, []
     for c in CONTROLLERS:
         r = tab.get("regulation", "ideal", c)
-        ts, fe = _kpi(r, "settling_time"), _kpi(r, "final_error")
+        ts, fe = kpi_of(r, "settling_time"), kpi_of(r, "final_error")
         band = _target_band(r)
         ok = (ts is not None and SETTLE_RANGE[0] <= ts <= SETTLE_RANGE[1] and fe is not None
               and (band is None or fe <= band))
@@ -218,7 +218,7 @@ def _claim_a(tab):
             parts.append("%s %s (%s)" % (LABELS[c], r.status, "same reason" if r.reason in reasons else r.reason))
             reasons.append(r.reason)
         else:
-            parts.append("%s %s (final |e| %s)" % (LABELS[c], _settling_text(r, ts), _mm(fe)))
+            parts.append("%s %s (final |e| %s)" % (LABELS[c], _settling_text(r, ts), mm_text(fe)))
     return {"scope": "regulation, ideal",
             "rule": "settling time of |z| (2 %% band) in [%.2f, %.2f] s and final |e| within the band, "
                     "for each of the four" % SETTLE_RANGE,
@@ -229,12 +229,12 @@ def _claim_b(tab):
     parts, flags, numbers = [], [], {}
     for c in CONTROLLERS:
         r = tab.get("regulation", "ideal", c)
-        ox, oy = _kpi(r, "overshoot_x"), _kpi(r, "overshoot_y")
+        ox, oy = kpi_of(r, "overshoot_x"), kpi_of(r, "overshoot_y")
         os_ = max([v for v in (ox, oy) if v is not None], default=None)
         numbers[c] = {"overshoot_x": ox, "overshoot_y": oy}
         if c in LINEAR:
             flags.append(os_ is not None and os_ > OVERSHOOT_MIN)
-        parts.append("%s x %s, y %s" % (LABELS[c], _num(ox, "%"), _num(oy, "%")) if r.ok
+        parts.append("%s x %s, y %s" % (LABELS[c], number_text(ox, "%"), number_text(oy, "%")) if r.ok
                      else "%s %s" % (LABELS[c], r.status))
     return {"scope": "regulation, ideal",
             "rule": "max(overshoot x, overshoot y) > %g %% of the initial distance, for PID and SFC"
@@ -246,17 +246,17 @@ def _claim_c(tab):
     peak, shown = {}, {}
     for c in CONTROLLERS:
         r = tab.get("regulation", "ideal", c)
-        peak[c] = _kpi(r, "max_uinf")
-        shown[c] = _num(peak[c], "N.m", "%.4g") if r.ok else r.status
+        peak[c] = kpi_of(r, "max_uinf")
+        shown[c] = number_text(peak[c], "N.m", "%.4g") if r.ok else r.status
     flags, ratios = [], {}
     for s in SMC:
         for lin in LINEAR:
-            q = _ratio(peak[s], peak[lin])
+            q = finite_ratio(peak[s], peak[lin])
             ratios["%s/%s" % (s, lin)] = q
             flags.append(q is not None and TENTH_RANGE[0] <= q <= TENTH_RANGE[1])
     ev = "peak ||u||_inf: " + ", ".join("%s %s" % (LABELS[c], shown[c]) for c in CONTROLLERS)
     ev += "; SMC/linear ratios: " + ", ".join("%s/%s %s" % (LABELS[k.split("/")[0]], LABELS[k.split("/")[1]],
-                                                             _num(v, "", "%.3g")) for k, v in ratios.items())
+                                                             number_text(v, "", "%.3g")) for k, v in ratios.items())
     return {"scope": "regulation, ideal",
             "rule": "each SMC's peak ||u||_inf / each linear controller's in [%g, %g] (1/10 within a factor 2)"
                     % TENTH_RANGE,
@@ -280,8 +280,8 @@ def _claim_d(tab):
                 missed = delta > MISS_DELTA
             flags.append(missed is not None and (missed if c in LINEAR else not missed))
             numbers["%s/%s" % (variant, c)] = {"steady_error": e, "ideal_steady_error": ideal[c], "delta": delta}
-            cells.append("%s %s (%s%s)" % (LABELS[c], _mm(e), "+" if (delta or 0) >= 0 else "-",
-                                           _mm(abs(delta)) if delta is not None else NO_DATA)
+            cells.append("%s %s (%s%s)" % (LABELS[c], mm_text(e), "+" if (delta or 0) >= 0 else "-",
+                                           mm_text(abs(delta)) if delta is not None else NO_DATA)
                          if r.ok else "%s %s" % (LABELS[c], r.status))
         parts.append("%s: %s" % (variant, ", ".join(cells)))
     return {"scope": "regulation, disturbance and uncertainty",
@@ -298,20 +298,21 @@ def _claim_e(tab):
         r = tab.get("tracking", "ideal", c)
         _require(r, CONVERGED_FROM + 0.5)
         err[c] = rms_error(r, CONVERGED_FROM) if r.ok else None
-        shown[c] = _mm(err[c]) if r.ok else r.status
-        int_u[c] = _kpi(r, "int_uinf")
-        max_u[c] = _kpi(r, "max_uinf")
+        shown[c] = mm_text(err[c]) if r.ok else r.status
+        int_u[c] = kpi_of(r, "int_uinf")
+        max_u[c] = kpi_of(r, "max_uinf")
     valid = {c: v for c, v in err.items() if v is not None}
     lowest = min(valid, key=valid.get) if valid else None
-    r_int = _ratio(int_u["cv_smc"], int_u["rv_smc"])
-    r_max = _ratio(max_u["cv_smc"], max_u["rv_smc"])
+    r_int = finite_ratio(int_u["cv_smc"], int_u["rv_smc"])
+    r_max = finite_ratio(max_u["cv_smc"], max_u["rv_smc"])
     flags = [lowest == "cv_smc" and err["cv_smc"] is not None,
              r_int is not None and r_int <= FAR_LESS, r_max is not None and r_max <= FAR_LESS]
     ev = ("RMS |e| for t >= %g s: %s (lowest: %s); CV-SMC / RV-SMC: integral of ||u||_inf %s / %s = %s, "
           "peak %s / %s = %s" % (CONVERGED_FROM, ", ".join("%s %s" % (LABELS[c], shown[c]) for c in CONTROLLERS),
-                                 LABELS.get(lowest, NO_DATA), _num(int_u["cv_smc"], "N.m.s", "%.4g"),
-                                 _num(int_u["rv_smc"], "N.m.s", "%.4g"), _num(r_int), _num(max_u["cv_smc"], "N.m", "%.4g"),
-                                 _num(max_u["rv_smc"], "N.m", "%.4g"), _num(r_max)))
+                                 LABELS.get(lowest, NO_DATA), number_text(int_u["cv_smc"], "N.m.s", "%.4g"),
+                                 number_text(int_u["rv_smc"], "N.m.s", "%.4g"), number_text(r_int),
+                                 number_text(max_u["cv_smc"], "N.m", "%.4g"),
+                                 number_text(max_u["rv_smc"], "N.m", "%.4g"), number_text(r_max)))
     return {"scope": "tracking, ideal",
             "rule": "CV-SMC has the lowest RMS |e| over t >= %g s of the four; its integral and its peak of "
                     "||u||_inf are each at most 1/3 of the RV-SMC's" % CONVERGED_FROM,
@@ -336,12 +337,12 @@ def _claim_f(tab):
             after = (t >= CONVERGED_FROM) & np.isfinite(v)
             if after.any():
                 t_peak = float(t[after][int(np.argmax(v[after]))])
-        ratio = _ratio(near, rest)
+        ratio = finite_ratio(near, rest)
         numbers[c] = {"near": near, "rest": rest, "ratio": ratio, "t_peak": t_peak}
         if c in LINEAR:
             flags.append(ratio is not None and ratio >= RISE_RATIO)
         parts.append("%s %s vs %s elsewhere = x%s, peak at t = %s" % (
-            LABELS[c], _mm(near), _mm(rest), _num(ratio, "", "%.2f"), _num(t_peak, "s", "%.2f"))
+            LABELS[c], mm_text(near), mm_text(rest), number_text(ratio, "", "%.2f"), number_text(t_peak, "s", "%.2f"))
             if r.ok else "%s %s" % (LABELS[c], r.status))
     return {"scope": "tracking, ideal",
             "rule": "mean (|e_x|+|e_y|)/2 over %.1f-%.1f s >= %.1f x its mean over the rest of t >= %g s, "

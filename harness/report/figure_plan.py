@@ -188,9 +188,9 @@ def draw(jobs_list, jobs):
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
-    from ..studies.backends import _init_worker
+    from ..studies.backends import init_worker
 
     # heavy jobs first, so the pool ends together
     heavy_first = sorted(jobs_list, key=lambda j: -sum(1 for _ in j.get("runs", ())))
-    with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn"), initializer=_init_worker) as pool:
+    with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn"), initializer=init_worker) as pool:
         return {p for p in pool.map(render, heavy_first) if p is not None}

@@ -13,7 +13,7 @@ from ..core import pose_kpis
 from .plotting import (failed_note, finite_range, log_y, ordered, pyplot, save, status_note,
                        style, usable)
 from .ur5_section import label
-from .time_figures import REF_STYLE, _band, _env, _symlog, _thin
+from .time_figures import REF_STYLE, draw_band, drawable_envelope, symlog_axis, thin_series
 
 POSE_COLUMNS = ("x", "y", "z", "x_ref", "y_ref", "z_ref", "qw", "qx", "qy", "qz", "qw_ref", "qx_ref", "qy_ref",
                 "qz_ref")
@@ -25,7 +25,7 @@ def _pose_runs(runs):
     """(index, run, thinned time series) of each run with two rows of its pose and reference."""
     for i, r in enumerate(runs):
         if usable(r.timeseries, POSE_COLUMNS):
-            yield i, r, _thin(r.timeseries)
+            yield i, r, thin_series(r.timeseries)
 
 
 def fig_pose(runs, title, path):
@@ -79,7 +79,7 @@ def _effort(ax, runs):
     logged = []
     for i, r in enumerate(runs):
         st, lab = style(r.axes["controller"], i), label(r.axes["controller"]) + status_note(r)
-        env = _env(r, "uinf_mean", "uinf_max", "tau%d_max" % JOINTS)
+        env = drawable_envelope(r, "uinf_mean", "uinf_max", "tau%d_max" % JOINTS)
         taus = ["tau%d" % j for j in range(1, JOINTS + 1)]
         if env is not None:
             t = env["time"]
@@ -87,7 +87,7 @@ def _effort(ax, runs):
                             color=st["color"], alpha=0.18, lw=0)
             logged.append(np.maximum(env["uinf_mean"], 1e-6))
         elif usable(r.timeseries, taus):
-            ts = _thin(r.timeseries)
+            ts = thin_series(r.timeseries)
             t = ts["time"]
             logged.append(np.maximum(np.max(np.abs([ts[c] for c in taus]), axis=0), 1e-6))
             lab += " (stored samples)"
@@ -102,11 +102,11 @@ def _effort(ax, runs):
 def _torque_source(run, j):
     """(time, (min, max, mean) or None, stored samples or None) of joint j's torque: the envelope's window
     statistics of every sample where it has them, else the stored (decimated) time series; None without."""
-    env = _env(run, *("tau%d_%s" % (j, s) for s in ("min", "max", "mean")))
+    env = drawable_envelope(run, *("tau%d_%s" % (j, s) for s in ("min", "max", "mean")))
     if env is not None:
         return env["time"], tuple(env["tau%d_%s" % (j, s)] for s in ("min", "max", "mean")), None
     if usable(run.timeseries, ("tau%d" % j,)):
-        ts = _thin(run.timeseries)
+        ts = thin_series(run.timeseries)
         return ts["time"], None, ts["tau%d" % j]
     return None
 
@@ -128,11 +128,11 @@ def fig_torques(runs, title, path):
                 continue
             t, band, samples = source
             if band is not None:
-                _band(ax, t, *band, st, lab)
+                draw_band(ax, t, *band, st, lab)
             else:
                 ax.plot(t, samples, label=lab + " (stored samples)", **st)
     for j, ax in enumerate(axes.flat, 1):
-        _symlog(ax, 1.0)
+        symlog_axis(ax, 1.0)
         ax.set_title("joint %d torque tau%d" % (j, j))
         ax.set_ylabel("tau%d [N.m] (symlog)" % j)
     for ax in axes[1]:

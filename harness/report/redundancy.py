@@ -25,7 +25,7 @@ import numpy as np
 from ..core.kpis import finite
 from ..core.thesis import LABELS
 from . import claims
-from .claims import CONVERGED_FROM, NO_DATA, STEADY_FRACTION, _kpi, _mm, _num, _ratio
+from .claims import CONVERGED_FROM, NO_DATA, STEADY_FRACTION, kpi_of, mm_text, number_text, finite_ratio
 
 PAIR = ("cv_smc", "rv_smc")
 
@@ -99,7 +99,7 @@ def _of(numbers, key):
 
 
 def _tracking(cells):
-    numbers, parts = _per_variant(cells, "tracking", lambda r: claims.rms_error(r, CONVERGED_FROM), _mm)
+    numbers, parts = _per_variant(cells, "tracking", lambda r: claims.rms_error(r, CONVERGED_FROM), mm_text)
     return {"id": "tracking", "scope": "tracking, every variant",
             "statement": "Tracking: %s (RMS |e| over t >= %g s)." % (
                 _comparison(numbers, "tracks better", "error"), CONVERGED_FROM),
@@ -108,10 +108,11 @@ def _tracking(cells):
 
 def _effort(cells):
     numbers, parts = _per_variant(
-        cells, "tracking", lambda r: {"int_uinf": _kpi(r, "int_uinf"), "max_uinf": _kpi(r, "max_uinf")},
-        lambda x: "%s (peak %s)" % (_num(x["int_uinf"], "N.m.s", "%.4g"), _num(x["max_uinf"], "N.m", "%.4g")))
+        cells, "tracking", lambda r: {"int_uinf": kpi_of(r, "int_uinf"), "max_uinf": kpi_of(r, "max_uinf")},
+        lambda x: "%s (peak %s)" % (number_text(x["int_uinf"], "N.m.s", "%.4g"),
+                                    number_text(x["max_uinf"], "N.m", "%.4g")))
     effort = _of(numbers, "int_uinf")
-    ratios = [r for r in (_ratio(row.get(PAIR[0]), row.get(PAIR[1])) for row in effort.values()) if r is not None]
+    ratios = [r for r in (finite_ratio(row.get(PAIR[0]), row.get(PAIR[1])) for row in effort.values()) if r is not None]
     text = _comparison(effort, "needs less effort", "effort")
     if ratios:
         text += "; %s / %s integral of ||u||_inf from %.3g to %.3g" % (
@@ -143,8 +144,9 @@ def _self_motion(cells):
     numbers, parts = {}, []
     for p in _axis(cells, 0):
         per, text = _per_variant(cells, p, lambda r, p=p: _self_motion_of(r, p), lambda x: (
-            "theta3 over %s, |N w| mean %s, peak %s" % (_num(x["theta3_range"], "rad"),
-                                                        _num(x["null_mean"], "rad/s"), _num(x["null_max"], "rad/s"))))
+            "theta3 over %s, |N w| mean %s, peak %s" % (number_text(x["theta3_range"], "rad"),
+                                                        number_text(x["null_mean"], "rad/s"),
+                                                        number_text(x["null_max"], "rad/s"))))
         numbers.update({"%s/%s" % (p, v): row for v, row in per.items()})
         parts += ["%s/%s" % (p, t) for t in text]
     return {"id": "self-motion", "scope": "every problem and variant",
@@ -159,9 +161,9 @@ def _self_motion(cells):
 
 def _regulation(cells):
     numbers, parts = _per_variant(
-        cells, "regulation", lambda r: {"settling_time": _kpi(r, "settling_time"),
-                                        "final_error": _kpi(r, "final_error")},
-        lambda x: "settles in %s to %s" % (_num(x["settling_time"], "s"), _mm(x["final_error"])))
+        cells, "regulation", lambda r: {"settling_time": kpi_of(r, "settling_time"),
+                                        "final_error": kpi_of(r, "final_error")},
+        lambda x: "settles in %s to %s" % (number_text(x["settling_time"], "s"), mm_text(x["final_error"])))
     settled = sum(1 for row in _of(numbers, "settling_time").values() for ts in row.values() if ts is not None)
     total = sum(len(row) for row in numbers.values())
     return {"id": "regulation", "scope": "regulation, every variant",

@@ -24,7 +24,7 @@ def load(job_runs):
 MAX_POINTS = 2500
 
 
-def _thin(ts, max_points=MAX_POINTS):
+def thin_series(ts, max_points=MAX_POINTS):
     """Every k-th row of a time-series dict so at most ~max_points remain (the last row kept)."""
     if ts is None or "time" not in ts:
         return ts
@@ -46,7 +46,7 @@ def _responses(runs):
     for i, r in enumerate(runs):
         ts = r.timeseries
         if usable(ts, TS_COLUMNS):
-            yield i, r, _thin(ts)
+            yield i, r, thin_series(ts)
 
 
 def _last_finite(x, y):
@@ -148,7 +148,7 @@ def _planar_frame(ax_p, starts, xr, yr):
     ax_p.legend(loc="upper center", bbox_to_anchor=(0.5, -0.11), fontsize=8, ncol=2, framealpha=0.9)
 
 
-def _env(run, *columns):
+def drawable_envelope(run, *columns):
     """The run's envelope (non-finite values as NaN) without its last row (the last sample alone,
     not a window mean); None unless it has two rows and the given columns."""
     env = run.envelope
@@ -163,14 +163,14 @@ def _env(run, *columns):
 def _enveloped(runs, *columns):
     """(run, envelope, line style, legend label, time) of each run whose envelope has these columns."""
     for i, r in enumerate(runs):
-        env = _env(r, *columns)
+        env = drawable_envelope(r, *columns)
         if env is None:
             continue
         lab = label(r.axes["controller"]) + status_note(r)
         yield r, env, style(r.axes["controller"], i), lab, env["time"]
 
 
-def _band(ax, t, lo, hi, mean, st, lab, scale=1.0):
+def draw_band(ax, t, lo, hi, mean, st, lab, scale=1.0):
     """A min-max band (behind) and its mean line (on top, with a white outline so it stays visible)."""
     import matplotlib.patheffects as pe
 
@@ -192,7 +192,7 @@ def _log_floor(ax, ratio):
         ax.set_ylim(hi * ratio, hi)
 
 
-def _symlog(ax, linthresh):
+def symlog_axis(ax, linthresh):
     """A symmetric log y axis, linear within +-linthresh, with a line at 0."""
     ax.set_yscale("symlog", linthresh=linthresh, linscale=0.6)
     ax.axhline(0, color="0.3", lw=0.6)
@@ -223,7 +223,7 @@ def fig_inputs(runs, title, path):
     zoom = 0.1 * t_end if t_end else 0.1
     for row, j in enumerate(("1", "2")):
         for col in range(2):
-            _symlog(axes[row, col], 1.0)
+            symlog_axis(axes[row, col], 1.0)
             axes[row, col].set_ylabel("tau%s [N.m] (symlog: linear for |tau| < 1)" % j)
         axes[row, 0].set_title("joint %s torque tau%s: mean over each %.2g ms window" % (j, j, 1e3 * (window or 0)))
         axes[row, 1].set_title("the same, first %.2g s" % zoom)
@@ -248,7 +248,7 @@ SURFACE_COLUMNS = tuple("%s_%s" % (c, s) for c in ("sigx", "sigy", "smod") for s
 
 def fig_surfaces(runs, title, path):
     """Both SMCs' sliding surfaces from the envelope and the sigma plane; None if no run has them."""
-    smc = [r for r in ordered(runs) if _env(r, *SURFACE_COLUMNS) is not None]
+    smc = [r for r in ordered(runs) if drawable_envelope(r, *SURFACE_COLUMNS) is not None]
     if not smc:
         return None
     plt = pyplot()
@@ -260,7 +260,7 @@ def fig_surfaces(runs, title, path):
         ax.sharex(axes[0])
     mods, plane = [], False
     for i, r in enumerate(smc):
-        env = _env(r, *SURFACE_COLUMNS)
+        env = drawable_envelope(r, *SURFACE_COLUMNS)
         st = style(r.axes["controller"], i)
         c = r.axes["controller"]
         ctrl = (r.scenario or {}).get("controller", {})
@@ -268,9 +268,9 @@ def fig_surfaces(runs, title, path):
         lab = "%s (lambda = %s s)%s%s" % (label(c), ctrl.get("lam", "?"), ", joint space [rad]" if joint else "",
                                           status_note(r))
         t = env["time"]
-        _band(axes[0], t, env["sigx_min"], env["sigx_max"], env["sigx_mean"], st, lab, 1e3)
-        _band(axes[1], t, env["sigy_min"], env["sigy_max"], env["sigy_mean"], st, lab, 1e3)
-        _band(axes[2], t, np.maximum(env["smod_min"], 1e-9), np.maximum(env["smod_max"], 1e-9),
+        draw_band(axes[0], t, env["sigx_min"], env["sigx_max"], env["sigx_mean"], st, lab, 1e3)
+        draw_band(axes[1], t, env["sigy_min"], env["sigy_max"], env["sigy_mean"], st, lab, 1e3)
+        draw_band(axes[2], t, np.maximum(env["smod_min"], 1e-9), np.maximum(env["smod_max"], 1e-9),
               np.maximum(env["smod_mean"], 1e-9), st, lab, 1e3)
         mods.append(np.maximum(env["smod_max"], 1e-9))
         ts = r.timeseries
@@ -284,7 +284,7 @@ def fig_surfaces(runs, title, path):
                           ms=2.5, alpha=0.5, color=st["color"], label=label(c))
             plane = True
     for ax in axes[:2]:
-        _symlog(ax, 0.1)
+        symlog_axis(ax, 0.1)
     axes[0].set_title("sigma, x component\n(CV-SMC: Re sigma, RV-SMC: sigma_1)")
     axes[1].set_title("sigma, y component\n(CV-SMC: Im sigma, RV-SMC: sigma_2)")
     axes[2].set_title("modulus |sigma|, log scale")

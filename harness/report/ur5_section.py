@@ -107,7 +107,7 @@ def _evidence(cells, n):
 
     return ("RMS |p - p_d| after the transient: %s; RMS orientation error: %s; %s / %s: integral of ||u||_inf "
             "%s, peak %s" % (pair("position", "mm", 1e3), pair("orientation", "deg", 1.0), cv, rv,
-                             claims._num(n["ratio_int_uinf"]), claims._num(n["ratio_max_uinf"])))
+                             claims.number_text(n["ratio_int_uinf"]), claims.number_text(n["ratio_max_uinf"])))
 
 
 def _lower(cells, n, key):
@@ -159,10 +159,10 @@ def claim_e(runs):
         return dict(out, evidence="needs run " + ", ".join(absent), numbers={}, flags=[],
                     verdict="not evaluated", sentence="Claim (e) is not evaluated on the UR5: it needs run %s."
                                                       % ", ".join(absent))
-    n = {key: {c: claims._kpi(cells[c], name) for c in cells} for key, name in (
+    n = {key: {c: claims.kpi_of(cells[c], name) for c in cells} for key, name in (
         ("position", POSITION), ("orientation", ORIENTATION), ("int_uinf", "int_uinf"), ("max_uinf", "max_uinf"))}
-    n["ratio_int_uinf"] = claims._ratio(n["int_uinf"][CV], n["int_uinf"][RV])
-    n["ratio_max_uinf"] = claims._ratio(n["max_uinf"][CV], n["max_uinf"][RV])
+    n["ratio_int_uinf"] = claims.finite_ratio(n["int_uinf"][CV], n["int_uinf"][RV])
+    n["ratio_max_uinf"] = claims.finite_ratio(n["max_uinf"][CV], n["max_uinf"][RV])
     flags = [_lower(cells, n, "position"), _lower(cells, n, "orientation")]
     flags += [n[k] is not None and n[k] <= claims.FAR_LESS for k in ("ratio_int_uinf", "ratio_max_uinf")]
     verdict = claims.verdict(flags)

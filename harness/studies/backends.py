@@ -68,7 +68,7 @@ def _leave_worker():
     os._exit(0)
 
 
-def _init_worker(work_dir=None, fmus=None):
+def init_worker(work_dir=None, fmus=None):
     import atexit
 
     atexit.register(_leave_worker)
@@ -126,7 +126,7 @@ class LocalBackend:
         queue = [job(t) for t in tasks]
         from ..core.locations import output_root
 
-        pool = Pool(min(self.jobs, len(tasks)) or 1, run_task, initializer=_init_worker,
+        pool = Pool(min(self.jobs, len(tasks)) or 1, run_task, initializer=init_worker,
                     initargs=(work, str(output_root())))
         for run_id, kind, value in pool.run(queue):
             if kind == "done":

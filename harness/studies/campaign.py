@@ -274,8 +274,8 @@ class Campaign:
             if nominal is None and section in fmus:
                 path = fmus[section]
                 if path not in defaults_cache:
-                    from ..core.run import _fmu_defaults
-                    defaults_cache[path] = _fmu_defaults(path)
+                    from ..core.run import fmu_defaults
+                    defaults_cache[path] = fmu_defaults(path)
                 nominal = defaults_cache[path].get(key)
             if d["dist"] != "seed" and "low" not in d and not ("mean" in d and "std" in d):
                 if isinstance(nominal, bool) or not isinstance(nominal, (int, float)):

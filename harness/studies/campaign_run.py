@@ -17,7 +17,7 @@ from pathlib import Path
 from ..core import budget, scenario as scn
 from .campaign_file import CampaignError
 from .interrupt import Interrupted, Terminated, sigterm_raises
-from .results import (_write_json, error_report, group_not_ok, run_dir, run_status,
+from .results import (write_json, error_report, group_not_ok, run_dir, run_status,
                       write_summary)
 
 
@@ -271,7 +271,7 @@ def run_campaign(campaign, out_dir, jobs=None, scheduler=None, resume=False, pro
         problem = budget.campaign_disk_problem(todo, campaign.blobs, out)  # before anything is written
         if problem:
             raise CampaignError(problem)
-        _write_json(meta_path, campaign.meta())
+        write_json(meta_path, campaign.meta())
         _clean_partials(out)
         kept = [t for t in have if t not in todo]
         if resume and have:

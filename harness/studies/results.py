@@ -21,7 +21,7 @@ from .campaign_file import CampaignError
 
 # --- layout and atomic writes ---------------------------------------------------------
 
-def _write_json(path, obj):
+def write_json(path, obj):
     tmp = path.with_name("." + path.name + ".tmp-" + secrets.token_hex(4))
     tmp.write_text(json.dumps(obj, indent=2, allow_nan=False) + "\n")
     os.replace(tmp, path)
@@ -53,14 +53,14 @@ def run_status(out_dir, run_id):
     return status if status in STATUSES else "error"
 
 
-def _failed_report(name, reason, status="failed"):
+def failed_report(name, reason, status="failed"):
     return {"status": status, "reason": reason, "failed_at": None, "name": name, "steps": 0,
             "kpis": {k: None for k in kpi_mod.NAMES}, "singular_fraction": None}
 
 
 def error_report(name, reason):
     """kpis.json of a run the harness could not run (status "error", no KPI)."""
-    return _failed_report(name, reason, status="error")
+    return failed_report(name, reason, status="error")
 
 
 # --- summary ------------------------------------------------------------------------------------
@@ -196,7 +196,7 @@ def write_summary(out_dir):
         summary["monte_carlo"] = stats
     columns = ["run"] + axes + ["status", "reason", "failed_at", "steps", "singular_fraction"] + list(names)
     _write_text(out / "summary.csv", series.rows_csv(columns, rows))
-    _write_json(out / "summary.json", summary)
+    write_json(out / "summary.json", summary)
     if stats:
         group_axes = axes[:axes.index("sample")]
         mc_cols = group_axes + ["kpi", "runs", "failed", "n", "n_missing", "mean", "std", "p5", "p50", "p95"]

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from ..core import scenario as scn
 from ..core import series
-from .results import _failed_report, error_report
+from .results import failed_report, error_report
 
 _LOCK = threading.Lock()   # one run at a time per process (FMUs share the interpreter)
 
@@ -93,7 +93,7 @@ def _run_task(task, payloads):
             if captured and len(captured[0]["time"]):
                 (out / series.ENVELOPE_FILE).write_text(series.envelope_csv(series.envelope(captured[0])))
     except FmuError as exc:  # an FMU refused its set-up or a step: the simulation failed
-        report = _failed_report(name, str(exc))
+        report = failed_report(name, str(exc))
     except run.RunError as exc:  # the run could not be written (no space left on device): its own words
         report = error_report(name, str(exc))
     except Exception as exc:  # any other failure of one run is that run's outcome, not the campaign's

@@ -173,7 +173,7 @@ def cache_dir():
     return build_dir() / "fmu-binary"
 
 
-def _digest(*parts):
+def digest(*parts):
     h = hashlib.sha256()
     for p in parts:
         h.update(p if isinstance(p, bytes) else str(p).encode())
@@ -213,14 +213,14 @@ def _compile_loader(fmi, facts, cc, folder):
     with tempfile.TemporaryDirectory(prefix="armloader_") as tmp:
         src = Path(tmp) / "loader.c"
         src.write_text(source)
-        return _compiled(folder / ("loader%s-%s.so" % (fmi[0], _digest(source, facts, cc))), "the loader",
+        return _compiled(folder / ("loader%s-%s.so" % (fmi[0], digest(source, facts, cc))), "the loader",
                          lambda part: [cc, *CFLAGS, "-DARMCOSIM_FMI=%s" % fmi[0], *facts.defines(),
                                        "-I", str(fmi_headers()), "-I", facts.include, "-o", str(part), str(src),
                                        "-ldl", "-pthread"])
 
 
 def _compile_fmi2_wrapper(facts, cc, folder):
-    path = folder / ("wrapper2-%s.so" % _digest(FMI2_WRAPPER.read_text(), facts, cc))
+    path = folder / ("wrapper2-%s.so" % digest(FMI2_WRAPPER.read_text(), facts, cc))
     return _compiled(path, "the FMI 2.0 wrapper",
                      lambda part: [cc, *CFLAGS, "-I", str(fmi_headers()), "-I", facts.include, "-o", str(part),
                                    str(FMI2_WRAPPER)])
@@ -236,7 +236,7 @@ def _compile_fmi3_wrapper(facts, cxx, folder):
         except ValueError as e:
             return None, str(e)
         files = sorted(tree.rglob("*.[ch]pp")) + sorted(tree.rglob("*.h"))
-        path = folder / ("wrapper3-%s.so" % _digest(*(f.read_bytes() for f in files), facts, cxx))
+        path = folder / ("wrapper3-%s.so" % digest(*(f.read_bytes() for f in files), facts, cxx))
         return _compiled(path, "the FMI 3.0 wrapper",
                          lambda part: [cxx, "-O2", "-shared", "-fPIC", "-std=c++17", "-DPy_LIMITED_API",
                                        "-I", str(tree), "-I", facts.include, "-o", str(part),

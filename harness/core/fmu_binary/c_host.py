@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import cache_dir, c_compiler, fmi_headers, _digest
+from . import cache_dir, c_compiler, fmi_headers, digest
 
 SOURCE = Path(__file__).resolve().parent / "fmi_host.c"
 STEPS = 100
@@ -47,7 +47,7 @@ def host(folder=None):
     if cc is None:
         return None
     folder = cache_dir() if folder is None else Path(folder)
-    path = folder / ("fmi_host-%s" % _digest(SOURCE.read_bytes(), cc))
+    path = folder / ("fmi_host-%s" % digest(SOURCE.read_bytes(), cc))
     if path.is_file():
         return path
     folder.mkdir(parents=True, exist_ok=True)
