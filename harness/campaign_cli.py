@@ -151,16 +151,16 @@ def _cmd_tune(args, usage_error):
     _check_backend(args, usage_error)
     controllers = None if args.controllers is None else [c.strip() for c in args.controllers.split(",") if c.strip()]
     try:
-        entries = tune.tune(args.problems, args.out, target=args.target, controllers=controllers, jobs=args.jobs,
-                            scheduler=args.scheduler, sets=args.set, campaign=args.campaign,
-                            run_timeout=args.run_timeout)
+        done = tune.tune(args.problems, args.out, target=args.target, controllers=controllers, jobs=args.jobs,
+                         scheduler=args.scheduler, sets=args.set, campaign=args.campaign,
+                         run_timeout=args.run_timeout)
     except (tune.TuneError, CampaignError) as exc:
         raise usage_error(exc) from None
-    info = entries.pop(None)
+    entries = done.entries
     from .report import figures
-    for problem in dict.fromkeys(s.problem for s in info["searches"]):
+    for problem in dict.fromkeys(s.problem for s in done.searches):
         figures.fig_tune(Path(args.out) / ("tune-%s.png" % problem),
-                         [s for s in info["searches"] if s.problem == problem], entries)
+                         [s for s in done.searches if s.problem == problem], entries)
     for (problem, controller), e in entries.items():
         ts = e.get("settling_time")
         print("%-10s %-7s a = %-10s settling %s s from %s start, %d evaluations: %s"
@@ -168,6 +168,6 @@ def _cmd_tune(args, usage_error):
                  "%.4g" % ts if isinstance(ts, float) else "-", e.get("worst_start", "-"), e["evaluations"],
                  e["status"]))
     print("tuned %d controller(s) in %.1f s (%d runs, %d rounds, %s) -> %s"
-          % (len(entries), info["wall_s"], info["runs"], info["rounds"], info["backend"],
+          % (len(entries), done.wall_s, done.runs, done.rounds, done.backend,
              Path(args.out) / "tuned.toml"))
     return 0 if all(e["status"] == "ok" for e in entries.values()) else 1

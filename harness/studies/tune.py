@@ -8,18 +8,10 @@ the settling time of |z| (the `settling_time` KPI) from the worse of the
 problem's two starts (the `ideal` variant's and the `initial` one's) is the
 target within TOLERANCE.
 
-Settling time is not monotone in a (an overshoot can cross the band's
-edge), so the search is: a sweep of a on a log grid (GRID), all of it in
-parallel on the campaign backend (local pool or Dask), then bisection (in
-log a) inside the bracket with the smallest a whose ends lie on either side
-of the target, the gentlest gains that reach it. While no bracket is found,
-the search closes in on the point nearest the target from its side (halving
-the gaps to its neighbours, or growing the grid past an edge), where a
-non-monotone curve may dip across the target between two grid points. An evaluation whose run failed or errored is
-kept (tune.csv) and left out of the brackets; a bisection point that fails
-is replaced by the bracket's third points, and a bracket with FAIL_LIMIT
-failures inside is given up for the next. Without any bracket the
-controller's status is "not reached" with the closest a found.
+The search (harness.studies.tune_search: a sweep of a on a log grid, then bisection in a
+bracket) says which time scales to run next; each round of it runs here, all of it in parallel
+on the campaign backend (local pool or Dask). An evaluation whose run failed or errored is kept
+(tune.csv).
 
 Writes DIR/tuned.toml (one table per problem and controller: time_scale,
 every tunable parameter as set but the torque limit, what was measured), DIR/tune.csv (every run
@@ -34,7 +26,7 @@ import math
 import sys
 import time
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 from ..core import kpis as kpi_mod
@@ -42,125 +34,20 @@ from ..core import scenario as scn
 from ..core import thesis, ur5_study
 from .campaign import Campaign
 from .campaign_file import CampaignError, normalize, read_definition
+from .tune_search import GRID, STARTS, TOLERANCE, Evaluation, RunOutcome, Search
 
 TARGETS = {"regulation": 0.3, "tracking": 0.25}   # s, the thesis's (chapter 5)
 # s, the UR5's (a campaign of matrix = "spatial"): the tool pose settled, position and orientation
 # (harness.core.pose_kpis' bands); docs/study.md, "In three dimensions"
 SPATIAL_TARGETS = ur5_study.TARGETS
-STARTS = ("ideal", "initial")                     # the two starts of each problem
-TOLERANCE = 0.02                                  # relative, on the settling time
-GRID = tuple(2.0 ** (k / 2.0) for k in range(-4, 5))   # 0.25 ... 4, steps of sqrt(2)
-A_RANGE = (2.0 ** -6, 2.0 ** 6)                   # how far the grid may grow
-MAX_EVALUATIONS = 30                              # per controller and problem
-FAIL_LIMIT = 3                                    # failed points in a bracket before it is given up
-MIN_RATIO = 1.0 + 1e-4                            # a bracket narrower than this is not split again
 STORE_DECIMATION = 10                             # runs' stored time series at 1 ms, as the thesis campaign's
-CSV_COLUMNS = ("problem", "controller", "start", "time_scale", "status", "reason", "settling_time") + tuple(
-    k for k in kpi_mod.NAMES if k != "settling_time")
+# tune.csv: what a row is (one run of one evaluation), then its KPIs, the searched one first
+RUN_COLUMNS = ("problem", "controller", "start", "time_scale", "status", "reason")
+CSV_COLUMNS = RUN_COLUMNS + ("settling_time",) + tuple(k for k in kpi_mod.NAMES if k != "settling_time")
 
 
 class TuneError(ValueError):
     """Bad input to the tuner (one line)."""
-
-
-@dataclass
-class Evaluation:
-    """One time scale of one controller: a run from each start."""
-
-    time_scale: float
-    runs: dict = field(default_factory=dict)   # start -> {"status", "reason", "kpis", "controller"}
-
-    def settling(self, start):
-        """The start's settling time [s]; inf if it never settled; None if the run was not ok."""
-        run = self.runs.get(start)
-        if run is None or run["status"] != "ok":
-            return None
-        ts = kpi_mod.finite(run["kpis"].get("settling_time"))
-        return math.inf if ts is None else ts
-
-    @property
-    def ok(self):
-        return all(self.settling(s) is not None for s in STARTS)
-
-    @property
-    def worst(self):
-        """(settling time [s], start) of the worse start; None if a run was not ok."""
-        if not self.ok:
-            return None
-        return max((self.settling(s), s) for s in STARTS)
-
-
-class Search:
-    """The search of one controller's time scale on one problem."""
-
-    def __init__(self, problem, controller, target):
-        self.problem, self.controller, self.target = problem, controller, target
-        self.evaluations = {}   # time scale -> Evaluation
-        self.done = False
-
-    def hit(self, ev):
-        return ev.ok and abs(ev.worst[0] - self.target) <= TOLERANCE * self.target
-
-    def usable(self):
-        return sorted((a, ev) for a, ev in self.evaluations.items() if ev.ok)
-
-    def _brackets(self):
-        """Adjacent usable points on either side of the target, smallest a first."""
-        pts = self.usable()
-        out = []
-        for (a0, e0), (a1, e1) in zip(pts, pts[1:]):
-            if (e0.worst[0] - self.target) * (e1.worst[0] - self.target) < 0:
-                failed = sum(1 for a, ev in self.evaluations.items() if a0 < a < a1 and not ev.ok)
-                if failed < FAIL_LIMIT and a1 / a0 > MIN_RATIO:
-                    out.append((a0, a1, failed))
-        return out
-
-    def next_points(self):
-        """The time scales to evaluate next; [] when the search is over."""
-        if self.done or any(self.hit(ev) for ev in self.evaluations.values()) \
-                or len(self.evaluations) >= MAX_EVALUATIONS:
-            self.done = True
-            return []
-        brackets = self._brackets()
-        if brackets:
-            a0, a1, failed = brackets[0]
-            if failed == 0:
-                points = [math.sqrt(a0 * a1)]
-            else:  # the midpoint failed: its third points (then thirds of thirds) instead
-                k = 3 ** failed
-                points = [a0 * (a1 / a0) ** (i / k) for i in range(1, k) if i % 3]
-            points = [a for a in points if a not in self.evaluations][:2]
-            if points:
-                return points
-        points = self._explore()
-        if points:
-            return points
-        self.done = True
-        return []
-
-    def _explore(self):
-        """Without a bracket: close in on the usable point nearest the target from its side (the
-        fastest settling if all are too slow, the slowest if all are too fast), halving the gaps to
-        its evaluated neighbours (failed ones included) or growing the grid past an edge. A
-        non-monotone curve can dip across the target between two points on the same side."""
-        usable = self.usable()
-        if not usable:
-            return []
-        slow = all(ev.worst[0] > self.target for _, ev in usable)
-        pick = min if slow else max
-        a = pick(usable, key=lambda p: (p[1].worst[0], -p[0]))[0]  # ties: the faster when slow, and back
-        below = [x for x in self.evaluations if x < a]
-        above = [x for x in self.evaluations if x > a]
-        points = [math.sqrt(a * max(below)) if below else a / 2, math.sqrt(a * min(above)) if above else a * 2]
-        return [x for x in points if A_RANGE[0] <= x <= A_RANGE[1] and x not in self.evaluations
-                and max(x / a, a / x) > MIN_RATIO]
-
-    def best(self):
-        """The usable evaluation closest to the target (the first hit in the chosen bracket if any)."""
-        usable = self.usable()
-        if not usable:
-            return None
-        return min(usable, key=lambda p: (abs(p[1].worst[0] - self.target), p[0]))[1]
 
 
 def _spatial(study):
@@ -235,13 +122,26 @@ def study_of(name):
 
 
 def _outcome(result, error):
-    """{"status", "reason", "kpis", "controller"} of a backend's answer for one run."""
+    """The RunOutcome of a backend's answer for one run."""
     if error is not None:
-        return {"status": "error", "reason": error, "kpis": {}, "controller": {}}
+        return RunOutcome("error", error, {}, {})
     report = json.loads(result["files"]["kpis.json"])
     sc = tomllib.loads(result["files"]["scenario.toml"].decode()) if "scenario.toml" in result["files"] else {}
-    return {"status": report.get("status"), "reason": report.get("reason", ""), "kpis": report.get("kpis") or {},
-            "controller": sc.get("controller", {})}
+    return RunOutcome(report.get("status"), report.get("reason", ""), report.get("kpis") or {},
+                      sc.get("controller", {}))
+
+
+@dataclass
+class Tuning:
+    """What a tune did: the tuned.toml table of each (problem, controller), the searches behind
+    them (for the figures), and its cost."""
+
+    entries: dict        # (problem, controller) -> the tuned.toml table (entry())
+    searches: list       # the Search of each, problems outer, controllers inner
+    wall_s: float
+    runs: int
+    rounds: int
+    backend: str         # the backend's describe()
 
 
 def tune(problems, out_dir, target=None, controllers=None, jobs=None, scheduler=None, sets=(),
@@ -252,7 +152,7 @@ def tune(problems, out_dir, target=None, controllers=None, jobs=None, scheduler=
     campaign file) that campaign's, run as it runs them (its `set`, its controllers'
     and its ideal and initial variants' `set`: `[plant] links = 3`, a d_null, ...).
     run_timeout: each run's wall-time limit in s (default: campaign_run.run_limit's).
-    Returns {(problem, controller): entry} as written into tuned.toml, and the wall time, run count and the Search objects under the key None.
+    Returns a Tuning: {(problem, controller): entry} as written into tuned.toml, the searches, the cost.
     """
     from . import backends
     from .campaign_run import run_limit, write_run
@@ -308,10 +208,7 @@ def tune(problems, out_dir, target=None, controllers=None, jobs=None, scheduler=
             for s in searches)))
     entries = {(s.problem, s.controller): entry(s) for s in searches}
     write_outputs(out, searches, entries, csv_columns(study))
-    wall = time.perf_counter() - t0
-    entries[None] = {"wall_s": wall, "runs": runs, "rounds": rounds, "backend": backend.describe(),
-                     "searches": searches}
-    return entries
+    return Tuning(entries, searches, time.perf_counter() - t0, runs, rounds, backend.describe())
 
 
 def entry(search):
@@ -323,7 +220,7 @@ def entry(search):
                 "status": "not reached: no evaluation ran ok (see tune.csv)"}
     ts, worst_start = best.worst
     run = best.runs[worst_start]
-    gains = {k: v for k, v in run["controller"].items() if k in _tunable(run["controller"])}
+    gains = {k: v for k, v in run.controller.items() if k in _tunable(run.controller)}
     out = {"time_scale": best.time_scale}
     out.update(gains)
     out.update(settling_time=ts, worst_start=worst_start, target=search.target)
@@ -360,7 +257,7 @@ def csv_columns(study=None):
     if not _spatial(study):
         return CSV_COLUMNS
     from ..core import pose_kpis
-    return CSV_COLUMNS[:7] + tuple(k for k in pose_kpis.NAMES if k != "settling_time")
+    return RUN_COLUMNS + ("settling_time",) + tuple(k for k in pose_kpis.NAMES if k != "settling_time")
 
 
 def write_outputs(out, searches, entries, columns=CSV_COLUMNS):
@@ -383,7 +280,7 @@ def write_outputs(out, searches, entries, columns=CSV_COLUMNS):
                 run = s.evaluations[a].runs.get(start)
                 if run is None:
                     continue
-                row = [s.problem, s.controller, start, repr(a), run["status"], run["reason"] or ""]
-                row += ["" if run["kpis"].get(k) is None else repr(run["kpis"][k]) for k in columns[6:]]
+                row = [s.problem, s.controller, start, repr(a), run.status, run.reason or ""]
+                row += ["" if run.kpis.get(k) is None else repr(run.kpis[k]) for k in columns[len(RUN_COLUMNS):]]
                 w.writerow(row)
     (out / "tune.csv").write_text(buf.getvalue())

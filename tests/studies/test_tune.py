@@ -8,7 +8,7 @@ import tomllib
 
 import pytest
 
-from harness.studies import campaign, campaign_run, tune
+from harness.studies import campaign, campaign_run, tune, tune_search
 from harness.studies.campaign_file import GAINS_DIR
 
 TUNED = GAINS_DIR / "thesis-tuned-gains.toml"
@@ -17,18 +17,18 @@ REDUNDANT = GAINS_DIR / "redundant-gains.toml"
 
 def _search(curve, target=0.3, fail=lambda a: False):
     """Run a Search against a synthetic worst-start settling curve T(a); returns it when done."""
-    s = tune.Search("regulation", "pid", target)
-    points = list(tune.GRID)
+    s = tune_search.Search("regulation", "pid", target)
+    points = list(tune_search.GRID)
     while points:
         for a in points:
-            ev = tune.Evaluation(a)
+            ev = tune_search.Evaluation(a)
             for start in tune.STARTS:
                 if fail(a):
-                    ev.runs[start] = {"status": "failed", "reason": "synthetic", "kpis": {}, "controller": {}}
+                    ev.runs[start] = tune_search.RunOutcome("failed", "synthetic", {}, {})
                 else:
                     t = curve(a) * (1.0 if start == "ideal" else 0.9)
-                    ev.runs[start] = {"status": "ok", "reason": "", "controller": {},
-                                      "kpis": {"settling_time": None if t == math.inf else t}}
+                    kpis = {"settling_time": None if t == math.inf else t}
+                    ev.runs[start] = tune_search.RunOutcome("ok", "", kpis, {})
             s.evaluations[a] = ev
         points = s.next_points()
     return s
@@ -39,7 +39,7 @@ def test_bisection_reaches_the_target_on_a_smooth_curve():
     best = s.best()
     assert s.hit(best) and best.worst[1] == "ideal"
     assert abs(best.time_scale - 0.2 / 0.3) / (0.2 / 0.3) < 0.03
-    assert len(s.evaluations) <= len(tune.GRID) + 8
+    assert len(s.evaluations) <= len(tune_search.GRID) + 8
 
 
 def test_non_monotone_curve_takes_the_gentlest_bracket():
@@ -64,7 +64,7 @@ def test_failed_midpoints_are_worked_around():
     bad = set()
 
     def fail(a):  # the first bisection midpoint fails
-        if not bad and a not in tune.GRID:
+        if not bad and a not in tune_search.GRID:
             bad.add(a)
         return a in bad
     s = _search(lambda a: 0.2 / a, fail=fail)
@@ -76,7 +76,7 @@ def test_unreachable_target_is_not_reached_with_the_closest():
     s = _search(lambda a: 0.5 + 0.0 * a)   # never faster than 0.5 s
     e = tune.entry(s)
     assert e["status"].startswith("not reached") and "closest" in e["status"]
-    assert max(s.evaluations) == tune.A_RANGE[1]  # the grid grew as far as allowed
+    assert max(s.evaluations) == tune_search.A_RANGE[1]  # the grid grew as far as allowed
 
 
 def test_never_settling_counts_as_slow():
@@ -106,7 +106,7 @@ def test_a_campaigns_controllers_are_tuned_as_it_runs_them(tmp_path, fmu_dir):
     """--campaign: the evaluations take the campaign's set, its controller's set and its starts."""
     study = tune.study_of("redundant")
     for controller, d_null in (("cv_smc", 1.0), ("rv_smc", 20.0)):
-        camp = tune._campaign(tune.Search("tracking", controller, 0.25), [0.5, 2.0], [], study)
+        camp = tune._campaign(tune_search.Search("tracking", controller, 0.25), [0.5, 2.0], [], study)
         assert [t["id"] for t in camp.tasks] == ["tracking/%s/%s/time_scale=%s" % (v, controller, a)
                                                 for v in tune.STARTS for a in ("0.5", "2.0")]
         for t in camp.tasks:
@@ -206,11 +206,13 @@ def test_a_spatial_campaign_is_tuned_to_the_ur5s_targets_with_its_matrix_and_pos
 
     study = tune.study_of("spatial")
     assert tune.targets_of(study) == ur5_study.TARGETS and tune.targets_of(None) == tune.TARGETS
-    camp = tune._campaign(tune.Search("regulation", "rv_smc", 0.6), [1.0, 2.0], (), study)
+    camp = tune._campaign(tune_search.Search("regulation", "rv_smc", 0.6), [1.0, 2.0], (), study)
     assert {t["id"] for t in camp.tasks} == {"regulation/%s/rv_smc/time_scale=%s" % (v, a)
                                              for v in ("ideal", "initial") for a in ("1.0", "2.0")}
     assert all(t["scenario"]["plant"]["model"] == "ur5" for t in camp.tasks)
     columns = tune.csv_columns(study)
-    assert columns[:7] == tune.CSV_COLUMNS[:7] and "rms_angle_after_transient" in columns
-    assert set(columns[7:]) == set(pose_kpis.NAMES) - {"settling_time"}
+    head = len(tune.RUN_COLUMNS) + 1   # the run's columns, then the settling time the search reads
+    assert columns[:head] == tune.CSV_COLUMNS[:head] == tune.RUN_COLUMNS + ("settling_time",)
+    assert "rms_angle_after_transient" in columns
+    assert set(columns[head:]) == set(pose_kpis.NAMES) - {"settling_time"}
     assert tune.csv_columns(None) == tune.CSV_COLUMNS
