@@ -225,13 +225,13 @@ def animate(path, table, lengths, fps=25, duration=None, title=None):
 
 
 def fig_run_snapshots(job):
-    """A report's snapshot job ({"runs": [(id, axes, folder)], "title", "path"}): fig_snapshots of the
+    """A report's snapshot job (harness.report.figure_plan.FigureJob): fig_snapshots of the
     saved runs (controllers in the report's order), lengths from their scenario.toml; returns the path,
     or None if no run has a time series of its arm to draw."""
     from ..core import series
 
     drawable = []
-    for rid, axes, folder in job["runs"]:
+    for rid, axes, folder in job.runs:
         run = series.load_run(folder, rid, axes)
         ts, plant = run.timeseries, run.scenario.get("plant") or {}
         if ts is None or len(ts.get("time", ())) < 2 or "theta1" not in ts:
@@ -245,4 +245,4 @@ def fig_run_snapshots(job):
     # one figure draws one arm: the runs of the group share their plant's lengths (variants of masses only)
     lengths = drawable[0][2]
     runs = [(name, ts) for name, ts, ls in drawable if ls == lengths]
-    return fig_snapshots(job["path"], runs, lengths, title=job["title"])
+    return fig_snapshots(job.path, runs, lengths, title=job.title)

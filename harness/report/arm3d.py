@@ -227,16 +227,16 @@ def animate(path, table, fps=25, duration=None, title=None):
 
 
 def fig_run_snapshots(job):
-    """A report's 3-D snapshot job ({"runs": [(id, axes, folder)], "title", "path"}): fig_snapshots of the
+    """A report's 3-D snapshot job (harness.report.figure_plan.FigureJob): fig_snapshots of the
     saved runs that have a spatial arm in their time series; returns the path, or None if none has."""
     from ..core import series
 
     drawable, notes = [], ""
-    for rid, axes, folder in job["runs"]:
+    for rid, axes, folder in job.runs:
         run = series.load_run(folder, rid, axes)
         ts = run.timeseries
         if ts is not None and len(ts.get("time", ())) >= 2 and is_spatial(ts) and polyline(ts)[1].size:
             drawable.append((axes["controller"], ts))
             notes += status_note(run)
-    title = job["title"] + (notes if len(drawable) == 1 else "")   # one run: its status in the title
-    return fig_snapshots(job["path"], drawable, title=title) if drawable else None
+    title = job.title + (notes if len(drawable) == 1 else "")   # one run: its status in the title
+    return fig_snapshots(job.path, drawable, title=title) if drawable else None

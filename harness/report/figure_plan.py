@@ -11,6 +11,7 @@ A group of spatial (UR5) runs (harness.report.ur5_section) has its tool pose and
 
 import os
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 from . import arm, arm3d, figures, pose_figures, time_figures, ur5_section
 from .grouping import slug
@@ -44,11 +45,41 @@ def _wants_surfaces(members):
                (r.envelope is not None and "smod_mean" in r.envelope) for r in members if r.path is not None)
 
 
+@dataclass(frozen=True)
+class FigureJob:
+    """One PNG to draw, all a worker process needs to draw it (it is pickled to one).
+
+    kind: the figure (GROUP_FIGURES', SPATIAL_GROUP_FIGURES', "snapshots", "snapshots3d",
+    "overview" or "box"); runs: [(id, axes, folder)] of the saved runs a figure of runs reads;
+    rows: the summary rows the KPI bars and box plots read, with the bars' problem, variants
+    and controllers, and the box plots' match (axis -> value of the group's rows).
+    """
+
+    kind: str
+    path: str
+    title: str = ""
+    runs: list = field(default_factory=list)
+    rows: list = field(default_factory=list)
+    problem: str = None
+    variants: list = field(default_factory=list)
+    controllers: list = field(default_factory=list)
+    match: dict = None
+
+
+class GroupFigure(NamedTuple):
+    """A group's figure on the page: drawn, or listed as left out for want of data."""
+
+    kind: str
+    path: object       # Path of the PNG
+    caption: str
+    needs: str         # the data it needs, said when no run of the group has it
+
+
 @dataclass
 class Plan:
-    """The figure jobs (dicts a worker draws from) and where each PNG goes on the page.
+    """The figure jobs (FigureJob, a worker draws each) and where each PNG goes on the page.
 
-    group_figs: group key -> [(kind, path, caption, the data it needs)]; overview: problem -> path of
+    group_figs: group key -> [GroupFigure]; overview: problem -> path of
     its KPI bars; snapshots: problem -> (path, caption) of the arm; arms3d: problem -> [(path, caption)]
     of the spatial arm, one per run; boxes: group key -> path.
     """
@@ -80,7 +111,7 @@ def plan(meta, rows, grouping, problems, controllers, fig_dir):
 
 
 def _plan_groups(grouping, fig_dir):
-    """Figure jobs of the (problem, variant, ...) groups, and per group [(kind, path, caption, needs)]."""
+    """Figure jobs of the (problem, variant, ...) groups, and per group [GroupFigure]."""
     jobs_list, group_figs = [], {}
     for key, members in grouping.groups.items():
         title = grouping.title(key)
@@ -92,8 +123,8 @@ def _plan_groups(grouping, fig_dir):
                 continue
             path = fig_dir / ("%s-%s.png" % (slug(key), kind))
             if job_runs:
-                jobs_list.append({"kind": kind, "runs": job_runs, "title": title, "path": str(path)})
-            figs.append((kind, path, "%s: %s." % (title, caption), needs))
+                jobs_list.append(FigureJob(kind, str(path), title, runs=job_runs))
+            figs.append(GroupFigure(kind, path, "%s: %s." % (title, caption), needs))
         group_figs[key] = figs
     return jobs_list, group_figs
 
@@ -110,7 +141,7 @@ def _plan_snapshots(grouping, fig_dir):
             continue
         path = fig_dir / ("%s-arm.png" % slug(key))
         title = grouping.title(key)
-        jobs_list.append({"kind": "snapshots", "runs": job_runs, "title": title, "path": str(path)})
+        jobs_list.append(FigureJob("snapshots", str(path), title, runs=job_runs))
         snapshots[key[0]] = (path, "%s: the arm at five instants over the reference (thin grey) and the TCP "
                                    "path, one panel per controller; darker = later." % title)
     return jobs_list, snapshots
@@ -129,8 +160,7 @@ def _plan_arms3d(grouping, fig_dir):
                 continue
             path = fig_dir / ("%s-%s-arm3d.png" % (slug(key), slug((r.axes["controller"],))))
             title = "%s, %s" % (grouping.title(key), ur5_section.label(r.axes["controller"]))
-            jobs_list.append({"kind": "snapshots3d", "runs": [(r.id, r.axes, str(r.path))], "title": title,
-                              "path": str(path)})
+            jobs_list.append(FigureJob("snapshots3d", str(path), title, runs=[(r.id, r.axes, str(r.path))]))
             arms[key[0]].append((path, "%s: the arm at five instants over the reference (thin grey) and the tool "
                                        "path, with the tool frame's axes (x red, y green, z blue); darker = later."
                                  % title))
@@ -143,8 +173,8 @@ def _plan_overviews(rows, problems, controllers, fig_dir):
     for p in problems:
         path = fig_dir / ("%s-overview.png" % slug((p,)))
         variants = list(dict.fromkeys(r["variant"] for r in rows if r["problem"] == p))
-        jobs_list.append({"kind": "overview", "rows": rows, "problem": p, "variants": variants,
-                          "controllers": controllers, "path": str(path)})
+        jobs_list.append(FigureJob("overview", str(path), rows=rows, problem=p, variants=variants,
+                                   controllers=controllers))
         overview[p] = path
     return jobs_list, overview
 
@@ -154,28 +184,28 @@ def _plan_boxes(rows, grouping, controllers, fig_dir):
     jobs_list, boxes = [], {}
     for key in grouping.groups:
         path = fig_dir / ("%s-montecarlo.png" % slug(key))
-        jobs_list.append({"kind": "box", "rows": rows, "title": grouping.title(key),
-                          "controllers": controllers, "path": str(path), "match": grouping.match(key)})
+        jobs_list.append(FigureJob("box", str(path), grouping.title(key), rows=rows, controllers=controllers,
+                                   match=grouping.match(key)))
         boxes[key] = path
     return jobs_list, boxes
 
 
 def render(job):
-    """Draw one figure job (a dict of the plan); returns its path, or None if it had no data."""
-    kind = job["kind"]
+    """Draw one FigureJob; returns its path, or None if it had no data."""
+    kind = job.kind
     if kind == "snapshots":
         return arm.fig_run_snapshots(job)
     if kind == "snapshots3d":
         return arm3d.fig_run_snapshots(job)
     if kind in pose_figures.FIGURES:
-        return pose_figures.FIGURES[kind](time_figures.load(job["runs"]), job["title"], job["path"])
+        return pose_figures.FIGURES[kind](time_figures.load(job.runs), job.title, job.path)
     if kind in time_figures.FIGURES:
-        return time_figures.FIGURES[kind](time_figures.load(job["runs"]), job["title"], job["path"])
+        return time_figures.FIGURES[kind](time_figures.load(job.runs), job.title, job.path)
     if kind == "overview":
-        return figures.fig_overview(job["rows"], job["problem"], job["variants"], job["controllers"], job["path"])
+        return figures.fig_overview(job.rows, job.problem, job.variants, job.controllers, job.path)
     if kind == "box":
-        keys = job["match"]
-        return figures.fig_box(job["rows"], job["title"], job["controllers"], job["path"],
+        keys = job.match
+        return figures.fig_box(job.rows, job.title, job.controllers, job.path,
                                lambda row: all(row.get(a) == v for a, v in keys.items()))
     raise ValueError("unknown figure kind %r" % kind)
 
@@ -191,6 +221,6 @@ def draw(jobs_list, jobs):
     from ..studies.backends import init_worker
 
     # heavy jobs first, so the pool ends together
-    heavy_first = sorted(jobs_list, key=lambda j: -sum(1 for _ in j.get("runs", ())))
+    heavy_first = sorted(jobs_list, key=lambda j: -len(j.runs))
     with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn"), initializer=init_worker) as pool:
         return {p for p in pool.map(render, heavy_first) if p is not None}

@@ -225,7 +225,7 @@ def figures_by_problem(doc, meta, problems, grouping, plan, drawn):
     and group, and which were left out for want of data."""
     doc.h(2, "Figures", "figures")
     overview, snapshots = plan.overview, plan.snapshots
-    if not any(str(path) in drawn for figs in plan.group_figs.values() for _, path, _, _ in figs) \
+    if not any(str(fig.path) in drawn for figs in plan.group_figs.values() for fig in figs) \
             and not any(str(path) in drawn for path in overview.values()):
         doc.p("No figures: no run has data to draw (no stored time series, no finite KPI value); the runs "
               "and their reasons are under \"Runs that are not ok\".")
@@ -249,10 +249,10 @@ def figures_by_problem(doc, meta, problems, grouping, plan, drawn):
             if key[0] != p:
                 continue
             doc.h(3, grouping.title(key), slug(key))
-            for kind, path, caption, needs in figs:
-                if str(path) in drawn:
-                    doc.fig(path, caption)
-            left_out = [(kind, needs) for kind, path, _, needs in figs if str(path) not in drawn]
+            for fig in figs:
+                if str(fig.path) in drawn:
+                    doc.fig(fig.path, fig.caption)
+            left_out = [(fig.kind, fig.needs) for fig in figs if str(fig.path) not in drawn]
             if left_out:
                 doc.p("Not drawn, no data: %s (runs: %s)." % (
                     "; ".join("%s figure: no run of this group has %s" % (kind, needs) for kind, needs in left_out),

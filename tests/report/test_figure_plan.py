@@ -40,8 +40,8 @@ def test_each_group_gets_its_time_series_figures_each_problem_its_bars_and_arm(t
                      ("tracking", "noise"): ["response", "inputs", "kpis"]}
     assert plan.group_figs[("regulation", "noise")][0][1] == tmp_path / "regulation-noise-response.png"
     # a group whose runs have no folder has its figures listed (the page says why they are left out), no job
-    assert not [j for j in plan.jobs if j.get("title") == "tracking, noise"]
-    assert sorted(j["kind"] for j in plan.jobs) == sorted(["response", "inputs", "surfaces", "kpis"] * 2 +
+    assert not [j for j in plan.jobs if j.title == "tracking, noise"]
+    assert sorted(j.kind for j in plan.jobs) == sorted(["response", "inputs", "surfaces", "kpis"] * 2 +
                                                           ["response", "inputs", "kpis"] + ["overview"] * 2 +
                                                           ["snapshots"] * 2)
     assert plan.overview == {p: tmp_path / ("%s-overview.png" % p) for p in ("regulation", "tracking")}
@@ -55,15 +55,15 @@ def test_a_monte_carlo_campaign_gets_box_plots_and_no_bars(tmp_path):
     plan = _plan(tmp_path, runs, BASE + ["sample"])
     assert plan.overview == {}
     assert plan.boxes == {("regulation", "random"): tmp_path / "regulation-random-montecarlo.png"}
-    (box,) = [j for j in plan.jobs if j["kind"] == "box"]
-    assert box["match"] == {"problem": "regulation", "variant": "random"} and box["controllers"] == ["rv_smc", "pid"]
+    (box,) = [j for j in plan.jobs if j.kind == "box"]
+    assert box.match == {"problem": "regulation", "variant": "random"} and box.controllers == ["rv_smc", "pid"]
     # the time series show sample 0
-    assert [rid for rid, _, _ in plan.jobs[0]["runs"]] == ["regulation/random/rv_smc/0", "regulation/random/pid/0"]
+    assert [rid for rid, _, _ in plan.jobs[0].runs] == ["regulation/random/rv_smc/0", "regulation/random/pid/0"]
 
 
 def test_an_unknown_figure_kind_is_an_error():
     with pytest.raises(ValueError, match="unknown figure kind"):
-        figure_plan.render({"kind": "pie"})
+        figure_plan.render(figure_plan.FigureJob("pie", "pie.png"))
 
 
 def _folder(root, name, timeseries=None):
@@ -95,9 +95,8 @@ def test_render_from_run_folders(case, tmp_path, drawn):
     d = _folder(tmp_path, "run", text)
     for kind in ("response", "inputs", "kpis"):
         path = str(tmp_path / ("%s.png" % kind))
-        job = {"kind": kind, "runs": [("regulation/ideal/pid", {"problem": "regulation", "variant": "ideal",
-                                                                 "controller": "pid"}, str(d))],
-               "title": "t", "path": path}
+        job = figure_plan.FigureJob(kind, path, "t", runs=[
+            ("regulation/ideal/pid", {"problem": "regulation", "variant": "ideal", "controller": "pid"}, str(d))])
         assert figure_plan.render(job) == (path if has_data else None)
     assert len(drawn) == (3 if has_data else 0)
 
@@ -113,9 +112,9 @@ def test_a_spatial_campaign_gets_its_pose_torques_and_one_3d_arm_per_run(tmp_pat
     assert plan.snapshots == {}   # no planar stick figures of a spatial arm
     assert {p: [path.name for path, _ in arms] for p, arms in plan.arms3d.items()} == {
         p: ["%s-ideal-%s-arm3d.png" % (p, c) for c in ("cv_smc", "rv_smc")] for p in ("regulation", "tracking")}
-    jobs = [j for j in plan.jobs if j["kind"] == "snapshots3d"]
-    assert [len(j["runs"]) for j in jobs] == [1] * 4   # one figure per run
-    assert sorted({j["kind"] for j in plan.jobs}) == ["pose", "snapshots3d", "torques"]   # no planar KPI bars
+    jobs = [j for j in plan.jobs if j.kind == "snapshots3d"]
+    assert [len(j.runs) for j in jobs] == [1] * 4   # one figure per run
+    assert sorted({j.kind for j in plan.jobs}) == ["pose", "snapshots3d", "torques"]   # no planar KPI bars
 
 
 def test_3d_and_pose_jobs_draw_from_a_saved_spatial_run(tmp_path, drawn):
@@ -125,9 +124,9 @@ def test_3d_and_pose_jobs_draw_from_a_saved_spatial_run(tmp_path, drawn):
     axes = {"problem": "tracking", "variant": "ideal", "controller": "cv_smc"}
     for kind in ("snapshots3d", "pose", "torques"):
         path = str(tmp_path / ("%s.png" % kind))
-        assert figure_plan.render({"kind": kind, "runs": [("tracking/ideal/cv_smc", axes, str(d))],
-                                   "title": "t", "path": path}) == path
+        job = figure_plan.FigureJob(kind, path, "t", runs=[("tracking/ideal/cv_smc", axes, str(d))])
+        assert figure_plan.render(job) == path
     assert len(drawn) == 3
     planar = _folder(tmp_path, "planar", HEADER + "0,0.1,0.2,0.1,0.25,1,2\n0.1,0.1,0.21,0.1,0.25,1,2\n")
-    assert figure_plan.render({"kind": "snapshots3d", "runs": [("r", axes, str(planar))], "title": "t",
-                               "path": str(tmp_path / "none.png")}) is None
+    job = figure_plan.FigureJob("snapshots3d", str(tmp_path / "none.png"), "t", runs=[("r", axes, str(planar))])
+    assert figure_plan.render(job) is None
