@@ -23,7 +23,7 @@ import numpy as np
 
 from ..core import kpis as kpi_mod
 from ..core import scenario as scn
-from ..core import model_info
+from ..cosim import model_info
 from .campaign_file import CampaignError, check_sets, gains_path, matrix_of, normalize, read_definition
 
 FORMAT = 1
@@ -275,7 +275,7 @@ class Campaign:
                 path = fmus[section]
                 if path not in defaults_cache:
                     from ..core.run import fmu_defaults
-                    defaults_cache[path] = fmu_defaults(path)
+                    defaults_cache[path] = fmu_defaults(model_info.ModelInfo.of(path))
                 nominal = defaults_cache[path].get(key)
             if d["dist"] != "seed" and "low" not in d and not ("mean" in d and "std" in d):
                 if isinstance(nominal, bool) or not isinstance(nominal, (int, float)):
