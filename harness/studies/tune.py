@@ -31,7 +31,7 @@ from pathlib import Path
 
 from ..core import kpis as kpi_mod
 from ..core import scenario as scn
-from ..core import thesis, ur5_study
+from ..core import arms, thesis, ur5_study
 from .campaign import Campaign
 from .campaign_file import CampaignError, normalize, read_definition
 from .tune_search import GRID, STARTS, TOLERANCE, Evaluation, RunOutcome, Search
@@ -50,14 +50,14 @@ class TuneError(ValueError):
     """Bad input to the tuner (one line)."""
 
 
-def _spatial(study):
-    """Whether a study (a normalized campaign, or None for the thesis's) is of the UR5's matrix."""
-    return study is not None and study.get("matrix") == "spatial"
+def arm_of(study):
+    """The arm of a study's matrix (a normalized campaign, or None for the thesis's; harness.core.arms)."""
+    return arms.of_matrix(None if study is None else study.get("matrix"))
 
 
 def targets_of(study):
     """The settling time targets [s] by problem of a study: the thesis's, or the UR5's."""
-    return SPATIAL_TARGETS if _spatial(study) else TARGETS
+    return arm_of(study).pick(planar=TARGETS, spatial=SPATIAL_TARGETS)
 
 
 def _check(problems, controllers, target, study=None):
@@ -254,10 +254,9 @@ def _tunable(controller):
 
 def csv_columns(study=None):
     """tune.csv's columns: CSV_COLUMNS, with a UR5 study's pose KPIs (harness.core.pose_kpis)."""
-    if not _spatial(study):
-        return CSV_COLUMNS
-    from ..core import pose_kpis
-    return RUN_COLUMNS + ("settling_time",) + tuple(k for k in pose_kpis.NAMES if k != "settling_time")
+    arm = arm_of(study)
+    spatial = RUN_COLUMNS + ("settling_time",) + tuple(k for k in arm.kpi_names() if k != "settling_time")
+    return arm.pick(planar=CSV_COLUMNS, spatial=spatial)
 
 
 def write_outputs(out, searches, entries, columns=CSV_COLUMNS):
