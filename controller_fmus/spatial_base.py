@@ -3,7 +3,8 @@
 Beside controller_base.ControllerSlave's machinery (sampled-data semantics,
 the checks, the outputs, the reports of a failed law and of a guard, the FMU
 state), a spatial controller has: the inputs theta1..theta6 [rad],
-omega1..omega6 [rad/s] and the pose reference (pose_references.SPATIAL_SIGNALS);
+omega1..omega6 [rad/s] and the pose reference (pose_references.SPATIAL_SIGNALS, handed
+to the law as a pose_references.PoseReference);
 the outputs tau1..tau6 [N.m], laws_spatial.DIAGNOSTICS and `singular`; its
 nominal model, the UR5 of plant_fmu.ur5_model with the parameters g and
 payload; a torque limit per joint, tau_max1..tau_max6 (defaults the UR5's
@@ -19,7 +20,7 @@ from plant_fmu import ur5_model
 
 from . import laws, laws_spatial
 from .controller_base import ControllerSlave
-from .pose_references import SPATIAL_SIGNALS
+from .pose_references import SPATIAL_SIGNALS, PoseReference
 
 __all__ = ["SpatialControllerSlave", "N", "JOINTS", "spatial_variables"]
 
@@ -91,8 +92,9 @@ class SpatialControllerSlave(ControllerSlave):
         return self.validate_gains()
 
     def evaluate(self):
+        ref = PoseReference.of(self._get_ref(self))
         tau, self._s, diag, flags = self.LAW(self.model, self._get_gains(self), self._get_q(self),
-                                             self._get_w(self), self._get_ref(self), self._s)
+                                             self._get_w(self), ref, self._s)
         return tau, flags, diag
 
     def limit(self, tau, t):

@@ -14,7 +14,7 @@ from .chain import rk4 as chain_rk4
 from .spatial_chain import kinematics
 
 __all__ = ["mass_matrix", "bias", "gravity", "inverse_dynamics", "forward_dynamics", "model_terms",
-           "integrate", "solve", "energy"]
+           "integrate", "solve", "energy", "setup", "gravity_of", "model_terms_of"]
 
 
 def _bodies(chain, mats, origins):
@@ -142,9 +142,15 @@ def _rnea(bodies, subspaces, w, qdd, g):
     return tau
 
 
+def setup(chain, mats, origins, axes):
+    """(bodies, subspaces): the dynamics' view of one kinematics pass (spatial_chain.kinematics' mats,
+    origins, axes), so that a caller who has them (spatial.forward's data) does not compute them again."""
+    return _bodies(chain, mats, origins), _subspaces(origins, axes)
+
+
 def _setup(chain, q):
     _, mats, origins, axes = kinematics(chain, q)
-    return _bodies(chain, mats, origins), _subspaces(origins, axes)
+    return setup(chain, mats, origins, axes)
 
 
 def mass_matrix(chain, q):
@@ -160,7 +166,12 @@ def bias(chain, q, w):
 
 def gravity(chain, q):
     """G(q) [N.m]."""
-    bodies, subspaces = _setup(chain, q)
+    return gravity_of(chain, _setup(chain, q))
+
+
+def gravity_of(chain, terms):
+    """G [N.m] from setup()'s (bodies, subspaces): RNEA at w = qdd = 0."""
+    bodies, subspaces = terms
     return tuple(_rnea(bodies, subspaces, (0.0,) * chain.n, None, chain.g))
 
 
@@ -173,7 +184,12 @@ def inverse_dynamics(chain, q, w, qdd):
 
 def model_terms(chain, q, w):
     """(M, bias) in one kinematics pass: M(q) [kg.m^2] as n rows, C w + G [N.m] (no friction)."""
-    bodies, subspaces = _setup(chain, q)
+    return model_terms_of(chain, _setup(chain, q), w)
+
+
+def model_terms_of(chain, terms, w):
+    """(M, C w + G) as model_terms, from setup()'s (bodies, subspaces) at q and the rates w [rad/s]."""
+    bodies, subspaces = terms
     return tuple(tuple(r) for r in _crba(bodies, subspaces)), tuple(_rnea(bodies, subspaces, w, None, chain.g))
 
 
@@ -221,7 +237,12 @@ def solve(m, b):
 
 def _qdd(chain, q, w, u):
     """qdd [rad/s^2] with M qdd = u - C w - G - diag(b) w, u = tau - tau_d, as a list."""
-    bodies, subspaces = _setup(chain, q)
+    return _qdd_of(chain, _setup(chain, q), w, u)
+
+
+def _qdd_of(chain, terms, w, u):
+    """_qdd from setup()'s (bodies, subspaces) at q."""
+    bodies, subspaces = terms
     rhs = _rnea(bodies, subspaces, w, None, chain.g)
     rhs = [ui - ri - b * wi for ui, ri, b, wi in zip(u, rhs, chain.friction, w)]
     return _cholesky_solve(_crba(bodies, subspaces), rhs)
@@ -236,15 +257,24 @@ def forward_dynamics(chain, q, w, tau, tau_d=None):
     return tuple(_qdd(chain, q, w, u))
 
 
-def integrate(chain, state, tau, tau_d, h, max_step):
+def integrate(chain, state, tau, tau_d, h, max_step, start=None):
     """Integrate over h [s] in ceil(h / max_step) equal RK4 substeps, inputs held.
 
     state = (theta_1..theta_n, omega_1..omega_n); tau, tau_d n-sequences (tau_d None: zero).
     Returns (state, failure) as plant_fmu.chain.integrate does (its substeps, chain.rk4):
     failure is None, or (substep index, the non-finite state it produced) with state the last
-    finite one.
+    finite one. start: setup()'s (bodies, subspaces) at state's angles, if the caller has them
+    (the plant, from its outputs' kinematics): the first RK4 stage, at state, takes them instead
+    of a kinematics pass of its own.
     """
-    return chain_rk4(_qdd, chain, chain.n, state, tau, tau_d, h, max_step)
+    fd = _qdd
+    if start is not None:
+        pending = [start]
+
+        def fd(chain, q, w, u):
+            # rk4's first call is the first stage, at state's angles; every later one has its own q
+            return _qdd_of(chain, pending.pop() if pending else _setup(chain, q), w, u)
+    return chain_rk4(fd, chain, chain.n, state, tau, tau_d, h, max_step)
 
 
 def energy(chain, q, w):
