@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..fmus import fmu_binary, locations
-from ..fmus.fmu_binary import cache_dir, c_compiler, fmi_headers, _digest
+from ..fmus.fmu_binary import cache_dir, c_compiler, fmi_headers, digest
 
 SOURCE = Path(fmu_binary.__file__).resolve().parent / "fmi_host.c"   # compiled by the build's C compiler
 STEPS = 100
@@ -48,7 +48,7 @@ def host(folder=None):
     if cc is None:
         return None
     folder = cache_dir() if folder is None else Path(folder)
-    path = folder / ("fmi_host-%s" % _digest(SOURCE.read_bytes(), cc))
+    path = folder / ("fmi_host-%s" % digest(SOURCE.read_bytes(), cc))
     if path.is_file():
         return path
     folder.mkdir(parents=True, exist_ok=True)
