@@ -26,8 +26,9 @@ before the first step gets a real value).
 
 from typing import NamedTuple
 
+from fmu_runtime.fmu_base import DefaultExperiment, FmuSlave, attribute_setter
 from plant_fmu import physics
-from plant_fmu.fmu_base import ArmSlave, DefaultExperiment, angle_origin, attribute_setter
+from plant_fmu.plant_base import angle_origin
 
 from . import implicit, laws, references
 
@@ -94,7 +95,7 @@ def smc_gain_error(lam, k, eps):
     return None
 
 
-class ControllerSlave(ArmSlave):
+class ControllerSlave(FmuSlave):
     """Base of the controller FMUs (see the module docstring).
 
     A subclass per joint count sets the tables (INPUTS, TORQUES, NOMINAL from `variables`),
@@ -173,7 +174,7 @@ class ControllerSlave(ArmSlave):
     def advance(self, h):
         """Advance integral states by h [s], using the integrands of the last evaluate."""
 
-    # --- ArmSlave hooks ---------------------------------------------------------
+    # --- FmuSlave hooks ---------------------------------------------------------
 
     STATE = ("_flags",)  # subclasses add their integral states
 
@@ -213,7 +214,7 @@ class ControllerSlave(ArmSlave):
             self._warn_guard(self._flags, None)
 
     def step(self, t, h):
-        """ArmSlave's hook: the torque of the inputs at t, then the integral states advance."""
+        """FmuSlave's hook: the torque of the inputs at t, then the integral states advance."""
         self._h = h
         try:
             if not self._publish(t):

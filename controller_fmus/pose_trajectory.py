@@ -2,7 +2,7 @@
 
 import math
 
-from plant_fmu.fmu_base import DefaultExperiment
+from fmu_runtime.fmu_base import DefaultExperiment
 
 from . import pose_references
 from .reference_source import ReferenceSource

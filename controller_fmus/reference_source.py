@@ -1,10 +1,10 @@
 """The base of the reference source FMUs (Trajectory, PoseTrajectory): a shape sampled at the FMU's time."""
 
-from plant_fmu.fmi_states import INSTANTIATED
-from plant_fmu.fmu_base import ArmSlave
+from fmu_runtime.fmi_states import INSTANTIATED
+from fmu_runtime.fmu_base import FmuSlave
 
 
-class ReferenceSource(ArmSlave):
+class ReferenceSource(FmuSlave):
     """Outputs SIGNALS = shape_fn(t) at the FMU's current time: after doStep(t, h) at t + h, after
     initialization at the start time. Subclasses declare their parameters, then declare_outputs(),
     and set shape_fn in refresh (None while the parameters are invalid)."""

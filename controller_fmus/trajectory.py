@@ -2,7 +2,7 @@
 
 import os
 
-from plant_fmu.fmu_base import DefaultExperiment
+from fmu_runtime.fmu_base import DefaultExperiment
 
 from . import references
 from .reference_source import ReferenceSource

@@ -7,11 +7,12 @@ its state: the delay line of commands and the torques.
 
 import operator
 
+from fmu_runtime.fmu_base import DefaultExperiment, FmuSlave, attribute_setter
+
 from . import devices
-from .fmu_base import ArmSlave, DefaultExperiment, attribute_setter
 
 
-class ActuatorSlave(ArmSlave):
+class ActuatorSlave(FmuSlave):
     """Base of the actuator FMUs: N joints; a subclass sets N."""
 
     N = 0

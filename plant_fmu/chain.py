@@ -25,11 +25,11 @@ from one backward recursion over the links (composite bodies):
 import cmath
 import math
 
-from . import fast, physics
+from . import fast, rk4
 
 __all__ = [
     "ChainParams", "THREE_LINK_MASSES", "THREE_LINK_LENGTHS", "model_terms", "solve_spd",
-    "forward_dynamics", "integrate", "rk4", "tcp", "xi", "zeta", "jacobian", "jdot_w",
+    "forward_dynamics", "integrate", "tcp", "xi", "zeta", "jacobian", "jdot_w",
 ]
 
 # The 3-link arm's nominal parameters: the plant's defaults and its controllers' model.
@@ -188,35 +188,7 @@ def integrate(p, state, tau, tau_d, h, max_step):
     None, or (substep index, the non-finite state it produced) with state the
     last finite one. The dynamics are fast.qdd_of(p)'s.
     """
-    return rk4(fast.qdd_of(p), p, p.n, state, tau, tau_d, h, max_step)
-
-
-def rk4(fd, p, n, state, tau, tau_d, h, max_step):
-    """integrate's substeps for any n-joint model: fd(p, q, w, u) -> qdd, u = tau - tau_d (a list)."""
-    nsub = physics.substep_count(h, max_step)
-    dt = h / nsub
-    hh = 0.5 * dt
-    h6 = dt / 6.0
-    u = list(tau) if tau_d is None else [t - d for t, d in zip(tau, tau_d)]
-    isfinite = math.isfinite
-    q = [float(v) for v in state[:n]]
-    w = [float(v) for v in state[n:]]
-    rn = range(n)
-    for s in range(nsub):
-        k1 = fd(p, q, w, u)
-        v = [w[i] + hh * k1[i] for i in rn]
-        k2 = fd(p, [q[i] + hh * w[i] for i in rn], v, u)
-        x = [w[i] + hh * k2[i] for i in rn]
-        k3 = fd(p, [q[i] + hh * v[i] for i in rn], x, u)
-        y = [w[i] + dt * k3[i] for i in rn]
-        k4 = fd(p, [q[i] + dt * x[i] for i in rn], y, u)
-        nq = [q[i] + h6 * (w[i] + 2.0 * v[i] + 2.0 * x[i] + y[i]) for i in rn]
-        nw = [w[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) for i in rn]
-        new = nq + nw
-        if not all(isfinite(z) for z in new):
-            return tuple(q + w), (s, tuple(new))
-        q, w = nq, nw
-    return tuple(q + w), None
+    return rk4.integrate(fast.qdd_of(p), p, p.n, state, tau, tau_d, h, max_step)
 
 
 def _links(p, q):

@@ -7,8 +7,9 @@ its state: the delay line, the last sample's quantised angles and the low-pass's
 
 import operator
 
+from fmu_runtime.fmu_base import DefaultExperiment, FmuSlave, attribute_setter
+
 from . import devices
-from .fmu_base import ArmSlave, DefaultExperiment, attribute_setter
 
 
 def channels(n):
@@ -18,7 +19,7 @@ def channels(n):
     return inputs, tuple((name + "_meas", unit, what) for name, unit, what in inputs)
 
 
-class EncoderSlave(ArmSlave):
+class EncoderSlave(FmuSlave):
     """Base of the encoder FMUs: N joints; a subclass sets N."""
 
     N = 0

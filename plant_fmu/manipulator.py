@@ -1,7 +1,8 @@
 """The plant FMU: the 2-link planar arm driven by joint torques."""
 
+from fmu_runtime.fmu_base import DefaultExperiment
+
 from . import physics, plant_base
-from .fmu_base import DefaultExperiment
 
 
 class Manipulator(plant_base.PlantSlave):

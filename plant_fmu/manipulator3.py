@@ -6,8 +6,9 @@ state and error behaviour (plant_base.PlantSlave); the dynamics are
 chain.integrate's.
 """
 
+from fmu_runtime.fmu_base import DefaultExperiment
+
 from . import chain, plant_base
-from .fmu_base import DefaultExperiment
 
 MASSES, LENGTHS = chain.THREE_LINK_MASSES, chain.THREE_LINK_LENGTHS
 

@@ -16,6 +16,7 @@ import cmath
 import math
 
 from . import fast
+from .rk4 import substep_count
 
 __all__ = [
     "ArmParams", "mass_matrix", "coriolis", "gravity", "friction", "solve2",
@@ -91,12 +92,6 @@ def solve2(a11, a12, a22, r1, r2):
     """Solve the symmetric 2x2 system [[a11, a12], [a12, a22]] x = r (Cramer)."""
     det = a11 * a22 - a12 * a12
     return (a22 * r1 - a12 * r2) / det, (a11 * r2 - a12 * r1) / det
-
-
-def substep_count(h, max_step):
-    """The number of equal RK4 substeps of a step h [s]: ceil(h / max_step), at least 1."""
-    # A relative slack of 1e-12 keeps h = n * max_step, rounded up by one ulp, at n substeps.
-    return max(1, math.ceil(h / max_step * (1.0 - 1e-12)))
 
 
 def integrate(p, state, tau1, tau2, tau_d1, tau_d2, h, max_step):

@@ -9,9 +9,14 @@ variables for their number of joints, from `variables`, and differ only in their
 
 import math
 
-from .fmu_base import ArmSlave, angle_origin
+from fmu_runtime.fmu_base import FmuSlave
 
 _EOM = "(EOM: M qdd + C w + b w + G + tau_d = tau)"
+
+
+def angle_origin(joint):
+    """What a planar arm's joint `joint`'s angle (1-based) is measured from, for variable descriptions."""
+    return "from +x" if joint == 1 else "relative to link %d" % (joint - 1)
 
 
 def variables(n, masses, lengths):
@@ -50,7 +55,7 @@ def variables(n, masses, lengths):
     return physical, initial_state, inputs, outputs, state_names
 
 
-class PlantSlave(ArmSlave):
+class PlantSlave(FmuSlave):
     """Base of the plant FMUs: the variables of `variables(N, ...)`, declared; validation; the
     integrator's state (theta1..thetaN, omega1..omegaN) from the initial-state parameters; a step
     that reports a non-finite state by name and holds the last finite one.

@@ -2,7 +2,7 @@
 
 import random
 
-from .fmu_base import ArmSlave, DefaultExperiment
+from fmu_runtime.fmu_base import DefaultExperiment, FmuSlave
 
 CHANNELS = (
     ("theta1", "rad", "angle of joint 1"),
@@ -12,7 +12,7 @@ CHANNELS = (
 )
 
 
-class SensorNoise(ArmSlave):
+class SensorNoise(FmuSlave):
     """y_meas = y + n, n ~ N(0, std^2) per channel, sampled like the controllers (FMI 2.0 co-simulation)."""
 
     description = ("Sensor: <channel>_meas = <channel> + std_<channel> n_k, n_k standard normal from "

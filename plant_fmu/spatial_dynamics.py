@@ -10,7 +10,7 @@ The equations are docs/models.md's, "The spatial chain":
 
 import math
 
-from .chain import rk4 as chain_rk4
+from . import rk4
 from .spatial_chain import kinematics
 
 __all__ = ["mass_matrix", "bias", "gravity", "inverse_dynamics", "forward_dynamics", "model_terms",
@@ -240,11 +240,11 @@ def integrate(chain, state, tau, tau_d, h, max_step):
     """Integrate over h [s] in ceil(h / max_step) equal RK4 substeps, inputs held.
 
     state = (theta_1..theta_n, omega_1..omega_n); tau, tau_d n-sequences (tau_d None: zero).
-    Returns (state, failure) as plant_fmu.chain.integrate does (its substeps, chain.rk4):
+    Returns (state, failure) as plant_fmu.chain.integrate does (its substeps, rk4.integrate):
     failure is None, or (substep index, the non-finite state it produced) with state the last
     finite one.
     """
-    return chain_rk4(_qdd, chain, chain.n, state, tau, tau_d, h, max_step)
+    return rk4.integrate(_qdd, chain, chain.n, state, tau, tau_d, h, max_step)
 
 
 def energy(chain, q, w):

@@ -8,8 +8,9 @@ the tool point, and as outputs the tool's pose and the joints' positions for dra
 The dynamics are plant_fmu.spatial.integrate's.
 """
 
+from fmu_runtime.fmu_base import DefaultExperiment
+
 from . import plant_base, spatial, ur5_model
-from .fmu_base import DefaultExperiment
 
 N = 6
 JOINTS = range(1, N + 1)

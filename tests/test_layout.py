@@ -99,8 +99,15 @@ def test_no_import_circle():
 
 
 def test_fmu_runtime_code_is_plain_python():
-    for folder in ("plant_fmu", "controller_fmus"):
+    for folder in ("fmu_runtime", "plant_fmu", "controller_fmus"):
         for path in (ROOT / folder).rglob("*.py"):
             for imp in _imports(path):
                 top = imp.split(".")[0]
                 assert top not in ("harness", "numpy", "scipy", "fmpy"), (path, imp)
+
+
+def test_the_fmu_runtime_knows_no_arm():
+    # fmu_runtime is the glue under every FMU; the arm models build on it, never the reverse
+    for path in (ROOT / "fmu_runtime").rglob("*.py"):
+        for imp in _imports(path):
+            assert imp.split(".")[0] not in ("plant_fmu", "controller_fmus"), (path, imp)

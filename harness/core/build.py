@@ -7,18 +7,20 @@ packages under a private top-level package `_<identifier>_<digest>`, where
 digest hashes every shipped file (and the pythonfmu version): FMUs of
 different builds, or different FMUs of one build, never share a module.
 Inside that package the source tree is copied as is, with its absolute
-imports of `plant_fmu` / `controller_fmus` rewritten to the private name.
+imports of `fmu_runtime` / `plant_fmu` / `controller_fmus` rewritten to the private name.
+What an FMU ships is derived from its slave module's imports (`shipped_files`).
 
 Every FMU is built twice from the same model class: as an FMI 2.0
 co-simulation FMU with pythonfmu (`fmus/<Name>.fmu`) and as an FMI 3.0 one
 with pythonfmu3 (`fmus/fmi3/<Name>.fmu`). The two differ in the builder, the
 entry-point stub (the class each builder's loader looks for) and one
 shipped line: the FMI 3.0 FMU's copy of `plant_fmu/fmi_version.py` says
-FMI_VERSION = "3.0", from which `plant_fmu.fmu_base` builds on pythonfmu3.
+FMI_VERSION = "3.0", from which `fmu_runtime.fmu_base` builds on pythonfmu3.
 Their private names differ too (`_<identifier>_fmi3_<digest>`), so both
 versions of an FMU load side by side in one process.
 """
 
+import ast
 import dataclasses
 import hashlib
 import re
@@ -35,10 +37,10 @@ from .locations import output_root, shown
 ROOT = Path(__file__).resolve().parents[2]  # harness/core/build.py -> the sources: a checkout, or site-packages
 FMI_VERSIONS = tuple(fmi_label(v) for v in choices.FMI_VERSIONS)  # every FMU is built for both: "2.0", "3.0"
 FMI3_SUBDIR = "fmi3"           # FMI 3.0 FMUs: fmus/fmi3/<Name>.fmu
-VERSION_MODULE = "plant_fmu/fmi_version.py"   # shipped in every FMU; says which version it is
+VERSION_MODULE = "fmu_runtime/fmi_version.py"   # shipped in every FMU; says which version it is
 _VERSION_LINE = re.compile(r'^FMI_VERSION = "2\.0"$', re.M)
-RUNTIME_PACKAGES = ("plant_fmu", "controller_fmus")
-_IMPORT = re.compile(r"^(\s*)(from|import)\s+(plant_fmu|controller_fmus)\b", re.M)
+RUNTIME_PACKAGES = ("fmu_runtime", "plant_fmu", "controller_fmus")
+_IMPORT = re.compile(r"^(\s*)(from|import)\s+(%s)\b" % "|".join(RUNTIME_PACKAGES), re.M)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -47,7 +49,7 @@ class FmuSpec:
 
     identifier: str
     module: str            # dotted module of the slave class, e.g. "plant_fmu.manipulator"
-    files: tuple           # source files (relative to ROOT) shipped in the FMU
+    files: tuple           # source files (relative to ROOT) shipped in the FMU: shipped_files(module)
 
     @property
     def path(self):
@@ -59,48 +61,92 @@ class FmuSpec:
         return self.path if fmi == "2.0" else fmu_dir(fmi) / (self.identifier + ".fmu")
 
 
-_BASE = ("plant_fmu/__init__.py", VERSION_MODULE, "plant_fmu/model_description.py", "plant_fmu/fmi_states.py",
-         "plant_fmu/value_access.py", "plant_fmu/fmu_state.py", "plant_fmu/fmu_base.py")
-_ARM = _BASE + ("plant_fmu/fast.py", "plant_fmu/physics.py")     # the 2-link model
-_CHAIN = _ARM + ("plant_fmu/chain.py",)                          # the n-link model (imports physics)
-_CONTROL = _ARM + ("controller_fmus/__init__.py", "controller_fmus/laws.py", "controller_fmus/implicit.py",
-                   "controller_fmus/references.py", "controller_fmus/controller_base.py")
-# the 3-joint controllers: the chain laws and base on top of the 2-link controllers' modules they import
-_CONTROL3 = _CONTROL + ("plant_fmu/chain.py", "controller_fmus/laws_chain.py", "controller_fmus/chain_base.py")
-_DEVICES = _BASE + ("plant_fmu/devices.py",)                    # the encoder's and actuator's models
-# the spatial chain and the UR5's constants (the n-link chain's RK4 substeps)
-_SPATIAL = _CHAIN + ("plant_fmu/quaternion.py", "plant_fmu/spatial_chain.py", "plant_fmu/spatial_dynamics.py",
-                     "plant_fmu/spatial.py", "plant_fmu/ur5_model.py")
-# the spatial controllers: the UR5 model and the spatial laws on top of the 2-link controllers' modules
-_SPATIAL_CONTROL = _CONTROL + _SPATIAL[len(_ARM):] + ("controller_fmus/pose_references.py",
-                                                      "controller_fmus/laws_spatial.py",
-                                                      "controller_fmus/spatial_base.py")
+# Files a module reads at run time beside its imports (shipped with it).
+DATA = {"controller_fmus/trajectory.py": ("controller_fmus/reference_table.csv",)}
+
+
+def _project_imports(rel):
+    """The project modules (paths relative to ROOT) that the module file `rel` imports, anywhere in it."""
+    package = rel.split("/")[:-1]
+    out = set()
+    for node in ast.walk(ast.parse((ROOT / rel).read_text())):
+        if isinstance(node, ast.ImportFrom):
+            base = package[:len(package) - node.level + 1] if node.level else []
+            parts = base + (node.module.split(".") if node.module else [])
+            names = [alias.name for alias in node.names]
+        elif isinstance(node, ast.Import):
+            parts, names = None, [alias.name for alias in node.names]
+            for name in names:
+                out.update(_module_files(name.split(".")))
+            continue
+        else:
+            continue
+        if not parts or parts[0] not in RUNTIME_PACKAGES:
+            continue
+        out.update(_module_files(parts))
+        for name in names:   # `from package import module`
+            if (ROOT / Path(*parts) / (name + ".py")).is_file():
+                out.update(_module_files(parts + [name]))
+    return out
+
+
+def _module_files(parts):
+    """The file of module `parts` (a list of names) and the __init__.py of each package above it."""
+    if parts[0] not in RUNTIME_PACKAGES:
+        return set()
+    out = {"/".join(parts[:i]) + "/__init__.py" for i in range(1, len(parts))}
+    module = "/".join(parts) + ".py"
+    if (ROOT / module).is_file():
+        out.add(module)
+    elif (ROOT / "/".join(parts) / "__init__.py").is_file():
+        out.add("/".join(parts) + "/__init__.py")
+    return out
+
+
+def shipped_files(module):
+    """The files an FMU of the slave module `module` ("plant_fmu.ur5") ships: the module and every
+    project module it imports, transitively, with their packages' __init__.py and their DATA.
+
+    Derived from the imports, so that an FMU ships exactly what it runs (the UR5 plant no planar
+    physics); sorted, so that the digest does not depend on the walk's order.
+    """
+    todo = sorted(_module_files(module.split(".")))
+    seen = set()
+    while todo:
+        rel = todo.pop()
+        if rel in seen:
+            continue
+        seen.add(rel)
+        todo.extend(sorted(_project_imports(rel) - seen))
+    seen.add(VERSION_MODULE)   # the base reads it; the FMI 3.0 build rewrites it
+    for rel in sorted(seen):
+        seen.update(DATA.get(rel, ()))
+    return tuple(sorted(seen))
+
+
+def _spec(identifier, module):
+    return FmuSpec(identifier, module, shipped_files(module))
+
 
 SPECS = [
-    FmuSpec("Manipulator", "plant_fmu.manipulator", _ARM + ("plant_fmu/plant_base.py", "plant_fmu/manipulator.py")),
-    FmuSpec("Manipulator3", "plant_fmu.manipulator3", _CHAIN + ("plant_fmu/plant_base.py",
-                                                                 "plant_fmu/manipulator3.py")),
-    FmuSpec("Ur5", "plant_fmu.ur5", _SPATIAL + ("plant_fmu/plant_base.py", "plant_fmu/ur5.py")),
-    FmuSpec("CvSmc", "controller_fmus.cv_smc", _CONTROL + ("controller_fmus/cv_smc.py",)),
-    FmuSpec("RvSmc", "controller_fmus.rv_smc", _CONTROL + ("controller_fmus/rv_smc.py",)),
-    FmuSpec("CvSmc3", "controller_fmus.cv_smc3", _CONTROL3 + ("controller_fmus/cv_smc3.py",)),
-    FmuSpec("RvSmc3", "controller_fmus.rv_smc3", _CONTROL3 + ("controller_fmus/rv_smc3.py",)),
-    FmuSpec("Sfc", "controller_fmus.sfc", _CONTROL + ("controller_fmus/sfc.py",)),
-    FmuSpec("Pid", "controller_fmus.pid", _CONTROL + ("controller_fmus/pid.py",)),
-    FmuSpec("Trajectory", "controller_fmus.trajectory",
-            _BASE + ("controller_fmus/__init__.py", "controller_fmus/references.py",
-                     "controller_fmus/reference_source.py", "controller_fmus/trajectory.py",
-                     "controller_fmus/reference_table.csv")),
-    FmuSpec("SensorNoise", "plant_fmu.sensor_noise", _BASE + ("plant_fmu/sensor_noise.py",)),
-    FmuSpec("Encoder", "plant_fmu.encoder", _DEVICES + ("plant_fmu/encoder.py",)),
-    FmuSpec("Encoder3", "plant_fmu.encoder", _DEVICES + ("plant_fmu/encoder.py",)),
-    FmuSpec("Actuator", "plant_fmu.actuator", _DEVICES + ("plant_fmu/actuator.py",)),
-    FmuSpec("Actuator3", "plant_fmu.actuator", _DEVICES + ("plant_fmu/actuator.py",)),
-    FmuSpec("QuatSmc", "controller_fmus.quat_smc", _SPATIAL_CONTROL + ("controller_fmus/quat_smc.py",)),
-    FmuSpec("RvSmc6", "controller_fmus.rv_smc6", _SPATIAL_CONTROL + ("controller_fmus/rv_smc6.py",)),
-    FmuSpec("PoseTrajectory", "controller_fmus.pose_trajectory",
-            _BASE + ("plant_fmu/quaternion.py", "controller_fmus/__init__.py", "controller_fmus/pose_references.py",
-                     "controller_fmus/reference_source.py", "controller_fmus/pose_trajectory.py")),
+    _spec("Manipulator", "plant_fmu.manipulator"),
+    _spec("Manipulator3", "plant_fmu.manipulator3"),
+    _spec("Ur5", "plant_fmu.ur5"),
+    _spec("CvSmc", "controller_fmus.cv_smc"),
+    _spec("RvSmc", "controller_fmus.rv_smc"),
+    _spec("CvSmc3", "controller_fmus.cv_smc3"),
+    _spec("RvSmc3", "controller_fmus.rv_smc3"),
+    _spec("Sfc", "controller_fmus.sfc"),
+    _spec("Pid", "controller_fmus.pid"),
+    _spec("Trajectory", "controller_fmus.trajectory"),
+    _spec("SensorNoise", "plant_fmu.sensor_noise"),
+    _spec("Encoder", "plant_fmu.encoder"),
+    _spec("Encoder3", "plant_fmu.encoder"),
+    _spec("Actuator", "plant_fmu.actuator"),
+    _spec("Actuator3", "plant_fmu.actuator"),
+    _spec("QuatSmc", "controller_fmus.quat_smc"),
+    _spec("RvSmc6", "controller_fmus.rv_smc6"),
+    _spec("PoseTrajectory", "controller_fmus.pose_trajectory"),
 ]
 
 
@@ -139,7 +185,7 @@ def _check_version(fmi):
 
 
 def version_module(fmi="2.0"):
-    """The text of plant_fmu/fmi_version.py as shipped in an FMU of version `fmi`."""
+    """The text of fmu_runtime/fmi_version.py as shipped in an FMU of version `fmi`."""
     _check_version(fmi)
     text = (ROOT / VERSION_MODULE).read_text()
     if fmi == "2.0":

@@ -1,7 +1,7 @@
 """A controller's gains as one knob: time scaling ([controller] time_scale), and gains files.
 
 Time scaling (docs/study.md, "One settling time for every controller": a fair comparison). A gain with time exponent n (the
-FMU declares it: plant_fmu.model_description.tool_annotation, read by
+FMU declares it: fmu_runtime.model_description.tool_annotation, read by
 harness.core.schema) is set to base * a^n for `[controller] time_scale = a`:
 the loop's response is then, as far as the plant allows, the base response
 run a times faster. For the feedback-linearised PID and SFC with an exact

@@ -7,7 +7,7 @@ harness.core.fmi, the diagram's wiring check and SSP export all share that
 one reading. Shared: do not modify what it returns.
 
 The project's annotations (a ScalarVariable's
-<Annotations><Tool name="arm-cosim">, written by plant_fmu.model_description)
+<Annotations><Tool name="arm-cosim">, written by fmu_runtime.model_description)
 carry what FMI has no attribute for: the allowed values of a String parameter
 (<Choices><Item value=.../>) and a gain's time exponent (<TimeScaling exponent="n"/>).
 """
@@ -18,7 +18,7 @@ import zipfile
 from pathlib import Path
 from xml.etree import ElementTree
 
-from plant_fmu.model_description import ANNOTATION_TOOL  # the annotations' one home: the format's writer
+from fmu_runtime.model_description import ANNOTATION_TOOL  # the annotations' one home: the format's writer
 
 from .schema import TEXT, Choice, Kind, as_toml, is_integer, is_number, key_problem
 

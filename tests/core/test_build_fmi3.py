@@ -76,7 +76,7 @@ def test_the_versions_have_their_own_private_names():
                                                                         build.digest(spec, "3.0"))
         assert build.slave_module(spec, "3.0") != build.slave_module(spec, "2.0")
         assert build.VERSION_MODULE in spec.files
-    assert build.version_module("2.0") == (ROOT / "plant_fmu" / "fmi_version.py").read_text()
+    assert build.version_module("2.0") == (ROOT / "fmu_runtime" / "fmi_version.py").read_text()
     assert 'FMI_VERSION = "3.0"' in build.version_module("3.0")
     with pytest.raises(ValueError):
         build.build_one(PLANT, fmi="1.0")

@@ -4,8 +4,8 @@ Through FMPy's FMI 3 API (fmpy.fmi3.FMU3Slave, simulate_fmu), on every FMU: the 
 right after initialization equal the FMI 2.0 FMU's; closed loops of plant and controller
 stepped by hand give the FMI 2.0 loop's outputs bit for bit (both versions in one
 process); FMU state get/set and serialize/deserialize replay bit-identically. The model
-descriptions are tests/plant/test_model_description.py's; bad values and wrong calls,
-tests/plant/test_fmu_base.py's.
+descriptions are tests/runtime/test_model_description.py's; bad values and wrong calls,
+tests/runtime/test_fmu_base.py's.
 """
 
 import math

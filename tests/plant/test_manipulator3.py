@@ -5,7 +5,7 @@ those against sympy's Euler-Lagrange equations); here the FMU is checked against
 function run in the test, against the 2-link plant FMU where the two arms coincide, and
 for what every plant FMU owes an importer: error reporting by name and an FMU state that
 replays bit for bit (its units, descriptions, minima and dependencies:
-tests/plant/test_model_description.py).
+tests/runtime/test_model_description.py).
 """
 
 import contextlib

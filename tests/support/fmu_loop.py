@@ -1,6 +1,6 @@
 """A Gauss-Seidel loop of plant + sensor noise + 2-link controller + trajectory, stepped by hand with fmpy.
 
-For the FMU-state replay tests (tests/plant/test_fmu_base.py) and the FMI 3.0 against 2.0 loops
+For the FMU-state replay tests (tests/runtime/test_fmu_base.py) and the FMI 3.0 against 2.0 loops
 (tests/plant/test_fmi3_fmus.py). make: fmu_slave.Slave (FMI 2.0) or fmu3_slave.Slave3 (FMI 3.0).
 """
 

@@ -15,7 +15,7 @@ what the standards make differ, all of it here: the variable classes
 (Real / Float64, Integer / Int32), the value-access hooks the binary calls
 (get_real / get_float64, ...), FMI 3.0's independent variable `time`, the
 doStep result (FMI 3.0: fmi3Discard with terminateSimulation set, see
-`do_step`); the model description's differences are plant_fmu.model_description's,
+`do_step`); the model description's differences are fmu_runtime.model_description's,
 which `to_xml` calls.
 
 Errors: pythonfmu turns any Python exception into fmi2Fatal and a False
@@ -27,11 +27,11 @@ mass, say) is kept but, unless corrected before, reported the same way when
 initialization ends. Either latches the instance into error: every later
 doStep returns Discard and leaves the outputs at their last finite values.
 
-Calls the standard forbids (plant_fmu.fmi_states: the state machine;
-plant_fmu.value_access: which variable may be set when) are refused, logged
+Calls the standard forbids (fmu_runtime.fmi_states: the state machine;
+fmu_runtime.value_access: which variable may be set when) are refused, logged
 at Error with the function and the state; what each answers, as far as the
 binaries allow: docs/fmus.md, "What a misused FMU answers". The FMU state
-and its serialization: plant_fmu.fmu_state.
+and its serialization: fmu_runtime.fmu_state.
 """
 
 import math
@@ -63,7 +63,7 @@ else:
     from pythonfmu.enums import Fmi2Variability as Variability
     from pythonfmu.variables import Boolean, Integer, Real, String
 
-__all__ = ["ArmSlave", "DefaultExperiment", "Status", "angle_origin", "attribute_setter"]
+__all__ = ["FmuSlave", "DefaultExperiment", "Status", "attribute_setter"]
 
 _CAUSALITY = {
     "input": Causality.input,
@@ -79,12 +79,7 @@ _INF = math.inf
 TIME_TOLERANCE = 1e-9
 
 
-def angle_origin(joint):
-    """What joint `joint`'s angle (1-based) is measured from, for variable descriptions."""
-    return "from +x" if joint == 1 else "relative to link %d" % (joint - 1)
-
-
-class ArmSlave(ValueAccess, FmuStateAccess, _Slave):
+class FmuSlave(ValueAccess, FmuStateAccess, _Slave):
     """Base slave: variables from declarations, values as attributes, the FMI state machine."""
 
     STATES = fmi_states.STATES
@@ -105,7 +100,7 @@ class ArmSlave(ValueAccess, FmuStateAccess, _Slave):
         self._fixed = set()         # value references of fixed parameters
         self._parameter_vrs = set()
         self._error = None          # latched error message
-        self._state = INSTANTIATED  # the FMI state (plant_fmu.fmi_states)
+        self._state = INSTANTIATED  # the FMI state (fmu_runtime.fmi_states)
         self._stepping = False      # in step mode or terminated: past exitInitializationMode
         self._readable = False      # getters allowed in this state
         self._warned = set()
@@ -229,7 +224,7 @@ class ArmSlave(ValueAccess, FmuStateAccess, _Slave):
             return self.fail(message) if self._stepping else False
         return self.refresh()
 
-    # --- FMI life cycle (the state machine: plant_fmu.fmi_states) -----------------
+    # --- FMI life cycle (the state machine: fmu_runtime.fmi_states) -----------------
 
     def _enter(self, state):
         """Move to FMI state `state`; the fast paths are dropped (they hold for one state)."""
@@ -310,7 +305,7 @@ class ArmSlave(ValueAccess, FmuStateAccess, _Slave):
     # --- model description ----------------------------------------------------
 
     def to_xml(self, model_options=dict()):
-        """pythonfmu's (pythonfmu3's) XML completed with the declarations (plant_fmu.model_description)."""
+        """pythonfmu's (pythonfmu3's) XML completed with the declarations (fmu_runtime.model_description)."""
         # pythonfmu reads the start values through the getters, which the FMI state machine
         # refuses in instantiated: the builder reads them as in initialization mode
         state = self._state

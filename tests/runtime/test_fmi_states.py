@@ -1,4 +1,4 @@
-"""The FMI state machine of every FMU (plant_fmu/fmi_states.py): a call in the wrong state, or a
+"""The FMI state machine of every FMU (fmu_runtime/fmi_states.py): a call in the wrong state, or a
 doStep with a wrong argument, is refused through FMPy's low-level calls on the built FMUs of both
 versions: logged at Error naming the function and the state, answered with fmi3Error (FMI 2.0:
 fmi2Discard for doStep, the most pythonfmu allows; OK for the rest), and changes nothing: the
@@ -8,7 +8,7 @@ import math
 
 import pytest
 
-from plant_fmu import fmi_states
+from fmu_runtime import fmi_states
 from support.fmu3_slave import Slave3
 from support.fmu_slave import Slave
 from support.raw_fmi import DISCARD, ERROR, FATAL, OK, Raw

@@ -1,4 +1,4 @@
-"""FMU state restore is safe (plant_fmu/fmu_state.py): bytes that are not a serialized state of this
+"""FMU state restore is safe (fmu_runtime/fmu_state.py): bytes that are not a serialized state of this
 FMU, build and FMI version (truncated, another FMU's, another build's, the other version's, garbage,
 empty) are refused without Fatal, through FMPy's low-level calls on the built FMUs of both versions:
 the instance keeps its own state, runs on, and reproduces a clean run's outputs bit for bit."""
@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from plant_fmu import fmu_state
+from fmu_runtime import fmu_state
 from support.fmu3_slave import Slave3
 from support.fmu_slave import Slave
 from support.raw_fmi import FATAL, OK, Raw

@@ -19,7 +19,7 @@ import json
 from .fmi_version import FMI_VERSION
 
 FORMAT = 1
-_PACKAGE = __name__.split(".")[0]   # "_<identifier>_<digest>" inside an FMU, "plant_fmu" in the source tree
+_PACKAGE = __name__.split(".")[0]   # "_<identifier>_<digest>" inside an FMU, "fmu_runtime" in the source tree
 BUILD = _PACKAGE if _PACKAGE.startswith("_") else "source"
 _REFUSED = "refused"                # key of a state that failed to deserialize
 
@@ -65,7 +65,7 @@ def plain(value, tuples=False):
 
 
 class FmuStateAccess:
-    """The FMU state hooks of pythonfmu's (pythonfmu3's) slave, for ArmSlave."""
+    """The FMU state hooks of pythonfmu's (pythonfmu3's) slave, for FmuSlave."""
 
     STATE = ()  # names of internal attributes that belong to the FMU state
 

@@ -57,7 +57,7 @@ def _article(kind):
 
 
 class ValueAccess:
-    """The value-access hooks of pythonfmu's (pythonfmu3's) slave, for ArmSlave."""
+    """The value-access hooks of pythonfmu's (pythonfmu3's) slave, for FmuSlave."""
 
     def _setter_refusals(self, kind, vrs, values, names):
         """The reasons a set call of `kind` ("real", "integer", ...) is refused: [] when allowed."""

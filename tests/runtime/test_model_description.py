@@ -1,4 +1,4 @@
-"""The model descriptions (plant_fmu/model_description.py's writing) of every FMU, both versions.
+"""The model descriptions (fmu_runtime/model_description.py's writing) of every FMU, both versions.
 
 FMI 2.0: FMPy's validation; model-level attributes; a unit on every Real with its SI
 base units; descriptions, variabilities and physical minima; Outputs and

@@ -23,7 +23,7 @@ __all__ = ["ANNOTATION_TOOL", "PROJECT", "Declarations", "base_unit", "complete"
 
 ANNOTATION_TOOL = "arm-cosim"  # the tool's name on this project's annotations in modelDescription.xml
 
-# Model-level attributes of every modelDescription.xml (tests/plant/test_model_description.py
+# Model-level attributes of every modelDescription.xml (tests/runtime/test_model_description.py
 # checks the version against pyproject.toml).
 PROJECT = {
     "author": "arm-cosim developers",

@@ -1,4 +1,4 @@
-"""Checked values (plant_fmu/value_access.py), through FMPy's low-level calls on the built FMUs of
+"""Checked values (fmu_runtime/value_access.py), through FMPy's low-level calls on the built FMUs of
 both versions: a set call with a wrong argument is refused whole (nothing of it is taken), logged
 at Error with the function and the state, and latches the instance (neither binary lets a setter
 answer Error: the next doStep discards); a getter never makes a number up."""

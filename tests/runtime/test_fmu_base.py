@@ -1,8 +1,8 @@
-"""What the FMU base (plant_fmu/fmu_base.py) gives every FMU at run time: outputs valid in
+"""What the FMU base (fmu_runtime/fmu_base.py) gives every FMU at run time: outputs valid in
 initialization, a complete FMU state (get/set and serialized), checked values, and errors
 reported by name then latched (FMI 2.0: fmi2Discard; FMI 3.0: fmi3Discard with
 terminateSimulation set, lastSuccessfulTime the step's start), never a crash. The model
-description is tests/plant/test_model_description.py's."""
+description is tests/runtime/test_model_description.py's."""
 
 import math
 
