@@ -224,3 +224,21 @@ def test_parameters_fixed_except_max_step_and_start_values(model_description):
     assert starts == dict(m1=1.5, m2=2.0, l1=0.1, l2=0.2, g=9.81, b1=0.0, b2=0.0, max_step=1e-4)
     for name in ("tau1", "tau2", "tau_d1", "tau_d2"):
         assert variables[name].get("causality") == "input"
+
+
+def test_each_fmu_ships_exactly_the_modules_its_slave_imports():
+    for spec in build.SPECS:
+        files = set(spec.files)
+        assert spec.module.replace(".", "/") + ".py" in files, spec.identifier
+        for rel in (f for f in files if f.endswith(".py")):
+            assert build._project_imports(rel) <= files, (spec.identifier, rel)
+        # nothing beyond the imports' closure: each module is the slave's or imported by a shipped one
+        imported = set().union(*(build._project_imports(f) for f in files if f.endswith(".py")))
+        extra = files - imported - {spec.module.replace(".", "/") + ".py", build.VERSION_MODULE}
+        assert extra <= set().union(*build.DATA.values()) | {f for f in files if f.endswith("__init__.py")}, extra
+
+
+def test_the_ur5_plant_ships_no_planar_physics():
+    ur5 = next(s for s in build.SPECS if s.identifier == "Ur5")
+    assert "plant_fmu/rk4.py" in ur5.files
+    assert not {"plant_fmu/physics.py", "plant_fmu/fast.py", "plant_fmu/chain.py"} & set(ur5.files)

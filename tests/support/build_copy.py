@@ -46,8 +46,10 @@ def assert_ships_private_sources(z, pkg, module, pythonfmu, source_of):
     for rel in PLANT.files:
         shipped = z.read("resources/%s/%s" % (pkg, rel)).decode()
         # no absolute import of the shared names is left: they would collide across FMUs
-        assert not re.search(r"^\s*(from|import)\s+(plant_fmu|controller_fmus)\b", shipped, re.M), rel
-        unprivate = shipped.replace("from %s.plant_fmu" % pkg, "from plant_fmu")
+        assert not re.search(r"^\s*(from|import)\s+(%s)\b" % "|".join(build.RUNTIME_PACKAGES), shipped, re.M), rel
+        unprivate = shipped
+        for package in build.RUNTIME_PACKAGES:
+            unprivate = unprivate.replace("from %s.%s" % (pkg, package), "from " + package)
         assert unprivate == source_of(rel), rel
     for n in z.namelist():
         if n.endswith(".py"):
