@@ -10,10 +10,11 @@ measured joint angles and rates.
 
 import operator
 
+from fmu_runtime.fmu_base import Bound
 from plant_fmu import chain
 
 from . import laws, laws_chain
-from .controller_base import DISCRETIZATION, SATURATION, ControllerSlave, SlidingMode, variables
+from .controller_base import DISCRETIZATION, SATURATION, ControllerSlave, SlidingMode, nominal_bounds, variables
 
 __all__ = ["ChainControllerSlave", "N", "JOINTS", "MASSES", "LENGTHS", "NULL_SPEED"]
 
@@ -34,6 +35,8 @@ class ChainControllerSlave(SlidingMode, ControllerSlave):
     SHARED_DIAGNOSTICS = (NULL_SPEED,)
     OPTIONS = (DISCRETIZATION, SATURATION)
     STATE = ControllerSlave.STATE + SlidingMode.STATE
+    BOUNDS = {**nominal_bounds(N),
+              "d_null": Bound(message="%s = %r must not be negative (0 = no null-space damping)")}
     GUARD_TEXT = {
         laws.GUARD_JACOBIAN: "near-singular Jacobian (1/cond(J) < %g): damped least squares replaces "
                              "the pseudo-inverse J+" % laws.RHO_MIN,
@@ -52,13 +55,6 @@ class ChainControllerSlave(SlidingMode, ControllerSlave):
     def nominal_model(self):
         return chain.ChainParams(tuple(getattr(self, "m%d" % i) for i in JOINTS),
                                    tuple(getattr(self, "l%d" % i) for i in JOINTS), self.g)
-
-    def validate_gains(self):
-        """The sliding-mode gains lam, k, eps and the null-space damping d_null that both n-joint
-        laws have: an error message or None."""
-        if self.d_null < 0.0:
-            return "d_null = %r must not be negative (0 = no null-space damping)" % self.d_null
-        return SlidingMode.validate_gains(self)
 
     def evaluate(self):
         q, w = self._get_q(self), self._get_w(self)

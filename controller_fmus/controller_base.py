@@ -10,7 +10,7 @@ outputs, the reports of a law that failed and of a guard. Its subclasses per joi
 count add the nominal model and how the law's result arrives: ArmControllerSlave
 (here) for the 2-link arm, chain_base.ChainControllerSlave for the n-link chain. A
 controller then declares its GAINS, DIAGNOSTICS and String OPTIONS, checks its gains
-in `validate_gains` and implements `evaluate` (the law on the current inputs) and,
+in `rules` (beyond the bounds the base checks) and implements `evaluate` (the law on the current inputs) and,
 if it integrates, `reset_states` / `advance`.
 
 Sampled-data semantics (SEMANTICS below, quoted in every FMU's description):
@@ -26,13 +26,13 @@ before the first step gets a real value).
 
 from typing import NamedTuple
 
-from fmu_runtime.fmu_base import DefaultExperiment, FmuSlave, attribute_setter
+from fmu_runtime.fmu_base import Bound, DefaultExperiment, FmuSlave, attribute_setter
 from plant_fmu import physics
 from plant_fmu.plant_base import angle_origin
 
 from . import implicit, laws, references
 
-__all__ = ["ControllerSlave", "ArmControllerSlave", "Gain", "SEMANTICS", "variables", "smc_gain_error",
+__all__ = ["ControllerSlave", "ArmControllerSlave", "Gain", "SEMANTICS", "variables", "nominal_bounds",
            "SlidingMode", "DISCRETIZATION", "SATURATION"]
 
 
@@ -65,7 +65,7 @@ def variables(n, masses, lengths):
     INPUTS: (name, unit, description), the measured joint state and the reference;
     TORQUES: (name, unit, description), the outputs tau1..taun; NOMINAL: the controller's
     own model, no friction (name, unit, description, start, physical minimum; FMI's min
-    is inclusive: a zero mass or length passes it and is refused by validate).
+    is inclusive: a zero mass or length passes it and is refused, nominal_bounds(n)).
     """
     joints = range(1, n + 1)
     inputs = (
@@ -84,15 +84,11 @@ def variables(n, masses, lengths):
     return inputs, torques, nominal
 
 
-def smc_gain_error(lam, k, eps):
-    """The sliding-mode gains' check: lam [s] > 0, k >= 0, eps >= 0; a message or None."""
-    if not lam > 0.0:
-        return "lam = %r must be positive" % lam
-    if k < 0.0:
-        return "k = %r must not be negative" % k
-    if eps < 0.0:
-        return "eps = %r must not be negative (0 = no boundary layer)" % eps
-    return None
+def nominal_bounds(n):
+    """How the bounds of the nominal masses and lengths of an n-joint controller are checked: each
+    declared with minimum 0, each must be positive."""
+    positive = Bound(strict=True, message="%s = %r: a nominal mass or length must be positive")
+    return {"%s%d" % (c, i): positive for c in "ml" for i in range(1, n + 1)}
 
 
 class ControllerSlave(FmuSlave):
@@ -113,6 +109,7 @@ class ControllerSlave(FmuSlave):
     GUARD_TEXT = {}          # laws.GUARD_* bit -> what the guard did, for its warning
     POSE = ()                # the joint angles a guard's warning quotes
     FORMULA = "the formula"  # what `singular` says the torque departs from
+    BOUNDS = {"tau_max": Bound(message="%s = %r must not be negative (0 = no limit)")}
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0, step_size=1e-4)
 
     def __init__(self, **kwargs):
@@ -140,10 +137,8 @@ class ControllerSlave(FmuSlave):
         self._diag_names = tuple(d[0] for d in diagnostics)
         self._store_taus = attribute_setter(self._tau_names)
         self._store_diagnostics = attribute_setter(self._diag_names)
-        # the nominal masses and lengths, which validate refuses at zero
-        self._positive = tuple(p[0] for p in self.NOMINAL if p[4] is not None)
         self._flags = 0
-        self.refresh()
+        self.parameters_changed()
 
     # --- hooks ----------------------------------------------------------------
 
@@ -160,10 +155,6 @@ class ControllerSlave(FmuSlave):
     def evaluate(self):
         """The law on the current inputs: (tau N-tuple, flags, diagnostics tuple)."""
         raise NotImplementedError
-
-    def validate_gains(self):
-        """Error message for invalid gains, or None."""
-        return None
 
     def configure(self):
         """Cache derived settings of fixed parameters (String options); called by rebuild."""
@@ -183,24 +174,10 @@ class ControllerSlave(FmuSlave):
         self.model = self.nominal_model()
         self.configure()
 
-    def validate(self):
-        for name in self._positive:
-            value = getattr(self, name)
-            if not value > 0.0:
-                return "%s = %r: a nominal mass or length must be positive" % (name, value)
-        for name in ("g", "tau_max") + tuple(gain.name for gain in self.GAINS):
-            value = getattr(self, name)
-            if value - value != 0.0:
-                return "%s = %r is not finite" % (name, value)
-        if self.tau_max < 0.0:
-            return "tau_max = %r must not be negative (0 = no limit)" % self.tau_max
-        return self.validate_gains()
-
     def refresh(self):
         """Take the parameters; in initialization mode, also the outputs for the current inputs."""
         if not self._stepping:
             self._h = 0.0
-            self.rebuild()
             self.reset_states()
             try:
                 return self._publish(None)
@@ -297,6 +274,7 @@ class ArmControllerSlave(ControllerSlave):
 
     # docs/models.md, The 2-link controllers: Nominal model (nominal masses and lengths, defaults those of the plant)
     INPUTS, TORQUES, NOMINAL = variables(2, (1.5, 2.0), (0.1, 0.2))
+    BOUNDS = nominal_bounds(2)
     GUARD_TEXT = {
         laws.GUARD_JACOBIAN: "near-singular Jacobian (1/cond(J) < %g): damped least squares replaces "
                              "J^-1" % laws.RHO_MIN,
@@ -355,15 +333,11 @@ class SlidingMode:
 
     INTEGERS = (DELAY,)
     STATE = ("_sent",)
+    # docs/models.md, The 2-link controllers: lam [s] > 0 (declared with minimum 0), k >= 0, eps >= 0
+    BOUNDS = {"lam": Bound(strict=True), "eps": Bound(message="%s = %r must not be negative (0 = no boundary layer)")}
 
-    def validate_gains(self):
-        """The sliding-mode gains lam, k, eps and the options: an error message or None."""
-        return smc_gain_error(self.lam, self.k, self.eps) or self.smc_option_error()
-
-    def smc_option_error(self):
-        """The options' check: a message or None."""
-        if self.delay < 0:
-            return "delay = %r must not be negative" % self.delay
+    def rules(self):
+        """The options' rules, of the gains and options together: a message or None."""
         if self.discretization == "implicit" and self.eps != 0.0:
             return ("eps = %r: the implicit law has no boundary layer (set eps = 0 with "
                     "discretization = implicit)" % self.eps)

@@ -23,7 +23,7 @@ from plant_fmu import spatial
 
 from .laws import GUARD_JACOBIAN, GUARD_REACH, RHO_MIN, sgn
 
-__all__ = ["DIAGNOSTICS", "GAIN_NAMES", "gain_error", "reach", "reach_flag", "canonical_sign", "hysteresis_sign",
+__all__ = ["DIAGNOSTICS", "GAIN_NAMES", "reach", "reach_flag", "canonical_sign", "hysteresis_sign",
            "orientation_error", "surfaces", "quat_smc_terms", "quat_smc", "rv_smc6_terms", "rv_smc6", "guarded_solve",
            "symmetric_eigenvalues"]
 
@@ -38,23 +38,6 @@ DIAGNOSTICS = (
 
 
 GAIN_NAMES = ("lam_p", "k_p", "lam_o", "k_o", "eps_p", "eps_o", "delta")   # the order the laws take them
-
-
-def gain_error(gains):
-    """The check of both laws' gains (GAIN_NAMES order): a message naming the bad one, or None."""
-    values = dict(zip(GAIN_NAMES, gains))
-    for name in ("lam_p", "lam_o"):
-        if not values[name] > 0.0:
-            return "%s = %r must be positive (a time constant in s)" % (name, values[name])
-    for name in ("k_p", "k_o"):
-        if values[name] < 0.0:
-            return "%s = %r must not be negative" % (name, values[name])
-    for name in ("eps_p", "eps_o"):
-        if values[name] < 0.0:
-            return "%s = %r must not be negative (0 = no boundary layer)" % (name, values[name])
-    if not 0.0 <= values["delta"] < 1.0:
-        return "delta = %r must lie in [0, 1) (|eta| <= 1)" % values["delta"]
-    return None
 
 
 def reach(chain):

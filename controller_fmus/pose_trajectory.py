@@ -2,7 +2,7 @@
 
 import math
 
-from fmu_runtime.fmu_base import DefaultExperiment
+from fmu_runtime.fmu_base import Bound, DefaultExperiment
 
 from . import pose_references
 from .reference_source import ReferenceSource
@@ -27,6 +27,7 @@ PARAMETERS = (
     ("qy", "1", "tool orientation quaternion, y part (normalized; both shapes)", 0.0, None),
     ("qz", "1", "tool orientation quaternion, z part (normalized; both shapes)", 0.0, None),
 )
+CIRCLE = ("shape", ("pose_circle",))   # a bound that holds while shape = pose_circle
 MIN_NORM = 1e-9   # a quaternion this short is no rotation (harness.core.pose_signals refuses it alike)
 
 
@@ -42,6 +43,9 @@ class PoseTrajectory(ReferenceSource):
                    "ramped in over ramp seconds by a quintic smoothstep).")
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=5.0, step_size=1e-3)
     SIGNALS = pose_references.SPATIAL_SIGNALS
+    BOUNDS = {"period": Bound(strict=True, message="%s = %r s must be positive", when=CIRCLE),
+              "radius": Bound(message="%s = %r m must not be negative", when=CIRCLE),
+              "ramp": Bound(message="%s = %r s must not be negative", when=CIRCLE)}
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -50,37 +54,22 @@ class PoseTrajectory(ReferenceSource):
         for name, unit, text, start, minimum in PARAMETERS:
             self.declare(name, "parameter", start, unit, text, minimum=minimum)
         self.declare_outputs()
-        self.refresh()
+        self.parameters_changed()
 
     def _quaternion(self):
         return tuple(getattr(self, k) for k in QUATERNION)
 
-    def validate(self):
+    def rules(self):
         q = self._quaternion()
         if not math.sqrt(sum(c * c for c in q)) >= MIN_NORM:
             return ("qw, qx, qy, qz = %r, %r, %r, %r is no rotation: a quaternion of norm 0 (or not finite)"
                     % q)
-        if self.shape == "pose_circle":
-            if not self.period > 0.0:
-                return "period = %r s must be positive" % self.period
-            if not self.radius >= 0.0:
-                return "radius = %r m must not be negative" % self.radius
-            if not self.ramp >= 0.0:
-                return "ramp = %r s must not be negative" % self.ramp
         return None
 
-    def rebuild(self):
-        """The shape function of the parameters (they are valid)."""
+    def make_shape(self):
         n = math.sqrt(sum(c * c for c in self._quaternion()))
         q = tuple(c / n for c in self._quaternion())
         if self.shape == "pose":
             return pose_references.pose((self.x, self.y, self.z), q)
         return pose_references.pose_circle((self.center_x, self.center_y, self.center_z), self.radius, q,
                                            self.period, self.ramp, self.phase)
-
-    def refresh(self):
-        if not self._stepping:
-            # during initialization an invalid value may still be corrected: no outputs until it is
-            self.shape_fn = self.rebuild() if self.validate() is None else None
-        return self._publish(self.time)
-

@@ -32,6 +32,3 @@ class QuatSmc(SpatialControllerSlave):
                             "-delta or +delta, in [0, 1)", 0.1, 0.0),
     )
     LAW = staticmethod(laws_spatial.quat_smc)
-
-    def validate_gains(self):
-        return laws_spatial.gain_error(self._get_gains(self))

@@ -7,7 +7,8 @@ from fmu_runtime.fmu_base import FmuSlave
 class ReferenceSource(FmuSlave):
     """Outputs SIGNALS = shape_fn(t) at the FMU's current time: after doStep(t, h) at t + h, after
     initialization at the start time. Subclasses declare their parameters, then declare_outputs(),
-    and set shape_fn in refresh (None while the parameters are invalid)."""
+    and implement make_shape: the shape function of the parameters, which the base's rebuild
+    makes whenever they were taken and after every restore of an FMU state."""
 
     SIGNALS = ()      # (name, unit, description) of the outputs, in shape_fn's order
     STATE = ("time",)
@@ -16,6 +17,20 @@ class ReferenceSource(FmuSlave):
         super().__init__(**kwargs)
         self.time = 0.0
         self.shape_fn = None
+
+    def make_shape(self):
+        """The shape function t -> SIGNALS values of the (valid) parameters; ValueError if it
+        cannot be made (a table that cannot be read)."""
+        raise NotImplementedError
+
+    def rebuild(self):
+        try:
+            self.shape_fn = self.make_shape()
+        except ValueError:   # refused by validate (the subclass's rules) before any step
+            self.shape_fn = None
+
+    def refresh(self):
+        return self._publish(self.time)
 
     def declare_outputs(self):
         for name, unit, text in self.SIGNALS:

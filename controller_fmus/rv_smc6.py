@@ -34,6 +34,3 @@ class RvSmc6(SpatialControllerSlave):
                             "-delta or +delta, in [0, 1)", 0.1, 0.0),
     )
     LAW = staticmethod(laws_spatial.rv_smc6)
-
-    def validate_gains(self):
-        return laws_spatial.gain_error(self._get_gains(self))

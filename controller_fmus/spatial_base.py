@@ -15,6 +15,7 @@ to sample. A controller sets GAINS (in the order its law takes them) and LAW
 
 import operator
 
+from fmu_runtime.fmu_base import Bound
 from plant_fmu import ur5_model
 
 from . import laws, laws_spatial
@@ -59,12 +60,21 @@ class SpatialControllerSlave(ControllerSlave):
     _get_ref = operator.attrgetter(*(name for name, _, _ in SPATIAL_SIGNALS))
     _limit_names = tuple("tau_max%d" % i for i in JOINTS)
     _get_limits = operator.attrgetter(*_limit_names)
+    # the gains of both laws (laws_spatial.GAIN_NAMES): lam > 0 though declared with minimum 0,
+    # k >= 0, eps >= 0, delta in [0, 1)
+    BOUNDS = {
+        **{name: Bound(message="%s = %r must not be negative (0 = no limit)") for name in _limit_names},
+        "payload": Bound(message="%s = %r kg must not be negative (0 = none)"),
+        **{name: Bound(strict=True, message="%s = %r must be positive (a time constant in s)")
+           for name in ("lam_p", "lam_o")},
+        **{name: Bound(message="%s = %r must not be negative (0 = no boundary layer)") for name in ("eps_p", "eps_o")},
+        "delta": Bound(maximum=1.0, strict_max=True, message="%s = %r must lie in [0, 1) (|eta| <= 1)"),
+    }
 
     def __init__(self, **kwargs):
         self._s = None
         self._get_gains = operator.attrgetter(*(g.name for g in self.GAINS))
         super().__init__(**kwargs)
-        self._positive = ()         # payload >= 0 and g: checked by validate
 
     def declare_limits(self):
         for i, limit in zip(JOINTS, ur5_model.EFFORT_LIMITS):
@@ -77,18 +87,6 @@ class SpatialControllerSlave(ControllerSlave):
 
     def reset_states(self):
         self._s = None              # the next evaluation sets s from sgn(eta)
-
-    def validate(self):
-        for name in ("g", "payload") + self._limit_names + tuple(gain.name for gain in self.GAINS):
-            value = getattr(self, name)
-            if value - value != 0.0:
-                return "%s = %r is not finite" % (name, value)
-        if self.payload < 0.0:
-            return "payload = %r kg must not be negative (0 = none)" % self.payload
-        for name in self._limit_names:
-            if getattr(self, name) < 0.0:
-                return "%s = %r must not be negative (0 = no limit)" % (name, getattr(self, name))
-        return self.validate_gains()
 
     def evaluate(self):
         tau, self._s, diag, flags = self.LAW(self.model, self._get_gains(self), self._get_q(self),

@@ -2,7 +2,7 @@
 
 import os
 
-from fmu_runtime.fmu_base import DefaultExperiment
+from fmu_runtime.fmu_base import Bound, DefaultExperiment
 
 from . import references
 from .reference_source import ReferenceSource
@@ -21,6 +21,9 @@ PARAMETERS = (
 )
 
 
+CIRCLE = ("shape", ("circle",))   # a bound that holds while shape = circle
+
+
 class Trajectory(ReferenceSource):
     """TCP reference p_d(t), velocity and acceleration, FMI 2.0 co-simulation."""
 
@@ -33,6 +36,8 @@ class Trajectory(ReferenceSource):
                    "outside the table is an error).")
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=7.5, step_size=1e-4)
     SIGNALS = references.SIGNALS
+    BOUNDS = {"period": Bound(strict=True, message="%s = %r s must be positive", when=CIRCLE),
+              "radius": Bound(message="%s = %r m must not be negative", when=CIRCLE)}
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -44,45 +49,30 @@ class Trajectory(ReferenceSource):
                      "t,x,y CSV (s, m, m; header row) for shape = table: an absolute path, or relative "
                      "to the importer's working directory; empty = the table shipped in the FMU")
         self.declare_outputs()
-        self.refresh()
+        self.parameters_changed()
 
     def table_path(self):
         if self.table_file:
             return self.table_file
         return os.path.join(os.path.dirname(os.path.abspath(__file__)), SHIPPED_TABLE)
 
-    def validate(self):
-        if self.shape == "circle":
-            if not self.period > 0.0:
-                return "period = %r s must be positive" % self.period
-            if self.radius < 0.0:
-                return "radius = %r m must not be negative" % self.radius
+    def rules(self):
+        # the table, which only reading tells (the shape of every other choice is made from bounds)
         if self.shape == "table":
-            return self.rebuild()
-        return None
-
-    def rebuild(self):
-        """Make the shape function from the parameters; an error message for a bad table, else None."""
-        if self.shape == "point":
-            self.shape_fn = references.point(self.x, self.y)
-        elif self.shape == "thesis_tracking":
-            self.shape_fn = references.thesis_tracking
-        elif self.shape == "circle":
-            self.shape_fn = references.circle(self.center_x, self.center_y, self.radius,
-                                              self.period if self.period > 0.0 else 1.0, self.phase)
-        else:
             try:
-                self.shape_fn = references.Table(*references.read_table(self.table_path()))
+                self.make_shape()
             except references.TableError as exc:
-                self.shape_fn = None
                 return str(exc)
         return None
 
-    def refresh(self):
-        # A table is read by validate, which runs first whenever parameters change.
-        if not self._stepping and self.shape != "table" and self.rebuild() is not None:
-            return False
-        return self._publish(self.time)
+    def make_shape(self):
+        if self.shape == "point":
+            return references.point(self.x, self.y)
+        if self.shape == "thesis_tracking":
+            return references.thesis_tracking
+        if self.shape == "circle":
+            return references.circle(self.center_x, self.center_y, self.radius, self.period, self.phase)
+        return references.Table(*references.read_table(self.table_path()))
 
     def outside(self, t):
         fn = self.shape_fn

@@ -36,7 +36,7 @@ and its serialization: fmu_runtime.fmu_state.
 
 import math
 
-from . import fmi_states, model_description
+from . import bounds, fmi_states, model_description
 from .fmi_states import INITIALIZATION, INSTANTIATED, STEP, TERMINATED
 from .fmi_version import FMI_VERSION
 from .fmu_state import FmuStateAccess
@@ -63,7 +63,9 @@ else:
     from pythonfmu.enums import Fmi2Variability as Variability
     from pythonfmu.variables import Boolean, Integer, Real, String
 
-__all__ = ["FmuSlave", "DefaultExperiment", "Status", "attribute_setter"]
+__all__ = ["Bound", "FmuSlave", "DefaultExperiment", "Status", "attribute_setter"]
+
+Bound = bounds.Bound
 
 _CAUSALITY = {
     "input": Causality.input,
@@ -108,6 +110,7 @@ class FmuSlave(ValueAccess, FmuStateAccess, _Slave):
         self._fast_set = None
         self._fast_get = {}         # kind -> (value references, getter)
         self._readonly = {}         # value reference -> (name, what it is), of what an importer cannot set
+        self._bounds = []           # (name, minimum, Bound, choices) of every parameter, in declaration order
         # t + h after each doStep(t, h); the start time before. FMI 2.0: fmi2SetupExperiment's
         # (pythonfmu passes it on with fmi2EnterInitializationMode); FMI 3.0: pythonfmu3 0.3.4
         # does not pass it on, so the first doStep's currentCommunicationPoint is taken as it.
@@ -126,8 +129,10 @@ class FmuSlave(ValueAccess, FmuStateAccess, _Slave):
 
     # --- declaration ------------------------------------------------------
 
+    BOUNDS = {}   # parameter name -> Bound: how its declared bounds are checked (fmu_runtime.bounds)
+
     def declare(self, name, causality, start, unit=None, description=None,
-                variability=None, choices=None, minimum=None, depends=None, time_exponent=None):
+                variability=None, choices=None, minimum=None, depends=None, time_exponent=None, bound=None):
         """Declare one variable and set its attribute to `start`.
 
         causality: "input" | "output" | "parameter"; the type follows
@@ -136,6 +141,9 @@ class FmuSlave(ValueAccess, FmuStateAccess, _Slave):
         (Boolean outputs: discrete). minimum: physical lower bound (XML
         `min`). choices (String parameters): the allowed values, refused by
         set_string and listed in the model description (model_description.tool_annotation).
+        bound (parameters): how the minimum is checked beyond FMI's inclusive `min` (strict, an
+        upper bound, the message, the choice it holds under: fmu_runtime.bounds.Bound); default
+        the class's BOUNDS entry of `name`, of the first class in the MRO that has one.
         time_exponent (gains): n such that the gain scales by a^n when the
         closed loop is to run a times faster; written into the model
         description (model_description.tool_annotation) for an importer's tuning.
@@ -165,6 +173,7 @@ class FmuSlave(ValueAccess, FmuStateAccess, _Slave):
         if unit is not None:
             declared.units[name] = unit
         if causality == "parameter":
+            self._bounds.append((name, minimum, bound or self._bound_of(name), choices and tuple(choices)))
             self._parameter_vrs.add(vr)
             if variability == "fixed":
                 self._fixed.add(vr)
@@ -178,19 +187,45 @@ class FmuSlave(ValueAccess, FmuStateAccess, _Slave):
             declared.time_exponents[name] = int(time_exponent)
         return var
 
+    @classmethod
+    def _bound_of(cls, name):
+        for klass in cls.__mro__:
+            bound = vars(klass).get("BOUNDS", {}).get(name)
+            if bound is not None:
+                return bound
+        return bounds.FREE
+
     # --- hooks for subclasses ---------------------------------------------
 
+    def rebuild(self):
+        """Recompute everything derived from the parameters (they are valid): a model, a shape
+        function, cached options. The base calls it whenever parameters were taken (the
+        declared ones, set before or in initialization or tunable ones later) and after every
+        restore of an FMU state, before `refresh`; nothing else derives from the parameters."""
+
     def refresh(self):
-        """Recompute outputs from state and parameters; return False if invalid."""
+        """Recompute outputs from state and parameters (rebuilt); return False if invalid."""
         return True
 
     def step(self, t, h):
         """Advance over [t, t + h]; return False after logging an error."""
         raise NotImplementedError
 
-    def validate(self):
-        """Return an error message for invalid parameters, or None."""
+    def rules(self):
+        """An error message for parameters that break a rule tying several together, or None
+        (each one's own bounds are checked before, by `validate`)."""
         return None
+
+    def validate(self):
+        """An error message for invalid parameters, or None: every declared bound, in declaration
+        order (fmu_runtime.bounds), then the model's `rules`."""
+        for name, minimum, bound, choices in self._bounds:
+            if bound.when is not None and getattr(self, bound.when[0]) not in bound.when[1]:
+                continue
+            message = bounds.refusal(name, getattr(self, name), minimum, bound, choices)
+            if message is not None:
+                return message
+        return self.rules()
 
     # --- error reporting --------------------------------------------------
 
@@ -212,8 +247,8 @@ class FmuSlave(ValueAccess, FmuStateAccess, _Slave):
             self._warned.add(key)
             self.log(message, Status.warning)
 
-    def _parameters_changed(self):
-        """Values changed: refresh outputs if the parameters are valid.
+    def parameters_changed(self):
+        """Values changed: rebuild and refresh outputs if the parameters are valid.
 
         Before exitInitializationMode an invalid value may still be
         corrected by a later set, so it is only reported (and latched)
@@ -222,6 +257,7 @@ class FmuSlave(ValueAccess, FmuStateAccess, _Slave):
         message = self.validate()
         if message is not None:
             return self.fail(message) if self._stepping else False
+        self.rebuild()
         return self.refresh()
 
     # --- FMI life cycle (the state machine: fmu_runtime.fmi_states) -----------------
@@ -255,6 +291,7 @@ class FmuSlave(ValueAccess, FmuStateAccess, _Slave):
             if message is not None:
                 self.fail(message)
             else:
+                self.rebuild()
                 self.refresh()
         self._enter(STEP)
 

@@ -69,9 +69,6 @@ class FmuStateAccess:
 
     STATE = ()  # names of internal attributes that belong to the FMU state
 
-    def rebuild(self):
-        """After a state restore: recompute what derives from the parameters."""
-
     def _variable_names(self):
         return {**self._real_names, **self._bool_names, **self._int_names, **self._string_names}
 
@@ -102,12 +99,18 @@ class FmuStateAccess:
             if base["state"] not in self.STATES:
                 return "its FMI state %r is not one of %s" % (base["state"], ", ".join(self.STATES))
             self._apply(variables, internal, base)
-            self.rebuild()
+            self._derive()
         except Exception as exc:  # a corrupt state of the right header: undo, report, never fmi2Fatal
             self._apply(saved["variables"], saved["internal"], saved["base"])
-            self.rebuild()
+            self._derive()
             return "%s: %s" % (type(exc).__name__, exc)
         return None
+
+    def _derive(self):
+        # the restored parameters' derived state (the base's rebuild hook); parameters that are
+        # invalid belong to a latched instance, which steps no more until a valid state comes
+        if self.validate() is None:
+            self.rebuild()
 
     def _apply(self, variables, internal, base):
         for name, value in variables.items():

@@ -119,7 +119,7 @@ class ValueAccess:
             self._fast_set_vrs = list(vrs)
             self._fast_set = attribute_setter([names[vr] for vr in vrs])
         if params or not stepping:  # in initialization, inputs move the initial outputs too
-            self._parameters_changed()
+            self.parameters_changed()
 
     def _read(self, vrs, names, kind, missing):
         """Values of `vrs` through one C-level getter, cached per kind for the same list."""
@@ -169,7 +169,7 @@ class ValueAccess:
             params = params or vr in self._parameter_vrs
             setattr(self, names[vr], convert(value))
         if params:
-            self._parameters_changed()
+            self.parameters_changed()
 
     def set_string(self, vrs, values):
         if FMI3:

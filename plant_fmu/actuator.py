@@ -7,7 +7,7 @@ its state: the delay line of commands and the torques.
 
 import operator
 
-from fmu_runtime.fmu_base import DefaultExperiment, FmuSlave, attribute_setter
+from fmu_runtime.fmu_base import Bound, DefaultExperiment, FmuSlave, attribute_setter
 
 from . import devices
 
@@ -47,10 +47,12 @@ class ActuatorSlave(FmuSlave):
         self._read_commands = operator.attrgetter(*commands)
         self._store_torques = attribute_setter(torques)
         self.line = self.torques = ()
-        self.refresh()
+        self.parameters_changed()
 
-    def validate(self):
-        return devices.actuator_refusal(self.bits, self.tau_max, self.slew, self.tau_a, self.delay)
+    BOUNDS = {name: Bound(message=text) for name, text in devices.ACTUATOR_REFUSALS.items()}
+
+    def rules(self):
+        return devices.bits_refusal(self.bits, self.tau_max)
 
     def refresh(self):
         """In initialization: the delay line filled with the command set now, the torques settled

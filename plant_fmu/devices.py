@@ -52,19 +52,20 @@ def nyquist_refusal(cutoff, h):
     return None
 
 
-def encoder_refusal(counts, rate, cutoff, delay):
-    """Why the encoder's parameters are invalid (one message naming the parameter), or None."""
-    if not counts >= 0:
-        return "counts = %r must not be negative (0 = exact angles)" % counts
-    if rate not in RATE_MODES:
-        return "rate = %r must be one of %s" % (rate, ", ".join(RATE_MODES))
-    if not cutoff >= 0.0:
-        return "cutoff = %r Hz must not be negative (0 = no low-pass)" % cutoff
+# How the encoder's declared bounds are refused (fmu_runtime.bounds.Bound's message), by parameter
+ENCODER_REFUSALS = {
+    "counts": "%s = %r must not be negative (0 = exact angles)",
+    "cutoff": "%s = %r Hz must not be negative (0 = no low-pass)",
+    "delay": "%s = %r must not be negative (whole samples)",
+}
+
+
+def cutoff_refusal(cutoff, rate):
+    """Why a low-pass of `cutoff` [Hz] does not go with the rate mode `rate`, or None: it filters
+    the difference estimate only."""
     if cutoff > 0.0 and rate != "difference":
         return ("cutoff = %r Hz filters the difference estimate of the rate: with rate = %r it must be 0"
                 % (cutoff, rate))
-    if not delay >= 0:
-        return "delay = %r must not be negative (whole samples)" % delay
     return None
 
 
@@ -87,20 +88,24 @@ def encoder_sample(thetas, omegas, previous, filtered, dt, counts, rate, alpha):
 
 # --- the actuator -------------------------------------------------------------------------
 
-def actuator_refusal(bits, tau_max, slew, tau_a, delay):
-    """Why the actuator's parameters are invalid (one message naming the parameter), or None."""
-    if not tau_max >= 0.0:
-        return "tau_max = %r N.m must not be negative (0 = no saturation)" % tau_max
-    if bits == 1 or not bits >= 0:
-        return "bits = %r: a quantiser needs at least 2 bits (0 = no quantisation)" % bits
+BITS_REFUSAL = "%s = %r: a quantiser needs at least 2 bits (0 = no quantisation)"
+# How the actuator's declared bounds are refused (fmu_runtime.bounds.Bound's message), by parameter
+ACTUATOR_REFUSALS = {
+    "tau_max": "%s = %r N.m must not be negative (0 = no saturation)",
+    "bits": BITS_REFUSAL,
+    "slew": "%s = %r N.m/s must not be negative (0 = no slew limit)",
+    "tau_a": "%s = %r s must not be negative (0 = no lag)",
+    "delay": "%s = %r must not be negative (whole steps)",
+}
+
+
+def bits_refusal(bits, tau_max):
+    """Why a quantiser of `bits` bits (>= 0) cannot run with the limit tau_max [N.m] (>= 0), or None:
+    it needs at least 2 bits, over plus/minus tau_max > 0."""
+    if bits == 1:
+        return BITS_REFUSAL % ("bits", bits)
     if bits > 0 and tau_max == 0.0:
         return "bits = %r quantises over plus/minus tau_max: it needs tau_max > 0 (got 0)" % bits
-    if not slew >= 0.0:
-        return "slew = %r N.m/s must not be negative (0 = no slew limit)" % slew
-    if not tau_a >= 0.0:
-        return "tau_a = %r s must not be negative (0 = no lag)" % tau_a
-    if not delay >= 0:
-        return "delay = %r must not be negative (whole steps)" % delay
     return None
 
 

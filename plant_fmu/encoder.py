@@ -7,7 +7,7 @@ its state: the delay line, the last sample's quantised angles and the low-pass's
 
 import operator
 
-from fmu_runtime.fmu_base import DefaultExperiment, FmuSlave, attribute_setter
+from fmu_runtime.fmu_base import Bound, DefaultExperiment, FmuSlave, attribute_setter
 
 from . import devices
 
@@ -52,10 +52,12 @@ class EncoderSlave(FmuSlave):
         self._store_outputs = attribute_setter(tuple(name for name, _, _ in outputs))
         self.line = self.previous = self.filtered = ()
         self.dt = None   # the time since the last sample, s; None before the first doStep
-        self.refresh()
+        self.parameters_changed()
 
-    def validate(self):
-        return devices.encoder_refusal(self.counts, self.rate, self.cutoff, self.delay)
+    BOUNDS = {name: Bound(message=text) for name, text in devices.ENCODER_REFUSALS.items()}
+
+    def rules(self):
+        return devices.cutoff_refusal(self.cutoff, self.rate)
 
     def _sample(self, dt):
         """One sample of the inputs set now, the last sample dt [s] ago (None: none)."""

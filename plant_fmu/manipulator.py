@@ -21,6 +21,7 @@ class Manipulator(plant_base.PlantSlave):
     N = 2
     # docs/models.md, The 2-link arm: Parameters (nominal masses and lengths)
     PHYSICAL, INITIAL_STATE, INPUTS, OUTPUTS, STATE_NAMES = plant_base.variables(N, (1.5, 2.0), (0.1, 0.2))
+    BOUNDS = plant_base.bounds(N)
 
     def rebuild(self):
         self.arm = physics.ArmParams(self.m1, self.m2, self.l1, self.l2, self.g, self.b1, self.b2)

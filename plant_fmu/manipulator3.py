@@ -29,6 +29,7 @@ class Manipulator3(plant_base.PlantSlave):
 
     N = 3
     PHYSICAL, INITIAL_STATE, INPUTS, OUTPUTS, STATE_NAMES = plant_base.variables(N, MASSES, LENGTHS)
+    BOUNDS = plant_base.bounds(N)
 
     def rebuild(self):
         self.chain = chain.ChainParams((self.m1, self.m2, self.m3), (self.l1, self.l2, self.l3),

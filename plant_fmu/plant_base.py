@@ -9,7 +9,7 @@ variables for their number of joints, from `variables`, and differ only in their
 
 import math
 
-from fmu_runtime.fmu_base import FmuSlave
+from fmu_runtime.fmu_base import Bound, FmuSlave
 
 _EOM = "(EOM: M qdd + C w + b w + G + tau_d = tau)"
 
@@ -55,12 +55,24 @@ def variables(n, masses, lengths):
     return physical, initial_state, inputs, outputs, state_names
 
 
+FRICTION = Bound(message="%s = %r: friction must not be negative")
+
+
+def bounds(n):
+    """How the bounds of an n-link plant's masses, lengths and friction are checked: a mass or
+    a length is declared with minimum 0 and must be positive."""
+    joints = range(1, n + 1)
+    positive = Bound(strict=True, message="%s = %r: a mass or length must be positive")
+    return {**{"%s%d" % (c, i): positive for c in "ml" for i in joints},
+            **{"b%d" % i: FRICTION for i in joints}}
+
+
 class PlantSlave(FmuSlave):
     """Base of the plant FMUs: the variables of `variables(N, ...)`, declared; validation; the
     integrator's state (theta1..thetaN, omega1..omegaN) from the initial-state parameters; a step
     that reports a non-finite state by name and holds the last finite one.
 
-    A subclass sets N and the tables, and implements rebuild (the model from the parameters),
+    A subclass sets N, the tables and BOUNDS, and implements rebuild (the model from the parameters),
     integrate(h) -> (state, failure) as physics.integrate / chain.integrate, and _publish (the
     outputs from self.state).
     """
@@ -69,6 +81,7 @@ class PlantSlave(FmuSlave):
     PHYSICAL = INITIAL_STATE = INPUTS = OUTPUTS = STATE_NAMES = ()
     STATE = ("state",)  # (theta1..thetaN, omega1..omegaN): the integrator's state
     MAX_STEP = 1e-4     # s: max_step's start value
+    BOUNDS = {"max_step": Bound(strict=True)}
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -81,25 +94,11 @@ class PlantSlave(FmuSlave):
         for name, unit, text, depends in self.OUTPUTS:
             self.declare(name, "output", 0.0, unit, text, depends=depends)
         self.state = (0.0,) * (2 * self.N)
-        self.refresh()
-
-    def validate(self):
-        joints = range(1, self.N + 1)
-        for name in tuple("m%d" % i for i in joints) + tuple("l%d" % i for i in joints):
-            value = getattr(self, name)
-            if not value > 0.0:
-                return "%s = %r: a mass or length must be positive" % (name, value)
-        for name in ("b%d" % i for i in joints):
-            if getattr(self, name) < 0.0:
-                return "%s = %r: friction must not be negative" % (name, getattr(self, name))
-        if not self.max_step > 0.0:
-            return "max_step = %r must be positive" % self.max_step
-        return None
+        self.parameters_changed()
 
     def refresh(self):
         """Take parameters and initial state; set the outputs to it."""
         if not self._stepping:
-            self.rebuild()
             self.state = tuple(getattr(self, name + "_0") for name in self.STATE_NAMES)
         self._publish()
         return True

@@ -36,7 +36,7 @@ class SensorNoise(FmuSlave):
             self.declare(name + "_meas", "output", 0.0, unit, "measured %s: true value plus noise" % text)
         self.rng = random.Random()
         self.draw = (0.0, 0.0, 0.0, 0.0)
-        self.refresh()
+        self.parameters_changed()
 
     STATE = ("rng_state", "draw")
 
@@ -48,13 +48,6 @@ class SensorNoise(FmuSlave):
     @rng_state.setter
     def rng_state(self, value):
         self.rng.setstate(value)
-
-    def validate(self):
-        for name, _, _ in CHANNELS:
-            std = getattr(self, "std_" + name)
-            if not std >= 0.0:
-                return "std_%s = %r must not be negative" % (name, std)
-        return None
 
     def _next_draw(self):
         gauss = self.rng.gauss

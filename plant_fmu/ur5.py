@@ -8,7 +8,7 @@ the tool point, and as outputs the tool's pose and the joints' positions for dra
 The dynamics are plant_fmu.spatial.integrate's.
 """
 
-from fmu_runtime.fmu_base import DefaultExperiment
+from fmu_runtime.fmu_base import Bound, DefaultExperiment
 
 from . import plant_base, spatial, ur5_model
 
@@ -71,16 +71,8 @@ class Ur5(plant_base.PlantSlave):
 
     N = N
     PHYSICAL, INITIAL_STATE, INPUTS, OUTPUTS, STATE_NAMES = variables()
-
-    def validate(self):
-        for name in ["b%d" % i for i in JOINTS] + ["payload"]:
-            value = getattr(self, name)
-            if not value >= 0.0:
-                return "%s = %r: %s must not be negative" % (name, value, "a payload" if name == "payload"
-                                                               else "friction")
-        if not self.max_step > 0.0:
-            return "max_step = %r must be positive" % self.max_step
-        return None
+    BOUNDS = {**{"b%d" % i: plant_base.FRICTION for i in JOINTS},
+              "payload": Bound(message="%s = %r: a payload must not be negative")}
 
     def rebuild(self):
         self.chain = ur5_model.ur5(self.g, tuple(getattr(self, "b%d" % i) for i in JOINTS), self.payload)

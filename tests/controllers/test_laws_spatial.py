@@ -206,14 +206,6 @@ def test_guarded_solve_is_exact_when_well_conditioned_and_damped_near_singular()
         assert np.linalg.norm(x) <= smin / s02 + 1e-9 if smin else np.linalg.norm(x) < 1e-6
 
 
-def test_gain_error_names_the_bad_gain():
-    good = QUAT_GAINS
-    assert ls.gain_error(good) is None
-    for i, bad in ((0, 0.0), (2, -1.0), (1, -1.0), (3, -0.5), (4, -1e-3), (5, -1e-3), (6, 1.0), (6, -0.1)):
-        message = ls.gain_error(good[:i] + (bad,) + good[i + 1:])
-        assert message.startswith(ls.GAIN_NAMES[i] + " = ")
-
-
 def test_reach_flag_for_a_point_beyond_the_arm():
     shoulder, radius = ls.reach(UR5)
     rnd = random.Random(6)

@@ -251,3 +251,14 @@ def test_the_fmus_closed_loop_with_ur5_fmu_is_the_monolithic_loop_bit_for_bit(fm
     finally:
         ctrl.close()
         plant.close()
+
+
+@pytest.mark.parametrize("name, bad", [("lam_p", 0.0), ("lam_o", -1.0), ("k_p", -1.0), ("k_o", -0.5),
+                                       ("eps_p", -1e-3), ("eps_o", -1e-3), ("delta", 1.0), ("delta", -0.1)])
+def test_a_bad_gain_is_refused_by_name(name, bad):
+    from controller_fmus.quat_smc import QuatSmc
+
+    slave = QuatSmc(instance_name="gains")
+    assert slave.validate() is None
+    setattr(slave, name, bad)
+    assert slave.validate().startswith("%s = %r " % (name, bad))

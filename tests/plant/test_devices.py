@@ -13,6 +13,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from plant_fmu import devices
+from plant_fmu.actuator import Actuator
+from plant_fmu.encoder import Encoder
 
 TWO_PI = 2 * math.pi
 H2 = 2.0 ** -10   # a binary step, s: sums of it and its multiples are exact
@@ -104,17 +106,26 @@ def test_nyquist():
 ENCODER_OK = dict(counts=0, rate="difference", cutoff=0.0, delay=0)
 
 
+def _refusal(cls, **values):
+    """What an instance of the device FMU class refuses with `values` set (its bounds, then its rules)."""
+    slave = cls(instance_name="device")
+    for name, value in values.items():
+        setattr(slave, name, value)
+    return slave.validate()
+
+
 @pytest.mark.parametrize("name, value", [("counts", -1), ("cutoff", -0.5), ("delay", -2), ("rate", "smooth")])
 def test_bad_encoder_parameters_are_refused_by_name(name, value):
-    why = devices.encoder_refusal(**dict(ENCODER_OK, **{name: value}))
+    why = _refusal(Encoder, **dict(ENCODER_OK, **{name: value}))
     assert why.startswith("%s = %r" % (name, value)), why
-    assert devices.encoder_refusal(**ENCODER_OK) is None
+    assert _refusal(Encoder, **ENCODER_OK) is None
 
 
 def test_a_cutoff_needs_the_difference_estimate():
-    why = devices.encoder_refusal(0, "exact", 10.0, 0)
+    why = devices.cutoff_refusal(10.0, "exact")
     assert why.startswith("cutoff = 10.0 Hz") and "rate = 'exact'" in why
-    assert devices.encoder_refusal(0, "difference", 10.0, 0) is None
+    assert devices.cutoff_refusal(10.0, "difference") is None
+    assert _refusal(Encoder, counts=0, rate="exact", cutoff=10.0, delay=0) == why
 
 
 # --- the actuator -------------------------------------------------------------------------
@@ -195,15 +206,16 @@ ACTUATOR_OK = dict(bits=0, tau_max=0.0, slew=0.0, tau_a=0.0, delay=0)
 def test_bad_actuator_parameters_are_refused_by_name(name, value):
     params = dict(ACTUATOR_OK, tau_max=1.0)
     params[name] = value
-    why = devices.actuator_refusal(**params)
+    why = _refusal(Actuator, **params)
     assert why.startswith("%s = %r" % (name, value)), why
-    assert devices.actuator_refusal(**ACTUATOR_OK) is None
+    assert _refusal(Actuator, **ACTUATOR_OK) is None
 
 
 def test_bits_need_a_range():
-    why = devices.actuator_refusal(8, 0.0, 0.0, 0.0, 0)
+    why = devices.bits_refusal(8, 0.0)
     assert why.startswith("bits = 8") and "tau_max > 0" in why
-    assert devices.actuator_refusal(8, 1.0, 0.0, 0.0, 0) is None
+    assert devices.bits_refusal(8, 1.0) is None
+    assert _refusal(Actuator, bits=8, tau_max=0.0) == why
 
 
 # --- the delay line -----------------------------------------------------------------------

@@ -76,12 +76,7 @@ def _step(slave, k0, n, h):
         assert slave.do_step(k * h, h) is True, (type(slave).__name__, slave._error)
 
 
-# PoseTrajectory keeps its own shape function through a restore: fixed by the one rebuild hook
-KNOWN_BAD = {"PoseTrajectory"}
-
-
-@pytest.mark.parametrize("identifier", [pytest.param(i, marks=pytest.mark.xfail(strict=True)) if i in KNOWN_BAD
-                                        else i for i in sorted(_classes())])
+@pytest.mark.parametrize("identifier", sorted(_classes()))
 def test_a_restored_state_is_the_saved_instance_whatever_its_parameters(identifier):
     cls = _classes()[identifier]
     h = cls.default_experiment.step_size
