@@ -18,6 +18,7 @@ import pytest
 from controller_fmus import laws, laws_spatial as ls
 from plant_fmu import quaternion as qt
 from plant_fmu import spatial, ur5_model
+from support import rotations
 
 UR5 = ur5_model.UR5
 QUAT_GAINS = (0.03, 400.0, 0.03, 20.0, 0.006, 0.05, 0.1)
@@ -68,7 +69,7 @@ def test_q_and_minus_q_give_the_same_torque_exactly():
         t = _terms(rnd)
         q, ref = _unit(rnd), _reference(rnd)
         if case % 3 == 0:      # eta = 0 exactly: q_d = 1 and q a pure quaternion
-            q, ref = (0.0,) + q[1:], ref[:9] + qt.IDENTITY + ref[13:]
+            q, ref = (0.0,) + q[1:], ref[:9] + rotations.IDENTITY + ref[13:]
         flipped_ref = ref[:9] + _neg(ref[9:13]) + ref[13:]
         for s in (None, 1.0, -1.0):
             base = _both_laws(t, q, ref, s)
@@ -94,7 +95,7 @@ def test_the_hysteresis_keeps_s_from_chattering_in_noise_about_eta_0():
         for eta in etas:
             r = math.sqrt(1.0 - eta * eta)
             q = (eta, r * axis[0], r * axis[1], r * axis[2])
-            ref = (0.0,) * 9 + qt.IDENTITY + (0.0,) * 6
+            ref = (0.0,) * 9 + rotations.IDENTITY + (0.0,) * 6
             _, s_new, diag, _ = ls.quat_smc_terms(gains, t["p"], q, t["jac"], t["grav"], t["w"], ref, s)
             assert diag[5] == s_new
             count += s is not None and s_new != s

@@ -12,7 +12,7 @@ from harness import cli
 from harness.report import arm, arm3d
 from plant_fmu import quaternion, spatial
 from plant_fmu.ur5_model import UR5
-from support import ur5_table
+from support import rotations, ur5_table
 
 
 @pytest.fixture(scope="module")
@@ -58,7 +58,7 @@ def test_the_tool_axes_are_the_quaternions_rotation(table):
         q = tuple(table[c][row] for c in ("qw", "qx", "qy", "qz"))
         np.testing.assert_allclose(rot[row], quaternion.to_matrix(q), atol=1e-12)
         # column k is the tool's k-th axis: q rotating the unit vector e_k
-        np.testing.assert_allclose(rot[row][:, 2], quaternion.rotate(q, (0.0, 0.0, 1.0)), atol=1e-12)
+        np.testing.assert_allclose(rot[row][:, 2], rotations.rotate(q, (0.0, 0.0, 1.0)), atol=1e-12)
     # a quaternion not quite unit (a table rounded to 17 digits, say) is normalised first
     np.testing.assert_allclose(arm3d.rotation(*(2 * table[c] for c in ("qw", "qx", "qy", "qz"))), rot, atol=1e-12)
 

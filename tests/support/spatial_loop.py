@@ -16,6 +16,7 @@ import time
 from controller_fmus import laws_spatial, pose_references
 from plant_fmu import quaternion as qt
 from plant_fmu import spatial, ur5_model
+from support import rotations
 
 UR5 = ur5_model.UR5
 H = 1e-4
@@ -62,7 +63,7 @@ LARGE_START = (0.0, -1.2, 1.5, -math.pi / 2 - 0.3, -math.pi / 2, 0.0)
 
 def large_target():
     """The large move's set point (0.626, 0.309, 0.513) m, the base frame's orientation."""
-    return pose_references.hold((0.626, 0.309, 0.513), qt.IDENTITY)
+    return pose_references.hold((0.626, 0.309, 0.513), rotations.IDENTITY)
 
 
 def tracking_reference(radius=0.1, period=4.0, amplitude=0.3):
@@ -70,7 +71,7 @@ def tracking_reference(radius=0.1, period=4.0, amplitude=0.3):
     point, the tool turning by amplitude [rad] about a fixed base axis with the same period."""
     p, tool = spatial.tcp_pose(UR5, POSE)
     center = (p[0], p[1] - radius, p[2])
-    return pose_references.circle_and_turn(center, radius, period, tool, (1.0, 1.0, 0.5), amplitude)
+    return circle_and_turn(center, radius, period, tool, (1.0, 1.0, 0.5), amplitude)
 
 
 def rms(values):
@@ -117,3 +118,26 @@ def main(h=H, stop_regulation=1.5, stop_tracking=3.0, after=1.0):
 
 if __name__ == "__main__":
     main(*(float(a) for a in sys.argv[1:2]))
+
+
+def circle_and_turn(center, radius, period, q0, axis, amplitude, phase=0.0):
+    """The tool point on a circle in the base frame's y-z plane about `center` [m] (radius [m],
+    period [s], angle `phase` [rad] at t = 0), the tool frame turning q_d = exp(theta a) q0 about
+    the fixed base-frame unit axis a with theta = amplitude sin(2 pi t / period) [rad].
+
+    docs/models.md, "The quaternion CV-SMC": a rotation about a fixed base axis has
+    omega_d = theta' a and omegadot_d = theta'' a.
+    """
+    w = 2.0 * math.pi / period
+    ax = qt.scale(1.0 / qt.norm(axis), axis)
+
+    def shape(t):
+        c, s = math.cos(phase + w * t), math.sin(phase + w * t)
+        p = (center[0], center[1] + radius * c, center[2] + radius * s)
+        v = (0.0, -radius * w * s, radius * w * c)
+        a = (0.0, -radius * w * w * c, -radius * w * w * s)
+        st, ct = math.sin(w * t), math.cos(w * t)
+        theta, rate, accel = amplitude * st, amplitude * w * ct, -amplitude * w * w * st
+        q = qt.mul(qt.exp(qt.scale(theta, ax)), q0)
+        return p + v + a + q + qt.scale(rate, ax) + qt.scale(accel, ax)
+    return shape
