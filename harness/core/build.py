@@ -14,7 +14,7 @@ Every FMU is built twice from the same model class: as an FMI 2.0
 co-simulation FMU with pythonfmu (`fmus/<Name>.fmu`) and as an FMI 3.0 one
 with pythonfmu3 (`fmus/fmi3/<Name>.fmu`). The two differ in the builder, the
 entry-point stub (the class each builder's loader looks for) and one
-shipped line: the FMI 3.0 FMU's copy of `plant_fmu/fmi_version.py` says
+shipped line: the FMI 3.0 FMU's copy of `fmu_runtime/fmi_version.py` says
 FMI_VERSION = "3.0", from which `fmu_runtime.fmu_base` builds on pythonfmu3.
 Their private names differ too (`_<identifier>_fmi3_<digest>`), so both
 versions of an FMU load side by side in one process.
