@@ -4,7 +4,7 @@ A controller of an N-joint arm has the inputs theta1..thetaN [rad], omega1..omeg
 [rad/s] and the TCP reference (references.SIGNALS); the outputs tau1..tauN [N.m], its
 diagnostics and a Boolean `singular`; its own nominal model m1..mN, l1..lN, g
 (independent of the plant's), its tunable gains and the torque limit tau_max; all
-from the tables of `variables(N, masses, lengths)`, as plant_base.variables for the
+from the tables of `variables(N, masses, lengths)`, as plant_fmu.planar.variables for the
 plants. ControllerSlave declares them and does the rest: the checks, the limit, the
 outputs, the reports of a law that failed and of a guard. Its subclasses per joint
 count add the nominal model and how the law's result arrives: ArmControllerSlave
@@ -28,7 +28,7 @@ from typing import NamedTuple
 
 from fmu_runtime.fmu_base import Bound, DefaultExperiment, FmuSlave, attribute_setter
 from plant_fmu import physics
-from plant_fmu.plant_base import angle_origin
+from plant_fmu.planar import angle_origin
 
 from . import implicit, laws, references
 

@@ -2,7 +2,7 @@
 
 from fmu_runtime.fmu_base import DefaultExperiment
 
-from . import physics, plant_base
+from . import physics, planar, plant_base
 
 
 class Manipulator(plant_base.PlantSlave):
@@ -20,8 +20,8 @@ class Manipulator(plant_base.PlantSlave):
 
     N = 2
     # docs/models.md, The 2-link arm: Parameters (nominal masses and lengths)
-    PHYSICAL, INITIAL_STATE, INPUTS, OUTPUTS, STATE_NAMES = plant_base.variables(N, (1.5, 2.0), (0.1, 0.2))
-    BOUNDS = plant_base.bounds(N)
+    PHYSICAL, INITIAL_STATE, INPUTS, OUTPUTS, STATE_NAMES = planar.variables(N, (1.5, 2.0), (0.1, 0.2))
+    BOUNDS = planar.bounds(N)
 
     def rebuild(self):
         self.arm = physics.ArmParams(self.m1, self.m2, self.l1, self.l2, self.g, self.b1, self.b2)

@@ -8,7 +8,7 @@ chain.integrate's.
 
 from fmu_runtime.fmu_base import DefaultExperiment
 
-from . import chain, plant_base
+from . import chain, planar, plant_base
 
 MASSES, LENGTHS = chain.THREE_LINK_MASSES, chain.THREE_LINK_LENGTHS
 
@@ -28,8 +28,8 @@ class Manipulator3(plant_base.PlantSlave):
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0, step_size=1e-4)
 
     N = 3
-    PHYSICAL, INITIAL_STATE, INPUTS, OUTPUTS, STATE_NAMES = plant_base.variables(N, MASSES, LENGTHS)
-    BOUNDS = plant_base.bounds(N)
+    PHYSICAL, INITIAL_STATE, INPUTS, OUTPUTS, STATE_NAMES = planar.variables(N, MASSES, LENGTHS)
+    BOUNDS = planar.bounds(N)
 
     def rebuild(self):
         self.chain = chain.ChainParams((self.m1, self.m2, self.m3), (self.l1, self.l2, self.l3),

@@ -1,9 +1,9 @@
-"""What the plant FMUs share: the variables of an n-link planar arm, their checks, the
-integrator's state and the report of a step that failed.
+"""What the plant FMUs share: the declaration of their tables, the integrator's state and the
+report of a step that failed.
 
-plant_fmu.manipulator (2 links) and plant_fmu.manipulator3 (3 links) declare the same
-variables for their number of joints, from `variables`, and differ only in their model
-(physics.ArmParams and integrate, chain.ChainParams and integrate): the hooks
+plant_fmu.manipulator (2 links) and plant_fmu.manipulator3 (3 links) declare the variables of
+an n-link planar arm (plant_fmu.planar), plant_fmu.ur5 the UR5's; they differ in their model
+(physics.ArmParams and integrate, chain.ChainParams and integrate, spatial.integrate): the hooks
 `rebuild`, `integrate` and `_publish` of PlantSlave.
 """
 
@@ -11,60 +11,8 @@ import math
 
 from fmu_runtime.fmu_base import Bound, FmuSlave
 
-_EOM = "(EOM: M qdd + C w + b w + G + tau_d = tau)"
-
-
-def angle_origin(joint):
-    """What a planar arm's joint `joint`'s angle (1-based) is measured from, for variable descriptions."""
-    return "from +x" if joint == 1 else "relative to link %d" % (joint - 1)
-
-
-def variables(n, masses, lengths):
-    """(PHYSICAL, INITIAL_STATE, INPUTS, OUTPUTS, STATE_NAMES) of an n-link plant with nominal masses [kg]
-    and lengths [m].
-
-    PHYSICAL, INITIAL_STATE: (name, unit, description, start, physical minimum; FMI's min is
-    inclusive: a zero mass or length passes it and is refused by validate); INPUTS: (name, unit,
-    description); OUTPUTS: (name, unit, description, what its initial value depends on).
-    """
-    joints = range(1, n + 1)
-    physical = (
-        tuple(("m%d" % i, "kg", "mass of link %d (uniform bar), > 0" % i, masses[i - 1], 0.0) for i in joints)
-        + tuple(("l%d" % i, "m", "length of link %d, > 0" % i, lengths[i - 1], 0.0) for i in joints)
-        + (("g", "m/s2", "gravitational acceleration, along -y", 9.81, None),)
-        + tuple(("b%d" % i, "N.m.s/rad", "viscous friction of joint %d" % i, 0.0, 0.0) for i in joints)
-    )
-    initial_state = (
-        tuple(("theta%d_0" % i, "rad", "initial angle of joint %d, %s" % (i, angle_origin(i)), 0.0, None)
-              for i in joints)
-        + tuple(("omega%d_0" % i, "rad/s", "initial rate of joint %d" % i, 0.0, None) for i in joints)
-    )
-    inputs = (
-        tuple(("tau%d" % i, "N.m", "actuator torque at joint %d" % i) for i in joints)
-        + tuple(("tau_d%d" % i, "N.m", "disturbance torque at joint %d %s" % (i, _EOM)) for i in joints)
-    )
-    state_names = tuple("theta%d" % i for i in joints) + tuple("omega%d" % i for i in joints)
-    tcp_depends = tuple("l%d" % i for i in joints) + tuple("theta%d_0" % i for i in joints)
-    outputs = (
-        tuple(("theta%d" % i, "rad", "angle of joint %d, %s" % (i, angle_origin(i)), ("theta%d_0" % i,))
-              for i in joints)
-        + tuple(("omega%d" % i, "rad/s", "rate of joint %d" % i, ("omega%d_0" % i,)) for i in joints)
-        + (("x", "m", "TCP position, x", tcp_depends),
-           ("y", "m", "TCP position, y", tcp_depends))
-    )
-    return physical, initial_state, inputs, outputs, state_names
-
-
-FRICTION = Bound(message="%s = %r: friction must not be negative")
-
-
-def bounds(n):
-    """How the bounds of an n-link plant's masses, lengths and friction are checked: a mass or
-    a length is declared with minimum 0 and must be positive."""
-    joints = range(1, n + 1)
-    positive = Bound(strict=True, message="%s = %r: a mass or length must be positive")
-    return {**{"%s%d" % (c, i): positive for c in "ml" for i in joints},
-            **{"b%d" % i: FRICTION for i in joints}}
+# a joint's viscous friction b_i >= 0, for any joint count (a name not declared is never looked up)
+FRICTION = {"b%d" % i: Bound(message="%s = %r: friction must not be negative") for i in range(1, 10)}
 
 
 class PlantSlave(FmuSlave):
@@ -81,7 +29,7 @@ class PlantSlave(FmuSlave):
     PHYSICAL = INITIAL_STATE = INPUTS = OUTPUTS = STATE_NAMES = ()
     STATE = ("state",)  # (theta1..thetaN, omega1..omegaN): the integrator's state
     MAX_STEP = 1e-4     # s: max_step's start value
-    BOUNDS = {"max_step": Bound(strict=True)}
+    BOUNDS = {"max_step": Bound(strict=True), **FRICTION}
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)

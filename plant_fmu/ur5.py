@@ -24,7 +24,7 @@ def _angle(i):
 
 
 def variables():
-    """(PHYSICAL, INITIAL_STATE, INPUTS, OUTPUTS, STATE_NAMES) in plant_base.variables' form."""
+    """(PHYSICAL, INITIAL_STATE, INPUTS, OUTPUTS, STATE_NAMES) in plant_fmu.planar.variables' form."""
     physical = (
         (("g", "m/s2", "gravitational acceleration, along -z of the base frame", 9.81, None),)
         + tuple(("b%d" % i, "N.m.s/rad", "viscous friction of joint %d" % i, 0.0, 0.0) for i in JOINTS)
@@ -71,8 +71,7 @@ class Ur5(plant_base.PlantSlave):
 
     N = N
     PHYSICAL, INITIAL_STATE, INPUTS, OUTPUTS, STATE_NAMES = variables()
-    BOUNDS = {**{"b%d" % i: plant_base.FRICTION for i in JOINTS},
-              "payload": Bound(message="%s = %r: a payload must not be negative")}
+    BOUNDS = {"payload": Bound(message="%s = %r: a payload must not be negative")}
 
     def rebuild(self):
         self.chain = ur5_model.ur5(self.g, tuple(getattr(self, "b%d" % i) for i in JOINTS), self.payload)
