@@ -1,10 +1,17 @@
 """Thin base for this project's pythonfmu slaves: declare once, report errors.
 
 A subclass declares its variables with `declare`, keeps their values as
-plain attributes, and implements `refresh` (recompute outputs from the
-current state and parameters) and `step`. This base supplies what pythonfmu
-leaves out: units, InitialUnknowns, fast value access, and FMI-style error
-reporting.
+plain attributes, and implements `rebuild` (recompute what derives from the
+parameters), `refresh` (recompute outputs from the current state and
+parameters) and `step`. This base supplies what pythonfmu leaves out: units,
+InitialUnknowns, fast value access, FMI-style error reporting, and the check
+of every declared bound (fmu_runtime.bounds), after which a subclass's
+`rules` check only what ties several parameters together.
+
+Derived state has one contract: whenever parameters are taken (a valid set before,
+in or, for tunable ones, after initialization, and the end of initialization) the
+base calls `rebuild` and then `refresh`; after every restore of an FMU state,
+`rebuild` (fmu_runtime.fmu_state). So nothing derived from parameters outlives them.
 
 One model class, two FMI versions: the FMU's copy of `fmi_version` (written
 by harness.core.build) says which standard it is built for, and this base

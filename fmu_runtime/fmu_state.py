@@ -6,7 +6,9 @@ state, the time, the error latch, the warnings given) and the attributes a subcl
 in STATE, as plain JSON-able values, under a header naming the FMU (its model identifier),
 its build (the private package harness.core.build ships it under, "_<identifier>_<digest>",
 whose digest hashes every shipped file; "source" when run from the source tree), its FMI
-version and the format version. Serialized, it is that JSON, UTF-8.
+version and the format version. Serialized, it is that JSON, UTF-8. What derives from the
+parameters is not in it: a restore rebuilds it from the restored parameters (the base's
+`rebuild`), so a state restored into an instance that had other parameters is the saved one.
 
 pythonfmu (pythonfmu3) calls `_fmu_state_from_bytes` on the class, with no instance to
 report to, and turns any exception there into fmi2Fatal (fmi3Fatal). So bytes that do not

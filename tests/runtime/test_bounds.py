@@ -1,11 +1,12 @@
-"""Every refusal an FMU gives for a declared parameter out of its bounds, against a golden list.
+"""The declared bounds (fmu_runtime/bounds.py): the one check, and every refusal an FMU gives for a
+declared parameter out of its bounds, against a golden list.
 
 For every FMU class (in-process, as pythonfmu instantiates it), for every combination of its
 String choices: each Real and Integer parameter set, in initialization mode, below its minimum,
 at it (the strict bound), to NaN and +-inf; each String choice to a value it does not allow; a
 String without choices to a file that does not exist; then exitInitializationMode. What the
 instance logs at Warning or Error is compared with refusals.json, which was written from the
-code before the bounds were checked by the base (`python tests/runtime/test_refusals.py --write`
+code before the bounds were checked by the base (`python tests/runtime/test_bounds.py --write`
 rewrites it).
 """
 
@@ -18,6 +19,7 @@ from pathlib import Path
 
 import pytest
 
+from fmu_runtime.bounds import Bound, refusal
 from harness.core import build
 
 GOLDEN = Path(__file__).with_name("refusals.json")
@@ -124,6 +126,37 @@ def test_every_refusal_is_the_golden_one(golden):
 def test_the_golden_list_refuses_something_of_every_fmu(golden):
     refused = {label.split(" ")[0] for label, messages in golden.items() if messages}
     assert refused == set(_classes())
+
+
+def test_a_bound_is_inclusive_unless_strict():
+    assert refusal("k", 0.0, 0.0) is None
+    assert refusal("k", -1.0, 0.0) == "k = -1.0 must not be negative"
+    assert refusal("lam", 0.0, 0.0, Bound(strict=True)) == "lam = 0.0 must be positive"
+    assert refusal("lam", 1e-300, 0.0, Bound(strict=True)) is None
+
+
+def test_an_upper_bound_and_a_bound_of_two_sides():
+    delta = Bound(maximum=1.0, strict_max=True)
+    assert refusal("delta", 0.0, 0.0, delta) is None
+    assert refusal("delta", 1.0, 0.0, delta) == "delta = 1.0 must be >= 0.0 and < 1.0"
+    assert refusal("x", 3.0, 1.0, Bound(maximum=2.0)) == "x = 3.0 must be >= 1.0 and <= 2.0"
+    assert refusal("x", 3.0, None, Bound(maximum=2.0)) == "x = 3.0 must be <= 2.0"
+
+
+def test_the_message_is_the_declarations():
+    bound = Bound(strict=True, message="%s = %r: a mass or length must be positive")
+    assert refusal("m1", 0.0, 0.0, bound) == "m1 = 0.0: a mass or length must be positive"
+
+
+def test_a_real_must_be_finite_and_a_choice_one_of_its_values():
+    for value in (NAN, INF, -INF):
+        assert refusal("g", value) == "g = %r is not finite" % value
+        assert refusal("k", value, 0.0).endswith("is not finite")
+    assert refusal("n", 10 ** 400, 0) is None           # an int is always finite
+    assert refusal("rate", "smooth", choices=("exact", "difference")) == (
+        "rate = 'smooth' must be one of exact, difference")
+    assert refusal("rate", "exact", choices=("exact", "difference")) is None
+    assert refusal("table_file", "any.csv") is None
 
 
 if __name__ == "__main__" and sys.argv[1:] == ["--write"]:
