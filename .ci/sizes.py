@@ -2,7 +2,7 @@
 
     python .ci/sizes.py [ROOT] [--top N]
 
-Modules: every .py file under plant_fmu/, controller_fmus/, harness/ and
+Modules: every .py file under fmu_runtime/, plant_fmu/, controller_fmus/, harness/ and
 tests/, by physical lines. Functions: every def (methods and nested defs
 included) by the lines from its `def` (decorators included) to its last line.
 """
@@ -11,7 +11,7 @@ import ast
 import sys
 from pathlib import Path
 
-PACKAGES = ("plant_fmu", "controller_fmus", "harness", "tests")
+PACKAGES = ("fmu_runtime", "plant_fmu", "controller_fmus", "harness", "tests")
 
 
 def modules(root):

@@ -34,10 +34,10 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 PAGES = [ROOT / "README.md"] + sorted((ROOT / "docs").glob("*.md"))
-ROOTS = ("plant_fmu", "controller_fmus", "harness", "tests", "docs", "fmus", "build", ".ci")
+ROOTS = ("fmu_runtime", "plant_fmu", "controller_fmus", "harness", "tests", "docs", "fmus", "build", ".ci")
 ROOT_FILES = ("README.md", "pyproject.toml")
 ARTEFACTS = ("fmus", "build")
-MODULE_ROOTS = ("harness", "plant_fmu", "controller_fmus")
+MODULE_ROOTS = ("harness", "fmu_runtime", "plant_fmu", "controller_fmus")
 PLACEHOLDER = re.compile(r"[<>*${} ]|\.\.\.")
 LINK = re.compile(r"(?<!!)\[[^\]]*\]\(([^)\s]+)\)")
 CODE = re.compile(r"`([^`\n]+)`")
