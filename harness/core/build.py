@@ -65,7 +65,7 @@ class FmuSpec:
 DATA = {"controller_fmus/trajectory.py": ("controller_fmus/reference_table.csv",)}
 
 
-def _project_imports(rel):
+def project_imports(rel):
     """The project modules (paths relative to ROOT) that the module file `rel` imports, anywhere in it."""
     package = rel.split("/")[:-1]
     out = set()
@@ -117,7 +117,7 @@ def shipped_files(module):
         if rel in seen:
             continue
         seen.add(rel)
-        todo.extend(sorted(_project_imports(rel) - seen))
+        todo.extend(sorted(project_imports(rel) - seen))
     seen.add(VERSION_MODULE)   # the base reads it; the FMI 3.0 build rewrites it
     for rel in sorted(seen):
         seen.update(DATA.get(rel, ()))

@@ -231,9 +231,9 @@ def test_each_fmu_ships_exactly_the_modules_its_slave_imports():
         files = set(spec.files)
         assert spec.module.replace(".", "/") + ".py" in files, spec.identifier
         for rel in (f for f in files if f.endswith(".py")):
-            assert build._project_imports(rel) <= files, (spec.identifier, rel)
+            assert build.project_imports(rel) <= files, (spec.identifier, rel)
         # nothing beyond the imports' closure: each module is the slave's or imported by a shipped one
-        imported = set().union(*(build._project_imports(f) for f in files if f.endswith(".py")))
+        imported = set().union(*(build.project_imports(f) for f in files if f.endswith(".py")))
         extra = files - imported - {spec.module.replace(".", "/") + ".py", build.VERSION_MODULE}
         assert extra <= set().union(*build.DATA.values()) | {f for f in files if f.endswith("__init__.py")}, extra
 
