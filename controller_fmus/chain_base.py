@@ -1,6 +1,6 @@
 """Base of the n-joint chain's controller FMUs (CvSmc3, RvSmc3): controller_base.ControllerSlave for N joints.
 
-The tables are controller_base.variables(N, ...) with the 3-link plant's nominal model
+The tables are planar_base.variables(N, ...) with the 3-link plant's nominal model
 (chain.THREE_LINK_MASSES and _LENGTHS); beside a controller's DIAGNOSTICS every one
 outputs `null_speed`, the self-motion's joint speed |N w| (docs/models.md, "Pseudo-inverse
 and null space"). A controller declares GAINS (lam, k, eps and d_null, checked here) and
@@ -14,7 +14,8 @@ from fmu_runtime.fmu_base import Bound
 from plant_fmu import chain
 
 from . import laws, laws_chain
-from .controller_base import DISCRETIZATION, SATURATION, ControllerSlave, SlidingMode, nominal_bounds, variables
+from .controller_base import ControllerSlave
+from .planar_base import DISCRETIZATION, SATURATION, SlidingMode, nominal_bounds, variables
 
 __all__ = ["ChainControllerSlave", "N", "JOINTS", "MASSES", "LENGTHS", "NULL_SPEED"]
 
@@ -29,7 +30,7 @@ NULL_SPEED = ("null_speed", "rad/s", "|N w|, the 2-norm of the self-motion part 
 
 class ChainControllerSlave(SlidingMode, ControllerSlave):
     """Base of the N-joint controller FMUs (see the module docstring); both are sliding-mode
-    laws, with the options `discretization` and `delay` (controller_base.SlidingMode)."""
+    laws, with the options `discretization` and `delay` (planar_base.SlidingMode)."""
 
     INPUTS, TORQUES, NOMINAL = variables(N, MASSES, LENGTHS)
     SHARED_DIAGNOSTICS = (NULL_SPEED,)

@@ -1,7 +1,8 @@
 """The CV-SMC FMU: the thesis's complex-valued sliding mode controller of the TCP."""
 
 from . import implicit, laws
-from .controller_base import DISCRETIZATION, SATURATION, SEMANTICS, ArmControllerSlave, Gain, SlidingMode
+from .controller_base import SEMANTICS, Gain
+from .planar_base import DISCRETIZATION, SATURATION, ArmControllerSlave, SlidingMode
 
 LAWS = ("simplified", "equivalent")
 

@@ -27,21 +27,13 @@ import math
 
 from plant_fmu import physics
 
+from .guards import GUARD_JACOBIAN, GUARD_REACH, RHO_MIN, sgn
+
 __all__ = [
     "GUARD_JACOBIAN", "GUARD_REACH", "RHO_MIN",
     "reach_flag", "sgn", "jacobian_inverse", "joint_reference",
     "cv_smc", "rv_smc_cartesian", "rv_smc_joint", "pid", "sfc",
 ]
-
-GUARD_JACOBIAN = 1   # damped least squares replaced J^-1
-GUARD_REACH = 2      # reference outside the reachable annulus: IK argument clamped
-
-# Inverse condition number 1/cond(J) below which J^-1 is damped. With 0.01 the
-# inverse's gain never exceeds 1 / (0.01 s_max), about 280 rad/m for the
-# thesis's arm, and the guard is idle at every reference pose of the study
-# (the tracking reference's closest approach to the rim, r = 0.29 m, has
-# theta2 = 0.55 rad; the guard starts below 0.065 rad).
-RHO_MIN = 1e-2
 
 
 def reach_flag(p, x_d, y_d):
@@ -49,17 +41,6 @@ def reach_flag(p, x_d, y_d):
     r2 = x_d * x_d + y_d * y_d
     lo, hi = physics.reach(p)
     return GUARD_REACH if (r2 > hi * hi or r2 < lo * lo) else 0
-
-
-def sgn(v, eps):
-    """sign(v) with sign(0) = 0; with a boundary layer eps > 0: clip(v / eps, -1, 1).
-
-    # docs/models.md, The 2-link controllers: sgn, per component; boundary layer clip(v / eps, -1, 1)
-    """
-    if eps > 0.0:
-        v = v / eps
-        return 1.0 if v > 1.0 else (-1.0 if v < -1.0 else v)
-    return 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
 
 
 def jacobian_inverse(j11, j12, j21, j22):

@@ -9,7 +9,7 @@ in that order), the gains and the orientation sign s of the last sample
 (None: not set yet, initialise from eta); `quat_smc` and `rv_smc6` compute
 those terms from a plant_fmu.spatial.SpatialChain and the joint angles q.
 Both return (tau n-tuple [N.m], s, diagnostics, flags), diagnostics as
-DIAGNOSTICS, flags as laws.py (GUARD_JACOBIAN, GUARD_REACH).
+DIAGNOSTICS, flags as laws.py (guards.GUARD_JACOBIAN, GUARD_REACH).
 
 Frames: the error quaternion is q_e = q q_d* = (eta, v), v in the base frame,
 and w_e = omega - omega_d in the base frame, so sigma_o and J_o (rows 3-5 of
@@ -21,7 +21,7 @@ import math
 from plant_fmu import quaternion as quat
 from plant_fmu import spatial
 
-from .laws import GUARD_JACOBIAN, GUARD_REACH, RHO_MIN, sgn
+from .guards import GUARD_JACOBIAN, GUARD_REACH, RHO_MIN, sgn
 
 __all__ = ["DIAGNOSTICS", "GAIN_NAMES", "reach", "reach_flag", "canonical_sign", "hysteresis_sign",
            "orientation_error", "surfaces", "quat_smc_terms", "quat_smc", "rv_smc6_terms", "rv_smc6", "guarded_solve",

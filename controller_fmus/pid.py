@@ -1,7 +1,8 @@
 """The PID FMU: PD on joint 1, PID on joint 2, after feedback linearisation."""
 
 from . import laws
-from .controller_base import SEMANTICS, ArmControllerSlave, Gain
+from .controller_base import SEMANTICS, Gain
+from .planar_base import ArmControllerSlave
 
 
 class Pid(ArmControllerSlave):

@@ -1,7 +1,8 @@
 """The RV-SMC FMU: the real-valued sliding mode controller, Cartesian or joint space."""
 
 from . import implicit, laws
-from .controller_base import DISCRETIZATION, SATURATION, SEMANTICS, ArmControllerSlave, Gain, SlidingMode
+from .controller_base import SEMANTICS, Gain
+from .planar_base import DISCRETIZATION, SATURATION, ArmControllerSlave, SlidingMode
 
 SPACES = ("cartesian", "joint")
 

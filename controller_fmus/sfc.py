@@ -1,7 +1,8 @@
 """The SFC FMU: state feedback on (omega1, x) and (omega2, y) after feedback linearisation."""
 
 from . import laws
-from .controller_base import SEMANTICS, ArmControllerSlave, Gain
+from .controller_base import SEMANTICS, Gain
+from .planar_base import ArmControllerSlave
 
 
 class Sfc(ArmControllerSlave):

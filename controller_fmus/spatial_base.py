@@ -18,7 +18,7 @@ import operator
 from fmu_runtime.fmu_base import Bound
 from plant_fmu import ur5_model
 
-from . import laws, laws_spatial
+from . import guards, laws_spatial
 from .controller_base import ControllerSlave
 from .pose_references import SPATIAL_SIGNALS
 
@@ -29,7 +29,7 @@ JOINTS = tuple(range(1, N + 1))
 
 
 def spatial_variables():
-    """(INPUTS, TORQUES, NOMINAL) of a spatial controller, as controller_base.variables."""
+    """(INPUTS, TORQUES, NOMINAL) of a spatial controller, as planar_base.variables."""
     inputs = (tuple(("theta%d" % i, "rad", "measured angle of joint %d" % i) for i in JOINTS)
               + tuple(("omega%d" % i, "rad/s", "measured rate of joint %d" % i) for i in JOINTS)
               + SPATIAL_SIGNALS)
@@ -47,9 +47,9 @@ class SpatialControllerSlave(ControllerSlave):
     DIAGNOSTICS = laws_spatial.DIAGNOSTICS
     STATE = ControllerSlave.STATE + ("_s",)
     GUARD_TEXT = {
-        laws.GUARD_JACOBIAN: "near-singular Jacobian (1/cond(J) < %g): damped least squares replaces "
-                             "J^-1" % laws.RHO_MIN,
-        laws.GUARD_REACH: "reference point farther from the shoulder than the nominal arm reaches",
+        guards.GUARD_JACOBIAN: "near-singular Jacobian (1/cond(J) < %g): damped least squares replaces "
+                             "J^-1" % guards.RHO_MIN,
+        guards.GUARD_REACH: "reference point farther from the shoulder than the nominal arm reaches",
     }
     POSE = tuple("theta%d" % i for i in JOINTS)
     FORMULA = "the law's formula"

@@ -2,7 +2,7 @@
 tables and how their bounds are checked.
 
 Plain tables, no model: the planar plants (plant_fmu.manipulator, manipulator3) declare them,
-and the controllers' own tables (controller_fmus.controller_base.variables) describe their
+and the controllers' own tables (controller_fmus.planar_base.variables) describe their
 inputs by the same conventions (theta1 from +x, theta_k relative to link k-1; docs/models.md,
 "The 2-link arm").
 """

@@ -1,4 +1,4 @@
-"""The controllers' one base (controller_fmus.controller_base, chain_base): the tables of
+"""The controllers' one base (controller_fmus.controller_base; planar_base, chain_base): the tables of
 `variables(n, ...)` for the 2-link arm and the 3-link chain, and the reports every controller
 FMU shares (the guard's warning, a non-finite result), for both joint counts.
 """
@@ -8,7 +8,7 @@ import math
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from controller_fmus import chain_base, controller_base, references
+from controller_fmus import chain_base, planar_base, references
 from plant_fmu import physics
 from support.fmu_slave import Slave
 
@@ -19,7 +19,7 @@ REGULAR3 = dict(REGULAR2, theta3=-0.7, omega3=0.5)
 
 
 def test_two_link_tables_are_the_arms():
-    base = controller_base.ArmControllerSlave
+    base = planar_base.ArmControllerSlave
     assert base.INPUTS == (
         ("theta1", "rad", "measured angle of joint 1, from +x"),
         ("theta2", "rad", "measured angle of joint 2, relative to link 1"),
@@ -42,7 +42,7 @@ def test_two_link_tables_are_the_arms():
 
 def test_chain_tables_are_the_three_link_plants():
     base = chain_base.ChainControllerSlave
-    inputs, torques, nominal = controller_base.variables(3, chain_base.MASSES, chain_base.LENGTHS)
+    inputs, torques, nominal = planar_base.variables(3, chain_base.MASSES, chain_base.LENGTHS)
     assert (base.INPUTS, base.TORQUES, base.NOMINAL) == (inputs, torques, nominal)
     assert [row[0] for row in inputs] == ["theta1", "theta2", "theta3", "omega1", "omega2", "omega3",
                                           "x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref"]
@@ -56,7 +56,7 @@ def test_chain_tables_are_the_three_link_plants():
 
 @pytest.mark.parametrize("n", [1, 2, 4])
 def test_tables_have_n_joints(n):
-    inputs, torques, nominal = controller_base.variables(n, (1.0,) * n, (0.5,) * n)
+    inputs, torques, nominal = planar_base.variables(n, (1.0,) * n, (0.5,) * n)
     assert len(inputs) == 2 * n + 6 and len(torques) == n and len(nominal) == 2 * n + 1
     assert inputs[n - 1][0] == "theta%d" % n and inputs[2 * n - 1][0] == "omega%d" % n
 
