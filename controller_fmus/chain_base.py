@@ -1,6 +1,6 @@
 """Base of the n-joint chain's controller FMUs (CvSmc3, RvSmc3): controller_base.ControllerSlave for N joints.
 
-The tables are controller_base.variables(N, ...) with the 3-link plant's nominal model
+The tables are planar_base.variables(N, ...) with the 3-link plant's nominal model
 (chain.THREE_LINK_MASSES and _LENGTHS); beside a controller's DIAGNOSTICS every one
 outputs `null_speed`, the self-motion's joint speed |N w| (docs/models.md, "Pseudo-inverse
 and null space"). A controller declares GAINS (lam, k, eps and d_null, checked here) and
@@ -10,10 +10,12 @@ measured joint angles and rates.
 
 import operator
 
+from fmu_runtime.fmu_base import Bound
 from plant_fmu import chain
 
 from . import laws, laws_chain
-from .controller_base import DISCRETIZATION, SATURATION, ControllerSlave, SlidingMode, variables
+from .controller_base import ControllerSlave
+from .planar_base import DISCRETIZATION, SATURATION, SlidingMode, nominal_bounds, variables
 
 __all__ = ["ChainControllerSlave", "N", "JOINTS", "MASSES", "LENGTHS", "NULL_SPEED"]
 
@@ -28,12 +30,14 @@ NULL_SPEED = ("null_speed", "rad/s", "|N w|, the 2-norm of the self-motion part 
 
 class ChainControllerSlave(SlidingMode, ControllerSlave):
     """Base of the N-joint controller FMUs (see the module docstring); both are sliding-mode
-    laws, with the options `discretization` and `delay` (controller_base.SlidingMode)."""
+    laws, with the options `discretization` and `delay` (planar_base.SlidingMode)."""
 
     INPUTS, TORQUES, NOMINAL = variables(N, MASSES, LENGTHS)
     SHARED_DIAGNOSTICS = (NULL_SPEED,)
     OPTIONS = (DISCRETIZATION, SATURATION)
     STATE = ControllerSlave.STATE + SlidingMode.STATE
+    BOUNDS = {**nominal_bounds(N),
+              "d_null": Bound(message="%s = %r must not be negative (0 = no null-space damping)")}
     GUARD_TEXT = {
         laws.GUARD_JACOBIAN: "near-singular Jacobian (1/cond(J) < %g): damped least squares replaces "
                              "the pseudo-inverse J+" % laws.RHO_MIN,
@@ -52,13 +56,6 @@ class ChainControllerSlave(SlidingMode, ControllerSlave):
     def nominal_model(self):
         return chain.ChainParams(tuple(getattr(self, "m%d" % i) for i in JOINTS),
                                    tuple(getattr(self, "l%d" % i) for i in JOINTS), self.g)
-
-    def validate_gains(self):
-        """The sliding-mode gains lam, k, eps and the null-space damping d_null that both n-joint
-        laws have: an error message or None."""
-        if self.d_null < 0.0:
-            return "d_null = %r must not be negative (0 = no null-space damping)" % self.d_null
-        return SlidingMode.validate_gains(self)
 
     def evaluate(self):
         q, w = self._get_q(self), self._get_w(self)

@@ -16,9 +16,10 @@ to sample. A controller sets GAINS (in the order its law takes them) and LAW
 
 import operator
 
+from fmu_runtime.fmu_base import Bound
 from plant_fmu import ur5_model
 
-from . import laws, laws_spatial
+from . import guards, laws_spatial
 from .controller_base import ControllerSlave
 from .pose_references import SPATIAL_SIGNALS, PoseReference
 
@@ -29,7 +30,7 @@ JOINTS = tuple(range(1, N + 1))
 
 
 def spatial_variables():
-    """(INPUTS, TORQUES, NOMINAL) of a spatial controller, as controller_base.variables."""
+    """(INPUTS, TORQUES, NOMINAL) of a spatial controller, as planar_base.variables."""
     inputs = (tuple(("theta%d" % i, "rad", "measured angle of joint %d" % i) for i in JOINTS)
               + tuple(("omega%d" % i, "rad/s", "measured rate of joint %d" % i) for i in JOINTS)
               + SPATIAL_SIGNALS)
@@ -47,9 +48,9 @@ class SpatialControllerSlave(ControllerSlave):
     DIAGNOSTICS = laws_spatial.DIAGNOSTICS
     STATE = ControllerSlave.STATE + ("_s",)
     GUARD_TEXT = {
-        laws.GUARD_JACOBIAN: "near-singular Jacobian (1/cond(J) < %g): damped least squares replaces "
-                             "J^-1" % laws.RHO_MIN,
-        laws.GUARD_REACH: "reference point farther from the shoulder than the nominal arm reaches",
+        guards.GUARD_JACOBIAN: "near-singular Jacobian (1/cond(J) < %g): damped least squares replaces "
+                             "J^-1" % guards.RHO_MIN,
+        guards.GUARD_REACH: "reference point farther from the shoulder than the nominal arm reaches",
     }
     POSE = tuple("theta%d" % i for i in JOINTS)
     FORMULA = "the law's formula"
@@ -60,12 +61,21 @@ class SpatialControllerSlave(ControllerSlave):
     _get_ref = operator.attrgetter(*(name for name, _, _ in SPATIAL_SIGNALS))
     _limit_names = tuple("tau_max%d" % i for i in JOINTS)
     _get_limits = operator.attrgetter(*_limit_names)
+    # the gains of both laws (laws_spatial.GAIN_NAMES): lam > 0 though declared with minimum 0,
+    # k >= 0, eps >= 0, delta in [0, 1)
+    BOUNDS = {
+        **{name: Bound(message="%s = %r must not be negative (0 = no limit)") for name in _limit_names},
+        "payload": Bound(message="%s = %r kg must not be negative (0 = none)"),
+        **{name: Bound(strict=True, message="%s = %r must be positive (a time constant in s)")
+           for name in ("lam_p", "lam_o")},
+        **{name: Bound(message="%s = %r must not be negative (0 = no boundary layer)") for name in ("eps_p", "eps_o")},
+        "delta": Bound(maximum=1.0, strict_max=True, message="%s = %r must lie in [0, 1) (|eta| <= 1)"),
+    }
 
     def __init__(self, **kwargs):
         self._s = None
         self._get_gains = operator.attrgetter(*(g.name for g in self.GAINS))
         super().__init__(**kwargs)
-        self._positive = ()         # payload >= 0 and g: checked by validate
 
     def declare_limits(self):
         for i, limit in zip(JOINTS, ur5_model.EFFORT_LIMITS):
@@ -78,18 +88,6 @@ class SpatialControllerSlave(ControllerSlave):
 
     def reset_states(self):
         self._s = None              # the next evaluation sets s from sgn(eta)
-
-    def validate(self):
-        for name in ("g", "payload") + self._limit_names + tuple(gain.name for gain in self.GAINS):
-            value = getattr(self, name)
-            if value - value != 0.0:
-                return "%s = %r is not finite" % (name, value)
-        if self.payload < 0.0:
-            return "payload = %r kg must not be negative (0 = none)" % self.payload
-        for name in self._limit_names:
-            if getattr(self, name) < 0.0:
-                return "%s = %r must not be negative (0 = no limit)" % (name, getattr(self, name))
-        return self.validate_gains()
 
     def evaluate(self):
         ref = PoseReference.of(self._get_ref(self))

@@ -1,7 +1,8 @@
 """The plant FMU: the 2-link planar arm driven by joint torques."""
 
-from . import physics, plant_base
-from .fmu_base import DefaultExperiment
+from fmu_runtime.fmu_base import DefaultExperiment
+
+from . import physics, planar, plant_base
 
 
 class Manipulator(plant_base.PlantSlave):
@@ -19,7 +20,8 @@ class Manipulator(plant_base.PlantSlave):
 
     N = 2
     # docs/models.md, The 2-link arm: Parameters (nominal masses and lengths)
-    PHYSICAL, INITIAL_STATE, INPUTS, OUTPUTS, STATE_NAMES = plant_base.variables(N, (1.5, 2.0), (0.1, 0.2))
+    PHYSICAL, INITIAL_STATE, INPUTS, OUTPUTS, STATE_NAMES = planar.variables(N, (1.5, 2.0), (0.1, 0.2))
+    BOUNDS = planar.bounds(N)
 
     def rebuild(self):
         self.arm = physics.ArmParams(self.m1, self.m2, self.l1, self.l2, self.g, self.b1, self.b2)

@@ -6,8 +6,9 @@ state and error behaviour (plant_base.PlantSlave); the dynamics are
 chain.integrate's.
 """
 
-from . import chain, plant_base
-from .fmu_base import DefaultExperiment
+from fmu_runtime.fmu_base import DefaultExperiment
+
+from . import chain, planar, plant_base
 
 MASSES, LENGTHS = chain.THREE_LINK_MASSES, chain.THREE_LINK_LENGTHS
 
@@ -27,7 +28,8 @@ class Manipulator3(plant_base.PlantSlave):
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0, step_size=1e-4)
 
     N = 3
-    PHYSICAL, INITIAL_STATE, INPUTS, OUTPUTS, STATE_NAMES = plant_base.variables(N, MASSES, LENGTHS)
+    PHYSICAL, INITIAL_STATE, INPUTS, OUTPUTS, STATE_NAMES = planar.variables(N, MASSES, LENGTHS)
+    BOUNDS = planar.bounds(N)
 
     def rebuild(self):
         self.chain = chain.ChainParams((self.m1, self.m2, self.m3), (self.l1, self.l2, self.l3),

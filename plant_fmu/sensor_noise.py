@@ -2,7 +2,7 @@
 
 import random
 
-from .fmu_base import ArmSlave, DefaultExperiment
+from fmu_runtime.fmu_base import DefaultExperiment, FmuSlave
 
 CHANNELS = (
     ("theta1", "rad", "angle of joint 1"),
@@ -12,7 +12,7 @@ CHANNELS = (
 )
 
 
-class SensorNoise(ArmSlave):
+class SensorNoise(FmuSlave):
     """y_meas = y + n, n ~ N(0, std^2) per channel, sampled like the controllers (FMI 2.0 co-simulation)."""
 
     description = ("Sensor: <channel>_meas = <channel> + std_<channel> n_k, n_k standard normal from "
@@ -36,7 +36,7 @@ class SensorNoise(ArmSlave):
             self.declare(name + "_meas", "output", 0.0, unit, "measured %s: true value plus noise" % text)
         self.rng = random.Random()
         self.draw = (0.0, 0.0, 0.0, 0.0)
-        self.refresh()
+        self.parameters_changed()
 
     STATE = ("rng_state", "draw")
 
@@ -48,13 +48,6 @@ class SensorNoise(ArmSlave):
     @rng_state.setter
     def rng_state(self, value):
         self.rng.setstate(value)
-
-    def validate(self):
-        for name, _, _ in CHANNELS:
-            std = getattr(self, "std_" + name)
-            if not std >= 0.0:
-                return "std_%s = %r must not be negative" % (name, std)
-        return None
 
     def _next_draw(self):
         gauss = self.rng.gauss

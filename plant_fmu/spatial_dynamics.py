@@ -10,7 +10,7 @@ The equations are docs/models.md's, "The spatial chain":
 
 import math
 
-from .chain import rk4 as chain_rk4
+from . import rk4
 from .spatial_chain import kinematics
 
 __all__ = ["mass_matrix", "bias", "gravity", "inverse_dynamics", "forward_dynamics", "model_terms",
@@ -261,7 +261,7 @@ def integrate(chain, state, tau, tau_d, h, max_step, start=None):
     """Integrate over h [s] in ceil(h / max_step) equal RK4 substeps, inputs held.
 
     state = (theta_1..theta_n, omega_1..omega_n); tau, tau_d n-sequences (tau_d None: zero).
-    Returns (state, failure) as plant_fmu.chain.integrate does (its substeps, chain.rk4):
+    Returns (state, failure) as plant_fmu.chain.integrate does (its substeps, rk4.integrate):
     failure is None, or (substep index, the non-finite state it produced) with state the last
     finite one. start: setup()'s (bodies, subspaces) at state's angles, if the caller has them
     (the plant, from its outputs' kinematics): the first RK4 stage, at state, takes them instead
@@ -274,7 +274,7 @@ def integrate(chain, state, tau, tau_d, h, max_step, start=None):
         def fd(chain, q, w, u):
             # rk4's first call is the first stage, at state's angles; every later one has its own q
             return _qdd_of(chain, pending.pop() if pending else _setup(chain, q), w, u)
-    return chain_rk4(fd, chain, chain.n, state, tau, tau_d, h, max_step)
+    return rk4.integrate(fd, chain, chain.n, state, tau, tau_d, h, max_step)
 
 
 def energy(chain, q, w):

@@ -8,8 +8,9 @@ the tool point, and as outputs the tool's pose and the joints' positions for dra
 The dynamics are plant_fmu.spatial.integrate's.
 """
 
+from fmu_runtime.fmu_base import Bound, DefaultExperiment
+
 from . import plant_base, spatial, ur5_model
-from .fmu_base import DefaultExperiment
 
 N = 6
 JOINTS = range(1, N + 1)
@@ -23,7 +24,7 @@ def _angle(i):
 
 
 def variables():
-    """(PHYSICAL, INITIAL_STATE, INPUTS, OUTPUTS, STATE_NAMES) in plant_base.variables' form."""
+    """(PHYSICAL, INITIAL_STATE, INPUTS, OUTPUTS, STATE_NAMES) in plant_fmu.planar.variables' form."""
     physical = (
         (("g", "m/s2", "gravitational acceleration, along -z of the base frame", 9.81, None),)
         + tuple(("b%d" % i, "N.m.s/rad", "viscous friction of joint %d" % i, 0.0, 0.0) for i in JOINTS)
@@ -70,16 +71,7 @@ class Ur5(plant_base.PlantSlave):
 
     N = N
     PHYSICAL, INITIAL_STATE, INPUTS, OUTPUTS, STATE_NAMES = variables()
-
-    def validate(self):
-        for name in ["b%d" % i for i in JOINTS] + ["payload"]:
-            value = getattr(self, name)
-            if not value >= 0.0:
-                return "%s = %r: %s must not be negative" % (name, value, "a payload" if name == "payload"
-                                                               else "friction")
-        if not self.max_step > 0.0:
-            return "max_step = %r must be positive" % self.max_step
-        return None
+    BOUNDS = {"payload": Bound(message="%s = %r: a payload must not be negative")}
 
     def rebuild(self):
         self.chain = ur5_model.ur5(self.g, tuple(getattr(self, "b%d" % i) for i in JOINTS), self.payload)

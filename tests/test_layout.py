@@ -104,7 +104,7 @@ def test_no_import_circle():
 
 
 def test_fmu_runtime_code_is_plain_python():
-    for folder in ("plant_fmu", "controller_fmus"):
+    for folder in ("fmu_runtime", "plant_fmu", "controller_fmus"):
         for path in (ROOT / folder).rglob("*.py"):
             for imp in _imports(path):
                 top = imp.split(".")[0]
@@ -162,3 +162,10 @@ def test_the_arm_test_finds_what_it_is_for(tmp_path):
                      '    e = "x" in table\n')
     assert [line for line, _ in _arm_tests(probe)] == [2, 3, 4, 5]
     assert _arm_tests(ARMS_HOME), "the arms' description tests the arm: the test sees it"
+
+
+def test_the_fmu_runtime_knows_no_arm():
+    # fmu_runtime is the glue under every FMU; the arm models build on it, never the reverse
+    for path in (ROOT / "fmu_runtime").rglob("*.py"):
+        for imp in _imports(path):
+            assert imp.split(".")[0] not in ("plant_fmu", "controller_fmus"), (path, imp)

@@ -19,6 +19,7 @@ from controller_fmus import laws, laws_spatial as ls
 from controller_fmus.pose_references import LAYOUT, SPATIAL_SIGNALS, PoseReference
 from plant_fmu import quaternion as qt
 from plant_fmu import spatial, ur5_model
+from support import rotations
 
 UR5 = ur5_model.UR5
 QUAT_GAINS = (0.03, 400.0, 0.03, 20.0, 0.006, 0.05, 0.1)
@@ -69,7 +70,7 @@ def test_q_and_minus_q_give_the_same_torque_exactly():
         t = _terms(rnd)
         q, ref = _unit(rnd), _reference(rnd)
         if case % 3 == 0:      # eta = 0 exactly: q_d = 1 and q a pure quaternion
-            q, ref = (0.0,) + q[1:], ref._replace(q=qt.IDENTITY)
+            q, ref = (0.0,) + q[1:], ref._replace(q=rotations.IDENTITY)
         flipped_ref = ref._replace(q=_neg(ref.q))
         for s in (None, 1.0, -1.0):
             base = _both_laws(t, q, ref, s)
@@ -95,7 +96,7 @@ def test_the_hysteresis_keeps_s_from_chattering_in_noise_about_eta_0():
         for eta in etas:
             r = math.sqrt(1.0 - eta * eta)
             q = (eta, r * axis[0], r * axis[1], r * axis[2])
-            ref = PoseReference.of((0.0,) * 9 + qt.IDENTITY + (0.0,) * 6)
+            ref = PoseReference.of((0.0,) * 9 + rotations.IDENTITY + (0.0,) * 6)
             _, s_new, diag, _ = ls.quat_smc_terms(gains, t["p"], q, t["jac"], t["grav"], t["w"], ref, s)
             assert diag[5] == s_new
             count += s is not None and s_new != s
@@ -205,14 +206,6 @@ def test_guarded_solve_is_exact_when_well_conditioned_and_damped_near_singular()
         expected = a.T @ np.linalg.solve(a @ a.T + mu2 * np.eye(6), b)
         assert np.allclose(x, expected, rtol=1e-8, atol=1e-10)
         assert np.linalg.norm(x) <= smin / s02 + 1e-9 if smin else np.linalg.norm(x) < 1e-6
-
-
-def test_gain_error_names_the_bad_gain():
-    good = QUAT_GAINS
-    assert ls.gain_error(good) is None
-    for i, bad in ((0, 0.0), (2, -1.0), (1, -1.0), (3, -0.5), (4, -1e-3), (5, -1e-3), (6, 1.0), (6, -0.1)):
-        message = ls.gain_error(good[:i] + (bad,) + good[i + 1:])
-        assert message.startswith(ls.GAIN_NAMES[i] + " = ")
 
 
 def test_reach_flag_for_a_point_beyond_the_arm():

@@ -1,10 +1,17 @@
 """Thin base for this project's pythonfmu slaves: declare once, report errors.
 
 A subclass declares its variables with `declare`, keeps their values as
-plain attributes, and implements `refresh` (recompute outputs from the
-current state and parameters) and `step`. This base supplies what pythonfmu
-leaves out: units, InitialUnknowns, fast value access, and FMI-style error
-reporting.
+plain attributes, and implements `rebuild` (recompute what derives from the
+parameters), `refresh` (recompute outputs from the current state and
+parameters) and `step`. This base supplies what pythonfmu leaves out: units,
+InitialUnknowns, fast value access, FMI-style error reporting, and the check
+of every declared bound (fmu_runtime.bounds), after which a subclass's
+`rules` check only what ties several parameters together.
+
+Derived state has one contract: whenever parameters are taken (a valid set before,
+in or, for tunable ones, after initialization, and the end of initialization) the
+base calls `rebuild` and then `refresh`; after every restore of an FMU state,
+`rebuild` (fmu_runtime.fmu_state). So nothing derived from parameters outlives them.
 
 One model class, two FMI versions: the FMU's copy of `fmi_version` (written
 by harness.core.build) says which standard it is built for, and this base
@@ -15,7 +22,7 @@ what the standards make differ, all of it here: the variable classes
 (Real / Float64, Integer / Int32), the value-access hooks the binary calls
 (get_real / get_float64, ...), FMI 3.0's independent variable `time`, the
 doStep result (FMI 3.0: fmi3Discard with terminateSimulation set, see
-`do_step`); the model description's differences are plant_fmu.model_description's,
+`do_step`); the model description's differences are fmu_runtime.model_description's,
 which `to_xml` calls.
 
 Errors: pythonfmu turns any Python exception into fmi2Fatal and a False
@@ -27,16 +34,16 @@ mass, say) is kept but, unless corrected before, reported the same way when
 initialization ends. Either latches the instance into error: every later
 doStep returns Discard and leaves the outputs at their last finite values.
 
-Calls the standard forbids (plant_fmu.fmi_states: the state machine;
-plant_fmu.value_access: which variable may be set when) are refused, logged
+Calls the standard forbids (fmu_runtime.fmi_states: the state machine;
+fmu_runtime.value_access: which variable may be set when) are refused, logged
 at Error with the function and the state; what each answers, as far as the
 binaries allow: docs/fmus.md, "What a misused FMU answers". The FMU state
-and its serialization: plant_fmu.fmu_state.
+and its serialization: fmu_runtime.fmu_state.
 """
 
 import math
 
-from . import fmi_states, model_description
+from . import bounds, fmi_states, model_description
 from .fmi_states import INITIALIZATION, INSTANTIATED, STEP, TERMINATED
 from .fmi_version import FMI_VERSION
 from .fmu_state import FmuStateAccess
@@ -63,7 +70,9 @@ else:
     from pythonfmu.enums import Fmi2Variability as Variability
     from pythonfmu.variables import Boolean, Integer, Real, String
 
-__all__ = ["ArmSlave", "DefaultExperiment", "Status", "angle_origin", "attribute_setter"]
+__all__ = ["Bound", "FmuSlave", "DefaultExperiment", "Status", "attribute_setter"]
+
+Bound = bounds.Bound
 
 _CAUSALITY = {
     "input": Causality.input,
@@ -79,12 +88,7 @@ _INF = math.inf
 TIME_TOLERANCE = 1e-9
 
 
-def angle_origin(joint):
-    """What joint `joint`'s angle (1-based) is measured from, for variable descriptions."""
-    return "from +x" if joint == 1 else "relative to link %d" % (joint - 1)
-
-
-class ArmSlave(ValueAccess, FmuStateAccess, _Slave):
+class FmuSlave(ValueAccess, FmuStateAccess, _Slave):
     """Base slave: variables from declarations, values as attributes, the FMI state machine."""
 
     STATES = fmi_states.STATES
@@ -105,7 +109,7 @@ class ArmSlave(ValueAccess, FmuStateAccess, _Slave):
         self._fixed = set()         # value references of fixed parameters
         self._parameter_vrs = set()
         self._error = None          # latched error message
-        self._state = INSTANTIATED  # the FMI state (plant_fmu.fmi_states)
+        self._state = INSTANTIATED  # the FMI state (fmu_runtime.fmi_states)
         self._stepping = False      # in step mode or terminated: past exitInitializationMode
         self._readable = False      # getters allowed in this state
         self._warned = set()
@@ -113,6 +117,7 @@ class ArmSlave(ValueAccess, FmuStateAccess, _Slave):
         self._fast_set = None
         self._fast_get = {}         # kind -> (value references, getter)
         self._readonly = {}         # value reference -> (name, what it is), of what an importer cannot set
+        self._bounds = []           # (name, minimum, Bound, choices) of every parameter, in declaration order
         # t + h after each doStep(t, h); the start time before. FMI 2.0: fmi2SetupExperiment's
         # (pythonfmu passes it on with fmi2EnterInitializationMode); FMI 3.0: pythonfmu3 0.3.4
         # does not pass it on, so the first doStep's currentCommunicationPoint is taken as it.
@@ -131,8 +136,10 @@ class ArmSlave(ValueAccess, FmuStateAccess, _Slave):
 
     # --- declaration ------------------------------------------------------
 
+    BOUNDS = {}   # parameter name -> Bound: how its declared bounds are checked (fmu_runtime.bounds)
+
     def declare(self, name, causality, start, unit=None, description=None,
-                variability=None, choices=None, minimum=None, depends=None, time_exponent=None):
+                variability=None, choices=None, minimum=None, depends=None, time_exponent=None, bound=None):
         """Declare one variable and set its attribute to `start`.
 
         causality: "input" | "output" | "parameter"; the type follows
@@ -141,6 +148,9 @@ class ArmSlave(ValueAccess, FmuStateAccess, _Slave):
         (Boolean outputs: discrete). minimum: physical lower bound (XML
         `min`). choices (String parameters): the allowed values, refused by
         set_string and listed in the model description (model_description.tool_annotation).
+        bound (parameters): how the minimum is checked beyond FMI's inclusive `min` (strict, an
+        upper bound, the message, the choice it holds under: fmu_runtime.bounds.Bound); default
+        the class's BOUNDS entry of `name`, of the first class in the MRO that has one.
         time_exponent (gains): n such that the gain scales by a^n when the
         closed loop is to run a times faster; written into the model
         description (model_description.tool_annotation) for an importer's tuning.
@@ -170,6 +180,7 @@ class ArmSlave(ValueAccess, FmuStateAccess, _Slave):
         if unit is not None:
             declared.units[name] = unit
         if causality == "parameter":
+            self._bounds.append((name, minimum, bound or self._bound_of(name), choices and tuple(choices)))
             self._parameter_vrs.add(vr)
             if variability == "fixed":
                 self._fixed.add(vr)
@@ -183,19 +194,45 @@ class ArmSlave(ValueAccess, FmuStateAccess, _Slave):
             declared.time_exponents[name] = int(time_exponent)
         return var
 
+    @classmethod
+    def _bound_of(cls, name):
+        for klass in cls.__mro__:
+            bound = vars(klass).get("BOUNDS", {}).get(name)
+            if bound is not None:
+                return bound
+        return bounds.FREE
+
     # --- hooks for subclasses ---------------------------------------------
 
+    def rebuild(self):
+        """Recompute everything derived from the parameters (they are valid): a model, a shape
+        function, cached options. The base calls it whenever parameters were taken (the
+        declared ones, set before or in initialization or tunable ones later) and after every
+        restore of an FMU state, before `refresh`; nothing else derives from the parameters."""
+
     def refresh(self):
-        """Recompute outputs from state and parameters; return False if invalid."""
+        """Recompute outputs from state and parameters (rebuilt); return False if invalid."""
         return True
 
     def step(self, t, h):
         """Advance over [t, t + h]; return False after logging an error."""
         raise NotImplementedError
 
-    def validate(self):
-        """Return an error message for invalid parameters, or None."""
+    def rules(self):
+        """An error message for parameters that break a rule tying several together, or None
+        (each one's own bounds are checked before, by `validate`)."""
         return None
+
+    def validate(self):
+        """An error message for invalid parameters, or None: every declared bound, in declaration
+        order (fmu_runtime.bounds), then the model's `rules`."""
+        for name, minimum, bound, choices in self._bounds:
+            if bound.when is not None and getattr(self, bound.when[0]) not in bound.when[1]:
+                continue
+            message = bounds.refusal(name, getattr(self, name), minimum, bound, choices)
+            if message is not None:
+                return message
+        return self.rules()
 
     # --- error reporting --------------------------------------------------
 
@@ -217,8 +254,8 @@ class ArmSlave(ValueAccess, FmuStateAccess, _Slave):
             self._warned.add(key)
             self.log(message, Status.warning)
 
-    def _parameters_changed(self):
-        """Values changed: refresh outputs if the parameters are valid.
+    def parameters_changed(self):
+        """Values changed: rebuild and refresh outputs if the parameters are valid.
 
         Before exitInitializationMode an invalid value may still be
         corrected by a later set, so it is only reported (and latched)
@@ -227,9 +264,10 @@ class ArmSlave(ValueAccess, FmuStateAccess, _Slave):
         message = self.validate()
         if message is not None:
             return self.fail(message) if self._stepping else False
+        self.rebuild()
         return self.refresh()
 
-    # --- FMI life cycle (the state machine: plant_fmu.fmi_states) -----------------
+    # --- FMI life cycle (the state machine: fmu_runtime.fmi_states) -----------------
 
     def _enter(self, state):
         """Move to FMI state `state`; the fast paths are dropped (they hold for one state)."""
@@ -260,6 +298,7 @@ class ArmSlave(ValueAccess, FmuStateAccess, _Slave):
             if message is not None:
                 self.fail(message)
             else:
+                self.rebuild()
                 self.refresh()
         self._enter(STEP)
 
@@ -310,7 +349,7 @@ class ArmSlave(ValueAccess, FmuStateAccess, _Slave):
     # --- model description ----------------------------------------------------
 
     def to_xml(self, model_options=dict()):
-        """pythonfmu's (pythonfmu3's) XML completed with the declarations (plant_fmu.model_description)."""
+        """pythonfmu's (pythonfmu3's) XML completed with the declarations (fmu_runtime.model_description)."""
         # pythonfmu reads the start values through the getters, which the FMI state machine
         # refuses in instantiated: the builder reads them as in initialization mode
         state = self._state

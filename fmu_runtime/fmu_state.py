@@ -6,7 +6,9 @@ state, the time, the error latch, the warnings given) and the attributes a subcl
 in STATE, as plain JSON-able values, under a header naming the FMU (its model identifier),
 its build (the private package harness.core.build ships it under, "_<identifier>_<digest>",
 whose digest hashes every shipped file; "source" when run from the source tree), its FMI
-version and the format version. Serialized, it is that JSON, UTF-8.
+version and the format version. Serialized, it is that JSON, UTF-8. What derives from the
+parameters is not in it: a restore rebuilds it from the restored parameters (the base's
+`rebuild`), so a state restored into an instance that had other parameters is the saved one.
 
 pythonfmu (pythonfmu3) calls `_fmu_state_from_bytes` on the class, with no instance to
 report to, and turns any exception there into fmi2Fatal (fmi3Fatal). So bytes that do not
@@ -19,7 +21,7 @@ import json
 from .fmi_version import FMI_VERSION
 
 FORMAT = 1
-_PACKAGE = __name__.split(".")[0]   # "_<identifier>_<digest>" inside an FMU, "plant_fmu" in the source tree
+_PACKAGE = __name__.split(".")[0]   # "_<identifier>_<digest>" inside an FMU, "fmu_runtime" in the source tree
 BUILD = _PACKAGE if _PACKAGE.startswith("_") else "source"
 _REFUSED = "refused"                # key of a state that failed to deserialize
 
@@ -65,12 +67,9 @@ def plain(value, tuples=False):
 
 
 class FmuStateAccess:
-    """The FMU state hooks of pythonfmu's (pythonfmu3's) slave, for ArmSlave."""
+    """The FMU state hooks of pythonfmu's (pythonfmu3's) slave, for FmuSlave."""
 
     STATE = ()  # names of internal attributes that belong to the FMU state
-
-    def rebuild(self):
-        """After a state restore: recompute what derives from the parameters."""
 
     def _variable_names(self):
         return {**self._real_names, **self._bool_names, **self._int_names, **self._string_names}
@@ -102,12 +101,18 @@ class FmuStateAccess:
             if base["state"] not in self.STATES:
                 return "its FMI state %r is not one of %s" % (base["state"], ", ".join(self.STATES))
             self._apply(variables, internal, base)
-            self.rebuild()
+            self._derive()
         except Exception as exc:  # a corrupt state of the right header: undo, report, never fmi2Fatal
             self._apply(saved["variables"], saved["internal"], saved["base"])
-            self.rebuild()
+            self._derive()
             return "%s: %s" % (type(exc).__name__, exc)
         return None
+
+    def _derive(self):
+        # the restored parameters' derived state (the base's rebuild hook); parameters that are
+        # invalid belong to a latched instance, which steps no more until a valid state comes
+        if self.validate() is None:
+            self.rebuild()
 
     def _apply(self, variables, internal, base):
         for name, value in variables.items():
