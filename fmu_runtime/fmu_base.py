@@ -14,7 +14,7 @@ base calls `rebuild` and then `refresh`; after every restore of an FMU state,
 `rebuild` (fmu_runtime.fmu_state). So nothing derived from parameters outlives them.
 
 One model class, two FMI versions: the FMU's copy of `fmi_version` (written
-by harness.core.build) says which standard it is built for, and this base
+by harness.fmus.build) says which standard it is built for, and this base
 builds on pythonfmu's Fmi2Slave (FMI 2.0) or pythonfmu3's Fmi3Slave (FMI
 3.0). A model's variables, units, descriptions, defaults and checks are
 declared once, in its class, whatever the version. What differs is only

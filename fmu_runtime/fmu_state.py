@@ -4,7 +4,7 @@ restore that refuses anything that is not a state of this FMU.
 A state is the values of every declared variable, the base's own bookkeeping (the FMI
 state, the time, the error latch, the warnings given) and the attributes a subclass names
 in STATE, as plain JSON-able values, under a header naming the FMU (its model identifier),
-its build (the private package harness.core.build ships it under, "_<identifier>_<digest>",
+its build (the private package harness.fmus.build ships it under, "_<identifier>_<digest>",
 whose digest hashes every shipped file; "source" when run from the source tree), its FMI
 version and the format version. Serialized, it is that JSON, UTF-8. What derives from the
 parameters is not in it: a restore rebuilds it from the restored parameters (the base's

@@ -20,7 +20,7 @@ from pathlib import Path
 import pytest
 
 from fmu_runtime.bounds import Bound, refusal
-from harness.core import build
+from harness.fmus import build
 
 GOLDEN = Path(__file__).with_name("refusals.json")
 NAN, INF = math.nan, math.inf

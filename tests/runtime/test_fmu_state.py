@@ -12,7 +12,7 @@ import struct
 import pytest
 
 from fmu_runtime import fmu_state
-from harness.core import build
+from harness.fmus import build
 from support.fmu3_slave import Slave3
 from support.fmu_slave import Slave
 from support.raw_fmi import FATAL, OK, Raw
