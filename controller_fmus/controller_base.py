@@ -177,6 +177,10 @@ class ControllerSlave(FmuSlave):
             return self._non_finite(tau, diag)
         tau = self.limit(tau, t)
         self._store_taus(self, tau)
+        return self._published(diag, flags, t)
+
+    def _published(self, diag, flags, t):
+        """After the torques: the diagnostics and the guard flags published, a guard warned of; True."""
         self._store_diagnostics(self, diag)
         self._flags = flags
         self.singular = flags != 0

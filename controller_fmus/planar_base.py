@@ -90,12 +90,7 @@ class ArmControllerSlave(ControllerSlave):
             self._limited(t)
         self.tau1 = tau1
         self.tau2 = tau2
-        self._store_diagnostics(self, diag)
-        self._flags = flags
-        self.singular = flags != 0
-        if flags and t is not None:
-            self._warn_guard(flags, t)
-        return True
+        return self._published(diag, flags, t)
 
 
 # docs/models.md, "Implicit sliding modes": the sliding-mode controllers' String options and delay

@@ -143,17 +143,10 @@ def _cmd_bench(args):
         if args.ur5_steps:
             bench.step_accuracy()
         return 0
-    if args.links:
-        bench.bench_links(rounds=args.rounds)
-        return 0
-    if args.loader:
-        bench.bench_loader(rounds=args.rounds)
-        return 0
-    if args.ur5_loop:
-        bench.bench_ur5_loop(rounds=args.rounds)
-        return 0
-    if args.fmi:
-        bench.bench_fmi(rounds=args.rounds)
+    only = [fn for flag, fn in ((args.links, bench.bench_links), (args.loader, bench.bench_loader),
+                                (args.ur5_loop, bench.bench_ur5_loop), (args.fmi, bench.bench_fmi)) if flag]
+    if only:   # the first of them asked for, alone
+        only[0](rounds=args.rounds)
         return 0
     bench.bench_steps(rounds=args.rounds)
     bench.bench_fmi(rounds=args.rounds)

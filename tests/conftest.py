@@ -19,6 +19,18 @@ def fmu3_dir():
     return build.fmu_dir("3.0")
 
 
+@pytest.fixture(scope="session")
+def dirs(fmu_dir, fmu3_dir):
+    """The folders of the built FMUs by FMI major version: {2: fmus/, 3: fmus/fmi3/}."""
+    return {2: fmu_dir, 3: fmu3_dir}
+
+
+@pytest.fixture(params=[2, 3], ids=["fmi2", "fmi3"])
+def version(request):
+    """The FMI major version of the FMUs under test, for a test run on both: 2, 3."""
+    return request.param
+
+
 _EXIT = {}
 
 

@@ -25,11 +25,6 @@ def _slave(fmi, dirs, shape, params, **kwargs):
     return cls(dirs[fmi], "PoseTrajectory", strings={"shape": shape}, params=params, **kwargs)
 
 
-@pytest.fixture(scope="module")
-def dirs(fmu_dir, fmu3_dir):
-    return {2: fmu_dir, 3: fmu3_dir}
-
-
 def _run(fmi, dirs, spec, n=N):
     params = {k: v for k, v in spec.items() if k != "type"}
     s = _slave(fmi, dirs, spec["type"], params)
