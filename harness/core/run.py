@@ -8,6 +8,7 @@ import json
 import os
 import shutil
 import time as _time
+import typing
 from pathlib import Path
 
 import numpy as np
@@ -55,14 +56,24 @@ class RunResult:
         return self.status == "ok"
 
 
+class Resolved(typing.NamedTuple):
+    """A scenario resolved and checked (resolve_scenario): the scenario, {section: FMU path} and
+    {section: ModelInfo} of its plant, controller and devices, and the stepping loop that will run."""
+
+    scenario: dict
+    fmus: dict
+    infos: dict
+    loop: str
+
+
 def fmu_defaults(info):
     """Start values of an FMU's parameters (its ModelInfo), by name, typed."""
     return {name: p.start for name, p in info.parameters.items() if p.start is not None}
 
 
 def resolve_scenario(raw, base_dir, unknown_parameters=True):
-    """Resolve, check and fill a scenario: (scenario, {section: FMU path}, {section: ModelInfo}) of the plant,
-    the controller and the sensor and actuator where it has them.
+    """Resolve, check and fill a scenario: a Resolved (the scenario, its FMUs and their ModelInfo, the
+    plant's, the controller's and the sensor's and actuator's where it has them, and its stepping loop).
 
     Every value is checked (harness.core.schema) before anything runs: ScenarioError
     or RunError, one line; a parameter the FMU does not have too, unless
@@ -80,8 +91,8 @@ def resolve_scenario(raw, base_dir, unknown_parameters=True):
                or schema.links_problem(arm.joints, infos, arm.given()))
     if problem:
         raise RunError(problem)
-    try:
-        native.choose(sc["simulation"]["loop"], locations.native_dir())   # "native" and not built: refused here
+    try:   # chosen once: "native" asked for and not built is refused here
+        loop = native.choose(sc["simulation"]["loop"], locations.native_dir())
     except native.NativeError as exc:
         raise RunError(str(exc)) from None
     problem = motor_limit(sc, declared)
@@ -98,7 +109,7 @@ def resolve_scenario(raw, base_dir, unknown_parameters=True):
     problem = budget.problem(sc, infos)
     if problem:
         raise RunError(problem)
-    return sc, fmus, infos
+    return Resolved(sc, fmus, infos, loop)
 
 
 def motor_limit(sc, declared):
@@ -133,12 +144,11 @@ class Prepared:
         if reference_csv is not None:
             raw["reference"] = {"type": "csv", "path": str(Path(reference_csv).resolve())}
         self.base_dir = base_dir
-        sc, self.fmus, self.infos = resolve_scenario(raw, base_dir)
+        sc, self.fmus, self.infos, self.loop = resolve_scenario(raw, base_dir)
         self.arm = arms.describe(sc)
         self.plant_fmu, self.ctrl_fmu = self.fmus["plant"], self.fmus["controller"]
         self.device_fmus = {s: self.fmus[s] for s in schema.DEVICES if s in self.fmus}  # those the scenario has
         sim = sc["simulation"]
-        self.loop = native.choose(sim["loop"], locations.native_dir())   # resolve_scenario refused what cannot be
         # each rated component's multiple of the base step (checked by scenario.resolve)
         self.factors = {section: scn.factor(sc, section) for section in schema.RATED if section in sc}
         self.n = scn.n_steps(sim)

@@ -72,8 +72,8 @@ def _check_values(raw, base_dir, where):
 
     So a bad value in a set, a sweep or a draw stops the campaign before any run starts.
     A parameter the run's FMU does not have fails only that run: a sweep may cover
-    controllers that lack its key. Returns the resolved scenario, {section: FMU path} of the plant,
-    the controller and the sensor and actuator where the run has them, and their ModelInfo.
+    controllers that lack its key. Returns harness.core.run.Resolved: the resolved scenario, {section:
+    FMU path} of the plant, the controller and the sensor and actuator where the run has them, ...
     """
     from ..core.run import RunError, resolve_scenario
 
@@ -232,7 +232,7 @@ class Campaign:
         rid = "%s/%s/%s" % (problem, variant["name"], ctrl["name"])
         where = "run %s" % (rid + ("/" + ",".join(extra) if extra else ""))
         # Every value checked before any run starts; this also finds the run's FMUs.
-        sc, fmus, _ = _check_values(_apply_sets(raw, sets, where), base_dir, where)
+        sc, fmus = _check_values(_apply_sets(raw, sets, where), base_dir, where)[:2]
         self._check_gain_names(problem, ctrl, fmus["controller"])
         if sample is not None:
             axes["sample"] = sample
@@ -241,7 +241,7 @@ class Campaign:
             extra.append("sample=%04d" % sample)
             where = "run %s/%s" % (rid, ",".join(extra))
             sets += draws
-            sc, fmus, _ = _check_values(_apply_sets(raw, sets, where), base_dir, where)   # the drawn values too
+            sc, fmus = _check_values(_apply_sets(raw, sets, where), base_dir, where)[:2]   # the drawn values too
         if extra:
             rid += "/" + ",".join(extra)
         if not plain:

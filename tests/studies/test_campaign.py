@@ -316,12 +316,12 @@ def test_every_cell_resolves_to_its_run(name, fmu_dir, tmp_path):
             for file_name, sha in task["files"].items():
                 (folder / file_name).write_bytes(camp.blobs[sha])
         (folder / "scenario.toml").write_text(scn.dump(task["scenario"]))
-        cell, cell_fmus, _ = run.resolve_scenario(*scn.load(folder / "scenario.toml"))
+        cell, cell_fmus = run.resolve_scenario(*scn.load(folder / "scenario.toml"))[:2]
         assert scn.dump(cell) == scn.dump(task["scenario"]), task["id"]      # idempotent
         raw, base_dir = scn.load(task["source"])
-        alone, alone_fmus, _ = run.resolve_scenario(scn.apply_sets(raw, scn.anchor_paths(task["sets"], Path.cwd())),
-                                                 base_dir)
+        alone, alone_fmus = run.resolve_scenario(scn.apply_sets(raw, scn.anchor_paths(task["sets"], Path.cwd())),
+                                                 base_dir)[:2]
         assert _as_recorded(cell, cell_fmus) == _as_recorded(alone, alone_fmus), task["id"]
         (folder / "alone.toml").write_text(scn.dump(alone))   # the run's resolved scenario, read back
-        again, _, _ = run.resolve_scenario(scn.load(folder / "alone.toml")[0], base_dir)
+        again = run.resolve_scenario(scn.load(folder / "alone.toml")[0], base_dir).scenario
         assert scn.dump(again) == scn.dump(alone), task["id"]
