@@ -277,7 +277,7 @@ def test_run_scenario_file_refuses(case, capsys, tmp_path, nothing_runs):
     label, _, section, key, _, value = case
     name, sets = _hosts()[label]
     raw = scn.apply_sets(scn.load(name)[0], sets)
-    (raw if section is None else raw[section])[key] = value
+    (raw if section is None else raw.setdefault(section, {}))[key] = value
     path = tmp_path / "bad.toml"
     path.write_text(tomli_w.dumps(raw))
     _refused(capsys, ["run", path, "--out", tmp_path / "r"], section, key, value)
