@@ -146,6 +146,10 @@ class Arm:
         """The [reference] on the time grid t: an object with columns() {input name: array}."""
         raise NotImplementedError
 
+    def check_reachable(self, ref, plant, t):
+        """SignalError if the reference leaves what the arm (its resolved [plant]) can reach, before the run."""
+        raise NotImplementedError
+
     # --- KPIs --------------------------------------------------------------------------
 
     def kpi_names(self, applied=False):
@@ -189,8 +193,7 @@ class PlanarArm(Arm):
         return dict(head, **{k: v for k, v in plant.items() if k not in ("fmu", "links", "model")})
 
     def reference(self, table, t, base_dir):
-        ref = signals.reference(table, t, base_dir)
-        return ref
+        return signals.reference(table, t, base_dir)
 
     def check_reachable(self, ref, plant, t):
         """SignalError if the reference leaves the arm's workspace (harness.core.signals.check_reachable)."""
