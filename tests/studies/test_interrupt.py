@@ -40,7 +40,7 @@ def test_a_signal_stops_the_campaign_keeps_the_finished_runs_and_resume_complete
             os.killpg(proc.pid, signum)  # as Ctrl-C in a terminal: the client and its workers
         else:
             os.kill(proc.pid, signum)
-        stdout, stderr = proc.communicate(timeout=90)   # a loaded machine: the stop, not its speed, is tested
+        stdout, stderr = proc.communicate(timeout=30)
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)

@@ -6,6 +6,7 @@ built, and writes the campaign file beside it.
 """
 
 import json
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -46,12 +47,18 @@ set = ['controller.fmu="%s"']
 """ % fmu_path
 
 
+def _interruptible():
+    """In the child: SIGINT as a terminal's Ctrl-C finds it. Tests started in the background by a shell
+    without job control inherit SIGINT ignored, and Python then installs no KeyboardInterrupt for it."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def campaign_cli(cwd, *args, timeout=180, **popen):
     """`python -m harness campaign ARGS --quiet` in cwd: a CompletedProcess (text), or with popen
     keywords the running Popen (its own session: a test can signal its whole group)."""
     cmd = [sys.executable, "-m", "harness", "campaign", *args, "--quiet"]
     if popen:
-        return subprocess.Popen(cmd, cwd=cwd, text=True, start_new_session=True, **popen)
+        return subprocess.Popen(cmd, cwd=cwd, text=True, start_new_session=True, preexec_fn=_interruptible, **popen)
     return subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout)
 
 
