@@ -16,11 +16,17 @@ __all__ = ["Joint", "Link", "SpatialChain", "kinematics", "tool"]
 
 
 class Joint:
-    """A revolute joint: origin (xyz [m], URDF rpy [rad]) in the parent link's frame, axis in its own frame."""
+    """A joint: origin (xyz [m], URDF rpy [rad]) in the parent link's frame, axis in its own frame, and
+    its kind: "revolute" (turns about the axis, rad) or "prismatic" (slides along it, m)."""
 
-    __slots__ = ("origin_xyz", "origin_rpy", "axis")
+    __slots__ = ("origin_xyz", "origin_rpy", "axis", "kind")
 
-    def __init__(self, origin_xyz, origin_rpy, axis):
+    KINDS = ("revolute", "prismatic")
+
+    def __init__(self, origin_xyz, origin_rpy, axis, kind="revolute"):
+        if kind not in self.KINDS:
+            raise ValueError("Joint: kind %r is not one of %s" % (kind, ", ".join(self.KINDS)))
+        self.kind = kind
         self.origin_xyz = tuple(float(v) for v in origin_xyz)
         self.origin_rpy = tuple(float(v) for v in origin_rpy)
         self.axis = tuple(float(v) for v in axis)
@@ -30,7 +36,7 @@ class Joint:
             raise ValueError("Joint: the axis %r must not be zero" % (self.axis,))
 
     def __repr__(self):
-        return "Joint(%r, %r, %r)" % (self.origin_xyz, self.origin_rpy, self.axis)
+        return "Joint(%r, %r, %r, kind=%r)" % (self.origin_xyz, self.origin_rpy, self.axis, self.kind)
 
 
 class Link:
