@@ -20,12 +20,49 @@ def _cmd_build(args):
         locations.writable()   # before any work: one line naming the folder
     except locations.LocationError as exc:
         raise UsageError(exc) from None
+    if args.urdf is not None or args.arm is not None:
+        return _build_arm(args)
+    if args.tool or args.base or args.name or args.lock:
+        raise UsageError("--tool, --base, --name and --lock read a URDF: give --urdf FILE")
     try:
         build.build_all(force=args.force, versions=build.FMI_VERSIONS)   # fmus/ (FMI 2.0) and fmus/fmi3/
         if args.force:
             native.library_path(locations.native_dir()).unlink(missing_ok=True)
         native.build(locations.native_dir(), shown=locations.shown)   # the native stepping loop, if a C compiler is there; never required
     except OSError as exc:  # e.g. a folder inside the FMU folder that cannot be written
+        raise UsageError("the build failed: %s" % exc) from None
+    return 0
+
+
+def _build_arm(args):
+    """`build --urdf FILE` / `build --arm NAME`: one arm's plant and controller FMUs, both FMI versions."""
+    from .fmus import arm_tables, urdf
+
+    if args.urdf is not None and args.arm is not None:
+        raise UsageError("give --urdf FILE or --arm NAME, not both")
+    if args.arm is not None:
+        if args.tool or args.base or args.name or args.lock:
+            raise UsageError("--tool, --base, --name and --lock read a URDF; a built-in arm's table is fixed")
+        if args.arm not in arm_tables.NAMES:
+            raise UsageError("--arm %s: the built-in arms are %s" % (args.arm, ", ".join(arm_tables.NAMES)))
+        table = arm_tables.load(args.arm)
+    else:
+        locked = {}
+        for item in args.lock:
+            joint, eq, value = item.partition("=")
+            try:
+                locked[joint.strip()] = float(value)
+            except ValueError:
+                raise UsageError("--lock %s: expected JOINT=VALUE, the value in rad or m" % item) from None
+            if not eq or not joint.strip():
+                raise UsageError("--lock %s: expected JOINT=VALUE, the value in rad or m" % item)
+        try:
+            table = urdf.read(args.urdf, tool=args.tool, base=args.base, locked=locked or None, name=args.name)
+        except urdf.UrdfError as exc:
+            raise UsageError(str(exc)) from None
+    try:
+        build.build_arm(table, versions=build.FMI_VERSIONS, force=args.force)
+    except OSError as exc:
         raise UsageError("the build failed: %s" % exc) from None
     return 0
 
@@ -204,6 +241,14 @@ def make_parser():
     p = sub.add_parser("build", help="build every FMU into fmus/ (FMI 2.0) and fmus/fmi3/ (FMI 3.0); "
                                      "rebuilds what changed")
     p.add_argument("--force", action="store_true", help="rebuild even if up to date")
+    p.add_argument("--urdf", metavar="FILE", help="build only the FMUs of this URDF's serial arm (the plant, the "
+                                                  "quaternion CV-SMC and the RV-SMC), into fmus/arms/<Name>-<hash>/")
+    p.add_argument("--tool", metavar="LINK", help="with --urdf: the tool link (default the end of the one serial path)")
+    p.add_argument("--base", metavar="LINK", help="with --urdf: the base link (default the root)")
+    p.add_argument("--name", metavar="NAME", help="with --urdf: the arm's name (default the URDF's robot name)")
+    p.add_argument("--lock", metavar="JOINT=VALUE", action="append", default=[],
+                   help="with --urdf: hold a joint at VALUE [rad or m] (repeatable)")
+    p.add_argument("--arm", metavar="NAME", help="build only the FMUs of a built-in arm (ur3, ur5, ur10, panda)")
     p.add_argument("--out", metavar="DIR",
                    help="the FMU folder (default: $%s, else a checkout's fmus/, else fmus/ here); the other "
                         "commands find it through $%s" % (locations.ENV, locations.ENV))

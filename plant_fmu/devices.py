@@ -146,13 +146,19 @@ def slew_limit(y, target, slew, h):
 
 def actuator_command(commands, tau_max, bits):
     """The drive's reference of each joint from the delayed commands: saturated, then quantised;
-    (references, whether any was clipped)."""
+    (references, whether any was clipped). tau_max: one limit [N.m] for every joint, or one per joint."""
     refs, clipped = [], False
-    for u in commands:
-        v, c = saturate(u, tau_max)
-        refs.append(quantise_torque(v, bits, tau_max))
+    limits = tau_max if isinstance(tau_max, tuple) else (tau_max,) * len(commands)
+    for u, limit in zip(commands, limits):
+        v, c = saturate(u, limit)
+        refs.append(quantise_torque(v, bits, limit))
         clipped = clipped or c
     return tuple(refs), clipped
+
+
+def joint_limits(tau_max, per_joint):
+    """Each joint's torque limit [N.m]: its own tau_max<i> where > 0, else the common tau_max."""
+    return tuple(limit if limit > 0.0 else tau_max for limit in per_joint)
 
 
 def actuator_step(torques, refs, tau_a, slew, h):

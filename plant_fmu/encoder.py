@@ -1,5 +1,6 @@
 """The Encoder FMUs: joint angles quantised to whole counts, rates exact or estimated from them,
-delayed by whole samples; `Encoder` for 2 joints, `Encoder3` for 3.
+delayed by whole samples; `Encoder` for 2 joints, `Encoder3` for 3, `Encoder6` and `Encoder7` for the
+spatial arms.
 
 The model is plant_fmu.devices' (docs/models.md, "Encoder and actuator"); this module keeps
 its state: the delay line, the last sample's quantised angles and the low-pass's outputs.
@@ -102,3 +103,17 @@ class Encoder3(EncoderSlave):
 
     N = 3
     description = Encoder.description.replace("of 2 joints", "of 3 joints")
+
+
+class Encoder6(EncoderSlave):
+    """The 6-joint encoder of the spatial arms."""
+
+    N = 6
+    description = Encoder.description.replace("of 2 joints", "of 6 joints")
+
+
+class Encoder7(EncoderSlave):
+    """The 7-joint encoder of the spatial arms (the Panda)."""
+
+    N = 7
+    description = Encoder.description.replace("of 2 joints", "of 7 joints")

@@ -135,7 +135,7 @@ def _with_signal_fmus(prepared, ctrl, plant, feedback, name, devices):
     elif dist["type"] != "none":
         raise LoopError("disturbance.type = %r cannot be expressed with FMUs: only none and constant "
                         "(start values of the plant's tau_d inputs) can" % dist["type"])
-    ref = dict(sc["reference"])
+    ref = dict(prepared.reference_table)
     if ref["type"] == "csv":
         ref["path"] = str((prepared.base_dir / ref["path"]).resolve())
     # The trajectory, listed after the controller, published ref(t_k) at the end of its previous step.

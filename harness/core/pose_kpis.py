@@ -32,11 +32,11 @@ def errors(table):
             np.degrees(pose_signals.orientation_error(q, q_ref)))
 
 
-def compute(table, problem=None):
+def compute(table, problem=None, joints=6):
     """Every KPI of a UR5 run's full-rate table, keyed by NAMES; problem ("regulation" or
     "tracking") sets where the transient ends (kpis.TRANSIENT), None gives no RMS after it."""
     columns = [table[c] for c in ("time",) + POSE + tuple(c + "_ref" for c in POSE)]
-    taus = [table["tau%d" % i] for i in range(1, 7)]
+    taus = [table["tau%d" % i] for i in range(1, joints + 1)]
     cut = kpis.finite_prefix(*columns, *taus)
     if not len(cut[0]):
         return {name: None for name in NAMES}

@@ -13,6 +13,13 @@ its angular velocity and angular acceleration in the base frame [rad/s, rad/s2].
   speed ramps in from 0 to 2 pi / period over `ramp` seconds with the quintic smoothstep
   b(s) = 10 s^3 - 15 s^4 + 6 s^5, so the phase's first and second derivatives, and with them
   the velocity and the acceleration of the tool point, are continuous.
+
+Two more are defined relative to the arm's start (docs/scenarios.md, "Problems relative to the
+start"), so that one problem serves every arm: `pose_move`, the start's tool pose moved by
+(dx, dy, dz) [m] in the base frame and turned by the rotation vector (rx, ry, rz) [deg] in the
+base frame; `pose_circle_start`, the `pose_circle` through the start's tool point in the start's
+tool y-z plane (its first point, phase 0 along the tool's y, is the start). `absolute` turns them
+into the `pose` and `pose_circle` they are.
 """
 
 import math
@@ -26,6 +33,7 @@ from .signals import SignalError
 __all__ = ["PoseReference", "pose", "pose_circle", "reference", "ramp_phase", "SHAPES", "orientation_error"]
 
 SHAPES = ("pose", "pose_circle")
+RELATIVE = ("pose_move", "pose_circle_start")   # relative to the start's tool pose (absolute)
 
 
 class PoseReference:
@@ -100,8 +108,8 @@ def reference(spec, t):
         raise SignalError(problem)
     kind = spec.get("type")
     if kind not in SHAPES:
-        raise SignalError("[reference] type = %s is a planar reference; the UR5 follows a tool pose: "
-                          "type = %s" % (schema.as_toml(kind), " or ".join('"%s"' % s for s in SHAPES)))
+        raise SignalError("[reference] type = %s is a planar reference; a spatial arm follows a tool pose: "
+                          "type = %s" % (schema.as_toml(kind), ", ".join('"%s"' % s for s in SHAPES + RELATIVE)))
     q = _unit(spec, ("qw", "qx", "qy", "qz"))
     if kind == "pose":
         return pose(t, [float(spec[k]) for k in ("x", "y", "z")], q)
@@ -118,3 +126,45 @@ def orientation_error(q, q_ref):
     # vector part of conj(r) q: r_w q_v - q_w r_v - r_v x q_v
     eps = r[:, :1] * q[:, 1:] - q[:, :1] * r[:, 1:] - np.cross(r[:, 1:], q[:, 1:])
     return 2.0 * np.arctan2(np.linalg.norm(eps, axis=1), np.abs(eta))
+
+
+def absolute(spec, start):
+    """The `pose` or `pose_circle` table a relative [reference] is at the start pose start() (a
+    callable giving (p [m], q (w, x, y, z)), called only for a relative one); other tables as given."""
+    kind = spec.get("type")
+    if kind not in RELATIVE:
+        return spec
+    problem = schema.signal_problem("reference", spec)
+    if problem:
+        raise SignalError(problem)
+    p0, q0 = start()
+    p0, q0 = np.asarray(p0, float), np.asarray(q0, float)
+    start_rotation = Rotation.from_quat(q0, scalar_first=True)
+    if kind == "pose_move":
+        p = p0 + [float(spec.get(k, 0.0)) for k in ("dx", "dy", "dz")]
+        turn = Rotation.from_rotvec(np.radians([float(spec.get(k, 0.0)) for k in ("rx", "ry", "rz")]))
+        q = (turn * start_rotation).as_quat(scalar_first=True, canonical=False)
+        if float(np.dot(q, q0)) < 0.0:   # the same rotation, on the start's side (the shorter way)
+            q = -q
+        return dict({"type": "pose"}, **dict(zip("xyz", map(float, p))), **dict(zip(("qw", "qx", "qy", "qz"),
+                                                                                   map(float, q))))
+    radius, phase = float(spec["radius"]), float(spec.get("phase", 0.0))
+    frame = start_rotation.as_matrix()
+    center = p0 - radius * (math.cos(phase) * frame[:, 1] + math.sin(phase) * frame[:, 2])
+    out = {"type": "pose_circle", "center_x": float(center[0]), "center_y": float(center[1]),
+           "center_z": float(center[2]), "qw": float(q0[0]), "qx": float(q0[1]), "qy": float(q0[2]),
+           "qz": float(q0[3]), "radius": radius, "period": float(spec["period"])}
+    out.update({k: float(spec[k]) for k in ("ramp", "phase") if k in spec})
+    return out
+
+
+def check_reach(ref, shoulder, radius, title, t):
+    """SignalError, in one line, if the reference point leaves the sphere of `radius` [m] about the
+    shoulder [m] that bounds every tool point of the arm (harness.core.arms.reach)."""
+    distance = np.linalg.norm(np.asarray(ref.p, float) - np.asarray(shoulder, float), axis=1)
+    beyond = np.flatnonzero(distance > radius)
+    if beyond.size:
+        k = int(beyond[0])
+        raise SignalError("[reference] the tool point (%.4g, %.4g, %.4g) m at t = %.6g s is %.4g m from the "
+                          "shoulder, beyond %s's reach of %.4g m (the sum of its link offsets): unreachable"
+                          % (*ref.p[k], t[k], distance[k], title, radius))

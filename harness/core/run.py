@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import arms, budget, closed_loop, gains, kpis, scenario as scn, schema, signals
+from . import arms, budget, closed_loop, gains, kpis, scenario as scn, schema, signals, start_pose
 from ..cosim import native
 from ..cosim.diagram import ConfigError
 from ..cosim.master import Master
@@ -115,23 +115,38 @@ def resolve_scenario(raw, base_dir, unknown_parameters=True):
 def motor_limit(sc, declared):
     """Give the controller its motor's torque limit (docs/scenarios.md, "[actuator]"); a message or None.
 
-    With an actuator whose tau_max [N.m] is > 0 and a controller with a tau_max the scenario does
-    not give (its FMU's start value is not given), the controller's becomes the actuator's; one
-    given above the actuator's is refused; 0 (no limit of the controller's own) is allowed.
+    With an actuator whose limit [N.m] is > 0 and a controller with a limit the scenario does not
+    give (its FMU's start value is not given), the controller's becomes the actuator's; one given
+    above the actuator's is refused; 0 (no limit of the controller's own) is allowed. The limits
+    pair by name: `tau_max`, or per joint tau_max1..N (a spatial arm's; an actuator's tau_max<i> of
+    0 is its common tau_max).
     """
-    if "actuator" not in sc or "tau_max" not in declared["controller"]:
+    if "actuator" not in sc:
         return None
-    actuator = sc["actuator"].get("tau_max", declared["actuator"]["tau_max"].start
-                                  if "tau_max" in declared["actuator"] else 0.0)
-    if not (schema.is_number(actuator) and actuator > 0.0):
+    controller, actuator = declared["controller"], declared["actuator"]
+    names = ["tau_max"] if "tau_max" in controller else [n for n in controller if n.startswith("tau_max")
+                                                         and n[len("tau_max"):].isdigit()]
+
+    def actuator_value(name):
+        if name in actuator:
+            return sc["actuator"].get(name, actuator[name].start)
         return None
+
+    common = actuator_value("tau_max") or 0.0
     ctrl = sc["controller"]
-    if "tau_max" not in ctrl:
-        ctrl["tau_max"] = float(actuator)
-    elif schema.is_number(ctrl["tau_max"]) and ctrl["tau_max"] > actuator:
-        return ("[controller] tau_max = %s N.m is above [actuator] tau_max = %s N.m: the controller cannot "
-                "command more than its motor gives (leave it out to take the motor's, or 0 for no limit "
-                "of its own)" % (schema.as_toml(ctrl["tau_max"]), schema.as_toml(actuator)))
+    for name in names:
+        limit = actuator_value(name) if name != "tau_max" else common
+        if not (schema.is_number(limit) and limit > 0.0):
+            limit = common
+        if not (schema.is_number(limit) and limit > 0.0):
+            continue
+        if name not in ctrl:
+            ctrl[name] = float(limit)
+        elif schema.is_number(ctrl[name]) and ctrl[name] > limit:
+            return ("[controller] %s = %s N.m is above [actuator] %s = %s N.m: the controller cannot "
+                    "command more than its motor gives (leave it out to take the motor's, or 0 for no limit "
+                    "of its own)" % (name, schema.as_toml(ctrl[name]), name if name in actuator else "tau_max",
+                                     schema.as_toml(limit)))
     return None
 
 
@@ -155,7 +170,10 @@ class Prepared:
         self.t = sim["start"] + sim["step"] * np.arange(self.n + 1)
         self.links = self.arm.joints
         try:
-            self.ref = self.arm.reference(sc["reference"], self.t, base_dir)
+            # a problem relative to the start, as the targets it gives at this start
+            self.reference_table = self.arm.absolute_reference(
+                sc["reference"], lambda: start_pose.of(self.plant_fmu, self.arm.home_plant(sc["plant"])))
+            self.ref = self.arm.reference(self.reference_table, self.t, base_dir)
             self.arm.check_reachable(self.ref, sc["plant"], self.t)
             self.tau_d = signals.disturbance(sc["disturbance"], self.t, sc["noise"]["seed"], self.links)
             self.noise = signals.sensor_noise(sc["noise"], self.t, sc["noise"]["seed"])
@@ -222,6 +240,7 @@ def assemble(result, prepared):
         table["tau_d%d" % i] = rec[:, cols["plant.tau_d%d" % i]]
     table.update({name: rec[:, cols["plant." + name]] for name in arm.trailing_plant_columns()})
     table.update(_device_table(result, prepared, cols))
+    table.update(arm.limit_table(table))
     assert all(len(v) == len(result.time) for v in table.values())
     return table
 
@@ -330,9 +349,14 @@ def recorded(sc, fmus):
         # An FMU given by bare name, or one of the project's, by name (a run folder moves between
         # machines); one given by a path elsewhere by its absolute path, which runs again from
         # wherever the written scenario is read.
+        # (an arm's FMUs under the project's fmus/arms/ by their path there)
         given = Path(sc[section]["fmu"])
-        bare = len(given.parts) == 1 or path.parent == scn.project_fmus(sc["simulation"]["fmi"]).resolve()
-        resolved[section] = dict(sc[section], fmu=path.name if bare else str(path))
+        try:
+            inside = str(path.relative_to(scn.project_fmus(sc["simulation"]["fmi"]).resolve()))
+        except ValueError:
+            inside = None
+        bare = len(given.parts) == 1
+        resolved[section] = dict(sc[section], fmu=inside or (path.name if bare else str(path)))
     return resolved
 
 

@@ -28,7 +28,7 @@ from pathlib import Path
 
 from ..fmus import build, locations
 from ..cosim import diagram
-from . import arms, schema, thesis, ur5_study
+from . import arms, arms_study, schema, thesis, ur5_study
 
 SECTIONS = ("simulation", "plant", "controller", "reference", "disturbance", "noise") + schema.DEVICES + ("hardware", "arm")
 OPTIONAL = schema.DEVICES + ("hardware", "arm")  # sections a resolved scenario has only where the scenario gives them
@@ -42,7 +42,8 @@ class ScenarioError(ValueError):
     """The scenario is malformed; the message names the section and key."""
 
 
-MATRICES = {"thesis": thesis, "spatial": ur5_study}   # built-in names <matrix>/<problem>/<variant>/<controller>
+# built-in names <matrix>/<problem>/<variant>/<controller>
+MATRICES = {"thesis": thesis, "spatial": ur5_study, "arms": arms_study}
 
 
 def builtin_names(matrix="thesis"):
@@ -145,7 +146,7 @@ def resolve(scenario, base_dir="."):
     unknown = sorted(set(scenario) - set(SECTIONS) - set(TOP_KEYS))
     if unknown:
         raise ScenarioError("unknown section(s) %s (sections: %s)" % (", ".join(unknown), ", ".join(SECTIONS)))
-    scenario = expand_hardware(scenario)
+    scenario = expand_hardware(scenario, base_dir)
     out = {k: scenario[k] for k in TOP_KEYS if k in scenario}
     problem = schema.table_problem(None, out, schema.TOP)
     if problem:
@@ -175,7 +176,7 @@ def resolve(scenario, base_dir="."):
     if not math.isfinite(n) or abs(n - round(n)) > 1e-9 * max(1.0, n):  # inf: 1e308 - -1e308
         raise ScenarioError("[simulation] (stop - start) / step = %.12g is not a whole number of steps" % n)
 
-    arm = _resolve_plant(out)
+    arm = _resolve_plant(out, base_dir)
     ctrl = out["controller"]
     if "type" not in ctrl:
         raise ScenarioError("[controller] type is missing: it must be %s" % schema.alternatives(CONTROLLER_TYPES))
@@ -191,6 +192,11 @@ def resolve(scenario, base_dir="."):
     if problem:
         raise ScenarioError(problem)
     _resolve_devices(out, arm)
+    if "fmu" not in scenario.get("plant", {}):
+        try:
+            arm.ensure_built(sim["fmi"])
+        except Exception as exc:   # a build that fails is the scenario's problem, named in one line
+            raise ScenarioError("building the FMUs of %s failed: %s" % (arm.title, exc)) from None
     for section in ("plant", "controller") + tuple(d for d in schema.DEVICES if d in out):
         problem = schema.key_problem(section, "fmu", out[section]["fmu"], schema.PATH)
         if problem:
@@ -206,10 +212,12 @@ def resolve(scenario, base_dir="."):
     return out
 
 
-def _resolve_plant(out):
-    """Check [plant]'s structural keys and put them first (`fmu`, then `links` or `model`, one order
-    however the scenario was put together); returns the arm (harness.core.arms)."""
+def _resolve_plant(out, base_dir="."):
+    """Check [plant]'s structural keys and put them first (`fmu`, then `links` or `model`, or the chain
+    arm's `arm` / `urdf` keys, one order however the scenario was put together); returns the arm
+    (harness.core.arms). A relative `urdf` is the scenario file's."""
     plant = out["plant"]
+    _anchor_urdf(plant, base_dir)
     problem = schema.table_problem("plant", plant, schema.PLANT)
     if problem:
         raise ScenarioError(problem)
@@ -225,7 +233,13 @@ def _resolve_plant(out):
     return arm
 
 
-def expand_hardware(scenario):
+def _anchor_urdf(plant, base_dir):
+    """[plant] urdf made absolute: a relative one is the scenario file's (base_dir)."""
+    if isinstance(plant.get("urdf"), str) and plant["urdf"]:
+        plant["urdf"] = str((Path(base_dir) / Path(plant["urdf"]).expanduser()).resolve())
+
+
+def expand_hardware(scenario, base_dir="."):
     """The scenario with its [hardware] preset's keys filled in where it does not give them (a copy;
     the scenario itself without a [hardware] table). The controller's `delay` (the sliding-mode
     FMUs' known loop delay, in controller samples) is the encoder's, converted from sensor samples."""
@@ -244,7 +258,13 @@ def expand_hardware(scenario):
     if problem:
         raise ScenarioError(problem)
     out = copy.deepcopy(scenario)
-    for section, keys in schema.HARDWARE_PRESETS[hardware["preset"]].items():
+    plant = dict(scenario["plant"]) if isinstance(scenario.get("plant"), dict) else {}
+    _anchor_urdf(plant, base_dir)
+    try:
+        arm = arms.describe({"plant": plant})   # the preset's torque limits are the arm's
+    except arms.ArmError as exc:
+        raise ScenarioError(str(exc)) from None
+    for section, keys in arm.hardware(schema.HARDWARE_PRESETS[hardware["preset"]]).items():
         table = out.setdefault(section, {})
         if not isinstance(table, dict):
             raise ScenarioError("[%s] must be a table" % section)
@@ -252,7 +272,7 @@ def expand_hardware(scenario):
     ctrl, sensor = out.get("controller", {}), out.get("sensor")
     if sensor is None:   # the exact preset: no encoder, no delay to know
         return out
-    if "delay" not in ctrl and "fmu" not in ctrl and ctrl.get("type") in ("cv_smc", "rv_smc"):
+    if arm.knows_delay() and "delay" not in ctrl and "fmu" not in ctrl and ctrl.get("type") in ("cv_smc", "rv_smc"):
         steps = [sensor.get("step", ctrl["step"]), ctrl["step"], sensor["delay"]]
         if all(schema.is_number(v) and v > 0 for v in steps[:2]) and schema.is_integer(steps[2]):
             ctrl["delay"] = round(steps[2] * steps[0] / steps[1])
@@ -302,7 +322,7 @@ def dump(scenario):
 
 
 # Scenario keys whose value is a file path (a relative one is relative to the scenario file).
-PATH_KEYS = (("reference", "path"), ("plant", "fmu"), ("controller", "fmu"), ("sensor", "fmu"),
+PATH_KEYS = (("reference", "path"), ("plant", "urdf"), ("plant", "fmu"), ("controller", "fmu"), ("sensor", "fmu"),
              ("actuator", "fmu"))
 
 

@@ -49,7 +49,7 @@ class Key:
 # The keys of [plant] and [controller] that are not FMU parameters: which FMU and how many
 # links, which controller, the time scaling of its gains (harness.core.gains) and its own
 # communication step (docs/models.md, "Multi-rate co-simulation").
-STRUCTURAL = {"plant": ("fmu", "links", "model"), "controller": ("fmu", "type", "time_scale", "base_gains", "step"),
+STRUCTURAL = {"plant": ("fmu", "links", "model", "arm", "urdf", "tool", "base", "locked"), "controller": ("fmu", "type", "time_scale", "base_gains", "step"),
               "sensor": ("fmu", "step"), "actuator": ("fmu", "step")}
 # The optional device sections: the encoder between plant and controller, the actuator between
 # controller and plant (docs/scenarios.md, "[sensor]" and "[actuator]").
@@ -62,7 +62,8 @@ MAX_JOINTS = max(LINKS)
 # [plant] model: the planar arms (of `links` links) or the spatial UR5 (docs/scenarios.md, "The UR5")
 MODELS = ("planar", "ur5")
 UR5_JOINTS = 6
-SIGNAL_JOINTS = UR5_JOINTS   # the most joints a disturbance or noise table can name
+# the most joints a disturbance or noise table can name, and a chain arm can have (docs/arms.md)
+SIGNAL_JOINTS = 12
 PLANT = {"links": Kind("2 or 3 (the number of links of the planar arm)", lambda v: is_integer(v) and v in LINKS),
          "model": Choice(MODELS)}
 CONTROLLER = {"time_scale": POSITIVE, "step": POSITIVE}
@@ -106,6 +107,10 @@ SIGNALS = {
                                                             "qw", "qx", "qy", "qz")},
                             radius=Key(NON_NEGATIVE, True), period=Key(POSITIVE, True),
                             ramp=Key(NON_NEGATIVE), phase=Key(NUMBER)),
+        # relative to the start's tool pose, so that one problem serves every arm (pose_signals.absolute)
+        "pose_move": {k: Key(NUMBER) for k in ("dx", "dy", "dz", "rx", "ry", "rz")},
+        "pose_circle_start": {"radius": Key(NON_NEGATIVE, True), "period": Key(POSITIVE, True),
+                              "ramp": Key(NON_NEGATIVE), "phase": Key(NUMBER)},
     },
     "disturbance": {
         "none": {},
@@ -120,8 +125,8 @@ SIGNALS = {
 # stream is seeded by its place here.
 NOISE_CHANNELS = dict({"theta1": "rad", "theta2": "rad", "omega1": "rad/s", "omega2": "rad/s",
                        "theta3": "rad", "omega3": "rad/s"},
-                      **{"%s%d" % (c, i): u for i in range(4, UR5_JOINTS + 1) for c, u in (("theta", "rad"),
-                                                                                           ("omega", "rad/s"))})
+                      **{"%s%d" % (c, i): u for i in range(4, SIGNAL_JOINTS + 1) for c, u in (("theta", "rad"),
+                                                                                              ("omega", "rad/s"))})
 NOISE = dict({"seed": Key(SEED)},
              **{name: Key(STD) for c in NOISE_CHANNELS for name in (c, c + "_deg")})
 
@@ -232,18 +237,19 @@ def joint_problem(scenario, links):
 _PLANAR_ONLY = re.compile(r"^(?:m|l|I)[0-9]+$")  # the planar arms' masses, lengths and inertias
 
 
-def ur5_problem(scenario):
-    """A key of a UR5 scenario (model = "ur5") naming a joint it does not have, or a planar arm's
-    mass, length or inertia (the UR5's are its URDF's), as one line; or None."""
+def spatial_joint_problem(scenario, joints, title="the UR5", source="plant_fmu/ur5_model.py"):
+    """A key of a spatial arm's scenario naming a joint it does not have, or a planar arm's mass,
+    length or inertia (a spatial arm's are its URDF's), as one line; or None. title: how the
+    message names the arm; source: where its constants are."""
     for section in ("plant", "controller", "disturbance", "noise"):
         for key in scenario.get(section) or {}:
             match = _JOINT_KEY.match(key)
-            if match and not 1 <= int(match.group(1)) <= UR5_JOINTS:
-                return ("[%s] %s: the UR5 has no joint %s (joints: 1 to %d)"
-                        % (section, key, match.group(1), UR5_JOINTS))
+            if match and not 1 <= int(match.group(1)) <= joints:
+                return ("[%s] %s: %s has no joint %s (joints: 1 to %d)"
+                        % (section, key, title, match.group(1), joints))
             if section == "plant" and _PLANAR_ONLY.match(key):
-                return ("[plant] %s: a planar arm's parameter; the UR5's masses, lengths and inertias are "
-                        "its URDF's (plant_fmu/ur5_model.py), the payload it carries is [plant] payload [kg]" % key)
+                return ("[plant] %s: a planar arm's parameter; %s's masses, lengths and inertias are "
+                        "its URDF's (%s), the payload it carries is [plant] payload [kg]" % (key, title, source))
     return None
 
 
@@ -318,7 +324,9 @@ def devices_problem(scenario):
         bits = actuator["bits"]
         if bits == 1:
             return refusal("actuator", "bits", bits, "must be 0 (no quantiser) or at least 2")
-        if bits > 0 and actuator.get("tau_max", 0.0) == 0:
+        per_joint = [v for k, v in actuator.items() if k.startswith("tau_max") and k[len("tau_max"):].isdigit()]
+        if bits > 0 and actuator.get("tau_max", 0.0) == 0 and not (per_joint and all(
+                is_number(v) and v > 0 for v in per_joint)):
             return refusal("actuator", "bits", bits, "needs tau_max > 0: the quantiser spans "
                            "[-tau_max, tau_max] (tau_max = 0 is no saturation)")
     return None

@@ -12,7 +12,7 @@ import tomllib
 from pathlib import Path
 
 from ..core import scenario as scn
-from ..core import thesis, ur5_study
+from ..core import arms_study, thesis, ur5_study
 
 BUILTIN_DIR = Path(__file__).resolve().parents[1] / "campaigns"
 GAINS_DIR = BUILTIN_DIR / "gains"
@@ -20,8 +20,8 @@ _NAME = re.compile(r"^[A-Za-z0-9_.+-]+$")
 TOP_KEYS = {"name", "description", "base", "problem", "problems", "variants", "variant", "gains", "gains_best",
             "controllers", "controller", "set", "store_decimation", "sweep", "monte_carlo", "matrix"}
 # The built-in matrices a campaign without a file base expands (`matrix`, default "thesis"):
-# the planar arm's and the UR5's (docs/campaigns.md, "The keys of a campaign file").
-MATRICES = {"thesis": thesis, "spatial": ur5_study}
+# the planar arm's, the UR5's and the built-in arms' (docs/campaigns.md, "The keys of a campaign file").
+MATRICES = {"thesis": thesis, "spatial": ur5_study, "arms": arms_study}
 
 
 def matrix_of(spec):

@@ -91,3 +91,66 @@ def test_refusals_name_the_problem():
         pose_signals.reference({"type": "point", "x": 0.1, "y": 0.2}, t)
     with pytest.raises(SignalError, match="missing: z"):
         pose_signals.reference({"type": "pose", "x": 0.1, "y": 0.2, "qw": 1, "qx": 0, "qy": 0, "qz": 0}, t)
+
+
+# --- problems relative to the start ---------------------------------------------------------
+
+def _random_start(rng):
+    q = rng.normal(size=4)
+    return tuple(rng.normal(size=3)), tuple(q / np.linalg.norm(q))
+
+
+def test_a_move_from_the_start_is_the_start_moved_and_turned_in_the_base_frame():
+    rng = np.random.default_rng(7)
+    for _ in range(50):
+        p0, q0 = _random_start(rng)
+        d, r = rng.normal(size=3) * 0.2, rng.normal(size=3) * 40.0
+        spec = dict({"type": "pose_move"}, **dict(zip(("dx", "dy", "dz"), d)), **dict(zip(("rx", "ry", "rz"), r)))
+        out = pose_signals.absolute(spec, lambda: (p0, q0))
+        assert out["type"] == "pose"
+        assert np.allclose([out[k] for k in "xyz"], np.add(p0, d), atol=1e-15)
+        q = np.array([out[k] for k in ("qw", "qx", "qy", "qz")])
+        # the turn that takes the start's orientation to the target's, in the base frame, is r
+        turn = Rotation.from_quat(q, scalar_first=True) * Rotation.from_quat(q0, scalar_first=True).inv()
+        assert np.allclose(turn.as_rotvec(degrees=True), r, atol=1e-9)
+        assert np.dot(q, q0) >= 0.0    # on the start's side: the controllers turn the shorter way
+
+
+def test_a_circle_from_the_start_begins_at_the_start_in_the_start_tool_plane():
+    rng = np.random.default_rng(8)
+    t = np.linspace(0.0, 3.0, 301)
+    for _ in range(20):
+        p0, q0 = _random_start(rng)
+        spec = {"type": "pose_circle_start", "radius": 0.05, "period": 2.0, "ramp": 1.0,
+                "phase": float(rng.uniform(-3, 3))}
+        out = pose_signals.absolute(spec, lambda: (p0, q0))
+        ref = pose_signals.reference(out, t)
+        assert np.allclose(ref.p[0], p0, atol=1e-15)
+        assert np.allclose(ref.q, q0, atol=1e-15)
+        normal = Rotation.from_quat(q0, scalar_first=True).as_matrix()[:, 0]   # the tool's x
+        assert np.allclose((ref.p - ref.p[0]) @ normal, 0.0, atol=1e-15)   # the plane normal to the tool's x
+        assert np.allclose(np.linalg.norm(ref.p - [out[k] for k in ("center_x", "center_y", "center_z")], axis=1),
+                           0.05, atol=1e-15)
+
+
+def test_absolute_tables_stay_and_the_start_is_not_asked_for():
+    def start():
+        raise AssertionError("an absolute reference needs no start")
+
+    spec = {"type": "pose", "x": 0.5, "y": 0.0, "z": 0.3, "qw": 1.0, "qx": 0.0, "qy": 0.0, "qz": 0.0}
+    assert pose_signals.absolute(spec, start) is spec
+
+
+def test_a_relative_table_with_a_bad_key_is_refused_in_one_line():
+    with pytest.raises(SignalError, match=r"^\[reference\] unknown key\(s\) for type = \"pose_move\": x "):
+        pose_signals.absolute({"type": "pose_move", "x": 1.0}, lambda: ((0, 0, 0), (1, 0, 0, 0)))
+    with pytest.raises(SignalError, match=r"radius"):
+        pose_signals.absolute({"type": "pose_circle_start", "period": 1.0}, lambda: ((0, 0, 0), (1, 0, 0, 0)))
+
+
+def test_the_reach_check_refuses_the_first_point_beyond_the_sphere():
+    t = np.linspace(0.0, 1.0, 11)
+    ref = pose_signals.pose(t, (0.0, 0.0, 0.95), (1.0, 0.0, 0.0, 0.0))
+    pose_signals.check_reach(ref, (0.0, 0.0, 0.1), 0.86, "the arm", t)    # 0.85 m: within
+    with pytest.raises(SignalError, match=r"0\.85 m from the shoulder, beyond the arm's reach of 0\.84 m"):
+        pose_signals.check_reach(ref, (0.0, 0.0, 0.1), 0.84, "the arm", t)

@@ -94,6 +94,9 @@ EXTRA = {
     "PoseTrajectory": [dict(reals=dict(qw=0.0, qx=0.0, qy=0.0, qz=0.0)),
                        dict(reals=dict(qw=1e-10, qx=0.0, qy=0.0, qz=0.0))],
     "Actuator": [dict(ints=dict(bits=8), reals=dict(tau_max=0.0)), dict(ints=dict(bits=1))],
+    # a quantiser needs every joint's limit: one joint's own limit alone is not enough
+    "Actuator6": [dict(ints=dict(bits=8), reals=dict(tau_max1=5.0)),
+                  dict(ints=dict(bits=8), reals={"tau_max%d" % i: 5.0 for i in range(1, 7)})],
     "Encoder": [dict(reals=dict(cutoff=1e9))],
 }
 
