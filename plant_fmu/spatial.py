@@ -1,4 +1,4 @@
-"""The spatial serial chain of revolute joints: kinematics and dynamics, the public API.
+"""The spatial serial chain of revolute and prismatic joints: kinematics and dynamics, the public API.
 
 Plain Python (tuples of floats, plant_fmu.quaternion) because it runs inside the
 Ur5 plant FMU and the spatial controllers. The equations are docs/models.md's,
@@ -16,7 +16,8 @@ q_0k = q_1 x ... x q_k, each factor the joint's fixed origin rotation times its
 turn. Jacobian rows 0-2: the tool point's linear velocity, rows 3-5: the tool
 frame's angular velocity; columns = joints.
 
-Units: angles rad, rates rad/s, lengths m, masses kg, inertias kg.m^2, torques N.m.
+Units: angles rad, rates rad/s, lengths m, masses kg, inertias kg.m^2, torques N.m (a prismatic
+joint's position m, rate m/s, force N).
 """
 
 from . import quaternion as qt
@@ -60,11 +61,16 @@ class KinematicsData:
         """The geometric Jacobian, 6 x n rows: rows 0-2 the tool point's velocity [m/rad], rows 3-5 the
         tool frame's angular velocity [1], both in the base frame.
 
-        # docs/models.md, "The spatial chain": J_k = (z_k x (p - o_k), z_k)
+        # docs/models.md, "The spatial chain": J_k = (z_k x (p - o_k), z_k), a prismatic joint's
+        #   J_k = (z_k, 0)
         """
         if self._jacobian is None:
             p = self.p
-            cols = [qt.cross(z, qt.sub(p, o)) + z for o, z in zip(self.origins, self.axes)]
+            if self.chain.any_prismatic:
+                cols = [z + (0.0, 0.0, 0.0) if slides else qt.cross(z, qt.sub(p, o)) + z
+                        for o, z, slides in zip(self.origins, self.axes, self.chain.prismatic)]
+            else:
+                cols = [qt.cross(z, qt.sub(p, o)) + z for o, z in zip(self.origins, self.axes)]
             self._jacobian = tuple(tuple(col[i] for col in cols) for i in range(6))
         return self._jacobian
 
@@ -72,7 +78,7 @@ class KinematicsData:
         """Jdot(q, w) w [m/s^2, rad/s^2]: the tool point's and frame's acceleration at qdd = 0, g = 0.
 
         # docs/models.md, "The spatial chain": a_p = A_v + A_w x p + omega x v_p from the spatial
-        #   velocity-product acceleration A = sum_k V_k x S_k w_k
+        #   velocity-product acceleration A = sum_k V_k x S_k w_k; a prismatic joint's S_k = (0, z_k)
         """
         if self._jdot_w is None:
             if self.w is None:
@@ -80,7 +86,13 @@ class KinematicsData:
             p = self.p
             om, v = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
             aw, av = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
-            for o, z, wk in zip(self.origins, self.axes, self.w):
+            slides = self.chain.prismatic
+            for k, (o, z, wk) in enumerate(zip(self.origins, self.axes, self.w)):
+                if slides[k]:
+                    # V x (0, z) w = (0, omega x z) w; the slide adds z w to the linear part only
+                    av = qt.add(av, qt.scale(wk, qt.cross(om, z)))
+                    v = qt.add(v, qt.scale(wk, z))
+                    continue
                 sv = qt.cross(o, z)
                 # A += V x S w, with V the velocity of link k-1 (S x S = 0)
                 aw = qt.add(aw, qt.scale(wk, qt.cross(om, z)))

@@ -3,7 +3,8 @@ forward kinematics, plain Python: the data plant_fmu.spatial's kinematics and
 plant_fmu.spatial_dynamics work on (docs/models.md, "The spatial chain").
 
 The chain is the URDF's: joint k sits at a fixed origin (xyz, rpy) in link k-1's
-frame (link 0 = the base) and turns link k about its axis (in joint k's frame);
+frame (link 0 = the base) and turns link k about its axis (in joint k's frame), or,
+a prismatic joint, slides it along that axis;
 the tool frame is fixed in link n's frame. Base frame = the URDF's root frame,
 gravity along -z. Units: angles rad, lengths m, masses kg, inertias kg.m^2.
 """
@@ -67,21 +68,25 @@ class Link:
 
 
 class SpatialChain:
-    """A serial chain of n revolute joints and links, a tool frame, gravity, friction and a payload.
+    """A serial chain of n joints (revolute or prismatic) and links, a tool frame, gravity, friction and a
+    payload.
 
     joints, links: n Joint and n Link; tool_xyz [m], tool_rpy [rad]: the tool frame in link n's
-    frame; g [m/s^2] along -z of the base; friction: n viscous coefficients b_k [N.m.s/rad]
-    (None: zero); payload [kg]: a point mass at the tool point. Values are not validated beyond
+    frame; g [m/s^2] along -z of the base; friction: n viscous coefficients b_k [N.m.s/rad, or
+    N.s/m for a prismatic joint] (None: zero); payload [kg]: a point mass at the tool point. Values are not validated beyond
     their counts (the FMU validates and names bad ones).
 
     Derived once, for the kinematics and dynamics: origin_q (each joint origin's rotation as a
-    quaternion), unit_axes, tool_q, and per link its mass, first moment m c [kg.m] and inertia
+    quaternion), unit_axes, tool_q, prismatic (per joint, whether it slides: the kinematics and
+    dynamics take a separate branch for those, so an all-revolute chain's operations are the same
+    as ever), any_prismatic, and per link its mass, first moment m c [kg.m] and inertia
     about its frame's origin (xx, xy, xz, yy, yz, zz) [kg.m^2] in its axes, the payload included:
     body_mass, body_moment, body_inertia.
     """
 
     __slots__ = ("n", "joints", "links", "tool_xyz", "tool_rpy", "g", "friction", "payload",
-                 "origin_q", "unit_axes", "body_mass", "body_moment", "body_inertia", "tool_q")
+                 "origin_q", "unit_axes", "body_mass", "body_moment", "body_inertia", "tool_q",
+                 "prismatic", "any_prismatic")
 
     def __init__(self, joints, links, tool_xyz, tool_rpy, g=9.81, friction=None, payload=0.0):
         self.joints, self.links = tuple(joints), tuple(links)
@@ -96,6 +101,8 @@ class SpatialChain:
         self.origin_q = tuple(qt.from_rpy(*j.origin_rpy) for j in self.joints)
         self.unit_axes = tuple(qt.scale(1.0 / qt.norm(j.axis), j.axis) for j in self.joints)
         self.tool_q = qt.from_rpy(*self.tool_rpy)
+        self.prismatic = tuple(j.kind == "prismatic" for j in self.joints)
+        self.any_prismatic = any(self.prismatic)
         # each link's inertia about its frame's origin, in its axes: mass, first moment h = m c and
         # J = I_c + m (|c|^2 E - c c^T); the payload is a point mass at the tool point of link n
         bodies = [(link.mass, link.com, link.inertia_matrix()) for link in self.links]
@@ -136,8 +143,11 @@ def kinematics(chain, q):
     origin of joint k's frame [m] and joint k's axis (unit) in the base frame.
 
     # docs/models.md, "The spatial chain": q_0k = q_0,k-1 q_origin,k exp(theta_k a_k / 2),
-    #   o_k = o_k-1 + R_0,k-1 p_k, z_k = R_0k a_k
+    #   o_k = o_k-1 + R_0,k-1 p_k, z_k = R_0k a_k; a prismatic joint: q_0k = q_0,k-1 q_origin,k,
+    #   o_k = o_k-1 + R_0,k-1 p_k + theta_k z_k
     """
+    if chain.any_prismatic:
+        return _kinematics_prismatic(chain, q)
     quats, mats, origins, axes = [], [], [], []
     w, x, y, z = 1.0, 0.0, 0.0, 0.0
     r = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
@@ -163,6 +173,49 @@ def kinematics(chain, q):
         origins.append((ox, oy, oz))
         axes.append((r[0] * ax + r[1] * ay + r[2] * az, r[3] * ax + r[4] * ay + r[5] * az,
                      r[6] * ax + r[7] * ay + r[8] * az))
+    return quats, mats, origins, axes
+
+
+def _kinematics_prismatic(chain, q):
+    """kinematics() of a chain with a prismatic joint: the same operations for its revolute joints,
+    and for a prismatic one no turn and a slide theta_k z_k of the frame's origin.
+
+    # docs/models.md, "The spatial chain": a prismatic joint: q_0k = q_0,k-1 q_origin,k,
+    #   o_k = o_k-1 + R_0,k-1 p_k + theta_k z_k, z_k = R_0k a_k
+    """
+    quats, mats, origins, axes = [], [], [], []
+    w, x, y, z = 1.0, 0.0, 0.0, 0.0
+    r = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+    ox = oy = oz = 0.0
+    sin, cos = math.sin, math.cos
+    for joint, (fw, fx, fy, fz), (ax, ay, az), angle, slides in zip(
+            chain.joints, chain.origin_q, chain.unit_axes, q, chain.prismatic):
+        px, py, pz = joint.origin_xyz
+        ox, oy, oz = (ox + r[0] * px + r[1] * py + r[2] * pz, oy + r[3] * px + r[4] * py + r[5] * pz,
+                      oz + r[6] * px + r[7] * py + r[8] * pz)
+        if slides:
+            # the joint's factor is its origin rotation alone: sliding does not turn the link
+            jw, jx, jy, jz = fw, fx, fy, fz
+        else:
+            c, s = cos(0.5 * angle), sin(0.5 * angle)
+            sx, sy, sz = s * ax, s * ay, s * az
+            jw, jx = fw * c - fx * sx - fy * sy - fz * sz, fw * sx + fx * c + fy * sz - fz * sy
+            jy, jz = fw * sy - fx * sz + fy * c + fz * sx, fw * sz + fx * sy - fy * sx + fz * c
+        w, x, y, z = (w * jw - x * jx - y * jy - z * jz, w * jx + x * jw + y * jz - z * jy,
+                      w * jy - x * jz + y * jw + z * jx, w * jz + x * jy - y * jx + z * jw)
+        quats.append((w, x, y, z))
+        xx, yy, zz, xy, xz, yz, wx, wy, wz = x * x, y * y, z * z, x * y, x * z, y * z, w * x, w * y, w * z
+        r = (1.0 - 2.0 * (yy + zz), 2.0 * (xy - wz), 2.0 * (xz + wy),
+             2.0 * (xy + wz), 1.0 - 2.0 * (xx + zz), 2.0 * (yz - wx),
+             2.0 * (xz - wy), 2.0 * (yz + wx), 1.0 - 2.0 * (xx + yy))
+        mats.append(r)
+        zx, zy, zz_ = (r[0] * ax + r[1] * ay + r[2] * az, r[3] * ax + r[4] * ay + r[5] * az,
+                       r[6] * ax + r[7] * ay + r[8] * az)
+        if slides:
+            # the slide is along the joint's axis in its own (un-turned) frame, z_k
+            ox, oy, oz = ox + angle * zx, oy + angle * zy, oz + angle * zz_
+        origins.append((ox, oy, oz))
+        axes.append((zx, zy, zz_))
     return quats, mats, origins, axes
 
 

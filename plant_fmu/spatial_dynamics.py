@@ -3,7 +3,9 @@
 Plain Python, unrolled 3-vectors. Every link's spatial inertia is taken about the
 base frame's origin in the base frame's axes (mass m, first moment h = m c,
 rotational inertia I_O), so composite inertias are plain sums and a joint's
-motion subspace is S_k = (z_k, o_k x z_k) (angular, linear at the base origin).
+motion subspace is S_k = (z_k, o_k x z_k) (angular, linear at the base origin), a
+prismatic joint's S_k = (0, z_k). RNEA and CRBA are written for any S_k, so only the
+subspaces differ between the kinds.
 The equations are docs/models.md's, "The spatial chain":
   M(q) qdd + C(q,w) w + G(q) + diag(b) w + tau_d = tau.
 """
@@ -52,6 +54,20 @@ def _subspaces(origins, axes):
             for (ox, oy, oz), (zx, zy, zz) in zip(origins, axes)]
 
 
+def _subspaces_prismatic(chain, origins, axes):
+    """_subspaces of a chain with a prismatic joint: S_k = (0, z_k) for those (a slide along z_k
+    moves every point alike, turning nothing).
+
+    # docs/models.md, "The spatial chain": S_k = (z_k, o_k x z_k), a prismatic joint's S_k = (0, z_k)
+    """
+    out = _subspaces(origins, axes)
+    for k, slides in enumerate(chain.prismatic):
+        if slides:
+            zx, zy, zz = axes[k]
+            out[k] = (0.0, 0.0, 0.0, zx, zy, zz)
+    return out
+
+
 def _crba(bodies, subspaces):
     """M(q) [kg.m^2] as n lists: composite inertias C_k = sum_{i>=k} I_i, M_ik = S_i . (C_k S_k), i <= k."""
     n = len(bodies)
@@ -87,7 +103,8 @@ def _crba(bodies, subspaces):
 
 
 def _rnea(bodies, subspaces, w, qdd, g):
-    """Joint torques [N.m] of M qdd + C w + G (qdd None: zero), gravity g along -z, no friction.
+    """Joint torques [N.m] (forces [N] at prismatic joints) of M qdd + C w + G (qdd None: zero),
+    gravity g along -z, no friction.
 
     # docs/models.md, "The spatial chain": V_k = V_k-1 + S_k w_k, A_k = A_k-1 + S_k qdd_k + V_k x S_k w_k
     #   (A_0 = (0, 0, 0, 0, 0, g)), f_k = I_k A_k + V_k x* I_k V_k, tau_k = S_k . sum_{i>=k} f_i
@@ -145,6 +162,8 @@ def _rnea(bodies, subspaces, w, qdd, g):
 def setup(chain, mats, origins, axes):
     """(bodies, subspaces): the dynamics' view of one kinematics pass (spatial_chain.kinematics' mats,
     origins, axes), so that a caller who has them (spatial.forward's data) does not compute them again."""
+    if chain.any_prismatic:
+        return _bodies(chain, mats, origins), _subspaces_prismatic(chain, origins, axes)
     return _bodies(chain, mats, origins), _subspaces(origins, axes)
 
 
