@@ -8,8 +8,8 @@ and a synthetic one written here (a prismatic joint, a fixed joint mid-chain, fu
 tensors with inertial rpy, a continuous joint, a branch off the path, a link without inertial).
 """
 
+import importlib.metadata
 import json
-import math
 
 import pytest
 
@@ -30,21 +30,33 @@ def package_file(relative):
 
 # --- the built-in arms ---------------------------------------------------------------------------
 
+SHIPPED_VERSION = "6.0.0"  # the example-robot-data the shipped tables were read from
+
+
+def built_in_file(name):
+    """The URDF a built-in arm's shipped table came from (skips unless that package version is installed)."""
+    path = package_file(arm_tables.ARMS[name][0])
+    installed = importlib.metadata.version(arm_tables.PACKAGE)
+    if installed != SHIPPED_VERSION:
+        pytest.skip("the shipped tables are example-robot-data %s's, %s is installed" % (SHIPPED_VERSION, installed))
+    return path
+
+
 @pytest.mark.parametrize("name", arm_tables.names())
 def test_built_in_arm_against_pinocchio(name):
     relative, options = arm_tables.ARMS[name]
-    worst = worst_errors(package_file(relative), arm_tables.load(name), STATES, seed=len(name),
+    worst = worst_errors(built_in_file(name), arm_tables.load(name), STATES, seed=len(name),
                          locked=options.get("locked"), jdot=True)
     assert max(worst.values()) < TOLERANCE, worst
 
 
 def test_built_in_tables_are_the_generators_output():
     for name in arm_tables.names():
-        package_file(arm_tables.ARMS[name][0])
+        built_in_file(name)
         shipped, fresh = arm_tables.load(name), arm_tables.table(name)
         # the floats may differ in the last bit where numpy's matrix products do between builds
         assert _close(fresh, shipped), name
-        assert shipped["source"] == "example-robot-data 6.0.0: " + arm_tables.ARMS[name][0]
+        assert shipped["source"] == "example-robot-data %s: %s" % (SHIPPED_VERSION, arm_tables.ARMS[name][0])
 
 
 def _close(a, b):
