@@ -10,7 +10,9 @@ tensors with inertial rpy, a continuous joint, a branch off the path, a link wit
 
 import importlib.metadata
 import json
+import math
 
+import numpy as np
 import pytest
 
 from harness.fmus import arm_tables, urdf
@@ -267,3 +269,22 @@ def test_refusals_name_the_file_and_the_joint_or_link(tmp_path, case):
 def test_several_leaves_lists_the_candidate_tools(synthetic):
     with pytest.raises(urdf.UrdfError, match="side, l4, tcp|l4, tcp, side"):
         urdf.read(synthetic)
+
+
+def test_rpy_of_a_composed_rotation_round_trips_also_at_gimbal_lock():
+    # the rpy a composed origin is written with gives back its rotation, also at pitch = +-pi/2
+    rng = np.random.default_rng(3)
+    cases = [tuple(rng.uniform(-math.pi, math.pi, 3)) for _ in range(200)]
+    cases += [(0.4, math.pi / 2, -1.1), (-2.0, -math.pi / 2, 0.3), (0.0, math.pi / 2, 0.0)]
+    for rpy in cases:
+        rot = urdf._rpy_matrix(rpy)
+        back = urdf._rpy_of(rot)
+        assert abs(back[1]) <= math.pi / 2
+        assert abs(urdf._rpy_matrix(back) - rot).max() < 1e-12, rpy
+
+
+def test_default_tool_is_the_last_moving_link_with_fixed_frames_merged():
+    table = urdf.read(package_file("robots/ur_description/urdf/ur5_robot.urdf"))
+    # ee_link and tool0 hang from wrist_3_link by fixed joints: one leaf, wrist_3_link itself
+    assert table["tool"] == {"name": "wrist_3_link", "xyz": [0.0, 0.0, 0.0], "rpy": [0.0, 0.0, 0.0]}
+    assert table["joints"] == arm_tables.load("ur5")["joints"]
