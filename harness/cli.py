@@ -43,8 +43,8 @@ def _build_arm(args):
     if args.arm is not None:
         if args.tool or args.base or args.name or args.lock:
             raise UsageError("--tool, --base, --name and --lock read a URDF; a built-in arm's table is fixed")
-        if args.arm not in arm_tables.NAMES:
-            raise UsageError("--arm %s: the built-in arms are %s" % (args.arm, ", ".join(arm_tables.NAMES)))
+        if args.arm not in arm_tables.names():
+            raise UsageError("--arm %s: the built-in arms are %s" % (args.arm, ", ".join(arm_tables.names())))
         table = arm_tables.load(args.arm)
     else:
         locked = {}

@@ -460,7 +460,8 @@ UR5 = SpatialArm(name="ur5", joints=schema.UR5_JOINTS, plant_fmu="Ur5.fmu",
                  table=arm_tables.load("ur5"), home=HOMES["ur5"])
 ARMS = {arm.name: arm for arm in (planar(2), planar(3), UR5)}
 # `[plant] arm = NAME`: the UR5 (its own FMUs, as model = "ur5") and the other built-in tables
-BUILT_IN = ("ur5",) + tuple(n for n in arm_tables.NAMES if n != "ur5")
+BUILT_IN = ("ur5",) + tuple(n for n in arm_tables.names() if n != "ur5")
+TITLES = {"ur3": "UR3", "ur5": "UR5", "ur10": "UR10", "panda": "Franka Emika Panda"}   # how messages name them
 
 
 def chain_arm(table, key, title):
@@ -479,7 +480,7 @@ def chain_arm(table, key, title):
 
 @functools.lru_cache(maxsize=64)
 def _built_in(name):
-    arm = chain_arm(arm_tables.load(name), {"arm": name}, "the %s" % arm_tables.TITLES.get(name, name))
+    arm = chain_arm(arm_tables.load(name), {"arm": name}, "the %s" % TITLES.get(name, name))
     return dataclasses.replace(arm, home=HOMES.get(name))
 
 
