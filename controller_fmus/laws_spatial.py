@@ -25,7 +25,8 @@ from plant_fmu import spatial
 from .guards import GUARD_JACOBIAN, GUARD_REACH, RHO_MIN, sgn
 
 __all__ = ["DIAGNOSTICS", "GAIN_NAMES", "reach", "reach_flag", "canonical_sign", "hysteresis_sign",
-           "orientation_error", "surfaces", "quat_smc_terms", "quat_smc", "rv_smc6_terms", "rv_smc6", "guarded_solve",
+           "orientation_error", "surfaces", "quat_smc_terms", "quat_smc", "rv_smc6_terms", "rv_smc6", "rv_smc_redundant_terms", "rv_smc_redundant",
+           "guarded_solve", "pseudo_solve",
            "symmetric_eigenvalues"]
 
 DIAGNOSTICS = (
@@ -163,6 +164,18 @@ def rv_smc6_terms(gains, p, q, jac, jdot_w, mass, bias, w, ref, s):
     tau = M qdd + C w + G.
     """
     lam_p, k_p, lam_o, k_o, eps_p, eps_o, delta = gains
+    rhs, s, diag = _task_acceleration(lam_p, k_p, lam_o, k_o, eps_p, eps_o, delta, p, q, jac, jdot_w, w, ref, s)
+    qdd, guarded = guarded_solve(jac, rhs)
+    tau = tuple(sum(m * a for m, a in zip(row, qdd)) + b for row, b in zip(mass, bias))
+    return tau, s, diag, GUARD_JACOBIAN if guarded else 0
+
+
+def _task_acceleration(lam_p, k_p, lam_o, k_o, eps_p, eps_o, delta, p, q, jac, jdot_w, w, ref, s):
+    """(a - Jdot w, s, diagnostics): what J qdd must be for sigma' = -k sgn(sigma).
+
+    docs/models.md, "The 6-joint RV-SMC": a_p = pdd_d - ((pdot - pdot_d) + k_p sgn(sigma_p)) / lam_p,
+    a_o = omegadot_d - (s vdot + k_o sgn(sigma_o)) / lam_o.
+    """
     sigma_p, sigma_o, s, eta, v, ev, omega, e_p = surfaces(lam_p, lam_o, delta, p, q, jac, w, ref, s)
     # a_p = pdd_d - ((pdot - pdot_d) + k_p sgn(sigma_p)) / lam_p
     a_p = tuple(ref.a[i] - (ev[i] + k_p * sgn(sigma_p[i], eps_p)) / lam_p for i in range(3))
@@ -173,9 +186,26 @@ def rv_smc6_terms(gains, p, q, jac, jdot_w, mass, bias, w, ref, s):
     # a_o = omegadot_d - (s vdot + k_o sgn(sigma_o)) / lam_o
     a_o = tuple(ref.aw[i] - (s * vdot[i] + k_o * sgn(sigma_o[i], eps_o)) / lam_o for i in range(3))
     rhs = tuple(a - b for a, b in zip(a_p + a_o, jdot_w))
-    qdd, guarded = guarded_solve(jac, rhs)
+    return rhs, s, _diagnostics(sigma_p, sigma_o, e_p, eta, v, s)
+
+
+def rv_smc_redundant_terms(gains, p, q, jac, jdot_w, mass, bias, w, ref, s):
+    """The RV-SMC of an arm of n > 6 joints on the model's terms. Returns (tau, s, diagnostics, flags).
+
+    gains = (lam_p [s], k_p [m/s], lam_o [s], k_o [rad/s], eps_p [m], eps_o [rad], delta,
+    d_null [1/s]). docs/models.md, "The redundant RV-SMC": the task acceleration a of the 6-joint
+    law, qdd = J+ (a - Jdot w) - d_null N w with J+ = J^T (J J^T)^-1 (damped near singularity,
+    pseudo_solve) and N = I - J+ J, computed as qdd = J+ (a - Jdot w + d_null J w) - d_null w;
+    tau = M qdd + C w + G.
+    """
+    lam_p, k_p, lam_o, k_o, eps_p, eps_o, delta, d_null = gains
+    rhs, s, diag = _task_acceleration(lam_p, k_p, lam_o, k_o, eps_p, eps_o, delta, p, q, jac, jdot_w, w, ref, s)
+    if d_null != 0.0:
+        rhs = tuple(b + d_null * v for b, v in zip(rhs, _rows_times(jac, range(6), w)))
+    x, guarded = pseudo_solve(jac, rhs)
+    qdd = tuple(a - d_null * v for a, v in zip(x, w)) if d_null != 0.0 else x
     tau = tuple(sum(m * a for m, a in zip(row, qdd)) + b for row, b in zip(mass, bias))
-    return tau, s, _diagnostics(sigma_p, sigma_o, e_p, eta, v, s), GUARD_JACOBIAN if guarded else 0
+    return tau, s, diag, GUARD_JACOBIAN if guarded else 0
 
 
 def rv_smc6(chain, gains, q, w, ref, s):
@@ -185,6 +215,16 @@ def rv_smc6(chain, gains, q, w, ref, s):
     mass, bias = data.model_terms()
     tau, s, diag, flags = rv_smc6_terms(gains, data.p, data.quat, data.jacobian(), data.jdot_w(), mass, bias,
                                         w, ref, s)
+    return tau, s, diag, flags | reach_flag(chain, ref.p)
+
+
+def rv_smc_redundant(chain, gains, q, w, ref, s):
+    """The RV-SMC of a nominal chain of n > 6 joints at joint positions q, rates w."""
+    # one kinematics pass, as rv_smc6
+    data = spatial.forward(chain, q, w)
+    mass, bias = data.model_terms()
+    tau, s, diag, flags = rv_smc_redundant_terms(gains, data.p, data.quat, data.jacobian(), data.jdot_w(), mass,
+                                                 bias, w, ref, s)
     return tau, s, diag, flags | reach_flag(chain, ref.p)
 
 
@@ -261,3 +301,32 @@ def guarded_solve(jac, b):
     y = spatial.solve(jjt, b)
     n = len(jac[0])
     return tuple(sum(jac[r][c] * y[r] for r in range(len(jac))) for c in range(n)), True
+
+
+def pseudo_solve(jac, b):
+    """x = J+ b for a wide J (m x n, n > m), J+ = J^T (J J^T)^-1, guarded; returns (x, guarded).
+
+    docs/models.md, "The redundant RV-SMC": guarded_solve's guard on J J^T: exact while
+    1/cond(J) >= RHO_MIN (first the cheap bound cond(J J^T) <= |J J^T|_F |(J J^T)^-1|_F, else the
+    eigenvalues of J J^T, the squared singular values); below it damped least squares
+    J^T (J J^T + mu^2 I)^-1 b, mu^2 = s0^2 - s_min^2, s0 = RHO_MIN s_max.
+    """
+    jjt = [[sum(x * y for x, y in zip(ri, rj)) for rj in jac] for ri in jac]
+    inv = _inverse(jjt)
+    guarded = True
+    if inv is not None:
+        fro = math.sqrt(sum(x * x for row in jjt for x in row))
+        fro_inv = math.sqrt(sum(x * x for row in inv for x in row))
+        # cond(J)^2 = cond(J J^T) <= fro fro_inv
+        guarded = fro * fro_inv * RHO_MIN * RHO_MIN > 1.0
+    if guarded:
+        eig = symmetric_eigenvalues(jjt)
+        smax2, smin2 = eig[-1], max(eig[0], 0.0)
+        s02 = RHO_MIN * RHO_MIN * smax2
+        guarded = inv is None or smin2 < s02
+        if guarded:
+            mu2 = s02 - smin2
+            damped = [[v + (mu2 if i == j else 0.0) for j, v in enumerate(row)] for i, row in enumerate(jjt)]
+            inv = _inverse(damped)
+    y = tuple(sum(k * x for k, x in zip(row, b)) for row in inv)
+    return tuple(sum(jac[r][c] * y[r] for r in range(len(jac))) for c in range(len(jac[0]))), guarded
