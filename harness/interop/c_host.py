@@ -5,7 +5,9 @@ Python. `check_all` (run by `python -m harness validate`) steps, in a child
 process of it, the closed loops of `LOOPS`, which together hold every FMU the
 project builds, in both FMI versions, each as the diagram of FMUs that
 `export-ssp` writes, and compares every output at every step with the
-harness's Gauss-Seidel run of the same diagram: equal bit for bit.
+harness's Gauss-Seidel run of the same diagram: equal bit for bit. The arm FMUs
+built under the FMU folder's arms/ (harness.fmus.build.build_arm) are checked too,
+each controller in a loop with its arm's plant (`arm_diagrams`).
 """
 
 import os
@@ -188,8 +190,60 @@ def compare(diagram, executable=None):
     return [Path(c.path).name for c in diagram.components], worst, exact
 
 
+ARM_STEP = 1e-3   # s: an arm loop's step (the arm plant's max_step is 2e-3 s)
+
+
+def _arm_start(plant):
+    """(the plant's start parameters, its tool pose at that start as the 19 reference values) of an
+    arm plant FMU: every revolute joint at +-0.2 rad (alternating), prismatic ones at 0, at rest;
+    the pose from the plant's own outputs after initialization, through the harness."""
+    from fmpy import read_model_description
+
+    from ..cosim.diagram import Component, Diagram
+
+    units = {v.name: v.unit for v in read_model_description(str(plant)).modelVariables}
+    n = sum(1 for name in units if name.startswith("theta") and name.endswith("_0"))
+    start = {"theta%d_0" % k: (0.2 if k % 2 else -0.2) if units["theta%d_0" % k] == "rad" else 0.0
+             for k in range(1, n + 1)}
+    pose = ["x", "y", "z", "qw", "qx", "qy", "qz"]
+    alone = Diagram("start pose", [Component("plant", plant, dict(start), outputs=pose)], [], 0.0, ARM_STEP, ARM_STEP)
+    signals = harness_run(alone)
+    x, y, z, qw, qx, qy, qz = (float(signals["plant." + c][0]) for c in pose)
+    # the point 20 mm off in x, the orientation held, at rest
+    reference = dict(zip(("x_ref", "y_ref", "z_ref", "qw_ref", "qx_ref", "qy_ref", "qz_ref"),
+                         (x + 0.02, y, z, qw, qx, qy, qz)))
+    return n, start, reference
+
+
+def arm_diagrams(fmi):
+    """Per arm built under the FMI version's (2 or 3) FMU folder, a loop of each of its controllers with
+    its plant, STEPS steps of ARM_STEP: the FMU-only diagrams the C host steps."""
+    from ..cosim.diagram import Component, Connection, Diagram
+    from ..fmus import build
+
+    diagrams = []
+    folders = sorted({path.parent for path in build.arm_fmus("%d.0" % fmi)})
+    for folder in folders:
+        name = folder.name.rsplit("-", 1)[0]
+        plant = folder / (name + ".fmu")
+        if not plant.is_file():
+            continue
+        n, start, reference = _arm_start(plant)
+        for ctrl in sorted(p for p in folder.glob("*.fmu") if p != plant):
+            wires = ([Connection("plant.%s%d" % (v, k), "ctrl.%s%d" % (v, k)) for v in ("theta", "omega")
+                      for k in range(1, n + 1)]
+                     + [Connection("ctrl.tau%d" % k, "plant.tau%d" % k) for k in range(1, n + 1)])
+            diagram = Diagram("%s/%s (FMI %d.0)" % (folder.relative_to(build.fmu_dir("%d.0" % fmi)).as_posix(),
+                                                     ctrl.stem, fmi),
+                              [Component("ctrl", ctrl, dict(reference)), Component("plant", plant, dict(start))],
+                              wires, 0.0, STEPS * ARM_STEP, ARM_STEP)
+            diagrams.append(diagram)
+    return diagrams
+
+
 def check_all(out=print):
-    """Step every loop of LOOPS in the C host, both FMI versions; returns the number of problems."""
+    """Step every loop of LOOPS and of arm_diagrams in the C host, both FMI versions; returns the number of
+    problems."""
     try:
         executable = host()
     except HostError as exc:
@@ -200,9 +254,16 @@ def check_all(out=print):
         return 0
     problems = 0
     for fmi in (2, 3):
-        for name, sets in LOOPS:
+        try:
+            arms = arm_diagrams(fmi)
+        except (HostError, ValueError, OSError) as exc:
+            out("FAIL  C host: the arm FMUs: %s" % exc)
+            arms, problems = [], problems + 1
+        makers = [lambda name=name, sets=sets: loop_diagram(name, sets, fmi) for name, sets in LOOPS]
+        makers += [lambda diagram=diagram: diagram for diagram in arms]
+        for make in makers:
             try:
-                diagram = loop_diagram(name, sets, fmi)
+                diagram = make()
                 fmus, worst, exact = compare(diagram, executable)
             except (HostError, ValueError, OSError) as exc:
                 out("FAIL  C host: %s" % exc)

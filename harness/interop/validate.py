@@ -7,7 +7,8 @@ from ..fmus.build import FMI3_SUBDIR  # where harness.fmus.build writes the FMI 
 
 
 def validate_all(fmu_dir, out=print):
-    """Validate every .fmu in fmu_dir and in its fmi3/ (the FMI 3.0 FMUs); returns the number of problems.
+    """Validate every .fmu in fmu_dir and in its fmi3/ (the FMI 3.0 FMUs), and the arm FMUs built in
+    their arms/<Name>-<hash>/ (build.build_arm); returns the number of problems.
 
     fmpy.validation.validate_fmu reads either version: the XML schema of its
     fmiVersion, variable names, ModelStructure, start values, causality and
@@ -17,7 +18,8 @@ def validate_all(fmu_dir, out=print):
     from fmpy.validation import validate_fmu
 
     fmu_dir = Path(fmu_dir)
-    paths = sorted(fmu_dir.glob("*.fmu")) + sorted((fmu_dir / FMI3_SUBDIR).glob("*.fmu"))
+    paths = [path for folder in (fmu_dir, fmu_dir / FMI3_SUBDIR)
+             for path in sorted(folder.glob("*.fmu")) + sorted(folder.glob(build.ARMS_SUBDIR + "/*/*.fmu"))]
     if not paths:
         out("no FMUs in %s: run `python -m harness build` first" % fmu_dir)
         return 1
@@ -28,7 +30,7 @@ def validate_all(fmu_dir, out=print):
         except Exception as exc:  # a broken archive is a problem to report, not a crash
             problems = ["cannot be read: %s" % exc]
         total += len(problems)
-        name = path.relative_to(fmu_dir).as_posix()   # Manipulator.fmu, fmi3/Manipulator.fmu
+        name = path.relative_to(fmu_dir).as_posix()   # Manipulator.fmu, fmi3/Manipulator.fmu, arms/A-<hash>/A.fmu
         if problems:
             out("FAIL  %s: %d problem(s)" % (name, len(problems)))
             for problem in problems:

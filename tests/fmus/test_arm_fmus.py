@@ -283,3 +283,18 @@ def test_fmpy_and_the_projects_validation_accept_the_arm_fmus(dirs, arms):
         for key in ("ur5", "seven"):
             for path in sorted((dirs[version] / arms[key]).glob("*.fmu")):
                 assert validate_fmu(str(path)) == [], path
+
+
+def test_validate_includes_the_arm_fmus(dirs, arms, tmp_path):
+    import shutil
+
+    from harness.interop.validate import validate_all
+
+    for version in (2, 3):
+        target = tmp_path / ("fmi3" if version == 3 else "") / arms["seven"]
+        shutil.copytree(dirs[version] / arms["seven"], target)
+    lines = []
+    assert validate_all(tmp_path, out=lines.append) == 0
+    ok = [line.split()[1] for line in lines if line.startswith("ok")]
+    assert ok == ["%s/Arm7%s.fmu" % (arms["seven"], c) for c in ("", "QuatSmc", "RvSmc")] + \
+           ["fmi3/%s/Arm7%s.fmu" % (arms["seven"], c) for c in ("", "QuatSmc", "RvSmc")]

@@ -190,3 +190,19 @@ def test_valgrind_finds_no_invalid_access_through_run_rerun_unload_and_exit(host
     kinds = re.findall(r"^==\d+== (Invalid (?:read|write|free)[^\n]*|Mismatched free[^\n]*)", done.stderr, re.M)
     assert kinds == [], "\n".join(kinds[:10])
     assert len(lines_of(done.stdout)) == 2
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_the_arm_fmus_in_a_loop_in_the_c_host_equal_the_harness(host, fmu_dir, fmi):
+    from harness.fmus import build
+    from support import chain_tables
+
+    folders = set()
+    for table in (chain_tables.ur5(), chain_tables.seven()):
+        build.build_arm(table, out=lambda *_: None)
+        folders.add(build.arm_folder(table))
+    diagrams = [d for d in c_host.arm_diagrams(fmi) if d.name.split(" ")[0].rsplit("/", 1)[0] in folders]
+    assert len(diagrams) == 4       # each table's two controllers, each with its plant
+    for diagram in diagrams:
+        fmus, worst, exact = c_host.compare(diagram, host)
+        assert exact, "%s: |C host - harness| up to %.3g" % (diagram.name, worst)
