@@ -7,15 +7,21 @@ from harness.fmus import build
 
 @pytest.fixture(scope="session")
 def fmu_dir():
-    """fmus/ with every FMU of the project built and current."""
+    """fmus/ with every FMU of the project built and current, and the test arms' (support.chain_tables)."""
+    from support import chain_tables
+
     build.build_all(out=lambda *_: None)
+    chain_tables.build_arms(("2.0",))
     return build.fmu_dir()
 
 
 @pytest.fixture(scope="session")
 def fmu3_dir():
-    """fmus/fmi3/ with every FMU of the project built as an FMI 3.0 FMU and current."""
+    """fmus/fmi3/ with every FMU of the project built as an FMI 3.0 FMU and current, and the test arms'."""
+    from support import chain_tables
+
     build.build_all(out=lambda *_: None, versions=("3.0",))
+    chain_tables.build_arms(("3.0",))
     return build.fmu_dir("3.0")
 
 

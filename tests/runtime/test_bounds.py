@@ -161,3 +161,33 @@ def test_a_real_must_be_finite_and_a_choice_one_of_its_values():
 
 if __name__ == "__main__" and sys.argv[1:] == ["--write"]:
     GOLDEN.write_text(json.dumps(refusals(), indent=1, sort_keys=True) + "\n")
+
+
+# the arm FMUs of the UR5's table (support.chain_tables), against the golden refusals of the UR5's own
+UR5_ARMS = {"Ur5Table": "Ur5", "Ur5TableQuatSmc": "QuatSmc", "Ur5TableRvSmc": "RvSmc6"}
+
+
+def _arm_classes():
+    from support import chain_tables
+
+    return {cls.__name__: cls for cls in chain_tables.arm_classes().values()}
+
+
+@pytest.mark.parametrize("arm, ur5", UR5_ARMS.items())
+def test_the_ur5_tables_arm_fmus_refuse_as_the_ur5s(golden, arm, ur5):
+    cls = _arm_classes()[arm]
+    got = {label.replace(arm, ur5, 1): _run(cls, **case) for label, case in _cases(cls)}
+    assert got == {label: messages for label, messages in golden.items() if label.split(" ")[0] == ur5}
+
+
+@pytest.mark.parametrize("arm", ["Arm7", "Arm7QuatSmc", "Arm7RvSmc"])
+def test_the_7_joint_arms_fmus_refuse_every_non_finite_or_negative_parameter(arm):
+    cls = _arm_classes()[arm]
+    cases = 0
+    for label, case in _cases(cls):
+        (name, value), = case.get("reals", {"": 0.0}).items()
+        minimum = dict(_probe(cls)[0]).get(name)
+        if not math.isfinite(value) or (minimum is not None and value < minimum):
+            cases += 1
+            assert any(name in text for _, text in _run(cls, **case)), label
+    assert cases > 40

@@ -9,6 +9,7 @@ import math
 import pytest
 
 from fmu_runtime import fmi_states
+from support import chain_tables
 from support.fmu3_slave import Slave3
 from support.fmu_slave import Slave
 from support.raw_fmi import DISCARD, ERROR, FATAL, OK, Raw
@@ -16,6 +17,8 @@ from support.raw_fmi import DISCARD, ERROR, FATAL, OK, Raw
 H = 1e-4
 OUTPUTS = ("theta1", "theta2", "omega1", "omega2", "x", "y")
 START = dict(theta1_0=0.3, theta2_0=0.5)
+# the planar plant and the test tables' arm plants (arms/<Name>-<hash>/<Name>): OUTPUTS and START are theirs too
+PLANTS = ["Manipulator"] + chain_tables.arm_plants()
 
 
 def make(dirs, version, ident="Manipulator", **kwargs):
@@ -35,8 +38,8 @@ def _run(raw, slave, n=20, t0=0.0):
     return out
 
 
-def _clean(dirs, version):
-    slave, raw = make(dirs, version, params=START)
+def _clean(dirs, version, ident="Manipulator"):
+    slave, raw = make(dirs, version, ident, params=START)
     try:
         return _run(raw, slave)
     finally:
@@ -70,10 +73,11 @@ def _to(raw, slave, where):
         assert raw.call("ExitInitializationMode") == OK
 
 
+@pytest.mark.parametrize("ident", PLANTS)
 @pytest.mark.parametrize("what, where, misuse, function, state", STATE_MISUSES, ids=[m[0] for m in STATE_MISUSES])
 def test_a_call_in_the_wrong_state_is_refused_and_changes_nothing(dirs, version, what, where, misuse, function,
-                                                                  state):
-    slave, raw = make(dirs, version, enter=False)
+                                                                  state, ident):
+    slave, raw = make(dirs, version, ident, enter=False)
     try:
         _to(raw, slave, where)
         status = misuse(raw, slave)
@@ -93,7 +97,7 @@ def test_a_call_in_the_wrong_state_is_refused_and_changes_nothing(dirs, version,
     errors = slave.errors()
     assert any(m.startswith(name + ": not allowed") and m.endswith("(state: %s)" % state) for m in errors), errors
     assert FATAL not in [s for s, _ in slave.messages]
-    assert after == _clean(dirs, version)
+    assert after == _clean(dirs, version, ident)
 
 
 def test_the_message_names_the_function_and_the_state():

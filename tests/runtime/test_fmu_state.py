@@ -13,6 +13,7 @@ import pytest
 
 from fmu_runtime import fmu_state
 from harness.fmus import build
+from support import chain_tables
 from support.fmu3_slave import Slave3
 from support.fmu_slave import Slave
 from support.raw_fmi import FATAL, OK, Raw
@@ -136,7 +137,9 @@ RESTORE_STEPS = 4
 
 
 def _fmu_classes():
-    return {s.identifier: getattr(importlib.import_module(s.module), s.identifier) for s in build.SPECS}
+    # every FMU's class, and the test tables' arm FMUs' (support.chain_tables), as their stubs make them
+    return {**{s.identifier: getattr(importlib.import_module(s.module), s.identifier) for s in build.SPECS},
+            **chain_tables.arm_classes()}
 
 
 def _names(slave, table, params):

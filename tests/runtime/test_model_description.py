@@ -18,8 +18,10 @@ from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 from harness.fmus import build
+from support import chain_tables
 
-ALL = [s.identifier for s in build.SPECS]
+# every FMU of the project, and the arm FMUs of the test tables (arms/<Name>-<hash>/<Identifier>)
+ALL = [s.identifier for s in build.SPECS] + chain_tables.arm_names()
 CONTROLLERS = ("CvSmc", "RvSmc", "Sfc", "Pid")
 TYPE3 = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}
 
@@ -158,7 +160,7 @@ def test_model_level_attributes_are_the_fmi2_fmus(fmu_dir, fmu3_dir, ident):
         assert r3.get(key) and r3.get(key) == r2.get(key), key
     assert r3.find("DefaultExperiment").attrib == r2.find("DefaultExperiment").attrib
     cs = r3.find("CoSimulation")
-    assert cs.get("modelIdentifier") == ident
+    assert cs.get("modelIdentifier") == ident.rsplit("/", 1)[-1]     # an arm FMU's name has its folder
     for key in ("canGetAndSetFMUState", "canSerializeFMUState", "canHandleVariableCommunicationStepSize",
                 "needsExecutionTool"):
         assert cs.get(key) == "true", key

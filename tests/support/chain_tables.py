@@ -34,3 +34,47 @@ def seven(name="Arm7", effort=60.0):
     table["links"].insert(1, {"name": "shoulder_roll_link", "mass": 0.8, "com": [0.0, 0.02, 0.0],
                               "com_rpy": [0.0, 0.0, 0.0], "inertia": [1e-3, 0.0, 0.0, 1e-3, 0.0, 1e-3]})
     return chain_table.check(table)
+
+
+def tables():
+    """The tables whose arm FMUs the shared fixtures build: the UR5's and the 7-joint arm's."""
+    return (ur5(), seven())
+
+
+def build_arms(versions):
+    """Build the arm FMUs of tables() for the FMI versions ("2.0", "3.0") where not current."""
+    from harness.fmus import build
+
+    for table in tables():
+        build.build_arm(table, versions=versions, out=lambda *_: None)
+
+
+def arm_names():
+    """The arm FMUs of tables() as names relative to a version's FMU folder, without .fmu
+    ("arms/<Name>-<hash>/<Identifier>"): what the FMU tests take as an identifier."""
+    from harness.fmus import build
+
+    return [spec.name[:-len(".fmu")] for table in tables() for spec in build.arm_specs(table)]
+
+
+def arm_classes():
+    """{name (as arm_names): the FMU's class, in-process, as its stub makes it from the table}."""
+    from controller_fmus import arm_smc
+    from harness.fmus import build
+    from plant_fmu import arm
+
+    factories = {"plant_fmu.arm": arm.plant_class, "shipped_quat_smc": arm_smc.quat_smc_class,
+                 "shipped_rv_smc": arm_smc.rv_smc_class}
+    out = {}
+    for table in tables():
+        for spec in build.arm_specs(table):
+            make = factories[spec.module if spec.module == "plant_fmu.arm" else spec.factory]
+            out[spec.name[:-len(".fmu")]] = make(table, spec.identifier)
+    return out
+
+
+def arm_plants():
+    """The arm plant FMUs of tables(), named as arm_names."""
+    from harness.fmus import build
+
+    return ["%s/%s" % (build.arm_folder(table), table["name"]) for table in tables()]
