@@ -23,7 +23,7 @@ import functools
 import math
 from pathlib import Path
 
-from ..fmus import arm_tables, build, urdf
+from ..fmus import arm_tables, build
 from . import joint_limits, kpis, pose_kpis, pose_signals, schema, signals
 
 TRAJECTORY_FMU = "Trajectory.fmu"
@@ -383,7 +383,8 @@ class ChainArm(SpatialArm):
 
     @property
     def refused(self):
-        return {} if "rv_smc" in self.controller_fmus else {"rv_smc": build.RV_SMC_REFUSAL % self.joints}
+        skipped = build.rv_smc_skipped(self.table)
+        return {"rv_smc": skipped} if skipped else {}
 
     def label(self):
         return self.name
@@ -445,7 +446,9 @@ def planar(links):
 # singularities along the problems' paths). The URs': the UR5 study's regulation start; the
 # Panda's: its "ready" pose.
 HOMES = {"ur5": (0.0, -1.2, 1.5, -math.pi / 2 - 0.3, -math.pi / 2, 0.0),
-         "ur3": (0.0, -1.2, 1.5, -math.pi / 2 - 0.3, -math.pi / 2, 0.0),
+         # the UR3's (upper arm 0.24 m, forearm 0.21 m) elbow bent further: at the UR5's pose its
+         # regulation's target stretches it to a singularity
+         "ur3": (0.0, -1.5, 2.1, -math.pi / 2 - 0.6, -math.pi / 2, 0.0),
          "ur10": (0.0, -1.2, 1.5, -math.pi / 2 - 0.3, -math.pi / 2, 0.0),
          "panda": (0.0, -math.pi / 4, 0.0, -3.0 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4)}
 
@@ -469,9 +472,9 @@ def chain_arm(table, key, title):
     folder = build.arm_folder(table)
     n = len(table["joints"])
     controllers = {"cv_smc": "%s/%sQuatSmc.fmu" % (folder, table["name"])}
-    if n >= 6:
+    if build.rv_smc_skipped(table) is None:
         controllers["rv_smc"] = "%s/%sRvSmc.fmu" % (folder, table["name"])
-    return ChainArm(name=key.get("arm") or "%s-%s" % (table["name"], folder.rsplit("-", 1)[1]), joints=n,
+    return ChainArm(name=key.get("arm") or folder.rsplit("/", 1)[1], joints=n,
                     plant_fmu="%s/%s.fmu" % (folder, table["name"]), controller_fmus=controllers,
                     device_fmus=DEVICE_JOINTS.get(n, {}),
                     reference_fmu=POSE_TRAJECTORY_FMU, reference_columns=POSE_REFERENCE, table=table,
@@ -486,6 +489,8 @@ def _built_in(name):
 
 @functools.lru_cache(maxsize=64)
 def _of_urdf(path, mtime, tool, base, locked):
+    from ..fmus import urdf   # yourdfpy, only where a scenario reads a URDF
+
     try:
         table = urdf.read(path, tool=tool, base=base, locked=dict(locked) if locked else None)
     except urdf.UrdfError as exc:

@@ -112,9 +112,9 @@ def bool_columns(plant, controller, *devices):
 
 def csv_columns(arm, plant, controller, *devices):
     """timeseries.csv's columns, at most: time, the FMUs' outputs, the arm's reference columns (x_ref and
-    y_ref; a spatial arm's pose), the disturbance torques (harness.core.run.assemble)."""
+    y_ref; a spatial arm's pose), the disturbance torques, the joint-limit flag (harness.core.run.assemble)."""
     links = len(plant.torques("input"))
-    written = sum(1 for c in arm.base_columns() if c.endswith("_ref"))
+    written = sum(1 for c in arm.base_columns() if c.endswith("_ref")) + len(arm.limit_columns())
     return 1 + sum(len(info.named("output")) for info in (plant, controller) + devices) + written + links
 
 

@@ -29,7 +29,7 @@ def test_the_resolved_scenario_records_its_arm_and_reads_back_without_it(fmu_dir
 def test_an_arm_that_disagrees_with_plant_or_is_not_one_is_refused_in_one_line():
     raw, base = scn.load("thesis/regulation/ideal/cv_smc")
     for value, message in (("ur5", r'^\[arm\] name = "ur5", but \[plant\] gives the planar2 arm'),
-                           ("planar9", r'^\[arm\] name = "planar9" is not one of planar2, planar3, ur5$'),
+                           ("planar9", r'^\[arm\] name = "planar9" is not one of planar2, planar3, ur5, ur3, ur10, panda$'),
                            (3, r"^\[arm\] name = 3 is not one of")):
         with pytest.raises(scn.ScenarioError, match=message):
             scn.resolve(dict(raw, arm={"name": value}), base)

@@ -158,7 +158,7 @@ def _ur5(*sets, controller="cv_smc"):
     ([], "sfc", r"^\[controller\] type = \"sfc\" has no UR5 FMU: it feedback-linearises .* up to eight branches.*"
                 r"\(UR5 controllers: cv_smc, rv_smc\)$"),
     ([], "pid", r"^\[controller\] type = \"pid\" has no UR5 FMU: it controls joint angles .* eight branches"),
-    (["sensor.counts=4096"], "cv_smc", r"^\[sensor\]: the UR5 has no encoder or actuator FMU"),
+    (["sensor.step=1.5e-3"], "cv_smc", r"^\[sensor\] step = 0.0015 is not a whole multiple"),
 ])
 def test_a_ur5_scenario_is_refused_in_one_line_naming_the_key(sets, controller, message):
     from harness.core import ur5_study

@@ -95,7 +95,7 @@ def test_fmi_3_runs_equal_fmi_2_runs_bit_for_bit(controller):
 def test_a_run_writes_kpis_json_with_the_pose_kpis(regulation):
     report, _ = regulation["cv_smc"]
     from harness.core import pose_kpis
-    assert list(report["kpis"]) == list(pose_kpis.NAMES)
+    assert list(report["kpis"]) == list(pose_kpis.NAMES) + ["limit_time", "limit_joint"]   # the limits' after
     json.dumps(report["kpis"], allow_nan=False)
 
 
