@@ -26,12 +26,21 @@ def _cmd_build(args):
         raise UsageError("--tool, --base, --name and --lock read a URDF: give --urdf FILE")
     try:
         build.build_all(force=args.force, versions=build.FMI_VERSIONS)   # fmus/ (FMI 2.0) and fmus/fmi3/
+        _build_built_in_arms(args.force)
         if args.force:
             native.library_path(locations.native_dir()).unlink(missing_ok=True)
         native.build(locations.native_dir(), shown=locations.shown)   # the native stepping loop, if a C compiler is there; never required
     except OSError as exc:  # e.g. a folder inside the FMU folder that cannot be written
         raise UsageError("the build failed: %s" % exc) from None
     return 0
+
+
+def _build_built_in_arms(force):
+    """The built-in chain arms' FMUs (fmus/arms/; harness.core.arms.chain_arms)."""
+    from .core import arms
+
+    for arm in arms.chain_arms():
+        build.build_arm(arm.table, versions=build.FMI_VERSIONS, force=force)
 
 
 def _build_arm(args):
@@ -181,7 +190,8 @@ def _cmd_bench(args):
             bench.step_accuracy()
         return 0
     only = [fn for flag, fn in ((args.links, bench.bench_links), (args.loader, bench.bench_loader),
-                                (args.ur5_loop, bench.bench_ur5_loop), (args.fmi, bench.bench_fmi)) if flag]
+                                (args.ur5_loop, bench.bench_ur5_loop), (args.fmi, bench.bench_fmi),
+                                (args.arms, bench.bench_arms)) if flag]
     if only:   # the first of them asked for, alone
         only[0](rounds=args.rounds)
         return 0
@@ -216,6 +226,9 @@ def _add_bench(sub):
                         "and pythonfmu's own library (getReal, setReal, doStep; FMI 2.0 and 3.0)")
     p.add_argument("--fmi", action="store_true",
                    help="only the FMI 3.0 FMUs' loop against the FMI 2.0 ones', which the default output also has")
+    p.add_argument("--arms", action="store_true",
+                   help="alone: the chain arms' cost, the 6-joint UR10's and the 7-joint Panda's plant and controller "
+                        "doStep and closed loop, per joint 7/6 (docs/performance.md, \"The chain arms\")")
     p.add_argument("--ur5-loop", action="store_true",
                    help="only the UR5's closed loop (QuatSmc and RvSmc6, FMI 2.0 and 3.0): steps per second")
     p.add_argument("--engines", action="store_true",
@@ -238,8 +251,8 @@ def make_parser():
                     "(CV-SMC, RV-SMC, state feedback, PID).")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
-    p = sub.add_parser("build", help="build every FMU into fmus/ (FMI 2.0) and fmus/fmi3/ (FMI 3.0); "
-                                     "rebuilds what changed")
+    p = sub.add_parser("build", help="build every FMU into fmus/ (FMI 2.0) and fmus/fmi3/ (FMI 3.0), the built-in "
+                                     "arms' into fmus/arms/; rebuilds what changed")
     p.add_argument("--force", action="store_true", help="rebuild even if up to date")
     p.add_argument("--urdf", metavar="FILE", help="build only the FMUs of this URDF's serial arm (the plant, the "
                                                   "quaternion CV-SMC and the RV-SMC), into fmus/arms/<Name>-<hash>/")

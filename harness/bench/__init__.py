@@ -55,7 +55,7 @@ import importlib
 _HOMES = {"bench_campaign": "campaign", "format_campaign_bench": "campaign", "bench_engines": "engines",
           "bench_fmi": "fmi_versions", "bench_links": "links", "thread_state_probe": "probe",
           "bench_steps": "steps", "bench_ur5": "ur5_plant", "step_accuracy": "ur5_plant",
-          "bench_ur5_loop": "ur5_loop", "bench_loader": "loader"}
+          "bench_ur5_loop": "ur5_loop", "bench_loader": "loader", "bench_arms": "arms"}
 
 
 def __getattr__(name):

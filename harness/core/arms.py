@@ -387,7 +387,7 @@ class ChainArm(SpatialArm):
         return {"rv_smc": skipped} if skipped else {}
 
     def label(self):
-        return self.name
+        return TITLES.get(self.name, self.name)
 
     def source(self):
         return self.table["source"]
@@ -500,6 +500,11 @@ def _of_urdf(path, mtime, tool, base, locked):
     if locked:
         key["locked"] = dict(locked)
     return chain_arm(table, key, "the arm of %s" % Path(path).name)
+
+
+def chain_arms():
+    """The built-in arms whose FMUs are built from their chain table (every one but the UR5, which has its own)."""
+    return tuple(_built_in(name) for name in BUILT_IN if name not in ARMS)
 
 
 def _chain_of(plant):

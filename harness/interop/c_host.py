@@ -37,6 +37,9 @@ LOOPS = (
     ("thesis/tracking/ideal/cv_smc", ("plant.links=3", "hardware.preset=lab", "controller.step=1e-4")),
     ("spatial/tracking/ideal/cv_smc", ()),
     ("spatial/tracking/ideal/rv_smc", ()),
+    # the spatial arms' encoders and actuators, of 6 joints (the UR5's) and 7 (the Panda's)
+    ("spatial/tracking/ideal/cv_smc", ("hardware.preset=lab",)),
+    ("arms/panda-tracking/ideal/rv_smc", ("hardware.preset=lab",)),
 )
 
 

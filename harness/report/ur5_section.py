@@ -15,7 +15,7 @@ lower RMS orientation error after the transient, and an integral and a peak of |
 most claims.FAR_LESS of the RV-SMC's.
 """
 
-from ..core import arms, ur5_study
+from ..core import arms, joint_limits, ur5_study
 from ..core.kpis import finite
 from . import claims, plotting
 
@@ -84,9 +84,9 @@ def not_ok(runs):
     return [[r.id, r.status, r.reason or "no reason given"] for r in runs if not r.ok]
 
 
-def _cell(runs, controller):
+def _cell(runs, controller, scope=SCOPE):
     for r in runs:
-        if (r.axes.get("problem"), r.axes.get("variant"), r.axes.get("controller")) == SCOPE + (controller,):
+        if (r.axes.get("problem"), r.axes.get("variant"), r.axes.get("controller")) == scope + (controller,):
             return r
     return None
 
@@ -119,7 +119,7 @@ def _lower(cells, n, key):
     return not cells[RV].ok or (n[key][RV] is not None and n[key][CV] < n[key][RV])
 
 
-def _sentence(cells, n, flags, verdict):
+def _sentence(cells, n, flags, verdict, arm="UR5"):
     """The claim's one sentence, worded from the numbers and the runs' statuses."""
     cv, rv = label(CV), label(RV)
     failed = ["the %s %s (its reason is under the tables)" % (label(c), _shown(r, None, ""))
@@ -138,28 +138,31 @@ def _sentence(cells, n, flags, verdict):
               if r_int is not None and r_max is not None else
               "the effort is not compared (a failed run's stops at its failure)" if failed else
               "the effort cannot be compared (no data)")
-    return "On the UR5, tracking (ideal), %s%s; %s: claim (e) %s." % (
-        "; ".join(failed) + "; " if failed else "", err, effort, {"partly": "holds partly"}.get(verdict, verdict))
+    return "On the %s, tracking (ideal), %s%s; %s: claim (e) %s." % (
+        arm, "; ".join(failed) + "; " if failed else "", err, effort, {"partly": "holds partly"}.get(verdict, verdict))
 
 
-def claim_e(runs):
-    """Claim (e) on the spatial runs: {id, claim, scope, rule, evidence, numbers, flags, verdict, sentence}.
+def claim_e(runs, problem=SCOPE[0], arm="UR5"):
+    """Claim (e) on the spatial runs of one arm: {id, claim, scope, rule, evidence, numbers, flags, verdict,
+    sentence}; problem: the tracking problem's name in the campaign ("tracking"; the arms study's
+    "<arm>-tracking"), arm: how the texts name the arm.
 
     Not evaluated when either controller's tracking/ideal run is absent, not run or an error. As in the
     planar claim (e), a failed run does not compete: a failed CV-SMC's flags are false, a failed RV-SMC
     leaves the CV-SMC's errors the lower, and the effort of a failed run is not compared.
     """
-    out = {"id": "e", "claim": dict((c[0], c[1]) for c in claims.CLAIMS)["e"], "scope": "%s, %s (UR5)" % SCOPE,
+    scope = (problem, SCOPE[1])
+    out = {"id": "e", "claim": dict((c[0], c[1]) for c in claims.CLAIMS)["e"], "scope": "%s, %s (%s)" % (scope + (arm,)),
            "rule": "%s's RMS |p - p_d| and RMS orientation error after the transient each lower than the %s's "
                    "(or the %s failed); its integral and its peak of ||u||_inf each at most %.2g of the %s's"
                    % (label(CV), label(RV), label(RV), claims.FAR_LESS, label(RV))}
-    cells = {c: _cell(runs, c) for c in (CV, RV)}
-    absent = ["%s/%s/%s (%s)" % (SCOPE + (c,) + ("not in the campaign" if r is None else r.status,))
+    cells = {c: _cell(runs, c, scope) for c in (CV, RV)}
+    absent = ["%s/%s/%s (%s)" % (scope + (c,) + ("not in the campaign" if r is None else r.status,))
               for c, r in cells.items() if r is None or r.status not in ("ok", "failed")]
     if absent:
         return dict(out, evidence="needs run " + ", ".join(absent), numbers={}, flags=[],
-                    verdict="not evaluated", sentence="Claim (e) is not evaluated on the UR5: it needs run %s."
-                                                      % ", ".join(absent))
+                    verdict="not evaluated", sentence="Claim (e) is not evaluated on the %s: it needs run %s."
+                                                      % (arm, ", ".join(absent)))
     n = {key: {c: claims.kpi_of(cells[c], name) for c in cells} for key, name in (
         ("position", POSITION), ("orientation", ORIENTATION), ("int_uinf", "int_uinf"), ("max_uinf", "max_uinf"))}
     n["ratio_int_uinf"] = claims.finite_ratio(n["int_uinf"][CV], n["int_uinf"][RV])
@@ -168,7 +171,37 @@ def claim_e(runs):
     flags += [n[k] is not None and n[k] <= claims.FAR_LESS for k in ("ratio_int_uinf", "ratio_max_uinf")]
     verdict = claims.verdict(flags)
     return dict(out, evidence=_evidence(cells, n), numbers=n, flags=flags, verdict=verdict,
-                sentence=_sentence(cells, n, flags, verdict))
+                sentence=_sentence(cells, n, flags, verdict, arm))
+
+
+def _by_arm(runs):
+    """{arm name: its runs} in the order the runs come, and {arm name: how texts name it}."""
+    groups, titles = {}, {}
+    for r in runs:
+        arm = arms.of_run(r.scenario)
+        groups.setdefault(arm.name, []).append(r)
+        titles[arm.name] = arm.label()
+    return groups, titles
+
+
+def _tracking_problem(runs):
+    """The campaign's name of the tracking problem among an arm's runs ("tracking", or "<arm>-tracking")."""
+    for problem in _ordered(runs, "problem"):
+        if problem is not None and (problem == SCOPE[0] or problem.endswith("-" + SCOPE[0])):
+            return problem
+    return SCOPE[0]
+
+
+def beyond_limits(runs):
+    """[run, time beyond a joint limit, the joint] of each run whose joints crossed a position or velocity
+    limit (harness.core.joint_limits; a simulated arm has no hard stops)."""
+    rows = []
+    for r in runs:
+        k = r.report.get("kpis") or {}
+        if finite(k.get("limit_time")):
+            arm = arms.of_run(r.scenario)
+            rows.append([r.id, "%.3g s" % k["limit_time"], joint_limits.joint_name(arm.table, k["limit_joint"])])
+    return rows
 
 
 def section(doc, runs, planar=None):
@@ -178,37 +211,56 @@ def section(doc, runs, planar=None):
     from .findings import VERDICT_CLASS
 
     runs = [r for r in runs if is_spatial(r)]
-    doc.h(2, "The spatial arm (UR5)", "spatial")
-    doc.p("The six-joint UR5 ([plant] model = \"ur5\") tracking a tool pose: position error |p - p_d| and "
+    names = list(dict.fromkeys(arms.of_run(r.scenario).label() for r in runs))
+    doc.h(2, "The spatial arm (UR5)" if names in ([], ["UR5"]) else "The spatial arms (%s)" % ", ".join(names),
+          "spatial")
+    doc.p(("The six-joint UR5 ([plant] model = \"ur5\")" if names in ([], ["UR5"]) else
+           "The spatial arms (%s, one claim (e) and one set of tables each)" % ", ".join(names)) + " tracking a tool pose: position error |p - p_d| and "
           "orientation error 2 acos|eta| (the angle of the rotation between the tool frame and the reference "
           "frame), KPIs from every sample (kpis.json); effort: ||u||_inf = max_i |tau_i|; TV: the torques' total "
           "variation per second of the largest joint. A run that is not ok shows its status in its cells and its "
           "reason under the tables." + (" Beside each table: the same problem and variant of the planar campaign "
                                         "%s, in the same columns (the planar arm has no orientation)." % planar[0]
                                         if planar else ""))
-    claim = claim_e(runs)
-    header = ["", "claim", "scope", "evidence (measured)", "rule", "verdict, UR5"]
-    row = ["(e)", claim["claim"], claim["scope"], claim["evidence"], claim["rule"], claim["verdict"]]
-    cls = [""] * 5 + [VERDICT_CLASS.get(claim["verdict"], "na")]
+    groups, titles = _by_arm(runs)
+    several = len(groups) > 1
+    rows, classes, claims_of = [], [], {}
+    for name, members in groups.items():
+        claims_of[name] = claim_e(members, _tracking_problem(members), titles[name])
+    claim = claims_of[next(iter(groups))] if groups else claim_e(runs)
+    header = ["", "claim", "scope", "evidence (measured)", "rule", "verdict, UR5" if not several else "verdict"]
+    for name, c in (claims_of.items() if groups else [("ur5", claim)]):
+        rows.append(["(e)", c["claim"], c["scope"], c["evidence"], c["rule"], c["verdict"]])
+        classes.append([""] * 5 + [VERDICT_CLASS.get(c["verdict"], "na")])
     if planar:
         theirs = next((c for c in planar[2] if c["id"] == "e"), {"verdict": "not evaluated"})
         header.append("verdict, planar (%s)" % planar[0])
-        row.append(theirs["verdict"])
-        cls.append(VERDICT_CLASS.get(theirs["verdict"], "na"))
-    doc.table(header, [row], [cls])
-    doc.p(claim["sentence"])
-    for problem in _ordered(runs, "problem"):
-        doc.h(3, "UR5, problem: %s" % problem)
-        items = []
-        for variant in _ordered([r for r in runs if r.axes.get("problem") == problem], "variant"):
-            items.append(("%s, %s: UR5" % (problem, variant),) + kpi_table(runs, problem, variant))
-            theirs = [r for r in (planar[1] if planar else ()) if
-                      (r.axes.get("problem"), r.axes.get("variant")) == (problem, variant)]
-            if theirs:
-                items.append(("%s, %s: planar (%s)" % (problem, variant, planar[0]),) +
-                             kpi_table(theirs, problem, variant, planar=True))
-        doc.grid(items)
+        for row, cls in zip(rows, classes):
+            row.append(theirs["verdict"])
+            cls.append(VERDICT_CLASS.get(theirs["verdict"], "na"))
+    doc.table(header, rows, classes)
+    for c in claims_of.values() if groups else [claim]:
+        doc.p(c["sentence"])
+    for name, members in (groups.items() if groups else [("ur5", runs)]):
+        title = titles.get(name, "UR5")
+        for problem in _ordered(members, "problem"):
+            doc.h(3, "%s, problem: %s" % (title, problem))
+            items = []
+            for variant in _ordered([r for r in members if r.axes.get("problem") == problem], "variant"):
+                items.append(("%s, %s: %s" % (problem, variant, title),) + kpi_table(members, problem, variant))
+                theirs = [r for r in (planar[1] if planar else ()) if
+                          (r.axes.get("problem"), r.axes.get("variant")) == (problem, variant)]
+                if theirs:
+                    items.append(("%s, %s: planar (%s)" % (problem, variant, planar[0]),) +
+                                 kpi_table(theirs, problem, variant, planar=True))
+            doc.grid(items)
     bad = not_ok(runs)
     if bad:
         doc.table(["run", "status", "reason"], bad)
+    limits = beyond_limits(runs)
+    if limits:
+        doc.p("Runs whose joints went beyond a position or velocity limit of their URDF (the simulated arm has "
+              "no hard stops; the run goes on): the time any joint spent beyond a limit, and the joint that "
+              "spent the longest there.")
+        doc.table(["run", "beyond a limit", "joint"], limits)
     return claim

@@ -88,7 +88,8 @@ def test_every_fmu_in_a_loop_in_the_c_host_equals_the_harness(host, fmu_dir, fmi
 def test_the_loops_hold_every_fmu(fmu_dir):
     from harness.fmus import build
 
-    held = {c.path.name for n, s in c_host.LOOPS for c in c_host.loop_diagram(n, s, 2).components}
+    held = {c.path.name for n, s in c_host.LOOPS for c in c_host.loop_diagram(n, s, 2).components
+            if build.ARMS_SUBDIR not in c.path.parts}   # an arm's own FMUs: c_host.arm_diagrams' loops
     assert held == {spec.identifier + ".fmu" for spec in build.available_specs()}
 
 

@@ -195,30 +195,45 @@ UR5_OBSERVED = ("plant.x", "plant.y", "plant.z", "plant.qw", "plant.qx", "plant.
 UR5_ENGINES = ("libcosim", "ecos")
 
 
-@pytest.fixture(scope="module")
-def ur5_case(fmu_dir, tmp_path_factory):
+# an arm of its chain table (its FMUs in fmus/arms/, a problem relative to its home), 7 joints
+PANDA = "arms/panda-tracking/ideal/rv_smc"
+
+
+def _spatial_case(name, tmp_path_factory):
     c = Case.__new__(Case)
-    c.system = hs.from_scenario(UR5, ["simulation.stop=0.3"])
-    c.ssp = ssp.export(c.system, tmp_path_factory.mktemp("ssp_ur5") / "ur5_tracking.ssp")
+    c.system = hs.from_scenario(name, ["simulation.stop=0.3"])
+    c.ssp = ssp.export(c.system, tmp_path_factory.mktemp("ssp_spatial") / (name.replace("/", "_") + ".ssp"))
     c.jacobi = hs.run(c.system, "jacobi")
     return c
 
 
+@pytest.fixture(scope="module")
+def ur5_case(fmu_dir, tmp_path_factory):
+    return _spatial_case(UR5, tmp_path_factory)
+
+
+@pytest.fixture(scope="module")
+def panda_case(fmu_dir, tmp_path_factory):
+    return _spatial_case(PANDA, tmp_path_factory)
+
+
+@pytest.mark.parametrize("arm", ["ur5", "panda"])
 @pytest.mark.parametrize("engine", UR5_ENGINES)
-def test_engine_runs_the_ur5_archive_as_the_harness(engine, ur5_case):
+def test_engine_runs_the_ur5_archive_as_the_harness(engine, arm, request):
     why = engines.missing(engine)
     if why:
         pytest.skip(why)
-    c = ur5_case
+    c = request.getfixturevalue(arm + "_case")
     out = engines.run(engine, c.ssp, outputs=UR5_OBSERVED)
     steps = out["step"]
     assert (steps == np.arange(c.system.n_steps + 1)).all()
     error = max(float(np.max(np.abs(out[v] - c.jacobi[v][steps]))) for v in UR5_OBSERVED)
-    assert error <= TOL, "%s on the UR5: %.3g from the harness" % (engine, error)
+    assert error <= TOL, "%s on the %s: %.3g from the harness" % (engine, arm, error)
     # the comparison can tell: the tool moves, and the other scheme is far away
     gs = hs.run(c.system, "gauss-seidel")
     assert np.ptp(c.jacobi["plant.z"]) > 1e-3
-    assert max(float(np.max(np.abs(gs[v] - out[v]))) for v in UR5_OBSERVED) > 1e-6
+    # (the other scheme at least a hundred times the tolerance away)
+    assert max(float(np.max(np.abs(gs[v] - out[v]))) for v in UR5_OBSERVED) > 100 * TOL
 
 
 def test_ecos_runs_the_fmi3_ur5_archive_as_the_harness(ur5_case, fmu3_dir, tmp_path):

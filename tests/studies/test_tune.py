@@ -202,7 +202,7 @@ def test_a_dip_between_two_slow_points_is_found():
 
 
 def test_a_spatial_campaign_is_tuned_to_the_ur5s_targets_with_its_matrix_and_pose_kpis(fmu_dir):
-    from harness.core import pose_kpis, ur5_study
+    from harness.core import joint_limits, pose_kpis, ur5_study
 
     study = tune.study_of("spatial")
     assert tune.targets_of(study) == ur5_study.TARGETS and tune.targets_of(None) == tune.TARGETS
@@ -214,5 +214,5 @@ def test_a_spatial_campaign_is_tuned_to_the_ur5s_targets_with_its_matrix_and_pos
     head = len(tune.RUN_COLUMNS) + 1   # the run's columns, then the settling time the search reads
     assert columns[:head] == tune.CSV_COLUMNS[:head] == tune.RUN_COLUMNS + ("settling_time",)
     assert "rms_angle_after_transient" in columns
-    assert set(columns[head:]) == set(pose_kpis.NAMES) - {"settling_time"}
+    assert set(columns[head:]) == (set(pose_kpis.NAMES) | set(joint_limits.NAMES)) - {"settling_time"}
     assert tune.csv_columns(None) == tune.CSV_COLUMNS
