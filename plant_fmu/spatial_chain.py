@@ -146,43 +146,6 @@ def kinematics(chain, q):
     #   o_k = o_k-1 + R_0,k-1 p_k, z_k = R_0k a_k; a prismatic joint: q_0k = q_0,k-1 q_origin,k,
     #   o_k = o_k-1 + R_0,k-1 p_k + theta_k z_k
     """
-    if chain.any_prismatic:
-        return _kinematics_prismatic(chain, q)
-    quats, mats, origins, axes = [], [], [], []
-    w, x, y, z = 1.0, 0.0, 0.0, 0.0
-    r = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
-    ox = oy = oz = 0.0
-    sin, cos = math.sin, math.cos
-    for joint, (fw, fx, fy, fz), (ax, ay, az), angle in zip(chain.joints, chain.origin_q, chain.unit_axes, q):
-        px, py, pz = joint.origin_xyz
-        ox, oy, oz = (ox + r[0] * px + r[1] * py + r[2] * pz, oy + r[3] * px + r[4] * py + r[5] * pz,
-                      oz + r[6] * px + r[7] * py + r[8] * pz)
-        # the joint's factor: its origin rotation f times its turn (c, s a)
-        c, s = cos(0.5 * angle), sin(0.5 * angle)
-        sx, sy, sz = s * ax, s * ay, s * az
-        jw, jx = fw * c - fx * sx - fy * sy - fz * sz, fw * sx + fx * c + fy * sz - fz * sy
-        jy, jz = fw * sy - fx * sz + fy * c + fz * sx, fw * sz + fx * sy - fy * sx + fz * c
-        w, x, y, z = (w * jw - x * jx - y * jy - z * jz, w * jx + x * jw + y * jz - z * jy,
-                      w * jy - x * jz + y * jw + z * jx, w * jz + x * jy - y * jx + z * jw)
-        quats.append((w, x, y, z))
-        xx, yy, zz, xy, xz, yz, wx, wy, wz = x * x, y * y, z * z, x * y, x * z, y * z, w * x, w * y, w * z
-        r = (1.0 - 2.0 * (yy + zz), 2.0 * (xy - wz), 2.0 * (xz + wy),
-             2.0 * (xy + wz), 1.0 - 2.0 * (xx + zz), 2.0 * (yz - wx),
-             2.0 * (xz - wy), 2.0 * (yz + wx), 1.0 - 2.0 * (xx + yy))
-        mats.append(r)
-        origins.append((ox, oy, oz))
-        axes.append((r[0] * ax + r[1] * ay + r[2] * az, r[3] * ax + r[4] * ay + r[5] * az,
-                     r[6] * ax + r[7] * ay + r[8] * az))
-    return quats, mats, origins, axes
-
-
-def _kinematics_prismatic(chain, q):
-    """kinematics() of a chain with a prismatic joint: the same operations for its revolute joints,
-    and for a prismatic one no turn and a slide theta_k z_k of the frame's origin.
-
-    # docs/models.md, "The spatial chain": a prismatic joint: q_0k = q_0,k-1 q_origin,k,
-    #   o_k = o_k-1 + R_0,k-1 p_k + theta_k z_k, z_k = R_0k a_k
-    """
     quats, mats, origins, axes = [], [], [], []
     w, x, y, z = 1.0, 0.0, 0.0, 0.0
     r = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)

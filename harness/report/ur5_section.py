@@ -35,9 +35,10 @@ TABLE_KPIS = (
 POSITION, ORIENTATION = TABLE_KPIS[0][0], TABLE_KPIS[2][0]
 
 
-def label(controller):
+def label(controller, joints=6):
     """A controller's name on the UR5 (quaternion CV-SMC, ...); another name as the planar report has it."""
-    return ur5_study.LABELS.get(controller, plotting.label(controller))
+    text = ur5_study.LABELS.get(controller, plotting.label(controller))
+    return text.replace("(6)", "(%d)" % joints) if controller == RV else text
 
 
 def is_spatial(run):
@@ -60,7 +61,7 @@ def _fmt(v, scale):
     return NO_VALUE if v is None else "%.4g" % (v * scale)
 
 
-def kpi_table(runs, problem, variant, planar=False):
+def kpi_table(runs, problem, variant, planar=False, joints=6):
     """(header, rows, classes) of one problem and variant: a row per controller, a column per KPI of
     TABLE_KPIS (planar: the planar counterpart, NO_VALUE where there is none); a run that is not ok
     shows its status with its value where it has one."""
@@ -68,7 +69,7 @@ def kpi_table(runs, problem, variant, planar=False):
     rows, classes = [], []
     for c in _ordered(group, "controller"):
         r = next(r for r in group if r.axes.get("controller") == c)
-        cells, cls = [plotting.label(c) if planar else label(c)], [""]
+        cells, cls = [plotting.label(c) if planar else label(c, joints)], [""]
         for kpi, _, scale, counterpart in TABLE_KPIS:
             name = counterpart if planar else kpi
             text = NO_VALUE if name is None else _fmt(r.kpis.get(name), scale)
@@ -99,8 +100,8 @@ def _shown(run, value, unit, scale=1.0):
     return claims.NO_DATA if value is None else "%.3g %s" % (value * scale, unit)
 
 
-def _evidence(cells, n):
-    cv, rv = label(CV), label(RV)
+def _evidence(cells, n, joints=6):
+    cv, rv = label(CV), label(RV, joints)
 
     def pair(key, unit, scale):
         return "%s %s, %s %s" % (cv, _shown(cells[CV], n[key][CV], unit, scale), rv,
@@ -119,10 +120,10 @@ def _lower(cells, n, key):
     return not cells[RV].ok or (n[key][RV] is not None and n[key][CV] < n[key][RV])
 
 
-def _sentence(cells, n, flags, verdict, arm="UR5"):
+def _sentence(cells, n, flags, verdict, arm="UR5", joints=6):
     """The claim's one sentence, worded from the numbers and the runs' statuses."""
-    cv, rv = label(CV), label(RV)
-    failed = ["the %s %s (its reason is under the tables)" % (label(c), _shown(r, None, ""))
+    cv, rv = label(CV), label(RV, joints)
+    failed = ["the %s %s (its reason is under the tables)" % (label(c, joints), _shown(r, None, ""))
               for c, r in cells.items() if not r.ok]
     lower = [what for what, flag in zip(("position", "orientation"), flags) if flag]
     if not cells[CV].ok:
@@ -142,10 +143,10 @@ def _sentence(cells, n, flags, verdict, arm="UR5"):
         arm, "; ".join(failed) + "; " if failed else "", err, effort, {"partly": "holds partly"}.get(verdict, verdict))
 
 
-def claim_e(runs, problem=SCOPE[0], arm="UR5"):
+def claim_e(runs, problem=SCOPE[0], arm="UR5", joints=6):
     """Claim (e) on the spatial runs of one arm: {id, claim, scope, rule, evidence, numbers, flags, verdict,
     sentence}; problem: the tracking problem's name in the campaign ("tracking"; the arms study's
-    "<arm>-tracking"), arm: how the texts name the arm.
+    "<arm>-tracking"), arm: how the texts name the arm, joints: its joint count.
 
     Not evaluated when either controller's tracking/ideal run is absent, not run or an error. As in the
     planar claim (e), a failed run does not compete: a failed CV-SMC's flags are false, a failed RV-SMC
@@ -155,7 +156,7 @@ def claim_e(runs, problem=SCOPE[0], arm="UR5"):
     out = {"id": "e", "claim": dict((c[0], c[1]) for c in claims.CLAIMS)["e"], "scope": "%s, %s (%s)" % (scope + (arm,)),
            "rule": "%s's RMS |p - p_d| and RMS orientation error after the transient each lower than the %s's "
                    "(or the %s failed); its integral and its peak of ||u||_inf each at most %.2g of the %s's"
-                   % (label(CV), label(RV), label(RV), claims.FAR_LESS, label(RV))}
+                   % (label(CV), label(RV, joints), label(RV, joints), claims.FAR_LESS, label(RV, joints))}
     cells = {c: _cell(runs, c, scope) for c in (CV, RV)}
     absent = ["%s/%s/%s (%s)" % (scope + (c,) + ("not in the campaign" if r is None else r.status,))
               for c, r in cells.items() if r is None or r.status not in ("ok", "failed")]
@@ -170,18 +171,18 @@ def claim_e(runs, problem=SCOPE[0], arm="UR5"):
     flags = [_lower(cells, n, "position"), _lower(cells, n, "orientation")]
     flags += [n[k] is not None and n[k] <= claims.FAR_LESS for k in ("ratio_int_uinf", "ratio_max_uinf")]
     verdict = claims.verdict(flags)
-    return dict(out, evidence=_evidence(cells, n), numbers=n, flags=flags, verdict=verdict,
-                sentence=_sentence(cells, n, flags, verdict, arm))
+    return dict(out, evidence=_evidence(cells, n, joints), numbers=n, flags=flags, verdict=verdict,
+                sentence=_sentence(cells, n, flags, verdict, arm, joints))
 
 
 def _by_arm(runs):
-    """{arm name: its runs} in the order the runs come, and {arm name: how texts name it}."""
-    groups, titles = {}, {}
+    """{arm name: its runs} in the order the runs come, and {arm name: the Arm}."""
+    groups, described = {}, {}
     for r in runs:
         arm = arms.of_run(r.scenario)
         groups.setdefault(arm.name, []).append(r)
-        titles[arm.name] = arm.label()
-    return groups, titles
+        described[arm.name] = arm
+    return groups, described
 
 
 def _tracking_problem(runs):
@@ -197,7 +198,7 @@ def beyond_limits(runs):
     limit (harness.core.joint_limits; a simulated arm has no hard stops)."""
     rows = []
     for r in runs:
-        k = r.report.get("kpis") or {}
+        k = r.kpis or {}
         if finite(k.get("limit_time")):
             arm = arms.of_run(r.scenario)
             rows.append([r.id, "%.3g s" % k["limit_time"], joint_limits.joint_name(arm.table, k["limit_joint"])])
@@ -222,14 +223,16 @@ def section(doc, runs, planar=None):
           "reason under the tables." + (" Beside each table: the same problem and variant of the planar campaign "
                                         "%s, in the same columns (the planar arm has no orientation)." % planar[0]
                                         if planar else ""))
-    groups, titles = _by_arm(runs)
+    groups, described = _by_arm(runs)
+    titles = {name: arm.label() for name, arm in described.items()}
     several = len(groups) > 1
     rows, classes, claims_of = [], [], {}
     for name, members in groups.items():
-        claims_of[name] = claim_e(members, _tracking_problem(members), titles[name])
-    claim = claims_of[next(iter(groups))] if groups else claim_e(runs)
+        claims_of[name] = claim_e(members, _tracking_problem(members), titles[name], described[name].joints)
+    entries = list(claims_of.values()) or [claim_e(runs)]   # no spatial run: the claim not evaluated
+    claim = entries[0]
     header = ["", "claim", "scope", "evidence (measured)", "rule", "verdict, UR5" if not several else "verdict"]
-    for name, c in (claims_of.items() if groups else [("ur5", claim)]):
+    for c in entries:
         rows.append(["(e)", c["claim"], c["scope"], c["evidence"], c["rule"], c["verdict"]])
         classes.append([""] * 5 + [VERDICT_CLASS.get(c["verdict"], "na")])
     if planar:
@@ -239,15 +242,16 @@ def section(doc, runs, planar=None):
             row.append(theirs["verdict"])
             cls.append(VERDICT_CLASS.get(theirs["verdict"], "na"))
     doc.table(header, rows, classes)
-    for c in claims_of.values() if groups else [claim]:
+    for c in entries:
         doc.p(c["sentence"])
-    for name, members in (groups.items() if groups else [("ur5", runs)]):
-        title = titles.get(name, "UR5")
+    for name, members in groups.items():
+        title, joints = titles[name], described[name].joints
         for problem in _ordered(members, "problem"):
             doc.h(3, "%s, problem: %s" % (title, problem))
             items = []
             for variant in _ordered([r for r in members if r.axes.get("problem") == problem], "variant"):
-                items.append(("%s, %s: %s" % (problem, variant, title),) + kpi_table(members, problem, variant))
+                items.append(("%s, %s: %s" % (problem, variant, title),)
+                             + kpi_table(members, problem, variant, joints=joints))
                 theirs = [r for r in (planar[1] if planar else ()) if
                           (r.axes.get("problem"), r.axes.get("variant")) == (problem, variant)]
                 if theirs:

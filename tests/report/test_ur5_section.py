@@ -146,3 +146,28 @@ def test_a_report_of_ur5_runs_has_the_section_the_3d_arms_and_the_failed_run(tmp
     assert names == sorted(["tracking-ideal-cv_smc-arm3d.png", "tracking-ideal-rv_smc-arm3d.png"] +
                            ["tracking-%s-%s.png" % (v, k) for v in ("ideal", "noise") for k in ("pose", "torques")])
     assert all("figures/%s" % n in md for n in names)
+
+
+def _arm_run(arm, problem, controller, kpis, status="ok"):
+    return RunData("%s-%s/ideal/%s" % (arm, problem, controller),
+                   {"problem": "%s-%s" % (arm, problem), "variant": "ideal", "controller": controller},
+                   {"status": status, "reason": "", "kpis": kpis, "failed_at": None},
+                   scenario={"plant": {"arm": arm}})
+
+
+def test_several_arms_get_a_claim_each_and_the_runs_beyond_a_limit_are_listed():
+    crossed = dict(BAD, limit_time=0.25, limit_joint=7)
+    runs = [_arm_run("ur10", p, c, GOOD if c == CV else BAD) for p in ("regulation", "tracking") for c in (CV, RV)]
+    runs += [_arm_run("panda", p, c, GOOD if c == CV else crossed) for p in ("regulation", "tracking")
+             for c in (CV, RV)]
+    doc = Doc()
+    ur5_section.section(doc, runs)
+    tables = [b for b in doc.blocks if b[0] == "table"]
+    claims_rows = tables[0][2]
+    assert [row[2] for row in claims_rows] == ["ur10-tracking, ideal (UR10)",
+                                               "panda-tracking, ideal (Franka Emika Panda)"]
+    assert all(row[-1] == "holds" for row in claims_rows)            # the CV-SMC GOOD, the RV-SMC BAD on both
+    assert "RV-SMC (7)" in claims_rows[1][3] and "RV-SMC (6)" in claims_rows[0][3]
+    limits = tables[-1][2]
+    assert limits == [["panda-%s/ideal/rv_smc" % p, "0.25 s", "theta7 (panda_joint7)"]
+                      for p in ("regulation", "tracking")]
