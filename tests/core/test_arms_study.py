@@ -53,7 +53,7 @@ def sampled_damping(arm):
 
 def test_the_cv_smcs_default_gains_are_sampled_stable_on_the_ur5_only_and_the_runs_say_so(tmp_path, fmu_dir):
     """The J^T law's gains are forces and torques: tuned on the UR5 (whose URDF gives its last link
-    0.034 kg.m^2 about its axis), they over-damp the lighter wrists of the UR3, the UR10 and the Panda
+    0.017 kg.m^2 about its axis), they over-damp the lighter wrists of the UR3, the UR10 and the Panda
     past the 1 ms loop's limit, and their last joint flips sign from sample to sample."""
     figures = {arm: sampled_damping(arm) for arm in arms_study.ARMS}
     assert figures["ur5"] < 2.0 and all(figures[a] > 2.0 for a in ("ur3", "ur10", "panda")), figures
