@@ -66,7 +66,9 @@ def _build_arm(args):
             if not eq or not joint.strip():
                 raise UsageError("--lock %s: expected JOINT=VALUE, the value in rad or m" % item)
         try:
-            table = urdf.read(args.urdf, tool=args.tool, base=args.base, locked=locked or None, name=args.name)
+            # by its absolute path, as a scenario's [plant] urdf is read: one file, one table, one folder
+            table = urdf.read(str(Path(args.urdf).expanduser().resolve()), tool=args.tool, base=args.base,
+                              locked=locked or None, name=args.name)
         except urdf.UrdfError as exc:
             raise UsageError(str(exc)) from None
     try:

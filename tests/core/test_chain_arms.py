@@ -88,6 +88,18 @@ def test_a_urdf_arm_builds_its_fmus_once_per_content_hash(tmp_path, fmu_dir):
     assert arms.describe(locked).name != arm.name and arms.describe(locked).joints == 2
 
 
+def test_build_urdf_and_a_scenario_build_one_file_into_one_folder(tmp_path, fmu_dir):
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "three.urdf").write_text(urdf_text(THREE, robot="three_cli"))
+    done = harness("build", "--urdf", "sub/three.urdf", cwd=tmp_path)   # a path relative to where it is typed
+    assert done.returncode == 0, done.stderr
+    arm = arms.describe({"plant": {"urdf": str(tmp_path / "sub" / "three.urdf")}})
+    assert arm.table["source"] == str((tmp_path / "sub" / "three.urdf").resolve())
+    for fmi in ("2.0", "3.0"):
+        assert (build.fmu_dir(fmi) / arm.plant_fmu).is_file() and (build.fmu_dir(fmi) / arm.controller_fmus["cv_smc"]).is_file()
+    assert arm.plant_fmu.split("/")[1] in done.stdout
+
+
 def _refused(tmp_path, plant, controller="cv_smc", reference=None, extra=""):
     """The one-line error of `run` on a scenario file; the exit code checked."""
     path = write_scenario(tmp_path / "s", plant, controller, reference, extra)
