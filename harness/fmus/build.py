@@ -31,6 +31,7 @@ under either version's folder and two tables of one name never share a folder.
 
 import ast
 import dataclasses
+import functools
 import hashlib
 import re
 import shutil
@@ -123,6 +124,7 @@ def _module_files(parts):
     return out
 
 
+@functools.lru_cache(maxsize=None)   # the sources a process builds from do not change under it
 def shipped_files(module):
     """The files an FMU of the slave module `module` ("plant_fmu.ur5") ships: the module and every
     project module it imports, transitively, with their packages' __init__.py and their DATA.
