@@ -332,14 +332,15 @@ class SpatialArm(Arm):
         out = dict({"fmu": plant.get("fmu", self.plant_fmu), "model": self.name},
                    **{k: v for k, v in plant.items() if k not in ("fmu", "model", "arm")})
         if "arm" in plant:   # `arm = "ur5"` starts at its home, as every built-in arm (model = "ur5" at 0)
-            for k, value in enumerate(self.home, 1):
-                out.setdefault("theta%d_0" % k, value)
+            out.update({k: v for k, v in self.home_start().items() if k not in out})
         return out
 
+    def home_start(self):
+        """{theta<k>_0: the home's value} ({} for an arm without a home)."""
+        return {"theta%d_0" % k: value for k, value in enumerate(self.home or (), 1)}
+
     def home_plant(self, plant):
-        if self.home is None:
-            return plant
-        return dict(plant, **{"theta%d_0" % k: value for k, value in enumerate(self.home, 1)})
+        return dict(plant, **self.home_start())
 
     def given(self):
         return '[plant] model = "ur5" (%d joints)' % self.joints
@@ -400,8 +401,8 @@ class ChainArm(SpatialArm):
                                   ", ".join("%s = %s" % (k, schema.as_toml(v)) for k, v in self.key.items()), key))
         out = dict({"fmu": plant.get("fmu", self.plant_fmu)}, **self.key,
                    **{k: v for k, v in plant.items() if k not in ("fmu",) + CHAIN_KEYS})
-        for k, value in enumerate(self.home or (), 1):   # a built-in arm starts at its home unless told
-            out.setdefault("theta%d_0" % k, value)
+        # a built-in arm starts at its home unless told
+        out.update({k: v for k, v in self.home_start().items() if k not in out})
         return out
 
     def given(self):
@@ -467,8 +468,8 @@ BUILT_IN = ("ur5",) + tuple(n for n in arm_tables.names() if n != "ur5")
 TITLES = {"ur3": "UR3", "ur5": "UR5", "ur10": "UR10", "panda": "Franka Emika Panda"}   # how messages name them
 
 
-def chain_arm(table, key, title):
-    """The ChainArm of a chain table; key: the [plant] keys that chose it."""
+def chain_arm(table, key, title, home=None):
+    """The ChainArm of a chain table; key: the [plant] keys that chose it; home: its home (HOMES), if any."""
     folder = build.arm_folder(table)
     n = len(table["joints"])
     controllers = {"cv_smc": "%s/%sQuatSmc.fmu" % (folder, table["name"])}
@@ -478,13 +479,12 @@ def chain_arm(table, key, title):
                     plant_fmu="%s/%s.fmu" % (folder, table["name"]), controller_fmus=controllers,
                     device_fmus=DEVICE_JOINTS.get(n, {}),
                     reference_fmu=POSE_TRAJECTORY_FMU, reference_columns=POSE_REFERENCE, table=table,
-                    title=title, key=key)
+                    title=title, key=key, home=home)
 
 
 @functools.lru_cache(maxsize=64)
 def _built_in(name):
-    arm = chain_arm(arm_tables.load(name), {"arm": name}, "the %s" % TITLES.get(name, name))
-    return dataclasses.replace(arm, home=HOMES.get(name))
+    return chain_arm(arm_tables.load(name), {"arm": name}, "the %s" % TITLES.get(name, name), HOMES.get(name))
 
 
 @functools.lru_cache(maxsize=64)
